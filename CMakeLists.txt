@@ -1,0 +1,42 @@
+cmake_minimum_required(VERSION 3.22)
+project(ilc VERSION 0.1.0 LANGUAGES CXX)
+
+# Iterative learning control design toolkit.
+# Targets: ilc::core (lib/), ilc::identification (identification/),
+# ilc::design (design/), the `ilc` command (apps/).
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(ILC_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(ILC_BUILD_BENCHMARKS "Build the Google Benchmark suite" ON)
+option(ILC_BUILD_EXAMPLES "Build the examples" ON)
+option(ILC_BUILD_APPS "Build the ilc command" ON)
+option(ILC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(GNUInstallDirs)
+include(IlcHelpers)
+
+include(IlcDependencies)
+
+add_subdirectory(lib)
+add_subdirectory(identification)
+add_subdirectory(design)
+if(ILC_BUILD_APPS)
+  add_subdirectory(apps)
+endif()
+if(ILC_BUILD_EXAMPLES)
+  add_subdirectory(examples)
+endif()
+if(ILC_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(ILC_BUILD_BENCHMARKS)
+  add_subdirectory(benchmarks)
+endif()
+
+include(IlcInstall)

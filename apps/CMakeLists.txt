@@ -1,0 +1,12 @@
+# The `ilc` command: parses options and configuration files and calls the
+# libraries. It holds no numerics.
+find_package(CLI11 REQUIRED)
+file(GLOB app_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+if(NOT app_sources)
+  return()
+endif()
+add_executable(ilc ${app_sources})
+target_link_libraries(ilc PRIVATE ilc::design ilc::identification ilc::core
+  CLI11::CLI11 ilc_warnings ilc_sanitizers)
+target_compile_definitions(ilc PRIVATE ILC_VERSION="${PROJECT_VERSION}")
+install(TARGETS ilc RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

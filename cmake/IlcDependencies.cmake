@@ -1,0 +1,16 @@
+# Every third-party dependency, found in one place. Used by the build and,
+# through ilcConfig.cmake, by projects that find_package(ilc).
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Threads REQUIRED)
+find_package(PkgConfig REQUIRED)
+find_package(Ceres REQUIRED)
+find_package(NLopt REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(CHOLMOD REQUIRED)
+if(NOT TARGET PkgConfig::IPOPT)
+  pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET GLOBAL ipopt)
+endif()
+if(NOT TARGET PkgConfig::MATIO)
+  pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET GLOBAL matio)
+endif()

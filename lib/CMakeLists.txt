@@ -1,0 +1,33 @@
+# ilc::core: shared numerics (LTI models, filters, logs, trajectories,
+# configuration files) and the robot simulation.
+#
+# Each module is a folder under src/ with its public headers under
+# include/ilc/core/; ilc::core links them all. A module lists the modules
+# it uses in ilc_core_module(... USES ...).
+
+# ilc_core_module(<name> [USES <modules>...] [LIBS <libs>...])
+function(ilc_core_module name)
+  cmake_parse_arguments(ARG "" "" "USES;LIBS" ${ARGN})
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/${name}/*.cpp)
+  set(uses)
+  foreach(u ${ARG_USES})
+    list(APPEND uses ilc_core_${u})
+  endforeach()
+  ilc_add_library(core_${name} SOURCES ${sources} PUBLIC_LIBS Eigen3::Eigen ${uses} ${ARG_LIBS})
+endfunction()
+
+ilc_core_module(common)
+ilc_core_module(lti USES common)
+ilc_core_module(filter USES common)
+ilc_core_module(log USES common LIBS PkgConfig::MATIO)
+ilc_core_module(config USES common LIBS yaml-cpp nlohmann_json::nlohmann_json)
+ilc_core_module(trajectory USES common)
+ilc_core_module(robot USES common lti filter log config trajectory)
+
+add_library(ilc_core INTERFACE)
+add_library(ilc::core ALIAS ilc_core)
+set_target_properties(ilc_core PROPERTIES EXPORT_NAME core)
+target_link_libraries(ilc_core INTERFACE
+  ilc_core_common ilc_core_lti ilc_core_filter ilc_core_log ilc_core_config
+  ilc_core_trajectory ilc_core_robot)
+set_property(GLOBAL APPEND PROPERTY ILC_INSTALL_TARGETS ilc_core)

@@ -1,0 +1,1 @@
+# Tests of apps: one ilc_add_test() per module (see cmake/IlcHelpers.cmake).
