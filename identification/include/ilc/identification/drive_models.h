@@ -1,0 +1,248 @@
+#pragma once
+// Grey-box drive models as continuous-time ODEs templated on the scalar, and
+// a fixed-step RK4 integrator, so that Ceres differentiates the simulation
+// exactly (ceres::Jet) and the double path allocates nothing per step.
+//
+// Equations follow the LCD robot specification (design/lcd-robot.md, section
+// 4), which cleans up eqs. (1)-(6) of Tsai, Chen, Yun, Tomizuka, "Iterative
+// Learning Control for Vibration Reduction in Industrial Robots with Link
+// Flexibility". u is the drive (motor) torque, = gain * measured input; a
+// scaled controller output is handled by a free or known `gain`.
+//
+// Coulomb friction uses the smooth sign S(v) = tanh(v / v_s) so that
+// derivatives exist; v_s = DriveModelOptions::friction_velocity_scale is
+// given in load-side velocity units (rad/s or m/s) and is multiplied by the
+// gear ratio on the motor side (the same physical speed). |S(v) - sgn(v)|
+// < 2 exp(-2 |v| / v_s), so below ~1 % of sgn already at |v| > 2.6 v_s.
+//
+// Units: the motor side is rotary (rad, N m, kg m^2). The load side is rotary
+// (rad, N m, kg m^2, stiffness N m/rad) or linear (m, N, kg, N/m, gear ratio
+// rad/m) by DriveModelOptions::load_motion; DefaultParameters() names the
+// units of every parameter.
+
+#include <Eigen/Core>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "ilc/identification/parameters.h"
+
+namespace ilc::identification {
+
+/// S(v) = tanh(v / scale), the smooth sign used for Coulomb friction.
+template <typename T>
+T SmoothSign(const T& v, double scale) {
+  using std::tanh;
+  return tanh(v / scale);
+}
+
+/// Rigid drive: J q'' = gain u - d q' - f_c S(q') - tau_0.
+/// States x = [q, q'] (load side), output y = [q].
+/// Parameters (kParameters, in this order): J, d, f_c, tau_0, gain.
+struct RigidDrive {
+  static constexpr int kStates = 2;
+  static constexpr int kOutputs = 1;
+  static constexpr int kParameters = 5;
+  enum Index : int { kJ = 0, kD, kFc, kTau0, kGain };
+
+  double velocity_scale = 1e-3;  ///< v_s, rad/s or m/s
+
+  template <typename T>
+  void Derivative(const T* p, const T* x, double u, T* dx) const {
+    dx[0] = x[1];
+    dx[1] = (p[kGain] * u - p[kD] * x[1] - p[kFc] * SmoothSign(x[1], velocity_scale) -
+             p[kTau0]) /
+            p[kJ];
+  }
+  template <typename T>
+  void Output(const T* /*p*/, const T* x, T* y) const {
+    y[0] = x[0];
+  }
+};
+
+/// Elastic two-mass drive, the equivalent single-stage drive of eqs. (5)-(6):
+///   J_m th_m'' + d_m th_m' = gain u - f_mc S(th_m') - tau_m - (1/N) tau_s
+///   J_l th_l'' + d_l th_l' = tau_s - f_lc S(th_l') - tau_l
+///   tau_s = k_r (th_m/N - th_l) + d_r (th_m'/N - th_l')
+/// tau_m, tau_l are constant disturbance torques (offsets, gravity of a
+/// joint at rest). States x = [th_m, th_m', th_l, th_l'], outputs
+/// y = [c th_m, th_l] with c = 1/N when the motor position is reported on
+/// the load side (motor_output_on_load_side), else c = 1.
+/// Parameters: J_m, d_m, f_mc, tau_m, J_l, d_l, f_lc, tau_l, k_r, d_r, N, gain.
+struct TwoMassDrive {
+  static constexpr int kStates = 4;
+  static constexpr int kOutputs = 2;
+  static constexpr int kParameters = 12;
+  enum Index : int { kJm = 0, kDm, kFmc, kTaum, kJl, kDl, kFlc, kTaul, kKr, kDr, kN, kGain };
+
+  double velocity_scale = 1e-3;           ///< v_s on the load side
+  bool motor_output_on_load_side = false;  ///< y[0] = th_m / N instead of th_m
+
+  template <typename T>
+  void Derivative(const T* p, const T* x, double u, T* dx) const {
+    const T& N = p[kN];
+    const T tau_s = p[kKr] * (x[0] / N - x[2]) + p[kDr] * (x[1] / N - x[3]);
+    dx[0] = x[1];
+    dx[1] = (p[kGain] * u - p[kDm] * x[1] - p[kFmc] * SmoothSign(x[1] / N, velocity_scale) -
+             p[kTaum] - tau_s / N) /
+            p[kJm];
+    dx[2] = x[3];
+    dx[3] = (tau_s - p[kDl] * x[3] - p[kFlc] * SmoothSign(x[3], velocity_scale) - p[kTaul]) /
+            p[kJl];
+  }
+  template <typename T>
+  void Output(const T* p, const T* x, T* y) const {
+    y[0] = motor_output_on_load_side ? T(x[0] / p[kN]) : x[0];
+    y[1] = x[2];
+  }
+};
+
+/// Two-stage drive, eqs. (1)-(3):
+///   J_m th_m'' + d_m th_m' = gain u - f_mc S(th_m') - tau_m - (1/N1) tau_1
+///   J_i th_i'' + d_i th_i' = tau_1 - (1/N2) tau_2 - f_ic S(th_i')
+///   J_l th_l'' + d_l th_l' = tau_2 - f_lc S(th_l') - tau_l
+///   tau_1 = k_r1 (th_m/N1 - th_i) + d_r1 (th_m'/N1 - th_i')
+///   tau_2 = k_r2 (th_i/N2 - th_l) + d_r2 (th_i'/N2 - th_l')
+/// States x = [th_m, th_m', th_i, th_i', th_l, th_l'], outputs
+/// y = [c th_m, th_l] with c = 1/(N1 N2) when motor_output_on_load_side.
+/// Parameters: J_m, d_m, f_mc, tau_m, N1, k_r1, d_r1, J_i, d_i, f_ic, N2,
+/// k_r2, d_r2, J_l, d_l, f_lc, tau_l, gain.
+struct TwoStageDrive {
+  static constexpr int kStates = 6;
+  static constexpr int kOutputs = 2;
+  static constexpr int kParameters = 18;
+  enum Index : int {
+    kJm = 0, kDm, kFmc, kTaum, kN1, kKr1, kDr1, kJi, kDi, kFic, kN2, kKr2, kDr2,
+    kJl, kDl, kFlc, kTaul, kGain
+  };
+
+  double velocity_scale = 1e-3;
+  bool motor_output_on_load_side = false;
+
+  template <typename T>
+  void Derivative(const T* p, const T* x, double u, T* dx) const {
+    const T& N1 = p[kN1];
+    const T& N2 = p[kN2];
+    const T tau1 = p[kKr1] * (x[0] / N1 - x[2]) + p[kDr1] * (x[1] / N1 - x[3]);
+    const T tau2 = p[kKr2] * (x[2] / N2 - x[4]) + p[kDr2] * (x[3] / N2 - x[5]);
+    dx[0] = x[1];
+    dx[1] = (p[kGain] * u - p[kDm] * x[1] -
+             p[kFmc] * SmoothSign(x[1] / (N1 * N2), velocity_scale) - p[kTaum] - tau1 / N1) /
+            p[kJm];
+    dx[2] = x[3];
+    dx[3] = (tau1 - tau2 / N2 - p[kDi] * x[3] - p[kFic] * SmoothSign(x[3] / N2, velocity_scale)) /
+            p[kJi];
+    dx[4] = x[5];
+    dx[5] = (tau2 - p[kDl] * x[5] - p[kFlc] * SmoothSign(x[5], velocity_scale) - p[kTaul]) /
+            p[kJl];
+  }
+  template <typename T>
+  void Output(const T* p, const T* x, T* y) const {
+    y[0] = motor_output_on_load_side ? T(x[0] / (p[kN1] * p[kN2])) : x[0];
+    y[1] = x[4];
+  }
+};
+
+/// How the input behaves between samples k and k+1.
+enum class InputHold {
+  kZeroOrder,  ///< u(t) = u[k] (a drive fed by a digital controller)
+  kLinear,     ///< linear from u[k] to u[k+1] (a sampled continuous signal)
+};
+
+/// One classical RK4 step of length h from x, input u(t) = u0 + (u1 - u0) s
+/// for s in [0, 1] over the step. No allocation for any T.
+template <typename Model, typename T>
+void Rk4Step(const Model& model, const T* p, double u0, double u1, double h,
+             Eigen::Matrix<T, Model::kStates, 1>* x) {
+  using Vec = Eigen::Matrix<T, Model::kStates, 1>;
+  Vec k1, k2, k3, k4, tmp;
+  const double um = 0.5 * (u0 + u1);
+  model.Derivative(p, x->data(), u0, k1.data());
+  tmp = *x + (0.5 * h) * k1;
+  model.Derivative(p, tmp.data(), um, k2.data());
+  tmp = *x + (0.5 * h) * k2;
+  model.Derivative(p, tmp.data(), um, k3.data());
+  tmp = *x + h * k3;
+  model.Derivative(p, tmp.data(), u1, k4.data());
+  *x += (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+}
+
+/// Advances x over one sample period Ts with `substeps` RK4 steps, from
+/// input sample u_k to u_k1 (ignored for kZeroOrder).
+template <typename Model, typename T>
+void IntegrateSample(const Model& model, const T* p, double u_k, double u_k1, double Ts,
+                     int substeps, InputHold hold, Eigen::Matrix<T, Model::kStates, 1>* x) {
+  const double h = Ts / substeps;
+  for (int s = 0; s < substeps; ++s) {
+    double a = u_k, b = u_k;
+    if (hold == InputHold::kLinear) {
+      a = u_k + (u_k1 - u_k) * (static_cast<double>(s) / substeps);
+      b = u_k + (u_k1 - u_k) * (static_cast<double>(s + 1) / substeps);
+    }
+    Rk4Step(model, p, a, b, h, x);
+  }
+}
+
+// ---------------------------------------------------------------------------
+// Runtime description of a drive model.
+
+enum class DriveKind { kRigid, kTwoMass, kTwoStage };
+enum class LoadMotion { kRotary, kLinear };
+
+/// Which model and its fixed structural choices.
+struct DriveModelOptions {
+  /// Model structure.
+  DriveKind kind = DriveKind::kRigid;
+
+  /// Load side rotary (rad) or linear (m); decides the parameters' units.
+  LoadMotion load_motion = LoadMotion::kRotary;
+
+  /// v_s of the smooth Coulomb friction tanh(v / v_s), load-side rad/s or
+  /// m/s; > 0.
+  double friction_velocity_scale = 1e-3;
+
+  /// Elastic models: the motor position output is divided by the total gear
+  /// ratio (an encoder reported on the load side), instead of the motor
+  /// angle itself.
+  bool motor_output_on_load_side = false;
+
+  bool IsValid(std::string* why) const;
+};
+
+/// Number of states, outputs and parameters of the model.
+int NumStates(DriveKind kind);
+int NumOutputs(DriveKind kind);
+int NumParameters(DriveKind kind);
+
+/// Names of the outputs, e.g. {"q"} or {"motor_position", "load_position"}.
+std::vector<std::string> OutputNames(DriveKind kind);
+
+/// The model's parameters with names, units, descriptions and neutral
+/// starting values (unit inertias, zero friction and offsets, gains 1 and
+/// fixed, inertias and stiffnesses bounded below by 0). Users overwrite
+/// `initial`, `fixed`, bounds and priors.
+ParameterSet DefaultParameters(const DriveModelOptions& options);
+
+/// Eq. (4): the equivalent single-stage (two-mass) parameters of a
+/// two-stage drive, in DefaultParameters(kTwoMass) order:
+/// N = N1 N2, J_m, d_m unchanged except J_m + J_i/N1^2, d_m + d_i/N1^2,
+/// f_mc + f_ic/N1 (intermediate friction reflected to the motor),
+/// k_r = (1/(k_r1 N2^2) + 1/k_r2)^-1, d_r = (1/(d_r1 N2^2) + 1/d_r2)^-1,
+/// J_l, d_l, f_lc, tau_l, tau_m, gain unchanged.
+/// @param two_stage parameters in DefaultParameters(kTwoStage) order.
+/// @throws std::invalid_argument on a size mismatch.
+Eigen::VectorXd EquivalentTwoMass(const Eigen::Ref<const Eigen::VectorXd>& two_stage);
+
+/// Simulates the model from state x0 (NumStates) over the input samples
+/// (length n) with sample time Ts (s) and `substeps` RK4 steps per sample.
+/// Returns n x NumOutputs outputs; row k is the output at sample k (row 0
+/// from x0). If `states` is given it receives the n x NumStates states.
+/// @throws std::invalid_argument on size mismatches or Ts <= 0.
+Eigen::MatrixXd SimulateDrive(const DriveModelOptions& model,
+                              const Eigen::Ref<const Eigen::VectorXd>& parameters,
+                              const Eigen::Ref<const Eigen::VectorXd>& x0,
+                              const Eigen::Ref<const Eigen::VectorXd>& input, double Ts,
+                              int substeps = 1, InputHold hold = InputHold::kZeroOrder,
+                              Eigen::MatrixXd* states = nullptr);
+
+}  // namespace ilc::identification
