@@ -200,7 +200,13 @@ void CheckTime(const std::string& file, const log_internal::RawTable& raw,
     }
   }
   if (std::isinf(tolerance)) return;
-  const double h = (t(n - 1) - t(0)) / static_cast<double>(n - 1);
+  // The median step, so that one dropped or doubled sample is reported as
+  // such instead of shifting the expected step.
+  std::vector<double> steps(static_cast<std::size_t>(n - 1));
+  for (Eigen::Index k = 1; k < n; ++k) steps[static_cast<std::size_t>(k - 1)] = t(k) - t(k - 1);
+  std::nth_element(steps.begin(), steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2),
+                   steps.end());
+  const double h = steps[steps.size() / 2];
   for (Eigen::Index k = 1; k < n; ++k) {
     const double step = t(k) - t(k - 1);
     if (std::abs(step - h) > tolerance * h) {

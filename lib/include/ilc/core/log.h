@@ -147,7 +147,8 @@ struct LogReadOptions {
   double sample_time = 0.0;
 
   /// Relative tolerance on every time step: |t_{k+1} - t_k - h| <= tol * h
-  /// with h = (t_{N-1} - t_0) / (N - 1). The default accepts time stamps
+  /// with h the median step (so a dropped sample shows as one step of 2h).
+  /// The default accepts time stamps
   /// stored in single precision up to t ~ 100 s at 4 ms. Set to infinity
   /// to accept non-uniform (still strictly increasing) time.
   double sampling_tolerance = 1e-3;
