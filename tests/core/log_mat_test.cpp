@@ -2,6 +2,7 @@
 // layouts, exact round trips through matio, and bad files.
 
 #include <gtest/gtest.h>
+#include <matio.h>
 
 #include <cmath>
 #include <filesystem>
@@ -159,4 +160,41 @@ TEST(LogMatErrors, NotAMatFileAndUnknownColumns) {
   EXPECT_TRUE(ThrowsInputError(
       [&] { ilc::ReadLog(v, options); },
       v + ": field 'z': no such column (requested by LogReadOptions::columns); available: t, x, y"));
+}
+
+TEST(LogMat, ReadsVersion73Files) {
+  // matio writes a v7.3 (HDF5) file with a time vector and a 3x2 matrix
+  // whose rows are samples.
+  TemporaryDirectory dir("mat73");
+  const fs::path p = dir.path() / "v73.mat";
+  mat_t* mat = Mat_CreateVer(p.c_str(), nullptr, MAT_FT_MAT73);
+  ASSERT_NE(mat, nullptr);
+  double t[3] = {0.0, 0.25, 0.5};
+  double q[6] = {1, 2, 3, 4, 5, 6};  // column-major: q(:,1) = 1 2 3, q(:,2) = 4 5 6
+  std::size_t tdims[2] = {1, 3}, qdims[2] = {3, 2};
+  matvar_t* tv = Mat_VarCreate("t", MAT_C_DOUBLE, MAT_T_DOUBLE, 2, tdims, t, MAT_F_DONT_COPY_DATA);
+  matvar_t* qv = Mat_VarCreate("q", MAT_C_DOUBLE, MAT_T_DOUBLE, 2, qdims, q, MAT_F_DONT_COPY_DATA);
+  EXPECT_EQ(Mat_VarWrite(mat, tv, MAT_COMPRESSION_NONE), 0);
+  EXPECT_EQ(Mat_VarWrite(mat, qv, MAT_COMPRESSION_NONE), 0);
+  Mat_VarFree(tv);
+  Mat_VarFree(qv);
+  Mat_Close(mat);
+  // HDF5 lists the variables alphabetically.
+  const ilc::Log log = ilc::ReadLog(p);
+  EXPECT_EQ(log.names(), (std::vector<std::string>{"q_1", "q_2", "t"}));
+  Eigen::MatrixXd expected(3, 3);
+  expected << 1, 4, 0, 2, 5, 0.25, 3, 6, 0.5;
+  EXPECT_TRUE(CompareMatrices(log.data(), expected, 0.0));
+  // Selecting columns gives the order back.
+  ilc::LogReadOptions options;
+  options.columns = {"q_1", "q_2"};
+  EXPECT_EQ(ilc::ReadLog(p, options).names(), (std::vector<std::string>{"t", "q_1", "q_2"}));
+}
+
+TEST(LogMat, ColumnOrderAndUnitsFromIlcColumns) {
+  const ilc::Log log = ilc::ReadLog(Data("log_ordered.mat"));
+  EXPECT_EQ(log.names(), (std::vector<std::string>{"t", "x"}));
+  EXPECT_EQ(log.units(), (std::vector<std::string>{"s", "m"}));
+  EXPECT_EQ(log.Column("x")(3), 6.0);
+  EXPECT_EQ(log.Time()(3), 0.1 * 3);
 }

@@ -190,6 +190,34 @@ void ApplyUnits(const std::string& file, const std::vector<std::string>* names_o
   }
 }
 
+// Puts the columns listed in `order` first, in that order (v7.3 files list
+// their variables alphabetically, not in the order they were written).
+void OrderColumns(const std::vector<std::string>& order, RawTable* raw) {
+  std::vector<Eigen::Index> permutation;
+  std::vector<bool> used(raw->names.size(), false);
+  for (const std::string& name : order) {
+    for (std::size_t j = 0; j < raw->names.size(); ++j) {
+      if (!used[j] && raw->names[j] == name) {
+        permutation.push_back(static_cast<Eigen::Index>(j));
+        used[j] = true;
+      }
+    }
+  }
+  for (std::size_t j = 0; j < raw->names.size(); ++j) {
+    if (!used[j]) permutation.push_back(static_cast<Eigen::Index>(j));
+  }
+  RawTable ordered;
+  ordered.data.resize(raw->data.rows(), raw->data.cols());
+  for (std::size_t j = 0; j < permutation.size(); ++j) {
+    const auto src = static_cast<std::size_t>(permutation[j]);
+    ordered.names.push_back(raw->names[src]);
+    ordered.units.push_back(raw->units[src]);
+    ordered.data.col(static_cast<Eigen::Index>(j)) = raw->data.col(permutation[j]);
+  }
+  ordered.lines = std::move(raw->lines);
+  *raw = std::move(ordered);
+}
+
 matvar_t* Find(const std::vector<VarPtr>& vars, const std::string& name) {
   for (const VarPtr& v : vars) {
     if (v->name != nullptr && name == v->name) return v.get();
@@ -292,10 +320,12 @@ RawTable ReadMat(const std::string& file, const std::string& variable) {
   for (const VarPtr& v : vars) collector.Add(v->name, v.get());
   RawTable raw = collector.Finish();
   std::vector<std::string> names, units;
+  const bool have_order = ReadStrings(Find(vars, "ilc_columns"), &names);
   if (ReadStrings(Find(vars, "ilc_units"), &units)) {
-    if (!ReadStrings(Find(vars, "ilc_columns"), &names)) names = raw.names;
+    if (!have_order) names = raw.names;
     ApplyUnits(file, &names, units, &raw);
   }
+  if (have_order) OrderColumns(names, &raw);
   return raw;
 }
 

@@ -46,3 +46,10 @@ scipy.io.savemat("log_two_structs.mat", {
 y = np.arange(6.0)
 y[3] = np.nan
 scipy.io.savemat("log_nan.mat", {"t": 0.1 * np.arange(6), "y": y}, format="5")
+
+# Variables in another order than the `ilc_columns` list (as v7.3 files
+# list them alphabetically), with `ilc_units`.
+scipy.io.savemat("log_ordered.mat", {
+    "x": 2.0 * np.arange(4), "t": 0.1 * np.arange(4),
+    "ilc_columns": np.array(["t", "x"], dtype=object),
+    "ilc_units": np.array(["s", "m"], dtype=object)}, format="5")

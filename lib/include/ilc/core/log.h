@@ -33,10 +33,12 @@
 //   named `names` or `columns` (and optionally `units`) naming its columns.
 // Vectors may be rows or columns; a numeric n x k matrix field or variable
 // with k > 1 becomes the columns <name>_1 .. <name>_k; 1x1 scalars,
-// strings and other non-numeric entries are ignored. Units are read from a
-// cell array `ilc_units` (with `ilc_columns` giving the names in the same
-// order) as written by WriteLog, which writes MATLAB v5 (MAT_FT_MAT5) with
-// one double column vector per column.
+// strings and other non-numeric entries are ignored. Columns come in the
+// order the file lists its variables (v5: as written; v7.3/HDF5:
+// alphabetically) unless a cell array of strings `ilc_columns` gives the
+// order; units are read from a cell array `ilc_units` in the order of
+// `ilc_columns`. WriteLog writes MATLAB v5 (MAT_FT_MAT5): one double
+// column vector per column, then `ilc_columns` and `ilc_units`.
 
 #include <Eigen/Core>
 #include <filesystem>
