@@ -94,8 +94,8 @@ TEST(LogCsv, SelectsRenamesScalesAndSetsUnits) {
   EXPECT_EQ(log.units(), (std::vector<std::string>{"ms", "N m", "deg"}));
   EXPECT_EQ(log.time_column(), "time");
   Eigen::MatrixXd expected(4, 3);
-  expected << 0, -1, 0.5 * 180 / M_PI, 10, 0.25, 0.25 * 180 / M_PI, 20, 0, 1e-3 * 180 / M_PI, 30,
-      8, 7 * 180 / M_PI;
+  expected << 0, -1, 0.5 * 180 / M_PI, 10, 0.25, 0.25 * 180 / M_PI, 20, 0, 1e-3 * 180 / M_PI, 30, 8,
+      7 * 180 / M_PI;
   EXPECT_TRUE(CompareMatrices(log.data(), expected, 1e-15, ilc::testing::Tolerance::kRelative));
 }
 
@@ -137,15 +137,15 @@ TEST(LogCsvErrors, TruncatedRowNamesLineAndFieldCounts) {
 TEST(LogCsvErrors, NonNumericEmptyAndNonFiniteFields) {
   TemporaryDirectory dir("fields");
   EXPECT_TRUE(ReadFails(dir, "a.csv", "t,x\n0,1\n1,abc\n", ":3: field 'x': not a number: 'abc'"));
-  EXPECT_TRUE(ReadFails(dir, "b.csv", "t,x\n0,1\n1,1.5.2\n",
-                        ":3: field 'x': not a number: '1.5.2'"));
+  EXPECT_TRUE(
+      ReadFails(dir, "b.csv", "t,x\n0,1\n1,1.5.2\n", ":3: field 'x': not a number: '1.5.2'"));
   EXPECT_TRUE(ReadFails(dir, "c.csv", "t,x\n0,1,\n", ":2: expected 2 fields, found 3"));
   EXPECT_TRUE(ReadFails(dir, "d.csv", "t,x\n0, \n", ":2: field 'x': empty field"));
   EXPECT_TRUE(ReadFails(dir, "e.csv", "t,x\n0,nan\n", ":2: field 'x': not a finite number: 'nan'"));
-  EXPECT_TRUE(ReadFails(dir, "f.csv", "t,x\n0,1\n1,-inf\n",
-                        ":3: field 'x': not a finite number: '-inf'"));
-  EXPECT_TRUE(ReadFails(dir, "g.csv", "t,x\n0,1e999\n",
-                        ":2: field 'x': number out of range: '1e999'"));
+  EXPECT_TRUE(
+      ReadFails(dir, "f.csv", "t,x\n0,1\n1,-inf\n", ":3: field 'x': not a finite number: '-inf'"));
+  EXPECT_TRUE(
+      ReadFails(dir, "g.csv", "t,x\n0,1e999\n", ":2: field 'x': number out of range: '1e999'"));
   EXPECT_TRUE(ReadFails(dir, "h.csv", "t,x\n0,+-1\n", ":2: field 'x': not a number: '+-1'"));
   EXPECT_TRUE(ReadFails(dir, "i.csv", "t,x\n0,1\n# late,comment\n",
                         ":3: field 't': not a number: '# late'"));
@@ -164,12 +164,14 @@ TEST(LogCsvErrors, EmptyFilesAndHeaders) {
   EXPECT_TRUE(ReadFails(dir, "g.csv", "t,x[rad\n0,1\n",
                         ":1: field 'x[rad': malformed unit: expected 'name[unit]'"));
   const fs::path missing = dir.path() / "missing.csv";
-  EXPECT_TRUE(ThrowsInputError([&] { ilc::ReadLog(missing); }, missing.string() + ": no such file"));
+  EXPECT_TRUE(
+      ThrowsInputError([&] { ilc::ReadLog(missing); }, missing.string() + ": no such file"));
 }
 
 TEST(LogCsvErrors, UnitsLine) {
   TemporaryDirectory dir("units");
-  EXPECT_TRUE(ReadFails(dir, "a.csv", "t,x\n# s\n0,1\n", ":2: units line has 1 fields, expected 2"));
+  EXPECT_TRUE(
+      ReadFails(dir, "a.csv", "t,x\n# s\n0,1\n", ":2: units line has 1 fields, expected 2"));
   EXPECT_TRUE(ReadFails(dir, "b.csv", "t,x[rad]\n# s,deg\n0,1\n",
                         ":2: field 'x': unit 'deg' differs from 'rad' in the header"));
   const ilc::Log agree = ilc::ReadLog(dir.Write("c.csv", "t,x[rad]\n# s,rad\n0,1\n1,1\n"));

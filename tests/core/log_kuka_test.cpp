@@ -49,9 +49,11 @@ TEST(LogKuka, SelectsAxisOneInRadians) {
   if (p.empty()) GTEST_SKIP() << "no KUKA logs at " << KukaDir();
   ilc::LogReadOptions options;
   options.columns = {"q_mot_deg_1", "q_se_deg_1", "tau_abs_Nm_1"};
-  options.rename = {{"q_mot_deg_1", "q_mot_1"}, {"q_se_deg_1", "q_se_1"}, {"tau_abs_Nm_1", "tau_1"}};
+  options.rename = {
+      {"q_mot_deg_1", "q_mot_1"}, {"q_se_deg_1", "q_se_1"}, {"tau_abs_Nm_1", "tau_1"}};
   options.scale = {{"q_mot_deg_1", M_PI / 180}, {"q_se_deg_1", M_PI / 180}};
-  options.units = {{"t", "s"}, {"q_mot_deg_1", "rad"}, {"q_se_deg_1", "rad"}, {"tau_abs_Nm_1", "N m"}};
+  options.units = {
+      {"t", "s"}, {"q_mot_deg_1", "rad"}, {"q_se_deg_1", "rad"}, {"tau_abs_Nm_1", "N m"}};
   const ilc::Log log = ilc::ReadLog(p, options);
   EXPECT_EQ(log.names(), (std::vector<std::string>{"t", "q_mot_1", "q_se_1", "tau_1"}));
   EXPECT_EQ(log.units(), (std::vector<std::string>{"s", "rad", "rad", "N m"}));

@@ -26,8 +26,7 @@ TEST(LogMat, ReadsStructFieldsAsColumns) {
   // rec.t (50x1), rec.q_deg (50x3), rec.tau (1x50 single); the scalar Ts and
   // the string label are not columns.
   const ilc::Log log = ilc::ReadLog(Data("log_struct.mat"));
-  EXPECT_EQ(log.names(),
-            (std::vector<std::string>{"t", "q_deg_1", "q_deg_2", "q_deg_3", "tau"}));
+  EXPECT_EQ(log.names(), (std::vector<std::string>{"t", "q_deg_1", "q_deg_2", "q_deg_3", "tau"}));
   ASSERT_EQ(log.NumSamples(), 50);
   Eigen::MatrixXd expected(50, 5);
   for (int k = 0; k < 50; ++k) {
@@ -123,8 +122,9 @@ TEST(LogMat, RejectsNamesMatlabCannotHold) {
 
 TEST(LogMatErrors, VariablesOfDifferentLengthsAreNamed) {
   const std::string p = Data("log_mismatch.mat").string();
-  EXPECT_TRUE(ThrowsInputError([&] { ilc::ReadLog(p); },
-                               p + ": field 'y': variable 'y' has 9 samples (rows) but 't' has 10"));
+  EXPECT_TRUE(
+      ThrowsInputError([&] { ilc::ReadLog(p); },
+                       p + ": field 'y': variable 'y' has 9 samples (rows) but 't' has 10"));
 }
 
 TEST(LogMatErrors, NonFiniteValueNamesColumnAndSample) {
@@ -157,9 +157,9 @@ TEST(LogMatErrors, NotAMatFileAndUnknownColumns) {
   ilc::LogReadOptions options;
   options.columns = {"z"};
   const std::string v = Data("log_vectors.mat").string();
-  EXPECT_TRUE(ThrowsInputError(
-      [&] { ilc::ReadLog(v, options); },
-      v + ": field 'z': no such column (requested by LogReadOptions::columns); available: t, x, y"));
+  EXPECT_TRUE(ThrowsInputError([&] { ilc::ReadLog(v, options); },
+                               v + ": field 'z': no such column (requested by "
+                                   "LogReadOptions::columns); available: t, x, y"));
 }
 
 TEST(LogMat, ReadsVersion73Files) {

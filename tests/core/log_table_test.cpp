@@ -41,22 +41,33 @@ TEST(LogTable, UnknownColumnListsTheAvailableOnes) {
   EXPECT_TRUE(ThrowsInvalidArgument([&] { log.Column("q_2"); },
                                     "no column 'q_2' in log; available: t, q_1, tau_1"));
   log.set_source("trial_3.csv");
-  EXPECT_TRUE(ThrowsInvalidArgument([&] { log.Gather({"q_1", "x"}); },
-                                    "no column 'x' in log trial_3.csv; available: t, q_1, tau_1"));
+  EXPECT_TRUE(ThrowsInvalidArgument(
+      [&] {
+        log.Gather({"q_1", "x"});
+      },
+      "no column 'x' in log trial_3.csv; available: t, q_1, tau_1"));
 }
 
 TEST(LogTable, ConstructorAndMutatorsKeepTheInvariants) {
   EXPECT_TRUE(ThrowsInvalidArgument(
-      [] { ilc::Log({"t", "x"}, {"s"}, Eigen::MatrixXd::Zero(3, 2)); },
+      [] {
+        ilc::Log({"t", "x"}, {"s"}, Eigen::MatrixXd::Zero(3, 2));
+      },
       "Log: 2 names but 1 units"));
   EXPECT_TRUE(ThrowsInvalidArgument(
-      [] { ilc::Log({"t", "x"}, {"s", ""}, Eigen::MatrixXd::Zero(3, 3)); },
+      [] {
+        ilc::Log({"t", "x"}, {"s", ""}, Eigen::MatrixXd::Zero(3, 3));
+      },
       "Log: 2 names but data has 3 columns"));
   EXPECT_TRUE(ThrowsInvalidArgument(
-      [] { ilc::Log({"t", "t"}, {"s", ""}, Eigen::MatrixXd::Zero(3, 2)); },
+      [] {
+        ilc::Log({"t", "t"}, {"s", ""}, Eigen::MatrixXd::Zero(3, 2));
+      },
       "Log: duplicate column name 't'"));
   EXPECT_TRUE(ThrowsInvalidArgument(
-      [] { ilc::Log({"a", "b"}, {"s", ""}, Eigen::MatrixXd::Zero(3, 2)); },
+      [] {
+        ilc::Log({"a", "b"}, {"s", ""}, Eigen::MatrixXd::Zero(3, 2));
+      },
       "Log: time column 't' is not among the columns (a, b)"));
   ilc::Log log = Trial();
   EXPECT_TRUE(ThrowsInvalidArgument([&] { log.AddColumn("q_1", "", Eigen::VectorXd::Zero(5)); },
@@ -67,9 +78,9 @@ TEST(LogTable, ConstructorAndMutatorsKeepTheInvariants) {
                                     "Log::SetColumn: column 'q_1' needs 5 samples, got 6"));
   EXPECT_TRUE(ThrowsInvalidArgument([] { ilc::Log::WithUniformTime(1, 0.01).SampleTime(); },
                                     "Log::SampleTime: need at least 2 samples, the log has 1"));
-  EXPECT_TRUE(ThrowsInvalidArgument(
-      [] { ilc::Log::WithUniformTime(3, 0.0); },
-      "Log::WithUniformTime: sample_time must be finite and > 0, got 0"));
+  EXPECT_TRUE(
+      ThrowsInvalidArgument([] { ilc::Log::WithUniformTime(3, 0.0); },
+                            "Log::WithUniformTime: sample_time must be finite and > 0, got 0"));
 }
 
 TEST(LogLayout, SameExperimentPasses) {

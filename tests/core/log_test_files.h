@@ -41,13 +41,13 @@ class TemporaryDirectory {
 
 /// Passes if `f` throws ilc::InputError whose what() is exactly `expected`.
 inline ::testing::AssertionResult ThrowsInputError(const std::function<void()>& f,
-                                                  const std::string& expected) {
+                                                   const std::string& expected) {
   try {
     f();
   } catch (const ilc::InputError& e) {
     if (expected == e.what()) return ::testing::AssertionSuccess();
-    return ::testing::AssertionFailure() << "message\n  " << e.what() << "\nexpected\n  "
-                                         << expected;
+    return ::testing::AssertionFailure()
+           << "message\n  " << e.what() << "\nexpected\n  " << expected;
   } catch (const std::exception& e) {
     return ::testing::AssertionFailure() << "threw another exception: " << e.what();
   }
@@ -56,13 +56,13 @@ inline ::testing::AssertionResult ThrowsInputError(const std::function<void()>& 
 
 /// Passes if `f` throws std::invalid_argument whose what() is exactly `expected`.
 inline ::testing::AssertionResult ThrowsInvalidArgument(const std::function<void()>& f,
-                                                       const std::string& expected) {
+                                                        const std::string& expected) {
   try {
     f();
   } catch (const std::invalid_argument& e) {
     if (expected == e.what()) return ::testing::AssertionSuccess();
-    return ::testing::AssertionFailure() << "message\n  " << e.what() << "\nexpected\n  "
-                                         << expected;
+    return ::testing::AssertionFailure()
+           << "message\n  " << e.what() << "\nexpected\n  " << expected;
   } catch (const std::exception& e) {
     return ::testing::AssertionFailure() << "threw another exception: " << e.what();
   }

@@ -108,9 +108,9 @@ RawTable ReadCsv(const std::string& file) {
     const std::string name(field);
     const auto [it, fresh] = seen.emplace(name, j);
     if (!fresh) {
-      throw InputError({file, header_line, name},
-                       "duplicate column name (columns " + std::to_string(it->second + 1) +
-                           " and " + std::to_string(j + 1) + ")");
+      throw InputError({file, header_line, name}, "duplicate column name (columns " +
+                                                      std::to_string(it->second + 1) + " and " +
+                                                      std::to_string(j + 1) + ")");
     }
     raw.names.push_back(name);
     raw.units.emplace_back(unit);
@@ -136,9 +136,9 @@ RawTable ReadCsv(const std::string& file) {
       for (std::size_t j = 0; j < columns; ++j) {
         if (fields[j].empty()) continue;
         if (!raw.units[j].empty() && raw.units[j] != fields[j]) {
-          throw InputError({file, number, raw.names[j]},
-                           "unit '" + std::string(fields[j]) + "' differs from '" +
-                               raw.units[j] + "' in the header");
+          throw InputError({file, number, raw.names[j]}, "unit '" + std::string(fields[j]) +
+                                                             "' differs from '" + raw.units[j] +
+                                                             "' in the header");
         }
         raw.units[j] = std::string(fields[j]);
       }
@@ -179,12 +179,13 @@ RawTable ReadCsv(const std::string& file) {
     raw.lines.push_back(number);
   }
   if (raw.lines.empty()) {
-    throw InputError({file, 0, ""}, "no data rows after the header (line " +
-                                        std::to_string(header_line) + ")");
+    throw InputError({file, 0, ""},
+                     "no data rows after the header (line " + std::to_string(header_line) + ")");
   }
   const auto rows = static_cast<Eigen::Index>(raw.lines.size());
-  raw.data = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
-      values.data(), rows, static_cast<Eigen::Index>(columns));
+  raw.data =
+      Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+          values.data(), rows, static_cast<Eigen::Index>(columns));
   return raw;
 }
 

@@ -36,8 +36,8 @@ Log::Log(std::vector<std::string> names, std::vector<std::string> units, Eigen::
       time_column_(std::move(time_column)) {
   ILC_CHECK_ARGUMENT(units_.size() == names_.size(), "Log: ", names_.size(), " names but ",
                      units_.size(), " units");
-  ILC_CHECK_ARGUMENT(static_cast<Eigen::Index>(names_.size()) == data_.cols(), "Log: ",
-                     names_.size(), " names but data has ", data_.cols(), " columns");
+  ILC_CHECK_ARGUMENT(static_cast<Eigen::Index>(names_.size()) == data_.cols(),
+                     "Log: ", names_.size(), " names but data has ", data_.cols(), " columns");
   std::set<std::string> seen;
   for (const std::string& name : names_) {
     ILC_CHECK_ARGUMENT(!name.empty(), "Log: empty column name");
@@ -51,8 +51,7 @@ Log Log::WithUniformTime(Eigen::Index samples, double sample_time, double start,
                          const std::string& time_column) {
   ILC_CHECK_ARGUMENT(samples >= 1, "Log::WithUniformTime: samples must be >= 1, got ", samples);
   ILC_CHECK_ARGUMENT(sample_time > 0.0 && std::isfinite(sample_time),
-                     "Log::WithUniformTime: sample_time must be finite and > 0, got ",
-                     sample_time);
+                     "Log::WithUniformTime: sample_time must be finite and > 0, got ", sample_time);
   ILC_CHECK_ARGUMENT(std::isfinite(start), "Log::WithUniformTime: start must be finite");
   Eigen::MatrixXd t(samples, 1);
   for (Eigen::Index k = 0; k < samples; ++k) t(k, 0) = start + static_cast<double>(k) * sample_time;
@@ -194,9 +193,9 @@ void CheckTime(const std::string& file, const log_internal::RawTable& raw,
   for (Eigen::Index k = 1; k < n; ++k) {
     if (!(t(k) > t(k - 1))) {
       const SampleWhere here = Where(raw, k), before = Where(raw, k - 1);
-      throw InputError({file, here.line, name},
-                       "time not strictly increasing: " + Number(t(k)) + " at " + here.text +
-                           " after " + Number(t(k - 1)) + " at " + before.text);
+      throw InputError({file, here.line, name}, "time not strictly increasing: " + Number(t(k)) +
+                                                    " at " + here.text + " after " +
+                                                    Number(t(k - 1)) + " at " + before.text);
     }
   }
   if (std::isinf(tolerance)) return;
@@ -227,17 +226,15 @@ Log ReadLog(const std::filesystem::path& path, const LogReadOptions& options) {
   const std::string file = path.string();
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) {
-    throw InputError({file, 0, ""}, std::filesystem::exists(path, ec)
-                                        ? "not a regular file"
-                                        : "no such file");
+    throw InputError({file, 0, ""},
+                     std::filesystem::exists(path, ec) ? "not a regular file" : "no such file");
   }
   log_internal::RawTable raw = HasMatExtension(path)
                                    ? log_internal::ReadMat(file, options.mat_variable)
                                    : log_internal::ReadCsv(file);
   const Eigen::Index n = raw.data.rows();
   if (n < 2) {
-    throw InputError({file, 0, ""},
-                     "need at least 2 samples, found " + std::to_string(n));
+    throw InputError({file, 0, ""}, "need at least 2 samples, found " + std::to_string(n));
   }
 
   auto index_of = [&raw](const std::string& name) -> Eigen::Index {
@@ -347,9 +344,9 @@ namespace {
 std::pair<std::string, std::string> Mismatch(const LogLayout& expected, const LogLayout& actual,
                                              const LogCompatibilityOptions& options) {
   if (actual.samples != expected.samples) {
-    return {std::to_string(actual.samples) + " samples, expected " +
-                std::to_string(expected.samples),
-            ""};
+    return {
+        std::to_string(actual.samples) + " samples, expected " + std::to_string(expected.samples),
+        ""};
   }
   if (!(std::abs(actual.sample_time - expected.sample_time) <=
         options.sample_time_tolerance * std::abs(expected.sample_time))) {
@@ -404,9 +401,9 @@ void CheckCompatible(const LogLayout& expected, const Log& actual,
   std::string why;
   ILC_CHECK_ARGUMENT(options.IsValid(&why), "CheckCompatible: invalid options: ", why);
   if (actual.NumSamples() < 2) {
-    throw InputError({actual.source(), 0, ""},
-                     "log has " + std::to_string(actual.NumSamples()) +
-                         " samples, expected " + std::to_string(expected.samples));
+    throw InputError({actual.source(), 0, ""}, "log has " + std::to_string(actual.NumSamples()) +
+                                                   " samples, expected " +
+                                                   std::to_string(expected.samples));
   }
   const auto [message, column] = Mismatch(expected, LayoutOf(actual), options);
   if (!message.empty()) {

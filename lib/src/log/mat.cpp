@@ -37,8 +37,16 @@ std::size_t Elements(const matvar_t* var) {
 
 bool IsNumeric(const matvar_t* var) {
   switch (var->class_type) {
-    case MAT_C_DOUBLE: case MAT_C_SINGLE: case MAT_C_INT8: case MAT_C_UINT8: case MAT_C_INT16:
-    case MAT_C_UINT16: case MAT_C_INT32: case MAT_C_UINT32: case MAT_C_INT64: case MAT_C_UINT64:
+    case MAT_C_DOUBLE:
+    case MAT_C_SINGLE:
+    case MAT_C_INT8:
+    case MAT_C_UINT8:
+    case MAT_C_INT16:
+    case MAT_C_UINT16:
+    case MAT_C_INT32:
+    case MAT_C_UINT32:
+    case MAT_C_INT64:
+    case MAT_C_UINT64:
       return var->data != nullptr && var->isComplex == 0;
     default:
       return false;
@@ -53,17 +61,28 @@ double At(const matvar_t* var, std::size_t i) {
 
 double Value(const matvar_t* var, std::size_t i) {
   switch (var->data_type) {
-    case MAT_T_DOUBLE: return At<double>(var, i);
-    case MAT_T_SINGLE: return At<float>(var, i);
-    case MAT_T_INT8: return At<std::int8_t>(var, i);
-    case MAT_T_UINT8: return At<std::uint8_t>(var, i);
-    case MAT_T_INT16: return At<std::int16_t>(var, i);
-    case MAT_T_UINT16: return At<std::uint16_t>(var, i);
-    case MAT_T_INT32: return At<std::int32_t>(var, i);
-    case MAT_T_UINT32: return At<std::uint32_t>(var, i);
-    case MAT_T_INT64: return At<std::int64_t>(var, i);
-    case MAT_T_UINT64: return At<std::uint64_t>(var, i);
-    default: return std::nan("");
+    case MAT_T_DOUBLE:
+      return At<double>(var, i);
+    case MAT_T_SINGLE:
+      return At<float>(var, i);
+    case MAT_T_INT8:
+      return At<std::int8_t>(var, i);
+    case MAT_T_UINT8:
+      return At<std::uint8_t>(var, i);
+    case MAT_T_INT16:
+      return At<std::int16_t>(var, i);
+    case MAT_T_UINT16:
+      return At<std::uint16_t>(var, i);
+    case MAT_T_INT32:
+      return At<std::int32_t>(var, i);
+    case MAT_T_UINT32:
+      return At<std::uint32_t>(var, i);
+    case MAT_T_INT64:
+      return At<std::int64_t>(var, i);
+    case MAT_T_UINT64:
+      return At<std::uint64_t>(var, i);
+    default:
+      return std::nan("");
   }
 }
 
@@ -115,9 +134,9 @@ class ColumnCollector {
       reference_ = what;
       samples_ = samples;
     } else if (samples != samples_) {
-      throw InputError({file_, 0, name}, "variable '" + what + "' has " +
-                                             std::to_string(samples) + " samples (rows) but '" +
-                                             reference_ + "' has " + std::to_string(samples_));
+      throw InputError({file_, 0, name}, "variable '" + what + "' has " + std::to_string(samples) +
+                                             " samples (rows) but '" + reference_ + "' has " +
+                                             std::to_string(samples_));
     }
     const std::size_t count = vector ? 1 : cols;
     for (std::size_t c = 0; c < count; ++c) {
@@ -149,8 +168,8 @@ class ColumnCollector {
     for (std::size_t j = 0; j < names_.size(); ++j) {
       const auto [it, fresh] = seen.emplace(names_[j], j);
       if (!fresh) throw InputError({file_, 0, names_[j]}, "duplicate column name");
-      raw.data.col(static_cast<Eigen::Index>(j)) =
-          Eigen::Map<const Eigen::VectorXd>(columns_[j].data(), static_cast<Eigen::Index>(samples_));
+      raw.data.col(static_cast<Eigen::Index>(j)) = Eigen::Map<const Eigen::VectorXd>(
+          columns_[j].data(), static_cast<Eigen::Index>(samples_));
     }
     raw.names = names_;
     raw.units.assign(names_.size(), "");
@@ -257,8 +276,7 @@ RawTable ReadMatrix(const std::string& file, const std::vector<VarPtr>& vars, ma
   if (m->rank != 2 || names.size() != m->dims[1]) {
     throw InputError({file, 0, names_var->name},
                      "has " + std::to_string(names.size()) + " names but matrix '" + m->name +
-                         "' has " + std::to_string(m->rank == 2 ? m->dims[1] : 0) +
-                         " columns");
+                         "' has " + std::to_string(m->rank == 2 ? m->dims[1] : 0) + " columns");
   }
   const std::size_t rows = m->dims[0];
   if (rows < 2) {
@@ -370,8 +388,9 @@ VarPtr StringCell(const char* name, const std::vector<std::string>& strings) {
   if (!cell) throw std::runtime_error("matio cannot create the cell array " + std::string(name));
   for (std::size_t i = 0; i < strings.size(); ++i) {
     std::size_t sdims[2] = {1, strings[i].size()};
-    matvar_t* s = Mat_VarCreate(nullptr, MAT_C_CHAR, MAT_T_UINT8, 2, sdims,
-                                strings[i].empty() ? nullptr : const_cast<char*>(strings[i].data()), 0);
+    matvar_t* s =
+        Mat_VarCreate(nullptr, MAT_C_CHAR, MAT_T_UINT8, 2, sdims,
+                      strings[i].empty() ? nullptr : const_cast<char*>(strings[i].data()), 0);
     if (s == nullptr) throw std::runtime_error("matio cannot create a string");
     Mat_VarSetCell(cell.get(), static_cast<int>(i), s);
   }
@@ -394,8 +413,8 @@ void WriteMat(const std::filesystem::path& path, const Log& log) {
   for (Eigen::Index j = 0; j < data.cols(); ++j) {
     for (Eigen::Index k = 0; k < data.rows(); ++k) {
       ILC_CHECK_ARGUMENT(std::isfinite(data(k, j)), "WriteLog(", path.string(), "): column '",
-                         names[static_cast<std::size_t>(j)], "' sample ", k + 1, " is ",
-                         data(k, j), "; logs hold finite values only");
+                         names[static_cast<std::size_t>(j)], "' sample ", k + 1, " is ", data(k, j),
+                         "; logs hold finite values only");
     }
   }
   TemporaryFile temporary;

@@ -193,9 +193,9 @@ void WriteLog(const std::filesystem::path& path, const Log& log);
 /// the trajectory a design was made for).
 struct LogLayout {
   Eigen::Index samples = 0;
-  double sample_time = 0.0;           ///< s
-  std::vector<std::string> columns;   ///< names
-  std::vector<std::string> units;     ///< same size as columns, or empty (unknown)
+  double sample_time = 0.0;          ///< s
+  std::vector<std::string> columns;  ///< names
+  std::vector<std::string> units;    ///< same size as columns, or empty (unknown)
 };
 
 /// The layout of `log` (samples, SampleTime(), names, units).
