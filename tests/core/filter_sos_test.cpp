@@ -15,20 +15,37 @@
 #include "ilc/core/filter.h"
 
 // Counts heap allocations so tests can show that filtering into
-// preallocated outputs allocates nothing.
+// preallocated outputs allocates nothing. All non-aligned forms are
+// replaced together so every allocation and release goes through
+// malloc/free (the sanitizers check that pairing).
 namespace {
 std::atomic<long> g_allocations{0};
 // Called through a pointer so the compiler does not pair the inlined
 // operator new with free() and warn about a mismatch.
 void (*volatile g_free)(void*) = std::free;
-}  // namespace
-void* operator new(std::size_t size) {
+void* CountedAllocate(std::size_t size) noexcept {
   ++g_allocations;
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
+  return std::malloc(size == 0 ? 1 : size);
+}
+void* CountedAllocateOrThrow(std::size_t size) {
+  if (void* p = CountedAllocate(size)) return p;
   throw std::bad_alloc();
 }
+}  // namespace
+void* operator new(std::size_t size) { return CountedAllocateOrThrow(size); }
+void* operator new[](std::size_t size) { return CountedAllocateOrThrow(size); }
+void* operator new(std::size_t size, const std::nothrow_t&) noexcept {
+  return CountedAllocate(size);
+}
+void* operator new[](std::size_t size, const std::nothrow_t&) noexcept {
+  return CountedAllocate(size);
+}
 void operator delete(void* p) noexcept { g_free(p); }
+void operator delete[](void* p) noexcept { g_free(p); }
 void operator delete(void* p, std::size_t) noexcept { g_free(p); }
+void operator delete[](void* p, std::size_t) noexcept { g_free(p); }
+void operator delete(void* p, const std::nothrow_t&) noexcept { g_free(p); }
+void operator delete[](void* p, const std::nothrow_t&) noexcept { g_free(p); }
 
 namespace {
 

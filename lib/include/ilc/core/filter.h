@@ -23,9 +23,10 @@
 //   columns of a matrix.
 // - Frequencies are in Hz; each filter carries its sample rate (Hz).
 //
-// Filtering into a caller-provided output (the overloads taking
-// Eigen::Ref<Eigen::MatrixXd> outputs) allocates nothing; the convenience
-// overloads returning a matrix allocate the result only.
+// Filtering into a caller-provided output (the Filter and Step overloads
+// taking Eigen::Ref<Eigen::MatrixXd> outputs) allocates nothing; the
+// overloads returning a matrix (Filter, FiltFilt) allocate the result and a
+// few work vectors once per call, never per sample.
 
 #include <Eigen/Core>
 #include <string>
