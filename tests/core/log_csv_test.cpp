@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 #include <limits>
+#include <numbers>
 #include <random>
 
 #include "eigen_compare.h"
@@ -87,15 +88,15 @@ TEST(LogCsv, SelectsRenamesScalesAndSetsUnits) {
   ilc::LogReadOptions options;
   options.columns = {"tau_1", "q_1"};
   options.rename = {{"q_1", "q"}, {"t", "time"}};
-  options.scale = {{"q_1", 180.0 / M_PI}, {"t", 1000.0}};
+  options.scale = {{"q_1", 180.0 / std::numbers::pi}, {"t", 1000.0}};
   options.units = {{"q_1", "deg"}, {"t", "ms"}};
   const ilc::Log log = ilc::ReadLog(fs::path(ILC_TEST_DATA_DIR) / "log_good.csv", options);
   EXPECT_EQ(log.names(), (std::vector<std::string>{"time", "tau_1", "q"}));
   EXPECT_EQ(log.units(), (std::vector<std::string>{"ms", "N m", "deg"}));
   EXPECT_EQ(log.time_column(), "time");
   Eigen::MatrixXd expected(4, 3);
-  expected << 0, -1, 0.5 * 180 / M_PI, 10, 0.25, 0.25 * 180 / M_PI, 20, 0, 1e-3 * 180 / M_PI, 30, 8,
-      7 * 180 / M_PI;
+  expected << 0, -1, 0.5 * 180 / std::numbers::pi, 10, 0.25, 0.25 * 180 / std::numbers::pi, 20, 0,
+      1e-3 * 180 / std::numbers::pi, 30, 8, 7 * 180 / std::numbers::pi;
   EXPECT_TRUE(CompareMatrices(log.data(), expected, 1e-15, ilc::testing::Tolerance::kRelative));
 }
 

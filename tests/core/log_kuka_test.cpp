@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <numbers>
 
 #include "ilc/core/log.h"
 
@@ -51,18 +52,18 @@ TEST(LogKuka, SelectsAxisOneInRadians) {
   options.columns = {"q_mot_deg_1", "q_se_deg_1", "tau_abs_Nm_1"};
   options.rename = {
       {"q_mot_deg_1", "q_mot_1"}, {"q_se_deg_1", "q_se_1"}, {"tau_abs_Nm_1", "tau_1"}};
-  options.scale = {{"q_mot_deg_1", M_PI / 180}, {"q_se_deg_1", M_PI / 180}};
+  options.scale = {{"q_mot_deg_1", std::numbers::pi / 180}, {"q_se_deg_1", std::numbers::pi / 180}};
   options.units = {
       {"t", "s"}, {"q_mot_deg_1", "rad"}, {"q_se_deg_1", "rad"}, {"tau_abs_Nm_1", "N m"}};
   const ilc::Log log = ilc::ReadLog(p, options);
   EXPECT_EQ(log.names(), (std::vector<std::string>{"t", "q_mot_1", "q_se_1", "tau_1"}));
   EXPECT_EQ(log.units(), (std::vector<std::string>{"s", "rad", "rad", "N m"}));
-  EXPECT_DOUBLE_EQ(log.Column("q_mot_1")(0), 0.0596790024 * M_PI / 180);
-  EXPECT_DOUBLE_EQ(log.Column("q_se_1")(1), -0.0207445704 * M_PI / 180);
+  EXPECT_DOUBLE_EQ(log.Column("q_mot_1")(0), 0.0596790024 * std::numbers::pi / 180);
+  EXPECT_DOUBLE_EQ(log.Column("q_se_1")(1), -0.0207445704 * std::numbers::pi / 180);
   EXPECT_EQ(log.Column("tau_1")(0), 2.09807038);
   // The README: deflection q_mot - q_se on axis 1 up to about 0.17 degrees.
   const double deflection =
-      (log.Column("q_mot_1") - log.Column("q_se_1")).cwiseAbs().maxCoeff() * 180 / M_PI;
+      (log.Column("q_mot_1") - log.Column("q_se_1")).cwiseAbs().maxCoeff() * 180 / std::numbers::pi;
   EXPECT_GT(deflection, 0.15);
   EXPECT_LT(deflection, 0.19);
 }

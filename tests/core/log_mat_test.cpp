@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <numbers>
 
 #include "eigen_compare.h"
 #include "ilc/core/atomic_file.h"
@@ -31,8 +32,9 @@ TEST(LogMat, ReadsStructFieldsAsColumns) {
   Eigen::MatrixXd expected(50, 5);
   for (int k = 0; k < 50; ++k) {
     const double t = 0.004 * k;
-    expected.row(k) << t, 10 * std::sin(2 * M_PI * t), 10 * std::sin(4 * M_PI * t),
-        10 * std::sin(6 * M_PI * t), static_cast<float>(std::cos(t));
+    expected.row(k) << t, 10 * std::sin(2 * std::numbers::pi * t),
+        10 * std::sin(4 * std::numbers::pi * t), 10 * std::sin(6 * std::numbers::pi * t),
+        static_cast<float>(std::cos(t));
   }
   EXPECT_TRUE(CompareMatrices(log.data().leftCols(4), expected.leftCols(4), 1e-13));
   // Single precision converts exactly to double.
@@ -62,12 +64,13 @@ TEST(LogMat, OptionsApplyAsForCsv) {
   ilc::LogReadOptions options;
   options.columns = {"q_deg_2"};
   options.rename = {{"q_deg_2", "q_2"}};
-  options.scale = {{"q_deg_2", M_PI / 180}};
+  options.scale = {{"q_deg_2", std::numbers::pi / 180}};
   options.units = {{"q_deg_2", "rad"}};
   const ilc::Log log = ilc::ReadLog(Data("log_struct.mat"), options);
   EXPECT_EQ(log.names(), (std::vector<std::string>{"t", "q_2"}));
   EXPECT_EQ(log.Unit("q_2"), "rad");
-  EXPECT_NEAR(log.Column("q_2")(3), 10 * std::sin(4 * M_PI * 0.012) * M_PI / 180, 1e-15);
+  EXPECT_NEAR(log.Column("q_2")(3),
+              10 * std::sin(4 * std::numbers::pi * 0.012) * std::numbers::pi / 180, 1e-15);
 }
 
 TEST(LogMat, RoundTripIsExact) {

@@ -133,7 +133,7 @@ struct LogReadOptions {
   std::map<std::string, std::string> rename;
 
   /// Factors applied to the values of a column after parsing, e.g.
-  /// {"q_mot_deg_1", M_PI / 180} for degrees -> rad. Must be finite.
+  /// {"q_mot_deg_1", std::numbers::pi / 180} for degrees -> rad. Must be finite.
   std::map<std::string, double> scale;
 
   /// Units replacing those in the file (e.g. {"q_mot_deg_1", "rad"} with
