@@ -6,7 +6,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
-#include <new>
+#include <functional>
 #include <numbers>
 #include <string>
 
@@ -15,37 +15,34 @@
 #include "ilc/core/filter.h"
 
 // Counts heap allocations so tests can show that filtering into
-// preallocated outputs allocates nothing. All non-aligned forms are
-// replaced together so every allocation and release goes through
-// malloc/free (the sanitizers check that pairing).
+// preallocated outputs allocates nothing. malloc itself is wrapped (Eigen
+// allocates with malloc, operator new ends there too); not under
+// AddressSanitizer, which owns malloc.
+#if defined(__SANITIZE_ADDRESS__)
+#define ILC_COUNT_MALLOC 0
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define ILC_COUNT_MALLOC 0
+#endif
+#endif
+#if !defined(ILC_COUNT_MALLOC) && defined(__GLIBC__)
+#define ILC_COUNT_MALLOC 1
+#endif
+#ifndef ILC_COUNT_MALLOC
+#define ILC_COUNT_MALLOC 0
+#endif
+
 namespace {
 std::atomic<long> g_allocations{0};
-// Called through a pointer so the compiler does not pair the inlined
-// operator new with free() and warn about a mismatch.
-void (*volatile g_free)(void*) = std::free;
-void* CountedAllocate(std::size_t size) noexcept {
-  ++g_allocations;
-  return std::malloc(size == 0 ? 1 : size);
-}
-void* CountedAllocateOrThrow(std::size_t size) {
-  if (void* p = CountedAllocate(size)) return p;
-  throw std::bad_alloc();
-}
 }  // namespace
-void* operator new(std::size_t size) { return CountedAllocateOrThrow(size); }
-void* operator new[](std::size_t size) { return CountedAllocateOrThrow(size); }
-void* operator new(std::size_t size, const std::nothrow_t&) noexcept {
-  return CountedAllocate(size);
+
+#if ILC_COUNT_MALLOC
+extern "C" void* __libc_malloc(std::size_t size);
+extern "C" void* malloc(std::size_t size) noexcept {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_malloc(size);
 }
-void* operator new[](std::size_t size, const std::nothrow_t&) noexcept {
-  return CountedAllocate(size);
-}
-void operator delete(void* p) noexcept { g_free(p); }
-void operator delete[](void* p) noexcept { g_free(p); }
-void operator delete(void* p, std::size_t) noexcept { g_free(p); }
-void operator delete[](void* p, std::size_t) noexcept { g_free(p); }
-void operator delete(void* p, const std::nothrow_t&) noexcept { g_free(p); }
-void operator delete[](void* p, const std::nothrow_t&) noexcept { g_free(p); }
+#endif
 
 namespace {
 
@@ -210,19 +207,29 @@ TEST(SosFilter, BlocksStepsAndInPlaceAgreeExactly) {
 }
 
 TEST(SosFilter, FilteringIntoPreallocatedOutputDoesNotAllocate) {
+  if (!ILC_COUNT_MALLOC) GTEST_SKIP() << "malloc is not countable in this build";
   const Eigen::MatrixXd& x = Ref()["signal"];
   const ilc::SosFilter f = ilc::ButterworthLowPass(8, 20.0, 1000.0);
   Eigen::MatrixXd y(x.rows(), x.cols());
   Eigen::MatrixXd state = Eigen::MatrixXd::Zero(f.state_size(), x.cols());
-  Eigen::VectorXd out(x.cols());
-  const long before = g_allocations.load();
+  Eigen::VectorXd in(x.cols()), out(x.cols());
+  // The counter sees allocations at all (else the zero below proves nothing).
+  long before = g_allocations.load();
+  { const Eigen::MatrixXd copy = x; }
+  EXPECT_EQ(g_allocations.load() - before, 1);
+
+  before = g_allocations.load();
   f.Filter(x, y, state);
-  for (Eigen::Index i = 0; i < x.rows(); ++i) f.Step(x.row(i).transpose(), out, state);
+  f.Filter(x.middleRows(10, 100), y.middleRows(10, 100), state);  // blocks bind without copies
+  for (Eigen::Index i = 0; i < x.rows(); ++i) {
+    in = x.row(i).transpose();
+    f.Step(in, out, state);
+  }
   EXPECT_EQ(g_allocations.load() - before, 0);
   // The returning overloads allocate per call, not per sample.
-  const long before_filtfilt = g_allocations.load();
+  before = g_allocations.load();
   const Eigen::MatrixXd z = f.FiltFilt(x);
-  EXPECT_LE(g_allocations.load() - before_filtfilt, 8);
+  EXPECT_LE(g_allocations.load() - before, 5);
 }
 
 TEST(SosFilter, ToTransferFunctionMatchesScipySos2tf) {

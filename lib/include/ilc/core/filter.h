@@ -114,7 +114,8 @@ class SosFilter {
 
   /// One sample of k channels: x and y have k entries, state is
   /// state_size() x k. For sample-by-sample use in simulation loops;
-  /// allocates nothing.
+  /// allocates nothing when x is contiguous (a vector or a column segment;
+  /// a row of a column-major matrix is copied by Eigen::Ref).
   void Step(const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> y,
             Eigen::Ref<Eigen::MatrixXd> state) const;
 
