@@ -47,7 +47,7 @@ struct FiltFiltOptions {
   /// How the signal is extended at both ends.
   PadType pad_type = PadType::kOdd;
 
-  /// Samples added at each end; negative means the filter's default
+  /// Samples added at each end; -1 means the filter's default
   /// (SosFilter::DefaultPadLength(), TransferFunctionFilter::DefaultPadLength(),
   /// the same as scipy's sosfiltfilt / filtfilt). The signal must have more
   /// samples than this (unless pad_type is kNone).
