@@ -163,18 +163,20 @@ TEST(ZpetcInverse, SamplingZeroOfTripleIntegratorIsLeftToZpetc) {
   ASSERT_EQ(zpetc.cancelled_zeros().size(), 1);
   EXPECT_NEAR(zpetc.uncancelled_zeros()(0).real(), -2.0 - std::sqrt(3.0), 1e-7);
   EXPECT_NEAR(zpetc.cancelled_zeros()(0).real(), -2.0 + std::sqrt(3.0), 1e-7);
-  EXPECT_EQ(zpetc.preview(), 3);
-  // Zero phase of G F at low and high frequencies; unit gain at DC is not
-  // defined (poles at z = 1), so check 1e-3 Hz.
+  EXPECT_EQ(zpetc.preview(), 2);  // discrete relative degree 1 + one uncancelled zero
+  // G F = |B_u|^2 / B_u(1)^2, B_u(z) = z - z_u: zero phase. Near z = 1 the
+  // triple pole makes any evaluation ill-conditioned, so start at 1 Hz.
   Eigen::VectorXd f(4);
-  f << 1e-3, 1.0, 50.0, 400.0;
+  f << 1.0, 10.0, 50.0, 400.0;
   const Eigen::VectorXcd gf =
       zpetc.ModelFrequencyResponse(f).array() * zpetc.FrequencyResponse(f).array();
+  const double zu = zpetc.uncancelled_zeros()(0).real();
   for (Eigen::Index i = 0; i < f.size(); ++i) {
-    EXPECT_NEAR(gf(i).imag(), 0.0, 1e-9) << "f = " << f(i);
-    EXPECT_GT(gf(i).real(), 0.0);
+    const double w = 2.0 * std::numbers::pi * f(i) * ts;
+    const double expected = (1.0 + zu * zu - 2.0 * zu * std::cos(w)) / ((1.0 - zu) * (1.0 - zu));
+    EXPECT_NEAR(gf(i).imag(), 0.0, 1e-9 * expected) << "f = " << f(i);
+    EXPECT_NEAR(gf(i).real(), expected, 1e-9 * expected) << "f = " << f(i);
   }
-  EXPECT_NEAR(gf(0).real(), 1.0, 1e-9);
 }
 
 TEST(ZpetcInverse, RefusesWhatItCannotInvert) {
