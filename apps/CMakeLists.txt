@@ -8,5 +8,9 @@ endif()
 add_executable(ilc ${app_sources})
 target_link_libraries(ilc PRIVATE ilc::design ilc::identification ilc::core
   CLI11::CLI11 ilc_warnings ilc_sanitizers)
+# `ilc version` asks these libraries for their versions and looks up the
+# loaded BLAS with dlsym.
+target_link_libraries(ilc PRIVATE Ceres::ceres PkgConfig::IPOPT NLopt::nlopt
+  SuiteSparse::CHOLMOD ${CMAKE_DL_LIBS})
 target_compile_definitions(ilc PRIVATE ILC_VERSION="${PROJECT_VERSION}")
 install(TARGETS ilc RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

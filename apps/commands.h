@@ -1,0 +1,20 @@
+#pragma once
+// The subcommands of `ilc`. Each lives in its own file apps/cmd_<name>.cpp
+// and adds itself to the top-level app with one function, which declares
+// the subcommand's options and sets its callback. Adding a subcommand:
+//   1. write apps/cmd_<name>.cpp defining Register<Name>Command (the folder
+//      is globbed into the executable);
+//   2. declare it below and add it to kCommands in main.cpp.
+// Callbacks parse and check options, call the libraries and write results;
+// they hold no numerics. They report bad input by throwing (ilc::InputError
+// for the user's files, std::exception otherwise); main.cpp prints
+// "ilc <cmd>: error: <message>" and exits with 1 (2 for usage errors).
+
+#include <CLI/CLI.hpp>
+
+namespace ilc::app {
+
+void RegisterFilterCommand(CLI::App& app);
+void RegisterVersionCommand(CLI::App& app);
+
+}  // namespace ilc::app
