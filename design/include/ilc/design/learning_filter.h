@@ -26,9 +26,10 @@
 // depend on the gains; the gains only enter the closed loop returned for
 // convergence analysis (ClosedLoopConvergence in serial_ilc.h).
 //
-// The discrete P_lu has relative degree 3 in continuous time, so its ZOH
-// discretization has the sampling zeros near -2 -/+ sqrt(3) (z = -3.73 is
-// outside the unit circle): the inverse needs ZPETC or stable inversion
+// P_lu has relative degree 3 in continuous time, so its ZOH discretization
+// has two sampling zeros, tending to -2 -/+ sqrt(3) as Ts -> 0 (further out,
+// e.g. -4.6, when the damper zero k_req / d_req is near 1/Ts); the outer one
+// lies outside the unit circle: the inverse needs ZPETC or stable inversion
 // (zpetc.h; ZPETC by default). P_mu (relative degree 2) has a sampling zero
 // near z = -1, which becomes a zero of L (harmless).
 
