@@ -22,6 +22,7 @@ ilc_core_module(filter USES common)
 ilc_core_module(log USES common LIBS PkgConfig::MATIO)
 ilc_core_module(config USES common LIBS yaml-cpp nlohmann_json::nlohmann_json)
 ilc_core_module(trajectory USES common)
+ilc_core_module(plot USES common)
 ilc_core_module(robot USES common lti filter log config trajectory)
 
 add_library(ilc_core INTERFACE)
@@ -29,5 +30,5 @@ add_library(ilc::core ALIAS ilc_core)
 set_target_properties(ilc_core PROPERTIES EXPORT_NAME core)
 target_link_libraries(ilc_core INTERFACE
   ilc_core_common ilc_core_lti ilc_core_filter ilc_core_log ilc_core_config
-  ilc_core_trajectory ilc_core_robot)
+  ilc_core_trajectory ilc_core_robot ilc_core_plot)
 set_property(GLOBAL APPEND PROPERTY ILC_INSTALL_TARGETS ilc_core)
