@@ -1,0 +1,248 @@
+#pragma once
+// Output-error (simulation-error) identification of a drive model by
+// multiple shooting, solved with Ceres (exact derivatives by automatic
+// differentiation through the RK4 simulation), optionally seeded by an
+// NLopt global stage; uncertainty from ceres::Covariance.
+//
+// Problem. Experiments e = 1..E with inputs u_e and outputs y_e (DriveData)
+// are cut into shooting intervals of K samples starting at node samples
+// k_0 = 0, k_1 = K, ... Each interval i has its own initial state s_i
+// (unknown, estimated with the parameters p). Over interval i the model is
+// simulated from s_i with the measured input, and Ceres minimises
+//   sum_i sum_{k in interval i} sum_c rho( ((y_hat_c(k) - y_c(k)) / sigma_c)^2 )
+//   + sum_i w^2 sum_j ((x_j(k_{i+1}; s_i, p) - s_{i+1,j}) / sigma_x_j)^2
+//   + priors  sum_j ((p_j - mean_j) / std_j)^2
+// where sigma_c is the output noise level of channel c, sigma_x_j the
+// noise-equivalent scale of state j (sigma of the position it is measured
+// by, and that divided by Ts for a velocity), w = continuity_weight and rho
+// the optional robust loss. Multiple shooting keeps the simulation of a
+// drive that is not stable by itself (closed-loop data: an inertia driven
+// by the measured torque drifts without feedback) bounded, and makes the
+// cost far less non-convex than single shooting; the continuity residuals
+// (zero at an exact fit) join the intervals into one trajectory.
+//
+// Uncertainty. The covariance of the parameters is the Gauss-Newton
+// (J^T J)^-1 over all free parameters and node states (ceres::Covariance),
+// marginalised to the parameters and multiplied by the variance factor
+// s^2 = (sum of squared whitened output residuals) / (outputs - unknowns)
+// when the noise levels were estimated rather than given.
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "ilc/identification/drive_data.h"
+#include "ilc/identification/drive_models.h"
+#include "ilc/identification/estimate.h"
+#include "ilc/identification/parameters.h"
+
+namespace ilc::identification {
+
+/// Robust loss applied to each whitened output residual.
+enum class RobustLoss {
+  kNone,    ///< plain least squares
+  kHuber,   ///< ceres::HuberLoss(loss_scale)
+  kCauchy,  ///< ceres::CauchyLoss(loss_scale)
+};
+
+/// Global stage before the local solve (NLopt). Searches the listed
+/// parameters within their bounds (in log space when both bounds are > 0),
+/// the others at their starting values, minimising the output-error cost
+/// with the node states taken from the data (positions measured,
+/// velocities by local quadratic fits), and starts Ceres from the best
+/// point found.
+struct GlobalStartOptions {
+  /// Run the global stage.
+  bool enabled = false;
+
+  /// Names of the searched parameters; each must be free with finite
+  /// bounds. Empty means every free parameter with finite bounds.
+  std::vector<std::string> parameters;
+
+  /// NLopt algorithm name as nlopt_algorithm_from_string knows it, e.g.
+  /// "GN_DIRECT_L", "GN_CRS2_LM", "GN_ISRES" (global, derivative-free).
+  std::string algorithm = "GN_DIRECT_L";
+
+  /// Budget of cost evaluations, >= 1.
+  int max_evaluations = 300;
+
+  /// Shooting interval of the global stage's cost, samples; 0 means the
+  /// local shooting_interval.
+  int shooting_interval = 0;
+};
+
+/// Options of EstimateOutputError.
+struct OutputErrorOptions {
+  /// Shooting interval K, samples (>= 2). Roughly: long enough to span a
+  /// good part of the slowest oscillation to be identified, short enough
+  /// that a simulation with wrong starting parameters does not drift far.
+  int shooting_interval = 50;
+
+  /// Weight w of the continuity residuals relative to whitened outputs
+  /// (> 0). Large values approach single shooting.
+  double continuity_weight = 100.0;
+
+  /// RK4 steps per sample (>= 1).
+  int substeps = 1;
+
+  /// Input between samples.
+  InputHold input_hold = InputHold::kZeroOrder;
+
+  /// Output noise standard deviations sigma_c (one per output channel, in
+  /// the output's unit, > 0). Empty: estimated from each channel's second
+  /// differences (white-noise estimate, floored at 1e-9 of the channel's
+  /// range), and the covariance is scaled by the variance factor.
+  std::vector<double> output_noise_std;
+
+  /// Robust loss on output residuals and its scale in units of sigma_c (> 0).
+  RobustLoss loss = RobustLoss::kNone;
+  double loss_scale = 3.0;
+
+  /// Local solver (Ceres Levenberg-Marquardt) limits.
+  int max_iterations = 200;
+  double function_tolerance = 1e-10;
+  double parameter_tolerance = 1e-10;
+  double gradient_tolerance = 1e-12;
+  int num_threads = 1;
+
+  /// Compute the covariance, standard deviations and correlations.
+  bool compute_covariance = true;
+
+  /// Global stage.
+  GlobalStartOptions global;
+
+  /// Called with one line of progress per solver iteration (and stage);
+  /// may be empty.
+  std::function<void(const std::string&)> progress;
+
+  bool IsValid(std::string* why) const;
+};
+
+/// Raw details of the Ceres solve (ceres::Solver::Summary, copied so that
+/// Ceres stays a private dependency).
+struct CeresDetails {
+  std::string brief_report;
+  std::string full_report;
+  std::string termination_type;  ///< ceres::TerminationTypeToString
+  int successful_steps = 0;
+  int unsuccessful_steps = 0;
+  double initial_cost = 0.0;
+  double final_cost = 0.0;
+  int num_residuals = 0;
+  int num_parameters = 0;   ///< including node states
+  std::string covariance_message;
+};
+
+/// Raw details of the NLopt global stage.
+struct GlobalDetails {
+  bool run = false;
+  std::string algorithm;
+  int nlopt_result = 0;  ///< nlopt_result code
+  int evaluations = 0;
+  double initial_cost = 0.0;
+  double best_cost = 0.0;
+  std::vector<std::string> parameters;  ///< searched names
+  Eigen::VectorXd best;                 ///< their best values, units
+};
+
+/// Fits of one experiment.
+struct ExperimentFit {
+  std::string name;
+  /// Multiple-shooting prediction (each interval from its node), per
+  /// output channel, then "deflection" (motor position / N - load
+  /// position) for elastic models.
+  std::vector<ChannelFit> prediction;
+  /// Free-run simulation of the whole experiment from its first node
+  /// (drifts on closed-loop data of a drive that is not stable alone).
+  std::vector<ChannelFit> simulation;
+  /// n x outputs of the prediction and the simulation.
+  Eigen::MatrixXd predicted;
+  Eigen::MatrixXd simulated;
+};
+
+/// Outcome of EstimateOutputError.
+struct OutputErrorSummary {
+  Termination termination = Termination::kNotRun;
+  std::string message;
+  int iterations = 0;
+
+  EstimatedParameters result;
+
+  /// Output noise levels used (given or estimated), and estimated from the
+  /// final residuals (RMS of the output residuals per channel).
+  std::vector<double> noise_std_used;
+  std::vector<double> residual_rms;
+  /// s^2 (see the file comment); 1 when the noise levels were given.
+  double variance_factor = 1.0;
+
+  std::vector<ExperimentFit> fit;
+
+  /// Node states per experiment (nodes x NumStates).
+  std::vector<Eigen::MatrixXd> nodes;
+
+  double global_time_s = 0.0;
+  double solve_time_s = 0.0;
+  double covariance_time_s = 0.0;
+
+  CeresDetails ceres;
+  GlobalDetails global;
+
+  /// One line: termination, iterations, cost, time, fits.
+  std::string BriefReport() const;
+  /// BriefReport, the parameter table, fits and the Ceres report.
+  std::string FullReport() const;
+};
+
+/// Estimates the free parameters of `model` from `experiments`.
+/// @throws std::invalid_argument if options, model or parameters are invalid
+///         (message from IsValid, naming the field or parameter), the
+///         parameter set does not have the model's NumParameters() entries,
+///         or an experiment fails ValidateDriveData (too short: fewer than
+///         max(2 K, 10) samples; constant input; non-finite values).
+/// A solver that does not converge is reported in the summary.
+OutputErrorSummary EstimateOutputError(const DriveModelOptions& model,
+                                       const ParameterSet& parameters,
+                                       const std::vector<DriveData>& experiments,
+                                       const OutputErrorOptions& options);
+
+/// Fit of given parameters on another experiment (validation): the node
+/// states are estimated with the parameters held fixed (their starting
+/// values in `parameters`), then the prediction and free-run simulation fits
+/// are computed as in EstimateOutputError.
+/// @throws std::invalid_argument as EstimateOutputError.
+ExperimentFit ValidateOutputError(const DriveModelOptions& model, const ParameterSet& parameters,
+                                  const DriveData& experiment, const OutputErrorOptions& options);
+
+// --- Access to the residuals (tests, diagnostics) ---------------------------
+
+/// Node samples 0, K, 2K, ... (< n) of an experiment of n samples.
+std::vector<Eigen::Index> ShootingNodes(Eigen::Index samples, int shooting_interval);
+
+/// Node states estimated from the data: positions from the measured outputs
+/// (intermediate stage from the load side), velocities from local quadratic
+/// fits over +-5 samples. nodes x NumStates.
+Eigen::MatrixXd InitialNodeStates(const DriveModelOptions& model,
+                                  const Eigen::Ref<const Eigen::VectorXd>& parameters,
+                                  const DriveData& experiment, int shooting_interval);
+
+/// The unweighted-by-loss residual vector of one experiment (outputs of
+/// interval 0, its continuity, outputs of interval 1, ...; whitened by
+/// `noise_std`, one per output) at `parameters` (P, units) and `nodes`
+/// (nodes x NumStates, units). With `jacobian`, also d residuals / d
+/// [parameters, nodes row by row] by automatic differentiation
+/// (residuals x (P + nodes * NumStates)).
+Eigen::VectorXd OutputErrorResiduals(const DriveModelOptions& model,
+                                     const Eigen::Ref<const Eigen::VectorXd>& parameters,
+                                     const Eigen::Ref<const Eigen::MatrixXd>& nodes,
+                                     const DriveData& experiment,
+                                     const std::vector<double>& noise_std,
+                                     const OutputErrorOptions& options,
+                                     Eigen::MatrixXd* jacobian = nullptr);
+
+/// The noise estimate used when OutputErrorOptions::output_noise_std is
+/// empty: per column, sqrt(sum (y[k+1] - 2 y[k] + y[k-1])^2 / (6 (n - 2))),
+/// exact in expectation for white noise on a signal whose second differences
+/// are negligible; floored at 1e-9 of the column's range (and at 1e-300).
+std::vector<double> EstimateNoiseStd(const Eigen::Ref<const Eigen::MatrixXd>& outputs);
+
+}  // namespace ilc::identification

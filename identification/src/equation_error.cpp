@@ -1,0 +1,271 @@
+#include "ilc/identification/equation_error.h"
+
+#include <ceres/ceres.h>
+
+#include <Eigen/QR>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+#include "ceres_parameters.h"
+#include "ilc/core/errors.h"
+#include "ilc/core/filter.h"
+
+namespace ilc::identification {
+
+using ::ilc::internal::Concat;
+
+namespace {
+
+// r = M z (z the scaled parameters), J = M.
+class LinearResidual : public ceres::CostFunction {
+ public:
+  explicit LinearResidual(Eigen::MatrixXd M) : M_(std::move(M)) {
+    set_num_residuals(static_cast<int>(M_.rows()));
+    mutable_parameter_block_sizes()->push_back(static_cast<int32_t>(M_.cols()));
+  }
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    const Eigen::Map<const Eigen::VectorXd> z(parameters[0], M_.cols());
+    Eigen::Map<Eigen::VectorXd>(residuals, M_.rows()) = M_ * z;
+    if (jacobians != nullptr && jacobians[0] != nullptr) {
+      Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+          jacobians[0], M_.rows(), M_.cols()) = M_;
+    }
+    return true;
+  }
+
+ private:
+  Eigen::MatrixXd M_;
+};
+
+struct Signals {
+  Eigen::MatrixXd q, qd, qdd;  // n x outputs
+  Eigen::VectorXd u;
+};
+
+Signals Differentiate(const DriveData& d, const EquationErrorOptions& o, InputHold hold) {
+  Signals s;
+  Eigen::VectorXd u = d.input;
+  if (hold == InputHold::kZeroOrder) {
+    // With a held input the central second difference at sample k is the
+    // mean acceleration over [k-1, k+1]: pair it with the mean input.
+    for (Eigen::Index k = u.size() - 1; k >= 1; --k) u[k] = 0.5 * (d.input[k] + d.input[k - 1]);
+  }
+  if (o.lowpass_cutoff_hz > 0.0) {
+    const SosFilter f = ButterworthLowPass(o.lowpass_order, o.lowpass_cutoff_hz, 1.0 / d.sample_time);
+    const FilteredDerivatives fd = FilterAndDifferentiate(f, d.outputs);
+    s.q = fd.value;
+    s.qd = fd.first;
+    s.qdd = fd.second;
+    s.u = f.FiltFilt(u);
+  } else {
+    s.q = d.outputs;
+    s.qd = FirstDerivative(d.outputs, d.sample_time);
+    s.qdd = SecondDerivative(d.outputs, d.sample_time);
+    s.u = u;
+  }
+  return s;
+}
+
+// Rows of Phi theta = 0 for one experiment (P columns).
+Eigen::MatrixXd Regressor(const DriveModelOptions& model, const Eigen::VectorXd& p,
+                          const Signals& s, Eigen::Index a, Eigen::Index b) {
+  const double vs = model.friction_velocity_scale;
+  const Eigen::Index n = b - a;
+  if (model.kind == DriveKind::kRigid) {
+    using M = RigidDrive;
+    Eigen::MatrixXd Phi = Eigen::MatrixXd::Zero(n, M::kParameters);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const Eigen::Index k = a + i;
+      Phi(i, M::kJ) = s.qdd(k, 0);
+      Phi(i, M::kD) = s.qd(k, 0);
+      Phi(i, M::kFc) = std::tanh(s.qd(k, 0) / vs);
+      Phi(i, M::kTau0) = 1.0;
+      Phi(i, M::kGain) = -s.u[k];
+    }
+    return Phi;
+  }
+  using M = TwoMassDrive;
+  const double N = p[M::kN];
+  const double c = model.motor_output_on_load_side ? N : 1.0;  // th_m = c y0
+  Eigen::MatrixXd Phi = Eigen::MatrixXd::Zero(2 * n, M::kParameters);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const Eigen::Index k = a + i;
+    const double thm = c * s.q(k, 0), wm = c * s.qd(k, 0), am = c * s.qdd(k, 0);
+    const double thl = s.q(k, 1), wl = s.qd(k, 1), al = s.qdd(k, 1);
+    const double delta = thm / N - thl, deltad = wm / N - wl;
+    const Eigen::Index r = 2 * i, l = 2 * i + 1;
+    Phi(r, M::kJm) = N * am;
+    Phi(r, M::kDm) = N * wm;
+    Phi(r, M::kFmc) = N * std::tanh(wm / (N * vs));
+    Phi(r, M::kTaum) = N;
+    Phi(r, M::kKr) = delta;
+    Phi(r, M::kDr) = deltad;
+    Phi(r, M::kGain) = -N * s.u[k];
+    Phi(l, M::kJl) = al;
+    Phi(l, M::kDl) = wl;
+    Phi(l, M::kFlc) = std::tanh(wl / vs);
+    Phi(l, M::kTaul) = 1.0;
+    Phi(l, M::kKr) = -delta;
+    Phi(l, M::kDr) = -deltad;
+  }
+  return Phi;
+}
+
+}  // namespace
+
+bool EquationErrorOptions::IsValid(std::string* why) const {
+  auto fail = [&](const std::string& m) {
+    if (why != nullptr) *why = m;
+    return false;
+  };
+  if (!(lowpass_cutoff_hz >= 0.0) || !std::isfinite(lowpass_cutoff_hz)) {
+    return fail(Concat("lowpass_cutoff_hz must be finite and >= 0, got ", lowpass_cutoff_hz));
+  }
+  if (lowpass_order < 1) return fail(Concat("lowpass_order must be >= 1, got ", lowpass_order));
+  if (trim_samples < 0) return fail(Concat("trim_samples must be >= 0, got ", trim_samples));
+  return true;
+}
+
+std::string EquationErrorSummary::BriefReport() const {
+  std::ostringstream os;
+  os << "equation error: " << ToString(termination) << ", " << rows << " rows, residual RMS "
+     << residual_rms << ", " << solve_time_s << " s";
+  return os.str();
+}
+
+EquationErrorSummary EstimateEquationError(const DriveModelOptions& model,
+                                           const ParameterSet& parameters,
+                                           const std::vector<DriveData>& experiments,
+                                           const EquationErrorOptions& options) {
+  std::string why;
+  ILC_CHECK_ARGUMENT(options.IsValid(&why), "equation-error options: ", why);
+  ILC_CHECK_ARGUMENT(model.IsValid(&why), "drive model: ", why);
+  ILC_CHECK_ARGUMENT(parameters.IsValid(&why), why);
+  ILC_CHECK_ARGUMENT(model.kind != DriveKind::kTwoStage,
+                     "equation error is not available for the two-stage drive (its intermediate "
+                     "stage is not measured); use the output-error estimator");
+  const int P = NumParameters(model.kind);
+  ILC_CHECK_ARGUMENT(parameters.size() == P, "the model has ", P, " parameters, the parameter set ",
+                     parameters.size());
+  if (model.kind == DriveKind::kTwoMass) {
+    ILC_CHECK_ARGUMENT(parameters.at(TwoMassDrive::kN).fixed,
+                       "equation error needs the gear ratio 'N' fixed");
+  }
+  ILC_CHECK_ARGUMENT(!experiments.empty(), "no experiment given");
+  const auto t0 = std::chrono::steady_clock::now();
+
+  const Eigen::VectorXd p0 = parameters.InitialValues();
+  const Eigen::VectorXd scale = parameters.Scales();
+  std::vector<Eigen::MatrixXd> blocks;
+  Eigen::Index rows = 0;
+  for (const DriveData& d : experiments) {
+    ValidateDriveData(d, NumOutputs(model.kind), 2 * options.trim_samples + 10);
+    const Signals s = Differentiate(d, options, InputHold::kZeroOrder);
+    blocks.push_back(Regressor(model, p0, s, options.trim_samples,
+                               d.samples() - options.trim_samples));
+    rows += blocks.back().rows();
+  }
+  Eigen::MatrixXd Phi(rows, P);
+  Eigen::Index r0 = 0;
+  for (const auto& b : blocks) {
+    Phi.middleRows(r0, b.rows()) = b;
+    r0 += b.rows();
+  }
+
+  // Ordinary least squares on the free columns gives the equation-error
+  // noise level that whitens the rows for the final (bounded, prior) solve.
+  const std::vector<int> free = parameters.FreeIndices();
+  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(rows);
+  for (int j = 0; j < P; ++j) {
+    if (parameters.at(j).fixed) rhs -= Phi.col(j) * p0[j];
+  }
+  ILC_CHECK_ARGUMENT(rhs.squaredNorm() > 0.0,
+                     "the equation-error problem is homogeneous: fix the gain (or one inertia) "
+                     "at a non-zero value to set the scale");
+  Eigen::MatrixXd A(rows, static_cast<Eigen::Index>(free.size()));
+  for (std::size_t i = 0; i < free.size(); ++i) A.col(static_cast<Eigen::Index>(i)) = Phi.col(free[i]);
+  const Eigen::VectorXd theta = A.colPivHouseholderQr().solve(rhs);
+  const double dof = std::max<double>(1.0, static_cast<double>(rows) - static_cast<double>(free.size()));
+  double sigma_e = std::sqrt((A * theta - rhs).squaredNorm() / dof);
+  if (!(sigma_e > 0.0)) sigma_e = 1e-300 + 1e-12 * rhs.norm() / std::sqrt(static_cast<double>(rows));
+
+  // Start from the OLS solution clamped into the bounds.
+  Eigen::VectorXd z = p0.cwiseQuotient(scale);
+  for (std::size_t i = 0; i < free.size(); ++i) {
+    const ParameterSpec& s = parameters.at(free[i]);
+    z[free[i]] = std::clamp(theta[static_cast<Eigen::Index>(i)], s.lower, s.upper) / scale[free[i]];
+  }
+  ceres::Problem problem;
+  internal::AddParameterBlock(parameters, scale, z.data(), &problem);
+  problem.AddResidualBlock(new LinearResidual((Phi * scale.asDiagonal()) / sigma_e), nullptr,
+                           z.data());
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_QR;
+  so.logging_type = ceres::SILENT;
+  so.max_num_iterations = 100;
+  so.function_tolerance = 1e-14;
+  so.parameter_tolerance = 1e-14;
+  ceres::Solver::Summary cs;
+  ceres::Solve(so, &problem, &cs);
+
+  EquationErrorSummary summary;
+  summary.termination = cs.termination_type == ceres::CONVERGENCE ? Termination::kConverged
+                        : cs.termination_type == ceres::NO_CONVERGENCE ? Termination::kNoConvergence
+                                                                       : Termination::kFailure;
+  summary.message = cs.message;
+  summary.iterations = static_cast<int>(cs.iterations.size()) - 1;
+  summary.rows = static_cast<int>(rows);
+  const Eigen::VectorXd p = z.cwiseProduct(scale);
+  summary.residual_rms = (Phi * p).norm() / std::sqrt(static_cast<double>(rows));
+
+  EstimatedParameters& res = summary.result;
+  res.estimates = p;
+  res.std = Eigen::VectorXd::Zero(P);
+  if (options.compute_covariance && !free.empty()) {
+    ceres::Covariance::Options co;
+    co.algorithm_type = ceres::DENSE_SVD;
+    co.null_space_rank = 0;
+    ceres::Covariance cov(co);
+    const std::vector<std::pair<const double*, const double*>> pairs{{z.data(), z.data()}};
+    if (cov.Compute(pairs, &problem)) {
+      Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> cz(P, P);
+      cov.GetCovarianceBlock(z.data(), z.data(), cz.data());
+      // Rows were whitened by the OLS sigma_e; rescale to the final residual.
+      const double f = std::pow(summary.residual_rms * std::sqrt(static_cast<double>(rows) / dof) / sigma_e, 2);
+      res.covariance = f * (scale.asDiagonal() * cz * scale.asDiagonal());
+      res.covariance_ok = res.covariance.allFinite();
+    }
+  }
+  if (res.covariance_ok) {
+    res.std = res.covariance.diagonal().cwiseMax(0.0).cwiseSqrt();
+    res.correlation = Eigen::MatrixXd::Zero(P, P);
+    for (int i = 0; i < P; ++i) {
+      for (int j = 0; j < P; ++j) {
+        if (res.std[i] > 0.0 && res.std[j] > 0.0) {
+          res.correlation(i, j) = res.covariance(i, j) / (res.std[i] * res.std[j]);
+        }
+      }
+    }
+  } else if (options.compute_covariance) {
+    for (int i : free) res.std[i] = std::numeric_limits<double>::quiet_NaN();
+  }
+  for (int i = 0; i < P; ++i) {
+    const ParameterSpec& s = parameters.at(i);
+    ParameterEstimate pe;
+    pe.name = s.name;
+    pe.unit = s.unit;
+    pe.estimate = p[i];
+    pe.std = res.std[i];
+    pe.fixed = s.fixed;
+    const double tol = 1e-9 * std::max(std::abs(p[i]), s.EffectiveScale());
+    pe.at_bound = !s.fixed && (std::abs(p[i] - s.lower) <= tol || std::abs(p[i] - s.upper) <= tol);
+    res.parameters.push_back(pe);
+  }
+  summary.solve_time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return summary;
+}
+
+}  // namespace ilc::identification

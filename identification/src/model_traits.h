@@ -1,0 +1,81 @@
+#pragma once
+// Per-model mappings between measured outputs and states (private).
+
+#include <algorithm>
+#include <cmath>
+
+#include "ilc/identification/drive_models.h"
+
+namespace ilc::identification::internal {
+
+/// State from outputs y (NumOutputs) and their time derivatives ydot, with
+/// the transmissions assumed undeflected where a state is not measured.
+inline void StateFromOutputs(const RigidDrive&, const double*, const double* y,
+                             const double* ydot, double* x) {
+  x[0] = y[0];
+  x[1] = ydot[0];
+}
+
+inline void StateFromOutputs(const TwoMassDrive& m, const double* p, const double* y,
+                             const double* ydot, double* x) {
+  const double c = m.motor_output_on_load_side ? p[TwoMassDrive::kN] : 1.0;
+  x[0] = c * y[0];
+  x[1] = c * ydot[0];
+  x[2] = y[1];
+  x[3] = ydot[1];
+}
+
+inline void StateFromOutputs(const TwoStageDrive& m, const double* p, const double* y,
+                             const double* ydot, double* x) {
+  const double N1 = p[TwoStageDrive::kN1], N2 = p[TwoStageDrive::kN2];
+  const double c = m.motor_output_on_load_side ? N1 * N2 : 1.0;
+  x[0] = c * y[0];
+  x[1] = c * ydot[0];
+  // Intermediate stage halfway between the motor and the load side.
+  x[2] = 0.5 * (x[0] / N1 + N2 * y[1]);
+  x[3] = 0.5 * (x[1] / N1 + N2 * ydot[1]);
+  x[4] = y[1];
+  x[5] = ydot[1];
+}
+
+/// Noise-equivalent scale of every state: the output noise sigma (per
+/// output) mapped to the state's unit, divided by Ts for velocities.
+inline void StateNoise(const RigidDrive&, const double*, const double* sigma, double Ts,
+                       double* xs) {
+  xs[0] = sigma[0];
+  xs[1] = sigma[0] / Ts;
+}
+
+inline void StateNoise(const TwoMassDrive& m, const double* p, const double* sigma, double Ts,
+                       double* xs) {
+  const double c = m.motor_output_on_load_side ? std::abs(p[TwoMassDrive::kN]) : 1.0;
+  xs[0] = c * sigma[0];
+  xs[1] = xs[0] / Ts;
+  xs[2] = sigma[1];
+  xs[3] = sigma[1] / Ts;
+}
+
+inline void StateNoise(const TwoStageDrive& m, const double* p, const double* sigma, double Ts,
+                       double* xs) {
+  const double N1 = std::abs(p[TwoStageDrive::kN1]), N2 = std::abs(p[TwoStageDrive::kN2]);
+  const double c = m.motor_output_on_load_side ? N1 * N2 : 1.0;
+  xs[0] = c * sigma[0];
+  xs[1] = xs[0] / Ts;
+  xs[2] = std::min(xs[0] / N1, N2 * sigma[1]);
+  xs[3] = xs[2] / Ts;
+  xs[4] = sigma[1];
+  xs[5] = sigma[1] / Ts;
+}
+
+/// Factor f such that the transmission deflection on the load side is
+/// y[0] f - y[1]; 0 for a rigid model (no deflection).
+inline double DeflectionFactor(const RigidDrive&, const double*) { return 0.0; }
+inline double DeflectionFactor(const TwoMassDrive& m, const double* p) {
+  return m.motor_output_on_load_side ? 1.0 : 1.0 / p[TwoMassDrive::kN];
+}
+inline double DeflectionFactor(const TwoStageDrive& m, const double* p) {
+  return m.motor_output_on_load_side ? 1.0
+                                     : 1.0 / (p[TwoStageDrive::kN1] * p[TwoStageDrive::kN2]);
+}
+
+}  // namespace ilc::identification::internal

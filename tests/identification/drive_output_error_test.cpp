@@ -1,0 +1,167 @@
+// Output-error identification of simulated drives (reference data from
+// data/make_drive_data.py, an adaptive scipy integration under a sampled PD
+// loop, independent of the toolkit's RK4).
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "eigen_compare.h"
+#include "ilc/core/log.h"
+#include "ilc/identification/output_error.h"
+
+namespace ilc::identification {
+namespace {
+
+// True values, as in make_drive_data.py.
+constexpr double kJ = 0.05, kD = 0.2, kFc = 0.5, kTau0 = 0.3;
+constexpr double kVs = 0.01;
+
+DriveData LoadRigid() {
+  const Log log = ReadLog(ILC_TEST_DATA_DIR "/rigid_drive.csv");
+  DriveData d;
+  d.name = "rigid_drive.csv";
+  d.sample_time = log.SampleTime();
+  d.input = log.Column("u");
+  d.outputs = log.Gather({"q"});
+  return d;
+}
+
+DriveData LoadTwoMass() {
+  const Log log = ReadLog(ILC_TEST_DATA_DIR "/two_mass_drive.csv");
+  DriveData d;
+  d.name = "two_mass_drive.csv";
+  d.sample_time = log.SampleTime();
+  d.input = log.Column("u");
+  d.outputs = log.Gather({"theta_m", "theta_l"});
+  return d;
+}
+
+DriveModelOptions RigidModel() {
+  DriveModelOptions m;
+  m.kind = DriveKind::kRigid;
+  m.friction_velocity_scale = kVs;
+  return m;
+}
+
+// Starting values 30-60 % off.
+ParameterSet RigidStart() {
+  ParameterSet p = DefaultParameters(RigidModel());
+  p.at("J").initial = 0.08;
+  p.at("d").initial = 0.1;
+  p.at("f_c").initial = 0.2;
+  p.at("tau_0").initial = 0.0;
+  p.at("tau_0").scale = 1.0;
+  return p;
+}
+
+Eigen::VectorXd RigidTruth() {
+  Eigen::VectorXd p(5);
+  p << kJ, kD, kFc, kTau0, 1.0;
+  return p;
+}
+
+TEST(RigidDrive, NoiseFreeParametersWithinOnePercent) {
+  const DriveData data = LoadRigid();
+  OutputErrorOptions o;
+  o.shooting_interval = 100;
+  const OutputErrorSummary s = EstimateOutputError(RigidModel(), RigidStart(), {data}, o);
+  ASSERT_EQ(s.termination, Termination::kConverged) << s.FullReport();
+  EXPECT_TRUE(ilc::testing::CompareMatrices(s.result.estimates, RigidTruth(), 1e-2,
+                                            ilc::testing::Tolerance::kRelative))
+      << s.FullReport();
+  // Each parameter on its own within 1 % of its value.
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_NEAR(s.result.estimates[i], RigidTruth()[i], 0.01 * RigidTruth()[i])
+        << s.result.parameters[static_cast<std::size_t>(i)].name;
+  }
+  EXPECT_LT(s.fit.front().prediction.front().nrmse, 1e-4);
+  EXPECT_TRUE(s.result.parameters[4].fixed);
+  EXPECT_EQ(s.result.estimates[4], 1.0);
+}
+
+TEST(RigidDrive, NoisyTrueValuesWithinThreeSigma) {
+  const DriveData clean = LoadRigid();
+  constexpr double sigma = 2e-4;  // rad
+  for (unsigned seed : {1u, 2u, 3u}) {
+    DriveData data = clean;
+    std::mt19937 rng(seed);
+    std::normal_distribution<double> noise(0.0, sigma);
+    for (Eigen::Index k = 0; k < data.outputs.rows(); ++k) data.outputs(k, 0) += noise(rng);
+    OutputErrorOptions o;
+    o.shooting_interval = 200;
+    // The friction's tanh switches within ~0.3 ms at the velocity reversals;
+    // one RK4 step per 1 ms sample biases J by 1e-4 relative (5 sigma here).
+    o.substeps = 4;
+    const OutputErrorSummary s = EstimateOutputError(RigidModel(), RigidStart(), {data}, o);
+    ASSERT_EQ(s.termination, Termination::kConverged) << s.FullReport();
+    ASSERT_TRUE(s.result.covariance_ok) << s.FullReport();
+    for (int i = 0; i < 4; ++i) {
+      const auto& p = s.result.parameters[static_cast<std::size_t>(i)];
+      EXPECT_GT(p.std, 0.0) << p.name;
+      EXPECT_LT(std::abs(p.estimate - RigidTruth()[i]), 3.0 * p.std)
+          << "seed " << seed << " " << p.name << " = " << p.estimate << " +- " << p.std
+          << ", true " << RigidTruth()[i];
+    }
+    // The residual RMS estimates the noise level.
+    EXPECT_NEAR(s.residual_rms.front(), sigma, 0.1 * sigma);
+  }
+}
+
+
+// --- Two-mass drive -----------------------------------------------------------
+
+constexpr double kJm = 4e-3, kDm = 1e-3, kFmc = 0.02, kJl = 2.0, kDl = 0.5, kFlc = 1.0,
+                 kTaul = 0.5, kKr = 5000.0, kDr = 10.0, kN = 10.0;
+
+DriveModelOptions TwoMassModel() {
+  DriveModelOptions m;
+  m.kind = DriveKind::kTwoMass;
+  m.friction_velocity_scale = kVs;
+  return m;
+}
+
+Eigen::VectorXd TwoMassTruth() {
+  Eigen::VectorXd p(12);
+  p << kJm, kDm, kFmc, 0.0, kJl, kDl, kFlc, kTaul, kKr, kDr, kN, 1.0;
+  return p;
+}
+
+ParameterSet TwoMassStart() {
+  ParameterSet p = DefaultParameters(TwoMassModel());
+  p.at("N").initial = kN;
+  p.at("J_m").initial = 5e-3;
+  p.at("d_m").initial = 2e-3;
+  p.at("d_m").scale = 1e-3;
+  p.at("f_mc").initial = 0.01;
+  p.at("tau_m").scale = 0.01;
+  p.at("J_l").initial = 1.5;
+  p.at("d_l").initial = 0.3;
+  p.at("f_lc").initial = 0.5;
+  p.at("tau_l").initial = 0.0;
+  p.at("tau_l").scale = 0.5;
+  p.at("k_r").initial = 4000.0;
+  p.at("d_r").initial = 5.0;
+  return p;
+}
+
+TEST(TwoMassDrive, NoiseFreeStiffnessAndDampingRecovered) {
+  const DriveData data = LoadTwoMass();
+  OutputErrorOptions o;
+  o.shooting_interval = 100;
+  const OutputErrorSummary s = EstimateOutputError(TwoMassModel(), TwoMassStart(), {data}, o);
+  ASSERT_EQ(s.termination, Termination::kConverged) << s.FullReport();
+  const Eigen::VectorXd truth = TwoMassTruth();
+  EXPECT_NEAR(s.result.estimates[TwoMassDrive::kKr], kKr, 1e-3 * kKr) << s.FullReport();
+  EXPECT_NEAR(s.result.estimates[TwoMassDrive::kDr], kDr, 1e-2 * kDr) << s.FullReport();
+  for (int i : {TwoMassDrive::kJm, TwoMassDrive::kJl, TwoMassDrive::kFlc, TwoMassDrive::kTaul}) {
+    EXPECT_NEAR(s.result.estimates[i], truth[i], 1e-2 * truth[i])
+        << s.result.parameters[static_cast<std::size_t>(i)].name;
+  }
+  EXPECT_EQ(s.fit.front().prediction.size(), 3u);  // motor, load, deflection
+  EXPECT_LT(s.fit.front().prediction[2].nrmse, 1e-2);
+}
+
+}  // namespace
+}  // namespace ilc::identification
