@@ -1,0 +1,361 @@
+#include "ilc/design/norm_optimal.h"
+
+#include <Eigen/Eigenvalues>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+#include <utility>
+
+#include "ilc/core/errors.h"
+#include "norm_optimal_internal.h"
+
+namespace ilc::design {
+namespace {
+
+bool Fail(std::string* why, const std::string& message) {
+  if (why != nullptr) *why = message;
+  return false;
+}
+
+double Seconds(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+// S + R as one weight; constant if both are.
+Weight Sum(const Weight& a, const Weight& b, Eigen::Index samples) {
+  if (a.IsZero()) return b;
+  if (b.IsZero()) return a;
+  if (a.IsConstant() && b.IsConstant()) return Weight::Block(a.At(0) + b.At(0));
+  std::vector<Eigen::MatrixXd> blocks(static_cast<std::size_t>(samples));
+  for (Eigen::Index k = 0; k < samples; ++k) blocks[static_cast<std::size_t>(k)] = a.At(k) + b.At(k);
+  return Weight::BlockPerSample(std::move(blocks));
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------- Weight
+
+Weight Weight::Diagonal(const Eigen::Ref<const Eigen::VectorXd>& d) {
+  Weight w;
+  w.blocks_.push_back(d.asDiagonal());
+  return w;
+}
+
+Weight Weight::Block(const Eigen::Ref<const Eigen::MatrixXd>& block) {
+  Weight w;
+  w.blocks_.emplace_back(block);
+  return w;
+}
+
+Weight Weight::DiagonalPerSample(const Eigen::Ref<const Eigen::MatrixXd>& d) {
+  Weight w;
+  w.blocks_.reserve(static_cast<std::size_t>(d.cols()));
+  for (Eigen::Index k = 0; k < d.cols(); ++k) w.blocks_.push_back(d.col(k).asDiagonal());
+  return w;
+}
+
+Weight Weight::BlockPerSample(std::vector<Eigen::MatrixXd> blocks) {
+  Weight w;
+  w.blocks_ = std::move(blocks);
+  return w;
+}
+
+bool Weight::IsValid(Eigen::Index channels, Eigen::Index samples, std::string* why) const {
+  if (blocks_.empty()) return true;
+  if (blocks_.size() != 1 && static_cast<Eigen::Index>(blocks_.size()) != samples) {
+    return Fail(why, ::ilc::internal::Concat("needs 1 or N = ", samples, " blocks, got ", blocks_.size()));
+  }
+  for (std::size_t k = 0; k < blocks_.size(); ++k) {
+    const Eigen::MatrixXd& b = blocks_[k];
+    if (b.rows() != channels || b.cols() != channels) {
+      return Fail(why, ::ilc::internal::Concat("block at sample ", k, " must be ", channels, "x", channels,
+                                        ", got ", b.rows(), "x", b.cols()));
+    }
+    if (!b.allFinite()) {
+      return Fail(why, ::ilc::internal::Concat("block at sample ", k, " holds NaN or infinite entries"));
+    }
+    const double scale = b.cwiseAbs().maxCoeff();
+    if ((b - b.transpose()).cwiseAbs().maxCoeff() > 1e-12 * scale) {
+      return Fail(why, ::ilc::internal::Concat("block at sample ", k, " is not symmetric"));
+    }
+    if (scale > 0.0) {
+      const double lmin = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(b, Eigen::EigenvaluesOnly)
+                              .eigenvalues()
+                              .minCoeff();
+      if (lmin < -1e-12 * scale) {
+        return Fail(why, ::ilc::internal::Concat("block at sample ", k,
+                                          " is not positive semidefinite (eigenvalue ", lmin, ")"));
+      }
+    }
+  }
+  return true;
+}
+
+// ------------------------------------------------------------ Constraints
+
+bool NormOptimalConstraints::IsValid(Eigen::Index inputs, Eigen::Index outputs,
+                                     std::string* why) const {
+  auto check = [&](const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, Eigen::Index size,
+                   const char* lo_name, const char* hi_name) {
+    for (const auto* v : {&lo, &hi}) {
+      const char* name = v == &lo ? lo_name : hi_name;
+      if (v->size() != 0 && v->size() != size) {
+        return Fail(why, ::ilc::internal::Concat(name, " must be empty or have ", size, " entries, got ",
+                                          v->size()));
+      }
+      if (v->hasNaN()) return Fail(why, ::ilc::internal::Concat(name, " holds NaN"));
+    }
+    if (lo.size() != 0 && hi.size() != 0) {
+      for (Eigen::Index c = 0; c < size; ++c) {
+        if (lo[c] > hi[c]) {
+          return Fail(why, ::ilc::internal::Concat(lo_name, "[", c, "] = ", lo[c], " exceeds ", hi_name,
+                                            "[", c, "] = ", hi[c]));
+        }
+      }
+    }
+    return true;
+  };
+  return check(u_min, u_max, inputs, "u_min", "u_max") &&
+         check(rate_min, rate_max, inputs, "rate_min", "rate_max") &&
+         check(y_min, y_max, outputs, "y_min", "y_max");
+}
+
+// ----------------------------------------------------------------- Options
+
+const char* ToString(NormOptimalBackend backend) {
+  switch (backend) {
+    case NormOptimalBackend::kRiccati: return "riccati";
+    case NormOptimalBackend::kCholmod: return "cholmod";
+    case NormOptimalBackend::kDenseReference: return "dense-reference";
+    case NormOptimalBackend::kIpopt: return "ipopt";
+  }
+  return "unknown";
+}
+
+const char* ToString(NormOptimalSummary::Termination termination) {
+  using T = NormOptimalSummary::Termination;
+  switch (termination) {
+    case T::kNotRun: return "not run";
+    case T::kSolved: return "solved";
+    case T::kMaxIterations: return "maximum iterations";
+    case T::kInfeasible: return "infeasible";
+    case T::kFailed: return "failed";
+  }
+  return "unknown";
+}
+
+bool NormOptimalOptions::IsValid(std::string* why) const {
+  if (!(riccati_stationary_tolerance >= 0.0 && riccati_stationary_tolerance <= 1e-6)) {
+    return Fail(why, ::ilc::internal::Concat("riccati_stationary_tolerance must lie in [0, 1e-6], got ",
+                                      riccati_stationary_tolerance));
+  }
+  if (!(cholmod_penalty > 0.0) || !std::isfinite(cholmod_penalty)) {
+    return Fail(why, ::ilc::internal::Concat("cholmod_penalty must be > 0, got ", cholmod_penalty));
+  }
+  if (!(cholmod_tolerance > 0.0 && cholmod_tolerance < 1.0)) {
+    return Fail(why,
+                ::ilc::internal::Concat("cholmod_tolerance must lie in (0, 1), got ", cholmod_tolerance));
+  }
+  if (cholmod_max_refinements < 1) {
+    return Fail(why, ::ilc::internal::Concat("cholmod_max_refinements must be >= 1, got ",
+                                      cholmod_max_refinements));
+  }
+  if (max_dense_entries < 1) {
+    return Fail(why, ::ilc::internal::Concat("max_dense_entries must be >= 1, got ", max_dense_entries));
+  }
+  if (!(ipopt_tolerance > 0.0)) {
+    return Fail(why, ::ilc::internal::Concat("ipopt_tolerance must be > 0, got ", ipopt_tolerance));
+  }
+  if (ipopt_max_iterations < 1) {
+    return Fail(why, ::ilc::internal::Concat("ipopt_max_iterations must be >= 1, got ",
+                                      ipopt_max_iterations));
+  }
+  if (ipopt_print_level < 0 || ipopt_print_level > 12) {
+    return Fail(why, ::ilc::internal::Concat("ipopt_print_level must lie in [0, 12], got ",
+                                      ipopt_print_level));
+  }
+  if (ipopt_linear_solver.empty()) return Fail(why, "ipopt_linear_solver must not be empty");
+  return true;
+}
+
+std::string NormOptimalSetupSummary::BriefReport() const {
+  std::ostringstream os;
+  os << "norm-optimal setup (" << ToString(backend) << "): " << variables << " variables, "
+     << time_s * 1e3 << " ms";
+  if (factor_nonzeros > 0) os << ", factor nnz " << factor_nonzeros;
+  if (backend == NormOptimalBackend::kRiccati) os << ", " << riccati_stages << " Riccati stages";
+  return os.str();
+}
+
+std::string NormOptimalSummary::BriefReport() const {
+  std::ostringstream os;
+  os << "norm-optimal update (" << ToString(backend) << "): " << ToString(termination);
+  if (iterations > 0) os << ", " << iterations << " iterations";
+  if (!std::isnan(residual)) os << ", residual " << residual;
+  if (!std::isnan(predicted_error_norm)) os << ", |e_next| " << predicted_error_norm;
+  os << ", " << time_s * 1e3 << " ms";
+  if (!message.empty()) os << ": " << message;
+  return os.str();
+}
+
+// ----------------------------------------------------------- NormOptimalIlc
+
+struct NormOptimalIlc::Impl {
+  explicit Impl(const LiftedSystem& system) : problem(system) {}
+  internal::NormOptimalProblem problem;
+  std::unique_ptr<internal::Backend> backend;
+  // Work vectors for the residual (allocated once).
+  Eigen::VectorXd du, du_full, dy, w, a;
+};
+
+NormOptimalIlc::NormOptimalIlc(NormOptimalOptions options) : options_(std::move(options)) {
+  std::string why;
+  ILC_CHECK_ARGUMENT(options_.IsValid(&why), "NormOptimalOptions: ", why);
+}
+
+NormOptimalIlc::~NormOptimalIlc() = default;
+NormOptimalIlc::NormOptimalIlc(NormOptimalIlc&&) noexcept = default;
+NormOptimalIlc& NormOptimalIlc::operator=(NormOptimalIlc&&) noexcept = default;
+
+const LiftedSystem& NormOptimalIlc::system() const {
+  if (!impl_) throw std::logic_error("NormOptimalIlc::system: call Setup first");
+  return impl_->problem.system;
+}
+
+void NormOptimalIlc::ResetWarmStart() {
+  if (impl_ && impl_->backend) impl_->backend->ResetWarmStart();
+}
+
+NormOptimalSetupSummary NormOptimalIlc::Setup(const StateSpace& model, Eigen::Index samples,
+                                              const NormOptimalWeights& weights,
+                                              const NormOptimalConstraints& constraints,
+                                              const LiftedSystemOptions& lifting) {
+  return Setup(LiftedSystem(model, samples, lifting), weights, constraints);
+}
+
+NormOptimalSetupSummary NormOptimalIlc::Setup(const LiftedSystem& system,
+                                              const NormOptimalWeights& weights,
+                                              const NormOptimalConstraints& constraints) {
+  const auto start = std::chrono::steady_clock::now();
+  impl_.reset();
+  const Eigen::Index N = system.samples(), m = system.inputs(), p = system.outputs();
+  std::string why;
+  ILC_CHECK_ARGUMENT(weights.Q.IsValid(p, N, &why), "NormOptimalWeights.Q: ", why);
+  ILC_CHECK_ARGUMENT(weights.S.IsValid(m, N, &why), "NormOptimalWeights.S: ", why);
+  ILC_CHECK_ARGUMENT(weights.R.IsValid(m, N, &why), "NormOptimalWeights.R: ", why);
+  ILC_CHECK_ARGUMENT(!weights.Q.IsZero(), "NormOptimalWeights.Q must not be zero (the error would ",
+                     "not be weighted)");
+  ILC_CHECK_ARGUMENT(constraints.IsValid(m, p, &why), "NormOptimalConstraints: ", why);
+  ILC_CHECK_ARGUMENT(constraints.empty() || options_.backend == NormOptimalBackend::kIpopt,
+                     "NormOptimalIlc: constraints need backend kIpopt, got backend ",
+                     ToString(options_.backend));
+  ILC_CHECK_ARGUMENT(system.shift() < N, "NormOptimalIlc: the shift s = r + d = ", system.shift(),
+                     " leaves no input in the ", N, "-sample trial");
+
+  auto impl = std::make_unique<Impl>(system);
+  internal::NormOptimalProblem& pr = impl->problem;
+  pr.Q = weights.Q;
+  pr.R = weights.R;
+  pr.SR = Sum(weights.S, weights.R, N);
+  pr.constraints = constraints;
+  pr.N = N;
+  pr.n = system.states();
+  pr.m = m;
+  pr.p = p;
+  pr.d = system.input_delay();
+  pr.r = system.relative_degree();
+  pr.s = system.shift();
+  pr.free_inputs = N - pr.s;
+
+  switch (options_.backend) {
+    case NormOptimalBackend::kRiccati: impl->backend = internal::MakeRiccatiBackend(options_); break;
+    case NormOptimalBackend::kCholmod: impl->backend = internal::MakeCholmodBackend(options_); break;
+    case NormOptimalBackend::kDenseReference:
+      impl->backend = internal::MakeDenseBackend(options_);
+      break;
+    case NormOptimalBackend::kIpopt: impl->backend = internal::MakeIpoptBackend(options_); break;
+  }
+  NormOptimalSetupSummary summary;
+  summary.backend = options_.backend;
+  summary.variables = pr.free_inputs * m;
+  impl->backend->Setup(pr, &summary);
+  impl->du.resize(pr.free_inputs * m);
+  impl_ = std::move(impl);
+  summary.time_s = Seconds(start);
+  return summary;
+}
+
+NormOptimalSummary NormOptimalIlc::Update(const Eigen::Ref<const Eigen::VectorXd>& u_j,
+                                          const Eigen::Ref<const Eigen::VectorXd>& e_j,
+                                          Eigen::VectorXd* u_next) {
+  ILC_CHECK_ARGUMENT(!impl_ || !impl_->problem.constraints.HasOutputBounds(),
+                     "NormOptimalIlc::Update: output bounds are set; pass the measured output y_j");
+  return Update(u_j, e_j, Eigen::VectorXd(), u_next);
+}
+
+NormOptimalSummary NormOptimalIlc::Update(const Eigen::Ref<const Eigen::VectorXd>& u_j,
+                                          const Eigen::Ref<const Eigen::VectorXd>& e_j,
+                                          const Eigen::Ref<const Eigen::VectorXd>& y_j,
+                                          Eigen::VectorXd* u_next) {
+  const auto start = std::chrono::steady_clock::now();
+  ILC_CHECK_ARGUMENT(impl_ != nullptr, "NormOptimalIlc::Update: call Setup first");
+  ILC_CHECK_ARGUMENT(u_next != nullptr, "NormOptimalIlc::Update: u_next is null");
+  Impl& im = *impl_;
+  const internal::NormOptimalProblem& pr = im.problem;
+  ILC_CHECK_ARGUMENT(u_j.size() == pr.N * pr.m, "NormOptimalIlc::Update: u_j must have N m = ",
+                     pr.N * pr.m, " entries (N = ", pr.N, ", m = ", pr.m, "), got ", u_j.size());
+  ILC_CHECK_ARGUMENT(e_j.size() == pr.N * pr.p, "NormOptimalIlc::Update: e_j must have N p = ",
+                     pr.N * pr.p, " entries (N = ", pr.N, ", p = ", pr.p, "), got ", e_j.size());
+  ILC_CHECK_ARGUMENT(u_j.allFinite() && e_j.allFinite(),
+                     "NormOptimalIlc::Update: u_j or e_j holds NaN or infinite entries");
+  if (pr.constraints.HasOutputBounds()) {
+    ILC_CHECK_ARGUMENT(y_j.size() == pr.N * pr.p, "NormOptimalIlc::Update: output bounds need y_j ",
+                       "with N p = ", pr.N * pr.p, " entries, got ", y_j.size());
+    ILC_CHECK_ARGUMENT(y_j.allFinite(), "NormOptimalIlc::Update: y_j holds NaN or infinite entries");
+  }
+
+  NormOptimalSummary summary;
+  summary.backend = options_.backend;
+  im.backend->Solve(u_j, e_j, y_j, &im.du, &summary);
+  *u_next = u_j;
+  const bool usable = summary.termination == NormOptimalSummary::Termination::kSolved ||
+                      summary.termination == NormOptimalSummary::Termination::kMaxIterations;
+  if (usable) u_next->head(pr.free_inputs * pr.m) += im.du;
+
+  if (options_.compute_residual && usable) {
+    // grad J/2 = -G_w^T Q (e_j - G du) + (S + R) du + R u_j on the free inputs.
+    im.du_full.setZero(pr.N * pr.m);
+    im.du_full.head(pr.free_inputs * pr.m) = im.du;
+    pr.system.Apply(im.du_full, &im.dy);
+    im.w.setZero(pr.N * pr.p);
+    double e_norm2 = 0.0;
+    for (Eigen::Index k = 0; k < pr.N; ++k) {
+      const auto next = e_j.segment(k * pr.p, pr.p) - im.dy.segment(k * pr.p, pr.p);
+      e_norm2 += next.squaredNorm();
+      if (pr.HasOutput(k)) im.w.segment(k * pr.p, pr.p).noalias() = pr.Q.At(k) * next;
+    }
+    summary.predicted_error_norm = std::sqrt(e_norm2);
+    pr.system.ApplyTranspose(im.w, &im.a);
+    double worst = 0.0, scale = 0.0;
+    Eigen::VectorXd term_sr(pr.m), term_r(pr.m);
+    for (Eigen::Index i = 0; i < pr.free_inputs; ++i) {
+      const auto dui = im.du.segment(i * pr.m, pr.m);
+      term_sr.setZero();
+      term_r.setZero();
+      if (!pr.SR.IsZero()) term_sr.noalias() = pr.SR.At(i) * dui;
+      if (!pr.R.IsZero()) term_r.noalias() = pr.R.At(i) * u_j.segment(i * pr.m, pr.m);
+      const auto ai = im.a.segment(i * pr.m, pr.m);
+      worst = std::max(worst, (term_sr + term_r - ai).cwiseAbs().maxCoeff());
+      scale = std::max({scale, ai.cwiseAbs().maxCoeff(), term_sr.cwiseAbs().maxCoeff(),
+                        term_r.cwiseAbs().maxCoeff()});
+    }
+    if (pr.constraints.empty()) {
+      summary.residual = scale > 0.0 ? worst / scale : worst;
+    }
+  }
+  summary.time_s = Seconds(start);
+  return summary;
+}
+
+}  // namespace ilc::design
