@@ -46,6 +46,8 @@
 #include <string>
 #include <vector>
 
+#include "ilc/core/filter.h"
+
 namespace ilc {
 
 /// A table of samples x columns with names, units and a time column.
@@ -227,5 +229,53 @@ void CheckCompatible(const LogLayout& expected, const Log& actual,
 /// Same with the layout of `expected`.
 void CheckCompatible(const Log& expected, const Log& actual,
                      const LogCompatibilityOptions& options = {});
+
+/// How DecimateLog removes what the lower sample rate cannot represent.
+///
+/// Our choice (not scipy.signal.decimate's, whose IIR default is an
+/// order-8 Chebyshev type I filter): a Butterworth low-pass (maximally flat,
+/// no ripple on the signal band) of order `filter_order` with cutoff
+///   f_c = cutoff_fraction * fs / (2 factor)   [Hz, fs = 1 / SampleTime()],
+/// applied forward and backward (SosFilter::FiltFilt, scipy's sosfiltfilt):
+/// zero phase, so decimated signals stay aligned with the time column, and
+/// magnitude |H|^2 (-6 dB at f_c, 2 n x 20 dB per decade beyond it). The
+/// same as, in scipy,
+///   sos = butter(filter_order, cutoff_fraction / factor, output="sos")
+///   y = sosfiltfilt(sos, x, axis=0)[::factor]
+struct LogDecimationOptions {
+  /// Butterworth order n, >= 1 (ceil(n / 2) second-order sections).
+  int filter_order = 8;
+
+  /// Cutoff as a fraction of the new Nyquist frequency fs / (2 factor), in
+  /// (0, 1). At 0.8 an order-8 filter attenuates the new Nyquist
+  /// frequency by 2 x 15.6 = 31 dB for large factors (2 x 17.0 dB at
+  /// factor 4, 2 x 22.2 dB at factor 2, thanks to the bilinear warping).
+  double cutoff_fraction = 0.8;
+
+  /// Columns kept by slicing only, without filtering (counters, flags, mode
+  /// numbers: filtering would invent values between them). Names as in the
+  /// log. The time column is never filtered.
+  std::vector<std::string> unfiltered_columns;
+
+  /// End handling of the forward-backward filtering (default: odd extension
+  /// by the filter's default pad length, as sosfiltfilt).
+  FiltFiltOptions filtfilt;
+
+  /// False with the field and the violated condition in *why.
+  bool IsValid(std::string* why) const;
+};
+
+/// Decimates `log` by `factor`: every column except the time column and the
+/// unfiltered ones is low-pass filtered as LogDecimationOptions describes,
+/// then rows 0, factor, 2 factor, ... are kept (ceil(N / factor) samples,
+/// sample time factor * h). Names, units, the time column and source() are
+/// those of `log`; factor 1 returns the log unchanged. The log's sampling
+/// is taken as uniform with h = SampleTime().
+/// @throws std::invalid_argument if factor < 1, !options.IsValid(), an
+///   unfiltered column is not in the log (listing the available ones), the
+///   log has fewer than 2 samples, or it has no more samples than the
+///   filter's padding needs (the message gives both numbers and suggests a
+///   lower filter_order).
+Log DecimateLog(const Log& log, int factor, const LogDecimationOptions& options = {});
 
 }  // namespace ilc
