@@ -66,7 +66,8 @@ StateSpace ToSystem(const Json& j) {
 // same set of roots can be compared entry by entry.
 Eigen::VectorXcd Sorted(Eigen::VectorXcd v) {
   std::sort(v.data(), v.data() + v.size(), [](std::complex<double> a, std::complex<double> b) {
-    if (std::abs(a.real() - b.real()) > 1e-9 * std::max(1.0, std::abs(a))) return a.real() < b.real();
+    if (std::abs(a.real() - b.real()) > 1e-9 * std::max(1.0, std::abs(a)))
+      return a.real() < b.real();
     return a.imag() < b.imag();
   });
   return v;
@@ -105,7 +106,8 @@ TEST(LtiReference, DiscretizeMatchesScipyCont2Discrete) {
   const Json& cases = Reference()["discretize"];
   ASSERT_FALSE(cases.empty());
   for (const Json& c : cases) {
-    SCOPED_TRACE(c["name"].get<std::string>() + " Ts=" + std::to_string(c["sample_time"].get<double>()));
+    SCOPED_TRACE(c["name"].get<std::string>() +
+                 " Ts=" + std::to_string(c["sample_time"].get<double>()));
     const StateSpace sys = ToSystem(c["system"]);
     const double Ts = c["sample_time"].get<double>();
     ExpectSameSystem(Discretize(sys, Ts, {.method = DiscretizationMethod::kZeroOrderHold}),
@@ -119,8 +121,9 @@ TEST(LtiReference, ContinuousFromDiscreteInvertsScipyDiscretization) {
   for (const Json& c : Reference()["discretize"]) {
     SCOPED_TRACE(c["name"].get<std::string>());
     const StateSpace sys = ToSystem(c["system"]);
-    ExpectSameSystem(ContinuousFromDiscrete(ToSystem(c["zoh"]), DiscretizationMethod::kZeroOrderHold),
-                     sys, 1e-9);
+    ExpectSameSystem(
+        ContinuousFromDiscrete(ToSystem(c["zoh"]), DiscretizationMethod::kZeroOrderHold), sys,
+        1e-9);
     ExpectSameSystem(ContinuousFromDiscrete(ToSystem(c["bilinear"]), DiscretizationMethod::kTustin),
                      sys, 1e-9);
   }
@@ -130,7 +133,8 @@ TEST(LtiReference, StateSpaceToTransferFunctionMatchesScipySs2tf) {
   for (const Json& c : Reference()["ss2tf"]) {
     SCOPED_TRACE(c["name"].get<std::string>());
     const TransferFunction tf = ToTransferFunction(ToSystem(c["system"]));
-    EXPECT_TRUE(CompareMatrices(tf.numerator, ToVector(c["numerator"]), 1e-12, Tolerance::kRelative));
+    EXPECT_TRUE(
+        CompareMatrices(tf.numerator, ToVector(c["numerator"]), 1e-12, Tolerance::kRelative));
     EXPECT_TRUE(
         CompareMatrices(tf.denominator, ToVector(c["denominator"]), 1e-12, Tolerance::kRelative));
   }

@@ -39,10 +39,12 @@ bool DiscretizationOptions::IsValid(std::string* why) const {
 StateSpace Discretize(const StateSpace& sys, double sample_time,
                       const DiscretizationOptions& options) {
   ValidateStateSpace(sys, "Discretize");
-  ILC_CHECK_ARGUMENT(!sys.IsDiscrete(), "Discretize: the system is already discrete (sample_time = ",
-                     sys.sample_time, " s)");
+  ILC_CHECK_ARGUMENT(!sys.IsDiscrete(),
+                     "Discretize: the system is already discrete (sample_time = ", sys.sample_time,
+                     " s)");
   ILC_CHECK_ARGUMENT(std::isfinite(sample_time) && sample_time > 0.0,
-                     "Discretize: sample_time = ", sample_time, ", expected a finite value > 0 (s)");
+                     "Discretize: sample_time = ", sample_time,
+                     ", expected a finite value > 0 (s)");
   std::string why;
   ILC_CHECK_ARGUMENT(options.IsValid(&why), "Discretize: options: ", why);
 
@@ -72,8 +74,9 @@ StateSpace Discretize(const StateSpace& sys, double sample_time,
   }
   const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(n, n);
   const Eigen::MatrixXd ima = I - 0.5 * T * sys.A;
-  ILC_CHECK_ARGUMENT(Invertible(ima), "Discretize: I - A Ts/2 is singular (a pole at s = 2/Ts = ",
-                     2.0 / T, "); Tustin cannot map it");
+  ILC_CHECK_ARGUMENT(Invertible(ima),
+                     "Discretize: I - A Ts/2 is singular (a pole at s = 2/Ts = ", 2.0 / T,
+                     "); Tustin cannot map it");
   const Eigen::PartialPivLU<Eigen::MatrixXd> lu(ima);
   d.A = lu.solve(I + 0.5 * T * sys.A);
   d.B = lu.solve(T * sys.B);

@@ -10,10 +10,12 @@ namespace ilc {
 Eigen::MatrixXd Simulate(const StateSpace& sys, const Eigen::Ref<const Eigen::MatrixXd>& u,
                          const Eigen::Ref<const Eigen::VectorXd>& x0, Eigen::VectorXd* x_final) {
   ValidateStateSpace(sys, "Simulate");
-  ILC_CHECK_ARGUMENT(sys.IsDiscrete(), "Simulate: the system must be discrete (sample_time > 0), "
-                                       "got a continuous one; discretize it first");
+  ILC_CHECK_ARGUMENT(sys.IsDiscrete(),
+                     "Simulate: the system must be discrete (sample_time > 0), "
+                     "got a continuous one; discretize it first");
   ILC_CHECK_ARGUMENT(u.cols() == sys.inputs(), "Simulate: u is ", u.rows(), "x", u.cols(),
-                     ", expected N x ", sys.inputs(), " (one row per sample, one column per input)");
+                     ", expected N x ", sys.inputs(),
+                     " (one row per sample, one column per input)");
   ILC_CHECK_ARGUMENT(x0.size() == 0 || x0.size() == sys.states(), "Simulate: x0 has ", x0.size(),
                      " entries, expected ", sys.states(), " (the number of states) or none");
   LtiSimulator simulator(sys);

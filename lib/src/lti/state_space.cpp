@@ -25,8 +25,7 @@ bool CheckFinite(const Eigen::MatrixXd& M, const char* name, std::string* why) {
   for (Eigen::Index j = 0; j < M.cols(); ++j) {
     for (Eigen::Index i = 0; i < M.rows(); ++i) {
       if (!std::isfinite(M(i, j))) {
-        return Fail(why, internal::Concat(name, "(", i, ",", j, ") = ", M(i, j),
-                                          " is not finite"));
+        return Fail(why, internal::Concat(name, "(", i, ",", j, ") = ", M(i, j), " is not finite"));
       }
     }
   }
@@ -66,16 +65,16 @@ bool IsValid(const StateSpace& sys, std::string* why) {
   const Eigen::Index n = sys.A.rows();
   if (sys.A.cols() != n) return Fail(why, "A is " + SizeOf(sys.A) + ", expected a square matrix");
   if (sys.B.rows() != n) {
-    return Fail(why, "B is " + SizeOf(sys.B) + " but A is " + SizeOf(sys.A) +
-                         ", expected B with " + std::to_string(n) + " rows");
+    return Fail(why, "B is " + SizeOf(sys.B) + " but A is " + SizeOf(sys.A) + ", expected B with " +
+                         std::to_string(n) + " rows");
   }
   if (sys.C.cols() != n) {
-    return Fail(why, "C is " + SizeOf(sys.C) + " but A is " + SizeOf(sys.A) +
-                         ", expected C with " + std::to_string(n) + " columns");
+    return Fail(why, "C is " + SizeOf(sys.C) + " but A is " + SizeOf(sys.A) + ", expected C with " +
+                         std::to_string(n) + " columns");
   }
   if (sys.D.rows() != sys.C.rows() || sys.D.cols() != sys.B.cols()) {
-    return Fail(why, "D is " + SizeOf(sys.D) + ", expected " + std::to_string(sys.C.rows()) +
-                         "x" + std::to_string(sys.B.cols()) + " (rows of C x columns of B)");
+    return Fail(why, "D is " + SizeOf(sys.D) + ", expected " + std::to_string(sys.C.rows()) + "x" +
+                         std::to_string(sys.B.cols()) + " (rows of C x columns of B)");
   }
   if (!std::isfinite(sys.sample_time) || sys.sample_time < 0.0) {
     return Fail(why, internal::Concat("sample_time = ", sys.sample_time,
@@ -117,9 +116,8 @@ StateSpace Parallel(const StateSpace& g1, const StateSpace& g2) {
   ValidateStateSpace(g1, "Parallel: g1");
   ValidateStateSpace(g2, "Parallel: g2");
   CheckSameSampleTime(g1, g2, "Parallel");
-  ILC_CHECK_ARGUMENT(g1.inputs() == g2.inputs() && g1.outputs() == g2.outputs(),
-                     "Parallel: g1 is ", g1.outputs(), "x", g1.inputs(), " but g2 is ",
-                     g2.outputs(), "x", g2.inputs(),
+  ILC_CHECK_ARGUMENT(g1.inputs() == g2.inputs() && g1.outputs() == g2.outputs(), "Parallel: g1 is ",
+                     g1.outputs(), "x", g1.inputs(), " but g2 is ", g2.outputs(), "x", g2.inputs(),
                      " (outputs x inputs); they must have the same inputs and outputs");
   StateSpace sys;
   sys.sample_time = g1.sample_time;

@@ -37,7 +37,8 @@ bool IsValid(const TransferFunction& tf, std::string* why) {
     if (why != nullptr) *why = message;
     return false;
   };
-  if (tf.numerator.size() == 0) return fail("numerator is empty, expected at least one coefficient");
+  if (tf.numerator.size() == 0)
+    return fail("numerator is empty, expected at least one coefficient");
   if (tf.denominator.size() == 0) {
     return fail("denominator is empty, expected at least one coefficient");
   }
@@ -112,7 +113,8 @@ StateSpace ToStateSpace(const TransferFunction& tf) {
   return sys;
 }
 
-TransferFunction ToTransferFunction(const StateSpace& sys, Eigen::Index input, Eigen::Index output) {
+TransferFunction ToTransferFunction(const StateSpace& sys, Eigen::Index input,
+                                    Eigen::Index output) {
   ValidateStateSpace(sys, "ToTransferFunction");
   ILC_CHECK_ARGUMENT(input >= 0 && input < sys.inputs() && output >= 0 && output < sys.outputs(),
                      "ToTransferFunction: channel (output ", output, ", input ", input,

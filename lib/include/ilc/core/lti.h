@@ -88,8 +88,8 @@ StateSpace Discretize(const StateSpace& sys, double sample_time,
 /// @throws std::invalid_argument if sys is continuous, or (ZOH) Ad has an
 ///         eigenvalue on the closed negative real axis (no real logarithm),
 ///         or (Tustin) I + Ad is singular (a pole at z = -1).
-StateSpace ContinuousFromDiscrete(const StateSpace& sys,
-                                  DiscretizationMethod method = DiscretizationMethod::kZeroOrderHold);
+StateSpace ContinuousFromDiscrete(
+    const StateSpace& sys, DiscretizationMethod method = DiscretizationMethod::kZeroOrderHold);
 
 // ---------------------------------------------------------------------------
 // Interconnection. Both systems must have the same sample time (both
@@ -178,8 +178,8 @@ Eigen::VectorXcd Zeros(const StateSpace& sys);
 /// solve with (sI - A), never by inversion.
 /// @throws std::invalid_argument if a frequency is not finite or is a pole
 ///         (sI - A singular).
-std::vector<Eigen::MatrixXcd> FrequencyResponse(const StateSpace& sys,
-                                                const Eigen::Ref<const Eigen::VectorXd>& frequencies_hz);
+std::vector<Eigen::MatrixXcd> FrequencyResponse(
+    const StateSpace& sys, const Eigen::Ref<const Eigen::VectorXd>& frequencies_hz);
 
 /// Asymptotic stability: all poles satisfy Re(p) < -margin (continuous) or
 /// |p| < 1 - margin (discrete). margin >= 0.

@@ -46,7 +46,9 @@ class LtiSimulator {
   }
 
   /// One step: y = C x + D u (p), then x <- A x + B u. u has m entries.
-  /// Sizes are checked only in debug builds (Eigen assertions).
+  /// Sizes are checked only in debug builds (Eigen assertions). Pass u as a
+  /// contiguous vector (e.g. a column, not a row of a column-major matrix):
+  /// a strided argument makes Eigen::Ref copy it to the heap.
   void Step(const Eigen::Ref<const Eigen::VectorXd>& u, Eigen::Ref<Eigen::VectorXd> y) {
     y.noalias() = sys_.C * x_;
     y.noalias() += sys_.D * u;
@@ -63,8 +65,8 @@ class LtiSimulator {
                        u.cols(), ", expected N x ", sys_.inputs(),
                        " (one row per sample, one column per input)");
     ILC_CHECK_ARGUMENT(y.rows() == u.rows() && y.cols() == sys_.outputs(),
-                       "LtiSimulator::Run: y is ", y.rows(), "x", y.cols(), ", expected ",
-                       u.rows(), "x", sys_.outputs());
+                       "LtiSimulator::Run: y is ", y.rows(), "x", y.cols(), ", expected ", u.rows(),
+                       "x", sys_.outputs());
     for (Eigen::Index k = 0; k < u.rows(); ++k) {
       u_ = u.row(k).transpose();  // contiguous copy of a strided row
       Step(u_, y_);
