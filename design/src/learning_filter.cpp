@@ -123,6 +123,14 @@ PlantInverse LearningFilterFromRatio(const StateSpace& p_lu, const StateSpace& p
   return PlantInverse(Zeros(p_lu), Zeros(p_mu), h_lu / h_mu, p_mu.sample_time, options);
 }
 
+PlantInverse JointLearningFilter(const NominalJointModel& model, double sample_time,
+                                 const PlantInverseOptions& options) {
+  ILC_CHECK_ARGUMENT(std::isfinite(sample_time) && sample_time > 0.0,
+                     "JointLearningFilter: sample_time = ", sample_time, " s, expected > 0");
+  const StateSpace plant = Discretize(JointPlant(model), sample_time);
+  return LearningFilterFromRatio(SelectOutput(plant, 1), SelectOutput(plant, 0), options);
+}
+
 JointLearningModel BuildJointLearningModel(const NominalJointModel& model,
                                            const FeedbackGains& gains, double sample_time,
                                            const PlantInverseOptions& options) {

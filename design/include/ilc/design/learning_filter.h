@@ -94,6 +94,12 @@ JointLearningModel BuildJointLearningModel(const NominalJointModel& model,
                                            const FeedbackGains& gains, double sample_time,
                                            const PlantInverseOptions& options = {});
 
+/// Only the learning filter (no controller needed): LearningFilterFromRatio
+/// on the ZOH discretization of JointPlant(model) at `sample_time`.
+/// @throws std::invalid_argument for an invalid model, sample time or options.
+PlantInverse JointLearningFilter(const NominalJointModel& model, double sample_time,
+                                 const PlantInverseOptions& options = {});
+
 /// L = P_lu^-1 P_mu for two discrete SISO models driven by the same input
 /// (e.g. identified ones, or the two outputs of a closed loop): P_eu =
 /// P_lu / P_mu has the zeros of P_lu as zeros, the zeros of P_mu as poles
