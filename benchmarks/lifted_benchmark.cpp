@@ -1,0 +1,655 @@
+// Norm-optimal ILC on lifted systems: setup and per-trial cost of every
+// backend against trial length N, states n and channels m (issue 7).
+//
+// Models are seeded random stable MIMO systems with p = m outputs:
+// A = U diag(rotation blocks) U^T with U orthogonal and eigenvalue radii in
+// [0.5, 0.95] (spectral radius 0.95), B and C Gaussian / sqrt(n), D = 0
+// (relative degree 1). LTV cases rotate the eigenvalues and scale B
+// smoothly along the trial (A_k stays normal with radius <= 0.95). The
+// reference is a smooth multi-sine in t = k / N, so its shape does not
+// depend on N. Weights Q = I, S = 1e-3 I, R = 0.
+//
+// Every case reports the counters samples, states, channels, ltv,
+// time_per_sample (s), bytes (peak heap above the case's baseline, see
+// memory.h) and bytes_per_sample; trials also report allocs_per_trial and
+// grad_residual, the first-order optimality residual of du computed here
+// from the lifted model (|grad J|_inf / |G^T Q e|_inf), an independent
+// check that the timed solve is the solution. Ipopt cases report
+// ipopt_iterations and active_fraction (share of bounds active at the
+// solution). See README.md for the grid and scripts/benchmarks.sh to run.
+
+#include <benchmark/benchmark.h>
+#include <dlfcn.h>
+
+#include <nlohmann/json.hpp>
+
+#include <Eigen/Core>
+#include <Eigen/QR>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <regex>
+#include <numbers>
+#include <optional>
+#include <random>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "ilc/core/lti.h"
+#include "ilc/core/plot.h"
+#include "ilc/design/lifted.h"
+#include "ilc/design/norm_optimal.h"
+#include "memory.h"
+
+namespace {
+
+using ilc::design::LiftedSystem;
+using ilc::design::LtvSystem;
+using ilc::design::NormOptimalBackend;
+using ilc::design::NormOptimalConstraints;
+using ilc::design::NormOptimalIlc;
+using ilc::design::NormOptimalOptions;
+using ilc::design::NormOptimalSummary;
+using ilc::design::NormOptimalWeights;
+using ilc::design::Weight;
+
+constexpr double kSpectralRadius = 0.95;
+constexpr double kSWeight = 1e-3;
+
+// ------------------------------------------------------------ test problems
+
+struct Case {
+  Eigen::Index N = 0, n = 0, m = 0;
+  bool ltv = false;
+};
+
+Case CaseOf(const benchmark::State& state) {
+  return {state.range(0), state.range(1), state.range(2), state.range(3) != 0};
+}
+
+// Eigenvalue blocks of A: radii in [0.5, 0.95] (the first exactly 0.95),
+// angles in [0.02, 0.6] rad per sample.
+struct Spectrum {
+  std::vector<double> radius, angle;
+};
+
+struct Model {
+  Eigen::MatrixXd U, B, C;
+  Spectrum spectrum;
+};
+
+Model RandomModel(Eigen::Index n, Eigen::Index m, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> normal;
+  std::uniform_real_distribution<double> uniform;
+  auto gaussian = [&](Eigen::Index rows, Eigen::Index cols) {
+    Eigen::MatrixXd M(rows, cols);
+    for (Eigen::Index j = 0; j < cols; ++j) {
+      for (Eigen::Index i = 0; i < rows; ++i) M(i, j) = normal(rng);
+    }
+    return M;
+  };
+  Model model;
+  model.U = Eigen::HouseholderQR<Eigen::MatrixXd>(gaussian(n, n)).householderQ();
+  const double scale = 1.0 / std::sqrt(static_cast<double>(n));
+  model.B = gaussian(n, m) * scale;
+  model.C = gaussian(m, n) * scale;
+  for (Eigen::Index i = 0; i < (n + 1) / 2; ++i) {
+    model.spectrum.radius.push_back(i == 0 ? kSpectralRadius : 0.5 + 0.45 * uniform(rng));
+    model.spectrum.angle.push_back(0.02 + 0.58 * uniform(rng));
+  }
+  return model;
+}
+
+// U blockdiag(r_i R(angle_i * stretch)) U^T; an odd n ends with the real
+// eigenvalue r_last.
+Eigen::MatrixXd StateMatrix(const Model& model, double stretch) {
+  const Eigen::Index n = model.U.rows();
+  Eigen::MatrixXd L = Eigen::MatrixXd::Zero(n, n);
+  for (Eigen::Index i = 0; 2 * i < n; ++i) {
+    const double r = model.spectrum.radius[static_cast<std::size_t>(i)];
+    const double a = model.spectrum.angle[static_cast<std::size_t>(i)] * stretch;
+    if (2 * i + 1 < n) {
+      L.block(2 * i, 2 * i, 2, 2) << r * std::cos(a), -r * std::sin(a), r * std::sin(a),
+          r * std::cos(a);
+    } else {
+      L(2 * i, 2 * i) = r;
+    }
+  }
+  return model.U * L * model.U.transpose();
+}
+
+ilc::StateSpace LtiModel(const Model& model, double input_gain = 1.0) {
+  ilc::StateSpace sys;
+  sys.A = StateMatrix(model, 1.0);
+  sys.B = input_gain * model.B;
+  sys.C = model.C;
+  sys.D = Eigen::MatrixXd::Zero(model.C.rows(), model.B.cols());
+  sys.sample_time = 1e-3;
+  return sys;
+}
+
+LtvSystem LtvModel(const Model& model, Eigen::Index N) {
+  LtvSystem sys;
+  sys.sample_time = 1e-3;
+  const auto count = static_cast<std::size_t>(N);
+  sys.A.reserve(count);
+  sys.B.reserve(count);
+  sys.C.assign(count, model.C);
+  sys.D.assign(count, Eigen::MatrixXd::Zero(model.C.rows(), model.B.cols()));
+  for (Eigen::Index k = 0; k < N; ++k) {
+    const double phase = 2.0 * std::numbers::pi * static_cast<double>(k) / static_cast<double>(N);
+    sys.A.push_back(StateMatrix(model, 1.0 + 0.3 * std::sin(phase)));
+    sys.B.push_back(model.B * (1.0 + 0.2 * std::sin(phase + 1.0)));
+  }
+  return sys;
+}
+
+// The same (n, m) gives the same model for every N and backend.
+Model ModelFor(const Case& c) { return RandomModel(c.n, c.m, 7919u * c.n + 104729u * c.m); }
+
+LiftedSystem Lift(const Case& c, const Model& model) {
+  if (c.ltv) return LiftedSystem(LtvModel(model, c.N));
+  return LiftedSystem(LtiModel(model), c.N);
+}
+
+// r_c(t) = sin(pi t)^2 sum_h sin(2 pi f_h t + phi_{c,h}), t = k / N, sample-major.
+Eigen::VectorXd Reference(Eigen::Index N, Eigen::Index p) {
+  Eigen::VectorXd r(N * p);
+  for (Eigen::Index k = 0; k < N; ++k) {
+    const double t = static_cast<double>(k) / static_cast<double>(N);
+    const double window = std::pow(std::sin(std::numbers::pi * t), 2);
+    for (Eigen::Index c = 0; c < p; ++c) {
+      double value = 0.0;
+      for (int h = 1; h <= 3; ++h) {
+        value += std::sin(2.0 * std::numbers::pi * (2.0 * h - 1.0) * t + 0.7 * c + 1.3 * h) / h;
+      }
+      r[k * p + c] = window * value;
+    }
+  }
+  return r;
+}
+
+NormOptimalWeights Weights(Eigen::Index m) {
+  NormOptimalWeights w;
+  w.Q = Weight::Diagonal(Eigen::VectorXd::Ones(m));
+  w.S = Weight::Diagonal(Eigen::VectorXd::Constant(m, kSWeight));
+  return w;
+}
+
+NormOptimalOptions OptionsFor(NormOptimalBackend backend) {
+  NormOptimalOptions options;
+  options.backend = backend;
+  options.max_dense_entries = 70'000'000;  // lets the dense reference reach N m = 8000
+  return options;
+}
+
+// |grad J(du)|_inf / |G^T Q e|_inf for Q = I, S = kSWeight I, R = 0 on the
+// free inputs: grad = kSWeight du - G_w^T (e - G du), from the lifted model
+// alone (two simulations), independent of the backend.
+double GradientResidual(const LiftedSystem& sys, const Eigen::VectorXd& u0,
+                        const Eigen::VectorXd& e0, const Eigen::VectorXd& u1) {
+  const Eigen::Index N = sys.samples(), m = sys.inputs(), p = sys.outputs(), s = sys.shift();
+  const Eigen::Index free = (N - s) * m;
+  Eigen::VectorXd du = Eigen::VectorXd::Zero(N * m);
+  du.head(free) = (u1 - u0).head(free);
+  Eigen::VectorXd y, g, g0;
+  sys.Apply(du, &y);
+  Eigen::VectorXd w = e0 - y;
+  w.head(s * p).setZero();
+  sys.ApplyTranspose(w, &g);
+  Eigen::VectorXd w0 = e0;
+  w0.head(s * p).setZero();
+  sys.ApplyTranspose(w0, &g0);
+  const double scale = g0.head(free).cwiseAbs().maxCoeff();
+  return (kSWeight * du.head(free) - g.head(free)).cwiseAbs().maxCoeff() / scale;
+}
+
+void SizeCounters(benchmark::State& state, const Case& c) {
+  state.counters["samples"] = static_cast<double>(c.N);
+  state.counters["states"] = static_cast<double>(c.n);
+  state.counters["channels"] = static_cast<double>(c.m);
+  state.counters["ltv"] = c.ltv ? 1.0 : 0.0;
+  state.counters["time_per_sample"] = benchmark::Counter(
+      static_cast<double>(c.N), benchmark::Counter::kIsIterationInvariantRate |
+                                    benchmark::Counter::kInvert);
+}
+
+void MemoryCounters(benchmark::State& state, const Case& c, double peak_bytes) {
+  if (!ilc::bench::HeapCounting()) return;
+  state.counters["bytes"] = benchmark::Counter(peak_bytes, benchmark::Counter::kDefaults,
+                                               benchmark::Counter::kIs1024);
+  state.counters["bytes_per_sample"] = peak_bytes / static_cast<double>(c.N);
+}
+
+// ------------------------------------------------------------- constraints
+
+enum class Bounds { kNone, kBox, kRate };
+
+const char* ToString(Bounds bounds) {
+  switch (bounds) {
+    case Bounds::kNone: return "none";
+    case Bounds::kBox: return "box";
+    case Bounds::kRate: return "rate";
+  }
+  return "unknown";
+}
+
+// The q-quantile of v (0 <= q <= 1).
+double Quantile(std::vector<double> v, double q) {
+  const auto at = static_cast<std::ptrdiff_t>(q * static_cast<double>(v.size() - 1));
+  std::nth_element(v.begin(), v.begin() + at, v.end());
+  return v[static_cast<std::size_t>(at)];
+}
+
+// Bounds from the unconstrained optimum u1 (free inputs only): the box
+// keeps the central 76 % of each channel's values, the rate bound the
+// smallest 76 % of |u[i+1] - u[i]|. Tuned so that 20-40 % of the bounds are
+// active at the constrained solution (reported as active_fraction).
+NormOptimalConstraints MakeConstraints(Bounds bounds, const Eigen::VectorXd& u1, Eigen::Index m,
+                                       Eigen::Index free_inputs) {
+  NormOptimalConstraints con;
+  if (bounds == Bounds::kNone) return con;
+  if (bounds == Bounds::kBox) {
+    con.u_min.resize(m);
+    con.u_max.resize(m);
+  } else {
+    con.rate_min.resize(m);
+    con.rate_max.resize(m);
+  }
+  for (Eigen::Index c = 0; c < m; ++c) {
+    std::vector<double> values;
+    for (Eigen::Index i = 0; i < free_inputs; ++i) {
+      if (bounds == Bounds::kBox) {
+        values.push_back(u1[i * m + c]);
+      } else if (i + 1 < free_inputs) {
+        values.push_back(std::abs(u1[(i + 1) * m + c] - u1[i * m + c]));
+      }
+    }
+    if (bounds == Bounds::kBox) {
+      con.u_min[c] = Quantile(values, 0.12);
+      con.u_max[c] = Quantile(values, 0.88);
+    } else {
+      con.rate_max[c] = Quantile(values, 0.76);
+      con.rate_min[c] = -con.rate_max[c];
+    }
+  }
+  return con;
+}
+
+// Share of the box (or rate) bounds on the free inputs that are active at u.
+double ActiveFraction(Bounds bounds, const NormOptimalConstraints& con, const Eigen::VectorXd& u,
+                      Eigen::Index m, Eigen::Index free_inputs) {
+  Eigen::Index active = 0, total = 0;
+  for (Eigen::Index c = 0; c < m; ++c) {
+    const double lo = bounds == Bounds::kBox ? con.u_min[c] : con.rate_min[c];
+    const double hi = bounds == Bounds::kBox ? con.u_max[c] : con.rate_max[c];
+    const double tol = 1e-6 * (hi - lo);
+    for (Eigen::Index i = 0; i < free_inputs; ++i) {
+      double v = u[i * m + c];
+      if (bounds == Bounds::kRate) {
+        if (i + 1 >= free_inputs) continue;
+        v = u[(i + 1) * m + c] - v;
+      }
+      ++total;
+      if (v <= lo + tol || v >= hi - tol) ++active;
+    }
+  }
+  return total > 0 ? static_cast<double>(active) / static_cast<double>(total) : 0.0;
+}
+
+// Everything a case needs besides the law: the lifted model, the first
+// trial's data (u0 = 0, e0 = r) and the constraints.
+struct Problem {
+  Case c;
+  LiftedSystem system;
+  Eigen::VectorXd u0, e0;
+  NormOptimalConstraints constraints;
+
+  Problem(const Case& case_, Bounds bounds)
+      : c(case_), system(Lift(case_, ModelFor(case_))) {
+    e0 = Reference(c.N, c.m);
+    u0 = Eigen::VectorXd::Zero(c.N * c.m);
+    if (bounds != Bounds::kNone) {
+      NormOptimalIlc riccati(OptionsFor(NormOptimalBackend::kRiccati));
+      riccati.Setup(system, Weights(c.m));
+      Eigen::VectorXd u1;
+      riccati.Update(u0, e0, &u1);
+      constraints = MakeConstraints(bounds, u1, c.m, c.N - system.shift());
+    }
+  }
+};
+
+double Seconds(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+// --------------------------------------------------------------- benchmarks
+
+// Setup alone (factorisation, Riccati sweep, Ipopt structure); manual time
+// so that tearing down the previous setup is not counted.
+void BM_Setup(benchmark::State& state, NormOptimalBackend backend, Bounds bounds) {
+  const Case c = CaseOf(state);
+  const Problem problem(c, bounds);
+  const NormOptimalWeights weights = Weights(c.m);
+  double peak = 0.0;
+  ilc::design::NormOptimalSetupSummary summary;
+  for (auto _ : state) {
+    std::optional<NormOptimalIlc> ilc;
+    ilc.emplace(OptionsFor(backend));
+    const ilc::bench::HeapScope heap;
+    const auto start = std::chrono::steady_clock::now();
+    summary = ilc->Setup(problem.system, weights, problem.constraints);
+    state.SetIterationTime(Seconds(start));
+    peak = std::max(peak, heap.peak_bytes());
+    state.counters["bytes_retained"] = benchmark::Counter(
+        heap.retained_bytes(), benchmark::Counter::kDefaults, benchmark::Counter::kIs1024);
+  }
+  SizeCounters(state, c);
+  MemoryCounters(state, c, peak);
+  if (summary.factor_nonzeros > 0) {
+    state.counters["factor_nnz"] = static_cast<double>(summary.factor_nonzeros);
+  }
+  if (backend == NormOptimalBackend::kRiccati) {
+    state.counters["riccati_stages"] = static_cast<double>(summary.riccati_stages);
+  }
+}
+
+// One unconstrained trial update u1 = u0 + du from (u0, e0); the law is set
+// up once before the loop.
+void BM_Trial(benchmark::State& state, NormOptimalBackend backend) {
+  const Case c = CaseOf(state);
+  const Problem problem(c, Bounds::kNone);
+  NormOptimalIlc ilc(OptionsFor(backend));
+  ilc.Setup(problem.system, Weights(c.m));
+  Eigen::VectorXd u1(c.N * c.m);
+  NormOptimalSummary summary = ilc.Update(problem.u0, problem.e0, &u1);  // warm caches
+  const ilc::bench::HeapScope heap;
+  for (auto _ : state) {
+    summary = ilc.Update(problem.u0, problem.e0, &u1);
+    benchmark::DoNotOptimize(u1.data());
+  }
+  const double allocations = heap.allocations();
+  const double peak = heap.peak_bytes();
+  if (!summary.IsSolved()) state.SkipWithError(summary.BriefReport().c_str());
+  SizeCounters(state, c);
+  MemoryCounters(state, c, peak);
+  if (ilc::bench::HeapCounting()) {
+    state.counters["allocs_per_trial"] =
+        allocations / static_cast<double>(std::max<benchmark::IterationCount>(1, state.iterations()));
+  }
+  state.counters["grad_residual"] = GradientResidual(problem.system, problem.u0, problem.e0, u1);
+  if (summary.iterations > 0) state.counters["refinements"] = summary.iterations;
+}
+
+// Constrained trials with Ipopt. Cold: every iteration is a first trial
+// (no warm start). Warm: a running learning loop on a plant whose input
+// gain is 10 % off the model; each iteration is the next trial, warm
+// started from the previous one (the plant's response is not timed).
+void BM_IpoptTrial(benchmark::State& state, Bounds bounds, bool warm) {
+  const Case c = CaseOf(state);
+  const Problem problem(c, bounds);
+  NormOptimalIlc ilc(OptionsFor(NormOptimalBackend::kIpopt));
+  ilc.Setup(problem.system, Weights(c.m), problem.constraints);
+  const Model model = ModelFor(c);
+  const LiftedSystem plant = c.ltv ? problem.system : LiftedSystem(LtiModel(model, 1.1), c.N);
+  Eigen::VectorXd u = problem.u0, e = problem.e0, u_next(c.N * c.m), y;
+  NormOptimalSummary summary;
+  if (warm) {
+    summary = ilc.Update(u, e, &u_next);  // trial 0, cold
+    u = u_next;
+    plant.Apply(u, &y);
+    e = problem.e0 - y;
+  }
+  double iterations = 0.0, active = 0.0, peak = 0.0;
+  bool failed = false;
+  for (auto _ : state) {
+    if (!warm) ilc.ResetWarmStart();
+    const ilc::bench::HeapScope heap;
+    summary = ilc.Update(u, e, &u_next);
+    peak = std::max(peak, heap.peak_bytes());
+    state.PauseTiming();
+    failed = failed || !summary.IsSolved();
+    iterations += summary.ipopt.iterations;
+    active = ActiveFraction(bounds, problem.constraints, u_next, c.m, c.N - problem.system.shift());
+    if (warm) {
+      u = u_next;
+      plant.Apply(u, &y);
+      e = problem.e0 - y;
+    }
+    state.ResumeTiming();
+  }
+  if (failed) state.SkipWithError(summary.BriefReport().c_str());
+  SizeCounters(state, c);
+  MemoryCounters(state, c, peak);
+  state.counters["ipopt_iterations"] =
+      iterations / static_cast<double>(std::max<benchmark::IterationCount>(1, state.iterations()));
+  state.counters["active_fraction"] = active;
+}
+
+// ------------------------------------------------------------------ grids
+
+constexpr std::int64_t kLti = 0, kLtv = 1;
+
+// The cross through (n, m) = (20, 2): n in {4, 20, 40} at m = 2 and m in
+// {1, 6} at n = 20, for N in {1e3, 1e4, 1e5}, LTI and LTV.
+void UnconstrainedGrid(benchmark::internal::Benchmark* b) {
+  b->ArgNames({"N", "n", "m", "ltv"});
+  for (const std::int64_t ltv : {kLti, kLtv}) {
+    for (const std::int64_t N : {1'000, 10'000, 100'000}) {
+      for (const std::int64_t n : {4, 20, 40}) b->Args({N, n, 2, ltv});
+      for (const std::int64_t m : {1, 6}) b->Args({N, 20, m, ltv});
+    }
+  }
+}
+
+// Dense lifted matrices while N m <= 8000: N up to 4000 at (20, 2), the
+// (n, m) cross at N = 1000, and LTV at (20, 2).
+void DenseGrid(benchmark::internal::Benchmark* b) {
+  b->ArgNames({"N", "n", "m", "ltv"});
+  for (const std::int64_t N : {500, 1'000, 2'000, 4'000}) b->Args({N, 20, 2, kLti});
+  for (const std::int64_t n : {4, 40}) b->Args({1'000, n, 2, kLti});
+  for (const std::int64_t m : {1, 6}) b->Args({1'000, 20, m, kLti});
+  for (const std::int64_t N : {1'000, 2'000}) b->Args({N, 20, 2, kLtv});
+}
+
+// Ipopt: (20, 2) at every N; n in {4, 40} and m in {1, 6} up to 1e4 (n = 40
+// at 1e5 is left out to keep the suite short); LTV (20, 2) up to 1e4.
+void IpoptGrid(benchmark::internal::Benchmark* b) {
+  b->ArgNames({"N", "n", "m", "ltv"});
+  for (const std::int64_t N : {1'000, 10'000, 100'000}) b->Args({N, 20, 2, kLti});
+  for (const std::int64_t N : {1'000, 10'000}) {
+    for (const std::int64_t n : {4, 40}) b->Args({N, n, 2, kLti});
+    for (const std::int64_t m : {1, 6}) b->Args({N, 20, m, kLti});
+    b->Args({N, 20, 2, kLtv});
+  }
+}
+
+// Warm-started trials: (20, 2) only.
+void IpoptWarmGrid(benchmark::internal::Benchmark* b) {
+  b->ArgNames({"N", "n", "m", "ltv"});
+  for (const std::int64_t N : {1'000, 10'000, 100'000}) b->Args({N, 20, 2, kLti});
+}
+
+void RegisterAll() {
+  using B = NormOptimalBackend;
+  for (const B backend : {B::kRiccati, B::kCholmod, B::kDenseReference}) {
+    const std::string name = ToString(backend);
+    auto grid = backend == B::kDenseReference ? DenseGrid : UnconstrainedGrid;
+    benchmark::RegisterBenchmark(("NormOptimal/Setup/" + name).c_str(), BM_Setup, backend,
+                                 Bounds::kNone)
+        ->Apply(grid)
+        ->UseManualTime()
+        ->Unit(benchmark::kMillisecond);
+    benchmark::RegisterBenchmark(("NormOptimal/Trial/" + name).c_str(), BM_Trial, backend)
+        ->Apply(grid)
+        ->Unit(benchmark::kMillisecond);
+  }
+  for (const Bounds bounds : {Bounds::kBox, Bounds::kRate}) {
+    const std::string name = std::string("ipopt-") + ToString(bounds);
+    benchmark::RegisterBenchmark(("NormOptimal/Setup/" + name).c_str(), BM_Setup, B::kIpopt,
+                                 bounds)
+        ->Apply(IpoptGrid)
+        ->UseManualTime()
+        ->Unit(benchmark::kMillisecond);
+    benchmark::RegisterBenchmark(("NormOptimal/Trial/" + name).c_str(), BM_IpoptTrial, bounds,
+                                 false)
+        ->Apply(IpoptGrid)
+        ->Unit(benchmark::kMillisecond);
+    benchmark::RegisterBenchmark(("NormOptimal/WarmTrial/" + name).c_str(), BM_IpoptTrial, bounds,
+                                 true)
+        ->Apply(IpoptWarmGrid)
+        ->Iterations(4)
+        ->Unit(benchmark::kMillisecond);
+  }
+}
+
+// ----------------------------------------------------------------- context
+
+// The BLAS and LAPACK libraries mapped into this process.
+std::string LoadedBlas() {
+  std::ifstream maps("/proc/self/maps");
+  std::set<std::string> found;
+  std::string line;
+  while (std::getline(maps, line)) {
+    const auto slash = line.find('/');
+    if (slash == std::string::npos) continue;
+    const std::string path = line.substr(slash);
+    const std::string file = path.substr(path.rfind('/') + 1);
+    if (file.find("blas") != std::string::npos || file.find("lapack") != std::string::npos ||
+        file.find("mkl") != std::string::npos) {
+      found.insert(path);
+    }
+  }
+  std::string out;
+  for (const std::string& path : found) out += (out.empty() ? "" : ", ") + path;
+  return out.empty() ? "none mapped" : out;
+}
+
+std::string CpuModel() {
+  std::ifstream cpuinfo("/proc/cpuinfo");
+  std::string line;
+  while (std::getline(cpuinfo, line)) {
+    if (line.rfind("model name", 0) == 0) {
+      const auto colon = line.find(':');
+      if (colon != std::string::npos) return line.substr(line.find_first_not_of(' ', colon + 1));
+    }
+  }
+  return "unknown";
+}
+
+// OpenBLAS, if loaded: its build configuration and thread count. Without
+// OPENBLAS_NUM_THREADS in the environment it is set to one thread here.
+void AddBlasContext() {
+  using GetConfig = char* (*)();
+  using GetThreads = int (*)();
+  using SetThreads = void (*)(int);
+  const auto get_config = reinterpret_cast<GetConfig>(dlsym(RTLD_DEFAULT, "openblas_get_config"));
+  const auto get_threads =
+      reinterpret_cast<GetThreads>(dlsym(RTLD_DEFAULT, "openblas_get_num_threads"));
+  const auto set_threads =
+      reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"));
+  if (std::getenv("OPENBLAS_NUM_THREADS") == nullptr && set_threads != nullptr) set_threads(1);
+  benchmark::AddCustomContext("blas", LoadedBlas());
+  if (get_config != nullptr) benchmark::AddCustomContext("blas_config", get_config());
+  if (get_threads != nullptr) {
+    benchmark::AddCustomContext("blas_threads", std::to_string(get_threads()));
+  }
+}
+
+
+// ------------------------------------------------------------------- plot
+
+// Time per sample against N from a results file, for (n, m) = (20, 2):
+// one panel for setup, one for a trial; LTV cases dashed in the legend as
+// "(LTV)". Rendered with ilc::RenderFigure (gnuplot).
+int PlotResults(const std::string& from, const std::string& to) {
+  std::ifstream in(from);
+  if (!in) {
+    std::cerr << "lifted_benchmark: cannot read " << from << "\n";
+    return 1;
+  }
+  nlohmann::json json;
+  try {
+    json = nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception& e) {
+    std::cerr << "lifted_benchmark: " << from << " is not benchmark JSON: " << e.what() << "\n";
+    return 1;
+  }
+  const std::regex name(
+      R"(NormOptimal/(\w+)/([\w-]+)/N:(\d+)/n:20/m:2/ltv:(\d))");
+  // (panel, series label) -> N -> microseconds per sample.
+  std::map<std::pair<std::string, std::string>, std::map<double, double>> series;
+  const std::map<std::string, double> unit = {{"ns", 1e-9}, {"us", 1e-6}, {"ms", 1e-3}, {"s", 1.0}};
+  for (const auto& b : json.at("benchmarks")) {
+    std::smatch match;
+    const std::string run = b.at("name").get<std::string>();
+    if (b.value("run_type", "iteration") != "iteration" || b.value("error_occurred", false) ||
+        !std::regex_search(run, match, name)) {
+      continue;
+    }
+    const std::string kind = match[1];
+    const std::string panel = kind == "Setup" ? "setup" : kind == "Trial" ? "trial (cold for Ipopt)"
+                                                                           : "";
+    if (panel.empty()) continue;
+    const double N = std::stod(match[3]);
+    const std::string label = std::string(match[2]) + (match[4] == "1" ? " (LTV)" : "");
+    const double seconds = b.at("real_time").get<double>() * unit.at(b.at("time_unit"));
+    series[{panel, label}][N] = seconds / N * 1e6;
+  }
+  ilc::Figure figure;
+  figure.title = "Norm-optimal ILC, n = 20 states, m = 2 channels: time per sample";
+  figure.columns = 2;
+  figure.width_px = 1400;
+  figure.height_px = 600;
+  for (const std::string panel_name : {"setup", "trial (cold for Ipopt)"}) {
+    ilc::PlotPanel& panel = figure.AddPanel(
+        panel_name, {"trial length N", "samples", true, {}, {}},
+        {"time per sample", "us", true, {}, {}});
+    panel.legend = "outside right";
+    for (const auto& [key, points] : series) {
+      if (key.first != panel_name) continue;
+      Eigen::VectorXd x(static_cast<Eigen::Index>(points.size())), y(x.size());
+      Eigen::Index i = 0;
+      for (const auto& [N, t] : points) {
+        x[i] = N;
+        y[i++] = t;
+      }
+      panel.AddLine(key.second, x, y).style = ilc::SeriesStyle::kLinesPoints;
+    }
+  }
+  if (figure.panels[0].series.empty() || figure.panels[1].series.empty()) {
+    std::cerr << "lifted_benchmark: " << from << " has no n = 20, m = 2 cases to plot\n";
+    return 1;
+  }
+  const ilc::PlotSummary summary = ilc::RenderFigure(figure, to);
+  std::cout << summary.BriefReport() << "\n";
+  return summary.ok() ? 0 : 1;
+}
+
+}  // namespace
+
+// lifted_benchmark [Google Benchmark flags]
+// lifted_benchmark --plot RESULTS.json IMAGE.png   (time per sample against N)
+int main(int argc, char** argv) {
+  if (argc == 4 && std::string(argv[1]) == "--plot") return PlotResults(argv[2], argv[3]);
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  AddBlasContext();
+  benchmark::AddCustomContext("cpu_model", CpuModel());
+  benchmark::AddCustomContext("eigen", std::to_string(EIGEN_WORLD_VERSION) + "." +
+                                           std::to_string(EIGEN_MAJOR_VERSION) + "." +
+                                           std::to_string(EIGEN_MINOR_VERSION));
+  benchmark::AddCustomContext("heap_counting",
+                              ilc::bench::HeapCounting() ? "malloc counter (memory.h)" : "off");
+  RegisterAll();
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

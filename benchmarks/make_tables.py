@@ -1,0 +1,316 @@
+#!/usr/bin/env python3
+"""Turns lifted_benchmark JSON into the README tables.
+
+    benchmarks/make_tables.py RUN.json [RUN2.json ...] [--readme benchmarks/README.md]
+
+The first file is the main run; further files are repeat runs whose target
+numbers are shown beside it. Without --readme the tables go to stdout; with
+it they replace the part of the README between the lines
+"<!-- tables:begin -->" and "<!-- tables:end -->" (written atomically).
+
+Standard library and numpy only.
+"""
+
+import argparse
+import json
+import os
+import re
+import statistics
+import sys
+import tempfile
+
+import numpy as np
+
+NAME = re.compile(
+    r"NormOptimal/(?P<kind>\w+)/(?P<backend>[\w-]+)/N:(?P<N>\d+)/n:(?P<n>\d+)/m:(?P<m>\d+)/ltv:(?P<ltv>\d)"
+)
+TO_SECONDS = {"ns": 1e-9, "us": 1e-6, "ms": 1e-3, "s": 1.0}
+TARGET = (10000, 20, 2, 0)  # N, n, m, ltv of the targets
+BEGIN, END = "<!-- tables:begin -->", "<!-- tables:end -->"
+
+
+def load(path):
+    """{(kind, backend, N, n, m, ltv): record} with time in seconds (median over repetitions)."""
+    with open(path) as f:
+        data = json.load(f)
+    runs = {}
+    for b in data["benchmarks"]:
+        if b.get("run_type") == "aggregate":
+            continue
+        match = NAME.match(b["name"])
+        if not match:
+            continue
+        g = match.groupdict()
+        key = (g["kind"], g["backend"], int(g["N"]), int(g["n"]), int(g["m"]), int(g["ltv"]))
+        record = dict(b)
+        record["error"] = b.get("error_occurred", False)
+        record["seconds"] = b["real_time"] * TO_SECONDS[b["time_unit"]]
+        runs.setdefault(key, []).append(record)
+    out = {}
+    for key, records in runs.items():
+        best = dict(records[0])
+        best["seconds"] = statistics.median(r["seconds"] for r in records)
+        out[key] = best
+    return data["context"], out
+
+
+def ms(seconds):
+    return f"{seconds * 1e3:.3g}" if seconds is not None else "-"
+
+
+def us(seconds):
+    return f"{seconds * 1e6:.3g}" if seconds is not None else "-"
+
+
+def mib(record):
+    b = record.get("bytes")
+    return f"{b / 2**20:.3g}" if b is not None else "-"
+
+
+def context_table(context, path):
+    keys = [
+        ("date", "date"),
+        ("cpu_model", "CPU"),
+        ("num_cpus", "logical CPUs"),
+        ("mhz_per_cpu", "MHz"),
+        ("load_avg", "load average at start (1, 5, 15 min)"),
+        ("library_build_type", "Google Benchmark build"),
+        ("blas", "BLAS/LAPACK mapped"),
+        ("blas_config", "OpenBLAS configuration"),
+        ("blas_threads", "BLAS threads"),
+        ("eigen", "Eigen"),
+        ("heap_counting", "memory"),
+    ]
+    lines = [f"Run `{os.path.basename(path)}`:", "", "| | |", "|---|---|"]
+    for key, label in keys:
+        if key in context:
+            value = context[key]
+            if isinstance(value, list):
+                value = ", ".join(f"{v:.2f}" for v in value)
+            lines.append(f"| {label} | {value} |")
+    return lines
+
+
+def get(runs, kind, backend, N, n, m, ltv):
+    r = runs.get((kind, backend, N, n, m, ltv))
+    return None if r is None or r["error"] else r
+
+
+def dense_extrapolation(runs, N_target, n, m, ltv):
+    """Largest dense N measured, its setup and trial times, and the cubic / quadratic extrapolation."""
+    measured = sorted(
+        key[2] for key in runs if key[0] == "Setup" and key[1] == "dense-reference"
+        and key[3:] == (n, m, ltv) and not runs[key]["error"]
+    )
+    if not measured:
+        return None
+    N = measured[-1]
+    setup = runs[("Setup", "dense-reference", N, n, m, ltv)]["seconds"]
+    trial_rec = get(runs, "Trial", "dense-reference", N, n, m, ltv)
+    trial = trial_rec["seconds"] if trial_rec else None
+    exponent = None
+    if len(measured) >= 2:
+        N0 = measured[-2]
+        s0 = runs[("Setup", "dense-reference", N0, n, m, ltv)]["seconds"]
+        exponent = np.log(setup / s0) / np.log(N / N0)
+    scale = N_target / N
+    return {
+        "N": N,
+        "setup": setup,
+        "trial": trial,
+        "exponent": exponent,
+        "setup_extrapolated": setup * scale**3,
+        "trial_extrapolated": trial * scale**2 if trial else None,
+    }
+
+
+def verdict(value, limit):
+    if value is None:
+        return "not measured"
+    if value <= limit:
+        return "met"
+    return f"missed by {value / limit:.2g}x"
+
+
+def target_rows(runs):
+    N, n, m, ltv = TARGET
+    rows = {}
+    for backend in ("riccati", "cholmod"):
+        s = get(runs, "Setup", backend, N, n, m, ltv)
+        t = get(runs, "Trial", backend, N, n, m, ltv)
+        rows[f"{backend} setup (<= 30 ms)"] = (s["seconds"] if s else None, 30e-3)
+        rows[f"{backend} trial (<= 3 ms)"] = (t["seconds"] if t else None, 3e-3)
+    for bounds in ("box", "rate"):
+        s = get(runs, "Setup", f"ipopt-{bounds}", N, n, m, ltv)
+        t = get(runs, "Trial", f"ipopt-{bounds}", N, n, m, ltv)
+        total = s["seconds"] + t["seconds"] if s and t else None
+        label = f"ipopt {bounds}: setup + cold trial" + (" (<= 2 s)" if bounds == "box" else "")
+        rows[label] = (total, 2.0 if bounds == "box" else None)
+        w = get(runs, "WarmTrial", f"ipopt-{bounds}", N, n, m, ltv)
+        rows[f"ipopt {bounds}: warm-started trial"] = (w["seconds"] if w else None, None)
+    return rows
+
+
+def targets_table(runs_list, paths):
+    N, n, m, ltv = TARGET
+    lines = [
+        f"N = {N}, n = {n}, m = {m}, LTI. Times in ms"
+        + (" (one column per run)." if len(runs_list) > 1 else "."),
+        "",
+        "| quantity | " + " | ".join(os.path.basename(p) for p in paths) + " | target |",
+        "|---|" + "---|" * len(paths) + "---|",
+    ]
+    per_run = [target_rows(r) for r in runs_list]
+    for label in per_run[0]:
+        values = [pr[label][0] for pr in per_run]
+        limit = per_run[0][label][1]
+        status = verdict(max((v for v in values if v is not None), default=None), limit) if limit else ""
+        lines.append(f"| {label} | " + " | ".join(ms(v) for v in values) + f" | {status} |")
+    # Speed-up against the dense lifted solve, extrapolated from its largest N.
+    for runs, path in zip(runs_list, paths):
+        d = dense_extrapolation(runs, N, n, m, ltv)
+        s = get(runs, "Setup", "riccati", N, n, m, ltv)
+        t = get(runs, "Trial", "riccati", N, n, m, ltv)
+        if not (d and s and t and d["trial"]):
+            continue
+        dense_total = d["setup_extrapolated"] + d["trial_extrapolated"]
+        ours = s["seconds"] + t["seconds"]
+        exponent = f"{d['exponent']:.2f}" if d["exponent"] is not None else "n/a"
+        lines += [
+            "",
+            f"Dense lifted solve ({os.path.basename(path)}): measured up to N = {d['N']} "
+            f"(N m = {d['N'] * m}): setup {ms(d['setup'])} ms, trial {ms(d['trial'])} ms; the "
+            f"setup grows as N^{exponent} between the two largest N. Extrapolated to N = {N} with "
+            f"N^3 (setup: forming G^T Q G and its Cholesky factor) and N^2 (trial: two triangular "
+            f"solves): setup {d['setup_extrapolated']:.3g} s, trial {ms(d['trial_extrapolated'])} ms.",
+            f"Riccati setup + trial = {ms(ours)} ms: **{dense_total / ours:.3g}x** faster than the "
+            f"dense setup + trial (target >= 1000x: {'met' if dense_total / ours >= 1000 else 'missed'}); "
+            f"trial alone {d['trial_extrapolated'] / t['seconds']:.3g}x.",
+        ]
+    return lines
+
+
+def family(runs, kinds_backends):
+    """Groups (kind, backend, n, m, ltv) -> {N: record}."""
+    groups = {}
+    for key, r in runs.items():
+        kind, backend, N, n, m, ltv = key
+        if (kind, backend) not in kinds_backends:
+            continue
+        groups.setdefault((kind, backend, n, m, ltv), {})[N] = r
+    return groups
+
+
+def scaling_table(runs, field, label, fmt):
+    """Per-sample time or bytes against N, with the spread around the mean over N = 1e3..1e5."""
+    pairs = sorted({(k[0], k[1]) for k in runs})
+    groups = family(runs, pairs)
+    Ns = (1000, 10000, 100000)
+    lines = [
+        f"| case | n | m | LTV | " + " | ".join(f"N = {N:g}" for N in Ns) + " | spread |",
+        "|---|---|---|---|" + "---|" * len(Ns) + "---|",
+    ]
+    for (kind, backend, n, m, ltv), by_N in sorted(groups.items()):
+        if not all(N in by_N for N in Ns):
+            continue
+        values = []
+        for N in Ns:
+            r = by_N[N]
+            v = None if r["error"] else (r["seconds"] / N if field == "time" else r.get("bytes", 0) / N)
+            values.append(v)
+        ok = [v for v in values if v is not None]
+        spread = ""
+        if len(ok) == len(Ns) and field == "time":
+            mean = sum(ok) / len(ok)
+            dev = max(abs(v / mean - 1) for v in ok)
+            spread = f"+-{dev * 100:.0f} %" + ("" if dev <= 0.25 else " (over 25 %)")
+        elif len(ok) == len(Ns):
+            spread = f"{max(ok) / min(ok):.2f}x (max/min)"
+        lines.append(
+            f"| {kind} {backend} | {n} | {m} | {'yes' if ltv else 'no'} | "
+            + " | ".join(fmt(v) if v is not None else "failed" for v in values)
+            + f" | {spread} |"
+        )
+    return [label, ""] + lines
+
+
+def full_table(runs):
+    lines = [
+        "| case | N | n | m | LTV | time [ms] | per sample [us] | heap peak [MiB] | notes |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    order = {"Setup": 0, "Trial": 1, "WarmTrial": 2}
+    for key in sorted(runs, key=lambda k: (k[1], order.get(k[0], 9), k[5], k[2], k[3], k[4])):
+        kind, backend, N, n, m, ltv = key
+        r = runs[key]
+        notes = []
+        if r["error"]:
+            notes.append("error: " + r.get("error_message", "")[:80])
+        if "riccati_stages" in r:
+            notes.append(f"{r['riccati_stages']:.0f} Riccati stages")
+        if "factor_nnz" in r:
+            notes.append(f"nnz(L) {r['factor_nnz']:.3g}")
+        if "grad_residual" in r:
+            notes.append(f"residual {r['grad_residual']:.1e}")
+        if "allocs_per_trial" in r:
+            notes.append(f"{r['allocs_per_trial']:.3g} allocations")
+        if "ipopt_iterations" in r:
+            notes.append(f"{r['ipopt_iterations']:.3g} Ipopt iterations")
+        if "active_fraction" in r:
+            notes.append(f"{r['active_fraction'] * 100:.0f} % active")
+        lines.append(
+            f"| {kind} {backend} | {N} | {n} | {m} | {'yes' if ltv else 'no'} | {ms(r['seconds'])} "
+            f"| {us(r['seconds'] / N)} | {mib(r)} | {'; '.join(notes)} |"
+        )
+    return lines
+
+
+def render(paths):
+    loaded = [load(p) for p in paths]
+    contexts = [c for c, _ in loaded]
+    runs_list = [r for _, r in loaded]
+    lines = ["### Conditions", ""]
+    for context, path in zip(contexts, paths):
+        lines += context_table(context, path) + [""]
+    lines += ["### Targets", ""] + targets_table(runs_list, paths) + [""]
+    lines += ["### Time per sample against N", ""]
+    lines += scaling_table(
+        runs_list[0], "time", "Microseconds per sample; spread = largest deviation from the mean "
+        "over the three N (target +-25 %).", us) + [""]
+    lines += ["### Memory against N", ""]
+    lines += scaling_table(
+        runs_list[0], "bytes", "Peak heap bytes per sample (linear memory = constant across N).",
+        lambda v: f"{v:.4g}") + [""]
+    lines += ["### All cases", ""] + full_table(runs_list[0]) + [""]
+    return "\n".join(lines)
+
+
+def replace_section(readme, text):
+    with open(readme) as f:
+        content = f.read()
+    if BEGIN not in content or END not in content:
+        sys.exit(f"{readme}: needs the lines {BEGIN} and {END}")
+    head, rest = content.split(BEGIN, 1)
+    _, tail = rest.split(END, 1)
+    new = head + BEGIN + "\n" + text + "\n" + END + tail
+    directory = os.path.dirname(os.path.abspath(readme))
+    fd, tmp = tempfile.mkstemp(dir=directory, prefix=".README.", suffix=".tmp")
+    with os.fdopen(fd, "w") as f:
+        f.write(new)
+    os.replace(tmp, readme)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("runs", nargs="+", help="Google Benchmark JSON of lifted_benchmark")
+    parser.add_argument("--readme", help="README whose tables section is replaced")
+    args = parser.parse_args()
+    text = render(args.runs)
+    if args.readme:
+        replace_section(args.readme, text)
+    else:
+        print(text)
+
+
+if __name__ == "__main__":
+    main()
