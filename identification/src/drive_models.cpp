@@ -115,6 +115,7 @@ ParameterSet DefaultParameters(const DriveModelOptions& options) {
       set.Add(Positive("d_r", l.damping, "transmission damping, load side", 0.0));
       set.Add(Fixed("N", l.ratio, "gear ratio (motor angle per load position)", 1.0));
       set.Add(Fixed("gain", m.torque, "motor torque per unit of measured input", 1.0));
+      set.Add(Fixed("e_l", l.pos, "load encoder offset against the motor encoder", 0.0));
       break;
     case DriveKind::kTwoStage:
       set.Add(Positive("J_m", m.inertia, "motor inertia"));
@@ -135,6 +136,7 @@ ParameterSet DefaultParameters(const DriveModelOptions& options) {
       set.Add(Positive("f_lc", l.torque, "load Coulomb friction", 0.0));
       set.Add(Free("tau_l", l.torque, "constant load torque (force), e.g. gravity"));
       set.Add(Fixed("gain", m.torque, "motor torque per unit of measured input", 1.0));
+      set.Add(Fixed("e_l", l.pos, "load encoder offset against the motor encoder", 0.0));
       break;
   }
   return set;
@@ -159,6 +161,7 @@ Eigen::VectorXd EquivalentTwoMass(const Eigen::Ref<const Eigen::VectorXd>& s) {
   m[M::kDr] = 1.0 / (1.0 / (s[S::kDr1] * N2 * N2) + 1.0 / s[S::kDr2]);
   m[M::kN] = N1 * N2;
   m[M::kGain] = s[S::kGain];
+  m[M::kEl] = s[S::kEl];
   return m;
 }
 

@@ -93,7 +93,7 @@ Eigen::MatrixXd Regressor(const DriveModelOptions& model, const Eigen::VectorXd&
   for (Eigen::Index i = 0; i < n; ++i) {
     const Eigen::Index k = a + i;
     const double thm = c * s.q(k, 0), wm = c * s.qd(k, 0), am = c * s.qdd(k, 0);
-    const double thl = s.q(k, 1), wl = s.qd(k, 1), al = s.qdd(k, 1);
+    const double thl = s.q(k, 1) - p[M::kEl], wl = s.qd(k, 1), al = s.qdd(k, 1);
     const double delta = thm / N - thl, deltad = wm / N - wl;
     const Eigen::Index r = 2 * i, l = 2 * i + 1;
     Phi(r, M::kJm) = N * am;
@@ -152,6 +152,8 @@ EquationErrorSummary EstimateEquationError(const DriveModelOptions& model,
   if (model.kind == DriveKind::kTwoMass) {
     ILC_CHECK_ARGUMENT(parameters.at(TwoMassDrive::kN).fixed,
                        "equation error needs the gear ratio 'N' fixed");
+    ILC_CHECK_ARGUMENT(parameters.at(TwoMassDrive::kEl).fixed,
+                       "equation error needs the encoder offset 'e_l' fixed");
   }
   ILC_CHECK_ARGUMENT(!experiments.empty(), "no experiment given");
   const auto t0 = std::chrono::steady_clock::now();

@@ -21,7 +21,7 @@ inline void StateFromOutputs(const TwoMassDrive& m, const double* p, const doubl
   const double c = m.motor_output_on_load_side ? p[TwoMassDrive::kN] : 1.0;
   x[0] = c * y[0];
   x[1] = c * ydot[0];
-  x[2] = y[1];
+  x[2] = y[1] - p[TwoMassDrive::kEl];
   x[3] = ydot[1];
 }
 
@@ -32,9 +32,10 @@ inline void StateFromOutputs(const TwoStageDrive& m, const double* p, const doub
   x[0] = c * y[0];
   x[1] = c * ydot[0];
   // Intermediate stage halfway between the motor and the load side.
-  x[2] = 0.5 * (x[0] / N1 + N2 * y[1]);
+  const double thl = y[1] - p[TwoStageDrive::kEl];
+  x[2] = 0.5 * (x[0] / N1 + N2 * thl);
   x[3] = 0.5 * (x[1] / N1 + N2 * ydot[1]);
-  x[4] = y[1];
+  x[4] = thl;
   x[5] = ydot[1];
 }
 
@@ -67,8 +68,8 @@ inline void StateNoise(const TwoStageDrive& m, const double* p, const double* si
   xs[5] = sigma[1] / Ts;
 }
 
-/// Factor f such that the transmission deflection on the load side is
-/// y[0] f - y[1]; 0 for a rigid model (no deflection).
+/// Factor f such that the apparent transmission deflection on the load
+/// side is y[0] f - y[1]; 0 for a rigid model (no deflection).
 inline double DeflectionFactor(const RigidDrive&, const double*) { return 0.0; }
 inline double DeflectionFactor(const TwoMassDrive& m, const double* p) {
   return m.motor_output_on_load_side ? 1.0 : 1.0 / p[TwoMassDrive::kN];

@@ -191,8 +191,8 @@ TEST(OutputErrorJacobian, RigidMatchesCentralDifferences) {
 }
 
 TEST(OutputErrorJacobian, TwoMassMatchesCentralDifferences) {
-  Eigen::VectorXd p(12);
-  p << 4e-3, 1e-3, 0.02, 0.01, 2.0, 0.5, 1.0, 0.5, 5000.0, 10.0, 10.0, 1.0;
+  Eigen::VectorXd p(13);
+  p << 4e-3, 1e-3, 0.02, 0.01, 2.0, 0.5, 1.0, 0.5, 5000.0, 10.0, 10.0, 1.0, 1e-3;
   CheckJacobian(DriveKind::kTwoMass, "two_mass_drive.csv", {"theta_m", "theta_l"}, p,
                 RobustLoss::kNone);
   CheckJacobian(DriveKind::kTwoMass, "two_mass_drive.csv", {"theta_m", "theta_l"}, p,

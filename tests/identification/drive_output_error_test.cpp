@@ -123,8 +123,8 @@ DriveModelOptions TwoMassModel() {
 }
 
 Eigen::VectorXd TwoMassTruth() {
-  Eigen::VectorXd p(12);
-  p << kJm, kDm, kFmc, 0.0, kJl, kDl, kFlc, kTaul, kKr, kDr, kN, 1.0;
+  Eigen::VectorXd p(13);
+  p << kJm, kDm, kFmc, 0.0, kJl, kDl, kFlc, kTaul, kKr, kDr, kN, 1.0, 0.0;
   return p;
 }
 

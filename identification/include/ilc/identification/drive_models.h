@@ -66,14 +66,17 @@ struct RigidDrive {
 ///   tau_s = k_r (th_m/N - th_l) + d_r (th_m'/N - th_l')
 /// tau_m, tau_l are constant disturbance torques (offsets, gravity of a
 /// joint at rest). States x = [th_m, th_m', th_l, th_l'], outputs
-/// y = [c th_m, th_l] with c = 1/N when the motor position is reported on
-/// the load side (motor_output_on_load_side), else c = 1.
-/// Parameters: J_m, d_m, f_mc, tau_m, J_l, d_l, f_lc, tau_l, k_r, d_r, N, gain.
+/// y = [c th_m, th_l + e_l] with c = 1/N when the motor position is
+/// reported on the load side (motor_output_on_load_side), else c = 1, and
+/// e_l the offset of the load-side encoder against the motor encoder (a
+/// constant apparent deflection; not separable from tau_l / k_r when both
+/// are free).
+/// Parameters: J_m, d_m, f_mc, tau_m, J_l, d_l, f_lc, tau_l, k_r, d_r, N, gain, e_l.
 struct TwoMassDrive {
   static constexpr int kStates = 4;
   static constexpr int kOutputs = 2;
-  static constexpr int kParameters = 12;
-  enum Index : int { kJm = 0, kDm, kFmc, kTaum, kJl, kDl, kFlc, kTaul, kKr, kDr, kN, kGain };
+  static constexpr int kParameters = 13;
+  enum Index : int { kJm = 0, kDm, kFmc, kTaum, kJl, kDl, kFlc, kTaul, kKr, kDr, kN, kGain, kEl };
 
   double velocity_scale = 1e-3;           ///< v_s on the load side
   bool motor_output_on_load_side = false;  ///< y[0] = th_m / N instead of th_m
@@ -93,7 +96,7 @@ struct TwoMassDrive {
   template <typename T>
   void Output(const T* p, const T* x, T* y) const {
     y[0] = motor_output_on_load_side ? T(x[0] / p[kN]) : x[0];
-    y[1] = x[2];
+    y[1] = x[2] + p[kEl];
   }
 };
 
@@ -104,16 +107,17 @@ struct TwoMassDrive {
 ///   tau_1 = k_r1 (th_m/N1 - th_i) + d_r1 (th_m'/N1 - th_i')
 ///   tau_2 = k_r2 (th_i/N2 - th_l) + d_r2 (th_i'/N2 - th_l')
 /// States x = [th_m, th_m', th_i, th_i', th_l, th_l'], outputs
-/// y = [c th_m, th_l] with c = 1/(N1 N2) when motor_output_on_load_side.
+/// y = [c th_m, th_l + e_l] with c = 1/(N1 N2) when
+/// motor_output_on_load_side and e_l the load encoder offset.
 /// Parameters: J_m, d_m, f_mc, tau_m, N1, k_r1, d_r1, J_i, d_i, f_ic, N2,
-/// k_r2, d_r2, J_l, d_l, f_lc, tau_l, gain.
+/// k_r2, d_r2, J_l, d_l, f_lc, tau_l, gain, e_l.
 struct TwoStageDrive {
   static constexpr int kStates = 6;
   static constexpr int kOutputs = 2;
-  static constexpr int kParameters = 18;
+  static constexpr int kParameters = 19;
   enum Index : int {
     kJm = 0, kDm, kFmc, kTaum, kN1, kKr1, kDr1, kJi, kDi, kFic, kN2, kKr2, kDr2,
-    kJl, kDl, kFlc, kTaul, kGain
+    kJl, kDl, kFlc, kTaul, kGain, kEl
   };
 
   double velocity_scale = 1e-3;
@@ -139,7 +143,7 @@ struct TwoStageDrive {
   template <typename T>
   void Output(const T* p, const T* x, T* y) const {
     y[0] = motor_output_on_load_side ? T(x[0] / (p[kN1] * p[kN2])) : x[0];
-    y[1] = x[4];
+    y[1] = x[4] + p[kEl];
   }
 };
 
@@ -228,7 +232,7 @@ ParameterSet DefaultParameters(const DriveModelOptions& options);
 /// N = N1 N2, J_m, d_m unchanged except J_m + J_i/N1^2, d_m + d_i/N1^2,
 /// f_mc + f_ic/N1 (intermediate friction reflected to the motor),
 /// k_r = (1/(k_r1 N2^2) + 1/k_r2)^-1, d_r = (1/(d_r1 N2^2) + 1/d_r2)^-1,
-/// J_l, d_l, f_lc, tau_l, tau_m, gain unchanged.
+/// J_l, d_l, f_lc, tau_l, tau_m, gain, e_l unchanged.
 /// @param two_stage parameters in DefaultParameters(kTwoStage) order.
 /// @throws std::invalid_argument on a size mismatch.
 Eigen::VectorXd EquivalentTwoMass(const Eigen::Ref<const Eigen::VectorXd>& two_stage);

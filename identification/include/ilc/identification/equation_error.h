@@ -10,7 +10,7 @@
 // to the right-hand side):
 //   rigid:    J q'' + d q' + f_c S(q') + tau_0 = gain u
 //   two-mass: the motor equation (5) multiplied by N and the load equation
-//             (6), stacked, with delta = th_m/N - th_l:
+//             (6), stacked, with delta = th_m/N - th_l (th_l = y_1 - e_l):
 //     N (J_m th_m'' + d_m th_m' + f_mc S(th_m'/N) + tau_m) + k_r delta + d_r delta' = N gain u
 //     J_l th_l'' + d_l th_l' + f_lc S(th_l') + tau_l - k_r delta - d_r delta' = 0
 //   two-stage: not available (the intermediate stage is not measured).
@@ -66,7 +66,8 @@ struct EquationErrorSummary {
 
 /// Estimates the free parameters by equation error.
 /// @throws std::invalid_argument if options, model or parameters are invalid,
-///         the model is a two-stage drive, the gear ratio N is not fixed,
+///         the model is a two-stage drive, the gear ratio N or the encoder
+///         offset e_l is not fixed,
 ///         every parameter multiplying a measured signal is free together
 ///         with the gain (the scale is then undetermined), or an experiment
 ///         fails ValidateDriveData (fewer than 2 trim_samples + 10 samples,
