@@ -15,6 +15,7 @@
 namespace ilc::app {
 
 void RegisterFilterCommand(CLI::App& app);
+void RegisterLtiCommand(CLI::App& app);
 void RegisterVersionCommand(CLI::App& app);
 
 }  // namespace ilc::app

@@ -16,6 +16,7 @@ using Register = void (*)(CLI::App&);
 constexpr Register kCommands[] = {
     ilc::app::RegisterVersionCommand,
     ilc::app::RegisterFilterCommand,
+    ilc::app::RegisterLtiCommand,
 };
 
 // "ilc filter" for the subcommand that was running, "ilc" before one was
