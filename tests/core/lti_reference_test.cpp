@@ -111,9 +111,9 @@ TEST(LtiReference, DiscretizeMatchesScipyCont2Discrete) {
     const StateSpace sys = ToSystem(c["system"]);
     const double Ts = c["sample_time"].get<double>();
     ExpectSameSystem(Discretize(sys, Ts, {.method = DiscretizationMethod::kZeroOrderHold}),
-                     ToSystem(c["zoh"]), 1e-12);
+                     ToSystem(c["zoh"]), 1e-14);
     ExpectSameSystem(Discretize(sys, Ts, {.method = DiscretizationMethod::kTustin}),
-                     ToSystem(c["bilinear"]), 1e-12);
+                     ToSystem(c["bilinear"]), 1e-14);
   }
 }
 
@@ -123,9 +123,9 @@ TEST(LtiReference, ContinuousFromDiscreteInvertsScipyDiscretization) {
     const StateSpace sys = ToSystem(c["system"]);
     ExpectSameSystem(
         ContinuousFromDiscrete(ToSystem(c["zoh"]), DiscretizationMethod::kZeroOrderHold), sys,
-        1e-9);
+        1e-11);
     ExpectSameSystem(ContinuousFromDiscrete(ToSystem(c["bilinear"]), DiscretizationMethod::kTustin),
-                     sys, 1e-9);
+                     sys, 1e-11);
   }
 }
 
@@ -134,9 +134,9 @@ TEST(LtiReference, StateSpaceToTransferFunctionMatchesScipySs2tf) {
     SCOPED_TRACE(c["name"].get<std::string>());
     const TransferFunction tf = ToTransferFunction(ToSystem(c["system"]));
     EXPECT_TRUE(
-        CompareMatrices(tf.numerator, ToVector(c["numerator"]), 1e-12, Tolerance::kRelative));
+        CompareMatrices(tf.numerator, ToVector(c["numerator"]), 1e-13, Tolerance::kRelative));
     EXPECT_TRUE(
-        CompareMatrices(tf.denominator, ToVector(c["denominator"]), 1e-12, Tolerance::kRelative));
+        CompareMatrices(tf.denominator, ToVector(c["denominator"]), 1e-13, Tolerance::kRelative));
   }
 }
 
@@ -193,8 +193,8 @@ TEST(LtiReference, SimulateMatchesScipyDlsim) {
     const StateSpace sys = ToSystem(c["system"]);
     Eigen::VectorXd x_final;
     const Eigen::MatrixXd y = Simulate(sys, ToMatrix(c["u"]), ToVector(c["x0"]), &x_final);
-    EXPECT_TRUE(CompareMatrices(y, ToMatrix(c["y"]), 1e-12, Tolerance::kRelative));
-    EXPECT_TRUE(CompareMatrices(x_final, ToVector(c["x_final"]), 1e-12, Tolerance::kRelative));
+    EXPECT_TRUE(CompareMatrices(y, ToMatrix(c["y"]), 1e-14, Tolerance::kRelative));
+    EXPECT_TRUE(CompareMatrices(x_final, ToVector(c["x_final"]), 1e-14, Tolerance::kRelative));
   }
 }
 
@@ -217,12 +217,12 @@ TEST(LtiReference, PolesAndZerosMatchNumpy) {
     SCOPED_TRACE(c["name"].get<std::string>());
     const StateSpace sys = ToSystem(c["system"]);
     EXPECT_TRUE(SameRoots(Poles(sys), ToComplexVector(c["poles"]), 1e-12));
-    EXPECT_TRUE(SameRoots(Zeros(sys), ToComplexVector(c["zeros"]), 1e-9));
+    EXPECT_TRUE(SameRoots(Zeros(sys), ToComplexVector(c["zeros"]), 1e-11));
     if (sys.inputs() == 1 && sys.outputs() == 1) {
       // The SISO route through the transfer function numerator.
       TransferFunction tf = ToTransferFunction(sys);
-      EXPECT_TRUE(SameRoots(Zeros(tf), ToComplexVector(c["zeros"]), 1e-9));
-      EXPECT_TRUE(SameRoots(Poles(tf), ToComplexVector(c["poles"]), 1e-9));
+      EXPECT_TRUE(SameRoots(Zeros(tf), ToComplexVector(c["zeros"]), 1e-11));
+      EXPECT_TRUE(SameRoots(Poles(tf), ToComplexVector(c["poles"]), 1e-12));
     }
   }
 }
