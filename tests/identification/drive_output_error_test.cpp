@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <iostream>
 #include <random>
 
 #include "eigen_compare.h"
@@ -161,6 +162,73 @@ TEST(TwoMassDrive, NoiseFreeStiffnessAndDampingRecovered) {
   }
   EXPECT_EQ(s.fit.front().prediction.size(), 3u);  // motor, load, deflection
   EXPECT_LT(s.fit.front().prediction[2].nrmse, 1e-2);
+}
+
+
+// --- Two-stage plant seen as an equivalent two-mass drive (eq. 4) -------------
+
+// Joint 2 of data/robots/lcd_robot.yaml with a 500 kg m^2 load, simulated as
+// the two-stage drive of eqs. (1)-(3); identified with the two-mass model.
+Eigen::VectorXd JointTwoStageTruth() {
+  using S = TwoStageDrive;
+  Eigen::VectorXd p = Eigen::VectorXd::Zero(S::kParameters);
+  p[S::kJm] = 4.0e-3;
+  p[S::kDm] = 8.0e-4;
+  p[S::kFmc] = 0.24;
+  p[S::kN1] = 5.0;
+  p[S::kKr1] = 4392.0;
+  p[S::kDr1] = 5.592;
+  p[S::kJi] = 1.0e-3;
+  p[S::kDi] = 0.01;
+  p[S::kFic] = 0.6;
+  p[S::kN2] = 30.0;
+  p[S::kKr2] = 3.953e6;
+  p[S::kDr2] = 5033.0;
+  p[S::kJl] = 500.0;
+  p[S::kDl] = 18.0;
+  p[S::kFlc] = 36.0;
+  p[S::kGain] = 1.0;
+  return p;
+}
+
+TEST(TwoStageDrive, EquivalentStiffnessAndDampingOfEq4Recovered) {
+  const Log log = ReadLog(ILC_TEST_DATA_DIR "/two_stage_drive.csv");
+  DriveData d;
+  d.name = "two_stage_drive.csv";
+  d.sample_time = log.SampleTime();
+  d.input = log.Column("u");
+  d.outputs = log.Gather({"theta_m", "theta_l"});
+  const Eigen::VectorXd eq = EquivalentTwoMass(JointTwoStageTruth());
+  EXPECT_NEAR(eq[TwoMassDrive::kKr], 1.97645e6, 10.0);  // printed by the script
+
+  DriveModelOptions m = TwoMassModel();
+  ParameterSet p = DefaultParameters(m);
+  p.at("N").initial = 150.0;
+  p.at("J_m").initial = 3e-3;
+  p.at("d_m").scale = 1e-3;
+  p.at("f_mc").initial = 0.1;
+  p.at("tau_m").scale = 0.1;
+  p.at("J_l").initial = 400.0;
+  p.at("d_l").initial = 10.0;
+  p.at("f_lc").initial = 10.0;
+  p.at("tau_l").scale = 10.0;
+  p.at("k_r").initial = 1.5e6;
+  p.at("d_r").initial = 1000.0;
+  OutputErrorOptions o;
+  o.shooting_interval = 100;
+  o.substeps = 2;
+  const OutputErrorSummary s = EstimateOutputError(m, p, {d}, o);
+  ASSERT_EQ(s.termination, Termination::kConverged) << s.FullReport();
+  const Eigen::VectorXd& e = s.result.estimates;
+  EXPECT_NEAR(e[TwoMassDrive::kKr], eq[TwoMassDrive::kKr], 0.02 * eq[TwoMassDrive::kKr])
+      << s.FullReport();
+  EXPECT_NEAR(e[TwoMassDrive::kDr], eq[TwoMassDrive::kDr], 0.02 * eq[TwoMassDrive::kDr])
+      << s.FullReport();
+  EXPECT_NEAR(e[TwoMassDrive::kJm], eq[TwoMassDrive::kJm], 0.02 * eq[TwoMassDrive::kJm]);
+  EXPECT_NEAR(e[TwoMassDrive::kJl], eq[TwoMassDrive::kJl], 0.02 * eq[TwoMassDrive::kJl]);
+  std::cout << "two-stage as two-mass: k_r " << e[TwoMassDrive::kKr] << " vs eq. (4) "
+            << eq[TwoMassDrive::kKr] << ", d_r " << e[TwoMassDrive::kDr] << " vs "
+            << eq[TwoMassDrive::kDr] << "\n";
 }
 
 }  // namespace

@@ -8,6 +8,8 @@ torque and the positions, noise-free:
 
   rigid_drive.csv     t, u, q                         (rigid drive with friction)
   two_mass_drive.csv  t, u, theta_m, theta_l          (two-mass drive, eqs. 5-6)
+  two_stage_drive.csv t, u, theta_m, theta_l          (two-stage drive, eqs. 1-3,
+                      Joint 2 of data/robots/lcd_robot.yaml with a 500 kg m^2 load)
 
 Models (S(v) = tanh(v / v_s), v_s = 0.01 rad/s on the load side, v_s N on
 the motor side):
@@ -15,6 +17,8 @@ the motor side):
   two-mass: J_m th_m'' = u - d_m th_m' - f_mc S(th_m'/N) - tau_m - tau_s / N
             J_l th_l'' = tau_s - d_l th_l' - f_lc S(th_l') - tau_l
             tau_s = k_r (th_m/N - th_l) + d_r (th_m'/N - th_l')
+  two-stage: eqs. (1)-(3) with S() on each side (v_s N1 N2 on the motor,
+            v_s N2 on the intermediate)
 The true parameters are printed and repeated in the tests.
 
 Run: python3 make_drive_data.py   (writes next to this script)
@@ -101,6 +105,43 @@ def two_mass():
           Jm, dm, fmc, taum, Jl, dl, flc, taul, kr, dr, N)
 
 
+def two_stage():
+    # Joint 2 of data/robots/lcd_robot.yaml; load inertia for the 10 Hz
+    # locked-motor mode of the equivalent drive.
+    Jm, dm, fmc = 4.0e-3, 8.0e-4, 0.24
+    N1, kr1, dr1 = 5.0, 4392.0, 5.592
+    Ji, di, fic = 1.0e-3, 0.01, 0.6
+    N2, kr2, dr2 = 30.0, 3.953e6, 5033.0
+    Jl, dl, flc = 500.0, 18.0, 36.0
+    N = N1 * N2
+    n = 5000
+    t = np.arange(n) * TS
+    r, rd = reference(t, [0.05, 0.02, 0.004, 0.001], [0.5, 1.7, 4.3, 9.5], [0.0, 0.5, 1.5, 2.5])
+    kp, kd = 1.0, 0.02  # motor-side PD, motor rad
+
+    def rhs(x, u):
+        tau1 = kr1 * (x[0] / N1 - x[2]) + dr1 * (x[1] / N1 - x[3])
+        tau2 = kr2 * (x[2] / N2 - x[4]) + dr2 * (x[3] / N2 - x[5])
+        return [x[1],
+                (u - dm * x[1] - fmc * np.tanh(x[1] / (N * VS)) - tau1 / N1) / Jm,
+                x[3],
+                (tau1 - tau2 / N2 - di * x[3] - fic * np.tanh(x[3] / (N2 * VS))) / Ji,
+                x[5],
+                (tau2 - dl * x[5] - flc * np.tanh(x[5] / VS)) / Jl]
+
+    def control(k, x):
+        return kp * (N * r[k] - x[0]) + kd * (N * rd[k] - x[1])
+
+    u, x = closed_loop(rhs, [0.0] * 6, n, control)
+    np.savetxt(os.path.join(HERE, "two_stage_drive.csv"),
+               np.column_stack([t, u, x[:, 0], x[:, 4]]), delimiter=",",
+               header="t,u,theta_m,theta_l", comments="", fmt="%.17g")
+    k_req = 1.0 / (1.0 / (kr1 * N2**2) + 1.0 / kr2)
+    d_req = 1.0 / (1.0 / (dr1 * N2**2) + 1.0 / dr2)
+    print("two-stage: k_req d_req J_eq =", k_req, d_req, Jm + Ji / N1**2)
+
+
 if __name__ == "__main__":
     rigid()
     two_mass()
+    two_stage()
