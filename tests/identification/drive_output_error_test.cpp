@@ -231,5 +231,35 @@ TEST(TwoStageDrive, EquivalentStiffnessAndDampingOfEq4Recovered) {
             << eq[TwoMassDrive::kDr] << "\n";
 }
 
+
+TEST(TwoMassDrive, NoisyTrueValuesWithinThreeSigma) {
+  const DriveData clean = LoadTwoMass();
+  const double sigma[2] = {2e-5, 2e-6};  // rad: motor and load encoders
+  for (unsigned seed : {11u, 12u}) {
+    DriveData data = clean;
+    std::mt19937 rng(seed);
+    for (int c = 0; c < 2; ++c) {
+      std::normal_distribution<double> noise(0.0, sigma[c]);
+      for (Eigen::Index k = 0; k < data.outputs.rows(); ++k) data.outputs(k, c) += noise(rng);
+    }
+    OutputErrorOptions o;
+    o.shooting_interval = 200;
+    o.substeps = 2;
+    const OutputErrorSummary s = EstimateOutputError(TwoMassModel(), TwoMassStart(), {data}, o);
+    ASSERT_EQ(s.termination, Termination::kConverged) << s.FullReport();
+    ASSERT_TRUE(s.result.covariance_ok) << s.FullReport();
+    const Eigen::VectorXd truth = TwoMassTruth();
+    for (int i : {TwoMassDrive::kJm, TwoMassDrive::kJl, TwoMassDrive::kKr, TwoMassDrive::kDr,
+                  TwoMassDrive::kFlc, TwoMassDrive::kTaul}) {
+      const auto& p = s.result.parameters[static_cast<std::size_t>(i)];
+      EXPECT_LT(std::abs(p.estimate - truth[i]), 3.0 * p.std)
+          << "seed " << seed << " " << p.name << " = " << p.estimate << " +- " << p.std
+          << ", true " << truth[i];
+    }
+    EXPECT_NEAR(s.residual_rms[0], sigma[0], 0.1 * sigma[0]);
+    EXPECT_NEAR(s.residual_rms[1], sigma[1], 0.1 * sigma[1]);
+  }
+}
+
 }  // namespace
 }  // namespace ilc::identification
