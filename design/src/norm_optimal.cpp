@@ -206,7 +206,7 @@ struct NormOptimalIlc::Impl {
   internal::NormOptimalProblem problem;
   std::unique_ptr<internal::Backend> backend;
   // Work vectors for the residual (allocated once).
-  Eigen::VectorXd du, du_full, dy, w, a;
+  Eigen::VectorXd du, du_full, dy, w, w0, a, a0;
 };
 
 NormOptimalIlc::NormOptimalIlc(NormOptimalOptions options) : options_(std::move(options)) {
@@ -329,15 +329,21 @@ NormOptimalSummary NormOptimalIlc::Update(const Eigen::Ref<const Eigen::VectorXd
     im.du_full.head(pr.free_inputs * pr.m) = im.du;
     pr.system.Apply(im.du_full, &im.dy);
     im.w.setZero(pr.N * pr.p);
+    im.w0.setZero(pr.N * pr.p);
     double e_norm2 = 0.0;
     for (Eigen::Index k = 0; k < pr.N; ++k) {
       const auto next = e_j.segment(k * pr.p, pr.p) - im.dy.segment(k * pr.p, pr.p);
       e_norm2 += next.squaredNorm();
-      if (pr.HasOutput(k)) im.w.segment(k * pr.p, pr.p).noalias() = pr.Q.At(k) * next;
+      if (pr.HasOutput(k)) {
+        im.w.segment(k * pr.p, pr.p).noalias() = pr.Q.At(k) * next;
+        im.w0.segment(k * pr.p, pr.p).noalias() = pr.Q.At(k) * e_j.segment(k * pr.p, pr.p);
+      }
     }
     summary.predicted_error_norm = std::sqrt(e_norm2);
     pr.system.ApplyTranspose(im.w, &im.a);
-    double worst = 0.0, scale = 0.0;
+    pr.system.ApplyTranspose(im.w0, &im.a0);
+    // Scale: the gradient's terms at du = 0 and at du.
+    double worst = 0.0, scale = im.a0.head(pr.free_inputs * pr.m).cwiseAbs().maxCoeff();
     Eigen::VectorXd term_sr(pr.m), term_r(pr.m);
     for (Eigen::Index i = 0; i < pr.free_inputs; ++i) {
       const auto dui = im.du.segment(i * pr.m, pr.m);

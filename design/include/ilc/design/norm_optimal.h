@@ -120,9 +120,11 @@ struct NormOptimalOptions {
   /// Which solver computes du; see the file comment.
   NormOptimalBackend backend = NormOptimalBackend::kRiccati;
 
-  /// Also compute, after each Update, the predicted error e_{j+1} and the
-  /// relative optimality residual |grad J(du)|_inf / |G^T Q e_j - R u_j|_inf
-  /// (unconstrained backends) with two extra simulations, O(N n^2).
+  /// Also compute, after each Update, the predicted error norm |e_{j+1}|_2
+  /// and (unconstrained problems) the relative optimality residual
+  /// |grad|_inf / max(|G^T Q e_j|_inf, |G^T Q e_{j+1}|_inf, |(S+R) du|_inf,
+  /// |R u_j|_inf) of grad = -G^T Q e_{j+1} + (S+R) du + R u_j, with three
+  /// extra simulations, O(N n^2). Independent of the backend, so it certifies any of them.
   bool compute_residual = false;
 
   /// kRiccati: for an LTI model with constant weights the backward sweep
