@@ -6,9 +6,11 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/LU>
+#include <algorithm>
 #include <cmath>
 #include <complex>
 #include <numbers>
+#include <random>
 #include <stdexcept>
 #include <vector>
 
@@ -169,6 +171,38 @@ TEST(SerialIlc, EndExtensionsDecideConvergenceOnAFiniteTrial) {
                   .Converges());
   const std::vector<double> diverging = Iterate(bad, sandbox.plant, r, 40, nullptr);
   EXPECT_GT(diverging.back(), 1e3 * diverging.front());
+}
+
+TEST(SerialIlc, WithMeasurementNoiseOnlyFilteringBeforeLearningConverges) {
+  // Gaussian noise of 1e-3 (0.5 % of the reference's peak) on the measured
+  // error. L differentiates twice; applied before Q (eq. 12 as written) the
+  // amplified noise reaches the ends of the trial and the error grows,
+  // applied after Q it converges to the noise-free floor.
+  const Sandbox sandbox;
+  const Eigen::Index n = 3000;
+  const Eigen::VectorXd r = Bump(n, Sandbox::kTs, 0.5, 2.5, 1.0);
+  for (const LearningOrder order :
+       {LearningOrder::kFilterBeforeLearning, LearningOrder::kFilterAfterLearning}) {
+    const SerialIlcChannel channel = sandbox.Channel(2.0, order);
+    std::mt19937 generator(7);
+    std::normal_distribution<double> noise(0.0, 1e-3);
+    Eigen::VectorXd c = Eigen::VectorXd::Zero(n);
+    std::vector<double> norms;  // of the noise-free error
+    for (int j = 0; j <= 20; ++j) {
+      const Eigen::VectorXd e = r - Simulate(sandbox.plant, r + c).col(0);
+      norms.push_back(e.norm());
+      Eigen::VectorXd measured = e;
+      for (Eigen::Index k = 0; k < n; ++k) measured(k) += noise(generator);
+      c = channel.Update(c, measured);
+    }
+    const double worst = *std::max_element(norms.begin() + 1, norms.end());
+    if (order == LearningOrder::kFilterBeforeLearning) {
+      EXPECT_LT(worst, 0.15 * norms.front());
+      EXPECT_LT(norms.back(), 0.1 * norms.front());
+    } else {
+      EXPECT_GT(worst, norms.front());
+    }
+  }
 }
 
 TEST(SerialIlc, QAboveTheResonanceIsPredictedToDivergeAndDoes) {

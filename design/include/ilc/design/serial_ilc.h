@@ -24,7 +24,9 @@
 //   magnitude; applied first, its output near the ends of the trial is
 //   dominated by amplified noise, which Q's end extension then turns into
 //   end transients that grow over the iterations. Filtering first feeds L a
-//   smooth signal. This is the default.
+//   smooth signal. This is the default. (serial_ilc_test.cpp: with noise
+//   of 0.5 % of the reference's peak on a relative-degree-2 plant, Q L e
+//   makes the error grow while L Q e converges to the noise-free floor.)
 // - End of trial: L and Q run on the trial extended beyond its ends
 //   (PlantInverseOptions::extension, QFilterOptions::pad_type, odd
 //   reflection by default: the continuation keeps value and slope, so
