@@ -1,0 +1,22 @@
+#pragma once
+// Reading the robot parameter file (data/robots/lcd_robot.yaml is the
+// shipped, documented example). The plant sections are geometry, inertia,
+// torsion, friction and drives (joint1 .. joint6); the key names and units
+// are documented in the shipped file. Every map is checked with
+// RequireOnlyKeys, so a misspelt key is an error.
+
+#include <filesystem>
+
+#include "ilc/core/config.h"
+#include "ilc/core/robot/parameters.h"
+
+namespace ilc::robot {
+
+/// Reads the plant sections of a parameter document (other top-level keys
+/// are left to the caller).
+/// @throws ilc::InputError naming the file, line and field for missing,
+///         unknown, non-numeric or out-of-range values (e.g. "field
+///         'drives.joint2.kr2': must be > 0, got -1").
+RobotParameters ReadRobotParameters(const ConfigNode& root);
+
+}  // namespace ilc::robot
