@@ -249,18 +249,23 @@ class IpoptBackend final : public Backend {
     if (warm) {
       // The previous solution is du = 0 in this trial's variables (u_j is
       // the previous u_{j+1}); its multipliers carry the active set over.
+      // Pushes of 1e-3 with a small adaptive barrier parameter took the
+      // fewest iterations on the tests' problems (1e-9 pushes were slower
+      // than a cold start: the iterate starts too close to the old bounds).
       t.start_x.setZero(t.variables);
       o.SetStringValue("warm_start_init_point", "yes");
-      o.SetNumericValue("warm_start_bound_push", 1e-9);
-      o.SetNumericValue("warm_start_bound_frac", 1e-9);
-      o.SetNumericValue("warm_start_slack_bound_push", 1e-9);
-      o.SetNumericValue("warm_start_slack_bound_frac", 1e-9);
-      o.SetNumericValue("warm_start_mult_bound_push", 1e-9);
+      for (const char* name : {"warm_start_bound_push", "warm_start_bound_frac",
+                               "warm_start_slack_bound_push", "warm_start_slack_bound_frac",
+                               "warm_start_mult_bound_push"}) {
+        o.SetNumericValue(name, 1e-3);
+      }
       o.SetNumericValue("mu_init", 1e-6);
+      o.SetStringValue("mu_strategy", "adaptive");
     } else {
       t.have_start = false;
       o.SetStringValue("warm_start_init_point", "no");
       o.SetNumericValue("mu_init", 0.1);
+      o.SetStringValue("mu_strategy", "monotone");
     }
     t.status = Ipopt::UNASSIGNED;
     const Ipopt::ApplicationReturnStatus app_status = app_->OptimizeTNLP(tnlp_);
@@ -356,56 +361,37 @@ class IpoptBackend final : public Backend {
     }
   }
 
-  // Names the constraint set that Ipopt's last point violates most.
-  std::string DescribeInfeasibility() const {
+  // Names the constraint set that makes the problem infeasible. Input
+  // bounds alone are always feasible (u_min <= u_max), so the culprit is the
+  // output or the rate bounds: one re-solve without the output bounds tells
+  // which.
+  std::string DescribeInfeasibility() {
     const NormOptimalProblem& pr = *pr_;
-    const QpTnlp& t = *tnlp_;
-    double worst_dyn = 0.0, worst_out = 0.0, worst_rate = 0.0;
-    Eigen::Index k_dyn = 0, k_out = 0, k_rate = 0, c_out = 0, c_rate = 0;
-    for (Eigen::Index k = pr.d; k < pr.N; ++k) {
-      const auto ks = static_cast<std::size_t>(k);
-      if (layout_.dynamics_row[ks] >= 0) {
-        const double v = t.constraint_values.segment(layout_.dynamics_row[ks], pr.n).cwiseAbs().maxCoeff();
-        if (v > worst_dyn) {
-          worst_dyn = v;
-          k_dyn = k;
-        }
-      }
-      if (layout_.output_row[ks] >= 0) {
-        Eigen::Index c = 0;
-        const double v = t.constraint_values.segment(layout_.output_row[ks], pr.p).cwiseAbs().maxCoeff(&c);
-        if (v > worst_out) {
-          worst_out = v;
-          k_out = k;
-          c_out = c;
-        }
-      }
-    }
-    Eigen::Index row = layout_.rows;
-    for (const RateRow& rr : rate_rows_) {
-      const double v = std::max({t.g_l[row] - t.constraint_values[row],
-                                 t.constraint_values[row] - t.g_u[row], 0.0});
-      if (v > worst_rate) {
-        worst_rate = v;
-        k_rate = rr.i;
-        c_rate = rr.c;
-      }
-      ++row;
-    }
+    QpTnlp& t = *tnlp_;
     std::ostringstream os;
-    os << "the constraints admit no next input (Ipopt: LOCAL_INFEASIBILITY); ";
-    if (worst_out >= worst_rate && worst_out >= worst_dyn && worst_out > 0.0) {
-      os << "the output bounds y_min/y_max cannot be met together with the other bounds: "
-            "violated by "
-         << worst_out << " at sample " << k_out << ", output " << c_out;
-    } else if (worst_rate >= worst_dyn && worst_rate > 0.0) {
-      os << "the rate bounds rate_min/rate_max cannot be met together with the other bounds: "
-            "violated by "
-         << worst_rate << " between input samples " << k_rate << " and " << k_rate + 1
-         << ", input " << c_rate;
+    os << "the constraints admit no next input (Ipopt: LOCAL_INFEASIBILITY): ";
+    bool outputs_to_blame = false;
+    if (pr.constraints.HasOutputBounds()) {
+      outputs_to_blame = rate_rows_.empty();
+      if (!outputs_to_blame) {
+        for (Eigen::Index k = pr.s; k < pr.N; ++k) {
+          const Eigen::Index col = layout_.y[static_cast<std::size_t>(k)];
+          t.x_l.segment(col, pr.p).setConstant(-kInf);
+          t.x_u.segment(col, pr.p).setConstant(kInf);
+        }
+        t.have_start = false;
+        app_->Options()->SetStringValue("warm_start_init_point", "no");
+        app_->Options()->SetNumericValue("mu_init", 0.1);
+        app_->OptimizeTNLP(tnlp_);
+        outputs_to_blame = t.status == Ipopt::SUCCESS || t.status == Ipopt::STOP_AT_ACCEPTABLE_POINT;
+      }
+    }
+    if (outputs_to_blame) {
+      os << "the output bounds y_min/y_max cannot be met within the input"
+         << (rate_rows_.empty() ? "" : " and rate") << " bounds";
     } else {
-      os << "the input bounds u_min/u_max conflict with the other bounds (largest violation "
-         << worst_dyn << " in the model equations at sample " << k_dyn << ")";
+      os << "the rate bounds rate_min/rate_max cannot be met within the input bounds u_min/u_max "
+         << "(note that the last s = " << pr.s << " inputs of u_j are kept as they are)";
     }
     return os.str();
   }
