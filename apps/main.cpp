@@ -17,6 +17,7 @@ constexpr Register kCommands[] = {
     ilc::app::RegisterVersionCommand,
     ilc::app::RegisterFilterCommand,
     ilc::app::RegisterLtiCommand,
+    ilc::app::RegisterUpdateCommand,
 };
 
 // "ilc filter" for the subcommand that was running, "ilc" before one was
