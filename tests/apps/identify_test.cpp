@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "ilc/core/atomic_file.h"
 #include "run_command.h"
@@ -17,18 +18,20 @@ namespace {
 const std::string kLog = std::string(ILC_SOURCE_DIR) + "/tests/identification/data/rigid_drive.csv";
 
 std::string Config(const std::string& j_entry) {
-  return "logs:\n"
-         "  estimation: " + kLog + "\n"
-         "columns:\n"
-         "  input: u\n"
-         "  outputs: [{name: q, unit: rad}]\n"
-         "model: {kind: rigid, friction_velocity_scale: 0.01}\n"
-         "parameters:\n"
-         "  " + j_entry + "\n"
-         "  d: 0.1\n"
-         "  f_c: 0.2\n"
-         "  tau_0: {value: 0.0, scale: 1.0}\n"
-         "estimator: {method: output_error, shooting_interval: 100}\n";
+  std::ostringstream os;
+  os << "logs:\n"
+     << "  estimation: " << kLog << "\n"
+     << "columns:\n"
+     << "  input: u\n"
+     << "  outputs: [{name: q, unit: rad}]\n"
+     << "model: {kind: rigid, friction_velocity_scale: 0.01}\n"
+     << "parameters:\n"
+     << "  " << j_entry << "\n"
+     << "  d: 0.1\n"
+     << "  f_c: 0.2\n"
+     << "  tau_0: {value: 0.0, scale: 1.0}\n"
+     << "estimator: {method: output_error, shooting_interval: 100}\n";
+  return os.str();
 }
 
 bool IdentifyRegistered(const fs::path& dir) {
