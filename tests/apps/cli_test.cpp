@@ -34,9 +34,12 @@ TEST(Cli, UsageErrorsExitWithTwo) {
   EXPECT_NE(none.err.find("Run 'ilc --help' for usage."), std::string::npos) << none.err;
   const auto bogus = RunIlc({"bogus"}, dir);
   EXPECT_EQ(bogus.exit_code, 2);
-  EXPECT_EQ(bogus.err,
-            "ilc: error: unknown command 'bogus'; available: version, filter\n"
-            "Run 'ilc --help' for usage.\n");
+  // Other subcommands may follow filter in the list.
+  EXPECT_TRUE(std::regex_match(bogus.err,
+                               std::regex("ilc: error: unknown command 'bogus'; available: "
+                                          "version, filter(, [a-z-]+)*\n"
+                                          "Run 'ilc --help' for usage.\n")))
+      << bogus.err;
   fs::remove_all(dir);
 }
 

@@ -22,8 +22,15 @@ struct CommandResult {
 
 inline std::string ShellQuote(const std::string& s) {
   std::string quoted = "'";
-  for (char c : s) quoted += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return quoted + "'";
+  for (char c : s) {
+    if (c == '\'') {
+      quoted += "'\\''";
+    } else {
+      quoted += c;
+    }
+  }
+  quoted += '\'';
+  return quoted;
 }
 
 /// A fresh, empty directory for one test's files.
@@ -39,10 +46,18 @@ inline std::filesystem::path FreshTempDir(const std::string& name) {
 inline CommandResult RunIlc(const std::vector<std::string>& args,
                             const std::filesystem::path& dir) {
   std::string command = ShellQuote(ILC_EXECUTABLE);
-  for (const std::string& a : args) command += " " + ShellQuote(a);
+  // Appended piece by piece: GCC 12 warns (-Wrestrict, falsely) about
+  // "literal" + std::string&& here.
+  for (const std::string& a : args) {
+    command += ' ';
+    command += ShellQuote(a);
+  }
   const auto out = dir / "stdout.txt";
   const auto err = dir / "stderr.txt";
-  command += " >" + ShellQuote(out.string()) + " 2>" + ShellQuote(err.string());
+  command += " >";
+  command += ShellQuote(out.string());
+  command += " 2>";
+  command += ShellQuote(err.string());
   const int status = std::system(command.c_str());
   CommandResult result;
   result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;

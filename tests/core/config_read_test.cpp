@@ -4,11 +4,10 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <nlohmann/json.hpp>
 
 #include "eigen_compare.h"
 #include "ilc/core/config.h"
-
-#include <nlohmann/json.hpp>
 
 namespace fs = std::filesystem;
 using ilc::ConfigNode;
@@ -30,24 +29,24 @@ std::string ErrorOf(F&& f) {
 }
 
 const char* kFilterYaml =
-    "# a Q filter\n"         // 1
-    "law:\n"                 // 2
-    "  gain: 0.5\n"          // 3
-    "  order: 4\n"           // 4
-    "  cutoff_hz: 12.5\n"    // 5
-    "  zero_phase: true\n"   // 6
-    "  name: \"q filter\"\n" // 7
-    "  weights: [1, 2.5, -3e-2]\n"  // 8
-    "  taps:\n"              // 9
-    "    - 3\n"              // 10
-    "    - -7\n"             // 11
+    "# a Q filter\n"                   // 1
+    "law:\n"                           // 2
+    "  gain: 0.5\n"                    // 3
+    "  order: 4\n"                     // 4
+    "  cutoff_hz: 12.5\n"              // 5
+    "  zero_phase: true\n"             // 6
+    "  name: \"q filter\"\n"           // 7
+    "  weights: [1, 2.5, -3e-2]\n"     // 8
+    "  taps:\n"                        // 9
+    "    - 3\n"                        // 10
+    "    - -7\n"                       // 11
     "  columns: [q_mot_1, q_mot_2]\n"  // 12
-    "  Q: [[1, 2, 3],\n"     // 13
-    "      [4, 5, 6]]\n"     // 14
-    "  empty:\n"             // 15
-    "  text_number: \"1.5\"\n"  // 16
-    "  limit: -.inf\n"       // 17
-    "  mode: zero-phase\n";  // 18
+    "  Q: [[1, 2, 3],\n"               // 13
+    "      [4, 5, 6]]\n"               // 14
+    "  empty:\n"                       // 15
+    "  text_number: \"1.5\"\n"         // 16
+    "  limit: -.inf\n"                 // 17
+    "  mode: zero-phase\n";            // 18
 
 }  // namespace
 
@@ -117,7 +116,9 @@ TEST(ConfigRead, RangeChoiceAndPositive) {
             "filter.yaml:17: field 'law.limit': must be in [-1, 1], got -.inf");
   EXPECT_EQ(law.GetChoice("name", {"causal", "q filter"}), "q filter");
   EXPECT_EQ(law.GetChoice("missing", {"causal", "zero_phase"}, "causal"), "causal");
-  EXPECT_EQ(ErrorOf([&] { law.GetChoice("mode", {"causal", "zero_phase"}); }),
+  EXPECT_EQ(ErrorOf([&] {
+              law.GetChoice("mode", {"causal", "zero_phase"});
+            }),
             "filter.yaml:18: field 'law.mode': expected one of: causal, zero_phase; got "
             "'zero-phase'");
 }
@@ -179,13 +180,17 @@ TEST(ConfigRead, MissingAndUnknownKeys) {
   const ConfigNode root = ConfigNode::Parse(kFilterYaml, "filter.yaml");
   EXPECT_EQ(ErrorOf([&] { root["law"]["P"]; }), "filter.yaml:3: missing required key 'law.P'");
   EXPECT_EQ(ErrorOf([&] { root["robot"]; }), "filter.yaml:2: missing required key 'robot'");
-  const ConfigNode typo = ConfigNode::Parse("filter:\n  gain: 1\n  cutoff_hz: 3\n  gian: 2\n",
-                                            "f.yaml")["filter"];
-  EXPECT_EQ(ErrorOf([&] { typo.RequireOnlyKeys({"gain", "cutoff_hz", "order"}); }),
+  const ConfigNode typo =
+      ConfigNode::Parse("filter:\n  gain: 1\n  cutoff_hz: 3\n  gian: 2\n", "f.yaml")["filter"];
+  EXPECT_EQ(ErrorOf([&] {
+              typo.RequireOnlyKeys({"gain", "cutoff_hz", "order"});
+            }),
             "f.yaml:4: unknown key 'filter.gian' (did you mean 'gain'?); expected one of: gain, "
             "cutoff_hz, order");
   const ConfigNode far = ConfigNode::Parse("speed: 1\n", "g.yaml");
-  EXPECT_EQ(ErrorOf([&] { far.RequireOnlyKeys({"gain", "cutoff_hz"}); }),
+  EXPECT_EQ(ErrorOf([&] {
+              far.RequireOnlyKeys({"gain", "cutoff_hz"});
+            }),
             "g.yaml:1: unknown key 'speed'; expected one of: gain, cutoff_hz");
   EXPECT_NO_THROW(typo.RequireOnlyKeys({"gain", "cutoff_hz", "gian"}));
   EXPECT_NO_THROW(typo.RequireOnlyKeys(std::vector<std::string>{"gain", "cutoff_hz", "gian"}));
@@ -240,7 +245,9 @@ TEST(ConfigRead, JsonGoesThroughTheSameApi) {
   EXPECT_TRUE(ilc::testing::CompareMatrices(law.Get<Eigen::MatrixXd>("Q"), q, 0.0));
   EXPECT_EQ(ErrorOf([&] { law.Get<int>("name"); }),
             "p.json:6: field 'law.name': expected an integer, got string \"3\"");
-  EXPECT_EQ(ErrorOf([&] { law.RequireOnlyKeys({"gain", "order", "Q", "name", "on"}); }),
+  EXPECT_EQ(ErrorOf([&] {
+              law.RequireOnlyKeys({"gain", "order", "Q", "name", "on"});
+            }),
             "p.json:8: unknown key 'law.nothing'; expected one of: gain, order, Q, name, on");
   EXPECT_EQ(ErrorOf([] { ConfigNode::Parse("{\"a\": 1,\n \"b\": [1, 2}\n", "bad.json"); }),
             "bad.json:2: YAML syntax error at column 12: illegal flow end");
@@ -258,9 +265,9 @@ TEST(ConfigRead, LoadFileAndRelativePaths) {
   EXPECT_EQ(run.file(), (dir / "run.yaml").string());
   EXPECT_EQ(run["log"].AsPath(), dir / "trial_3.csv");
   EXPECT_EQ(run["absolute"].AsPath(), fs::path("/data/x.mat"));
-  EXPECT_EQ(ErrorOf([&] { run["empty"].AsPath(); }),
-            (dir / "run.yaml").string() +
-                ":3: field 'empty': expected a file path, got an empty string");
+  EXPECT_EQ(
+      ErrorOf([&] { run["empty"].AsPath(); }),
+      (dir / "run.yaml").string() + ":3: field 'empty': expected a file path, got an empty string");
   EXPECT_EQ(ErrorOf([&] { ConfigNode::LoadFile(dir / "none.yaml"); }),
             (dir / "none.yaml").string() + ": cannot read file: no such file");
   EXPECT_EQ(ErrorOf([&] { ConfigNode::LoadFile(dir); }),
@@ -281,4 +288,28 @@ TEST(ConfigRead, ErrorHelperAndToJson) {
   EXPECT_EQ(j["zero_phase"], true);
   EXPECT_TRUE(j["empty"].is_null());
   EXPECT_EQ(j["Q"][1][2], 6);
+}
+
+TEST(ConfigRead, ListsOfMapsAndKinds) {
+  const ConfigNode root = ConfigNode::Parse(
+      "joints:\n"
+      "  - name: j1\n"
+      "    gear_ratio: 101\n"
+      "  - name: j2\n"
+      "    gear_ratio: 81.5\n",
+      "robot.yaml");
+  const std::vector<ConfigNode> joints = root["joints"].Elements();
+  ASSERT_EQ(joints.size(), 2u);
+  EXPECT_EQ(root.kind(), ConfigNode::Kind::kMap);
+  EXPECT_EQ(root["joints"].kind(), ConfigNode::Kind::kSequence);
+  EXPECT_EQ(joints[1]["name"].kind(), ConfigNode::Kind::kScalar);
+  EXPECT_EQ(joints[1].path(), "joints[1]");
+  EXPECT_EQ(joints[1].line(), 4u);
+  EXPECT_DOUBLE_EQ(joints[1].Get<double>("gear_ratio"), 81.5);
+  EXPECT_EQ(ErrorOf([&] { joints[1].Get<int>("gear_ratio"); }),
+            "robot.yaml:5: field 'joints[1].gear_ratio': expected an integer, got '81.5'");
+  EXPECT_EQ(ErrorOf([&] { joints[0].RequireOnlyKeys({"name"}); }),
+            "robot.yaml:3: unknown key 'joints[0].gear_ratio'; expected one of: name");
+  EXPECT_EQ(ErrorOf([&] { root["joints"].Keys(); }),
+            "robot.yaml:2: field 'joints': expected a map of key: value pairs, got a list");
 }
