@@ -1,4 +1,6 @@
-// The learning state file: exact round trip, initial state, design
+// The learning state file (ilc::core module learning_state; kept here
+// because tests/core/CMakeLists.txt derives the module from the file name
+// up to the first underscore): exact round trip, initial state, design
 // mismatch messages and errors that name the file, line and field.
 
 #include <gtest/gtest.h>
