@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <iostream>
 #include <random>
 
 #include "eigen_compare.h"
@@ -309,6 +310,59 @@ TEST(OutputError, GlobalStageNeedsBounds) {
   o.global.algorithm = "GN_NOPE";
   EXPECT_THAT(MessageOf([&] { EstimateOutputError(model, p, {d}, o); }),
               HasSubstr("global.algorithm 'GN_NOPE' is not an NLopt algorithm name"));
+}
+
+
+// --- Scaled controller output and robust loss ---------------------------------
+
+ParameterSet RigidStart() {
+  ParameterSet p = DefaultParameters(Model(DriveKind::kRigid));
+  p.at("J").initial = 0.08;
+  p.at("d").initial = 0.1;
+  p.at("f_c").initial = 0.2;
+  p.at("tau_0").scale = 1.0;
+  return p;
+}
+
+TEST(OutputError, ScaledControllerOutputIdentifiesTheGain) {
+  DriveData d = Load("rigid_drive.csv", {"q"});
+  d.input *= 0.4;  // a controller output of 0.4 units per N m
+  ParameterSet p = RigidStart();
+  p.at("J").initial = 0.05;  // one inertia known sets the scale
+  p.at("J").fixed = true;
+  p.at("gain").fixed = false;
+  OutputErrorOptions o;
+  o.shooting_interval = 100;
+  const OutputErrorSummary s = EstimateOutputError(Model(DriveKind::kRigid), p, {d}, o);
+  ASSERT_EQ(s.termination, Termination::kConverged) << s.FullReport();
+  EXPECT_NEAR(s.result.estimates[RigidDrive::kGain], 2.5, 2.5e-3) << s.FullReport();
+  EXPECT_NEAR(s.result.estimates[RigidDrive::kFc], 0.5, 5e-3);
+}
+
+TEST(OutputError, RobustLossResistsOutliers) {
+  DriveData d = Load("rigid_drive.csv", {"q"});
+  std::mt19937 rng(7);
+  std::normal_distribution<double> noise(0.0, 1e-4);
+  std::uniform_int_distribution<Eigen::Index> where(0, d.samples() - 1);
+  for (Eigen::Index k = 0; k < d.samples(); ++k) d.outputs(k, 0) += noise(rng);
+  for (int i = 0; i < 40; ++i) d.outputs(where(rng), 0) += 0.02;  // 1 % of samples, 200 sigma
+  OutputErrorOptions o;
+  o.shooting_interval = 100;
+  o.output_noise_std = {1e-4};
+  const OutputErrorSummary plain = EstimateOutputError(Model(DriveKind::kRigid), RigidStart(), {d}, o);
+  o.loss = RobustLoss::kHuber;
+  o.loss_scale = 3.0;
+  const OutputErrorSummary huber = EstimateOutputError(Model(DriveKind::kRigid), RigidStart(), {d}, o);
+  o.loss = RobustLoss::kCauchy;
+  const OutputErrorSummary cauchy = EstimateOutputError(Model(DriveKind::kRigid), RigidStart(), {d}, o);
+  const double fc_plain = std::abs(plain.result.estimates[RigidDrive::kFc] - 0.5);
+  const double fc_huber = std::abs(huber.result.estimates[RigidDrive::kFc] - 0.5);
+  const double fc_cauchy = std::abs(cauchy.result.estimates[RigidDrive::kFc] - 0.5);
+  EXPECT_LT(fc_huber, 0.5 * fc_plain) << plain.result.Table() << huber.result.Table();
+  EXPECT_LT(fc_cauchy, 0.5 * fc_plain) << cauchy.result.Table();
+  EXPECT_LT(fc_cauchy, 5e-3);
+  std::cout << "f_c error with outliers: plain " << fc_plain << ", Huber " << fc_huber
+            << ", Cauchy " << fc_cauchy << "\n";
 }
 
 }  // namespace
