@@ -13,6 +13,7 @@ function(ilc_core_module name)
   foreach(u ${ARG_USES})
     list(APPEND uses ilc_core_${u})
   endforeach()
+  set_property(GLOBAL APPEND PROPERTY ILC_CORE_MODULES ${name})
   ilc_add_library(core_${name} SOURCES ${sources} PUBLIC_LIBS Eigen3::Eigen ${uses} ${ARG_LIBS})
 endfunction()
 
