@@ -153,12 +153,16 @@ TuningSummary Tune(const std::vector<TuningParameter>& parameters,
   opt.set_lower_bounds(std::vector<double>(n, 0.0));
   opt.set_upper_bounds(std::vector<double>(n, 1.0));
   opt.set_min_objective(Objective, &evaluation);
-  opt.set_maxeval(options.max_evaluations);
+  opt.set_maxeval(std::max(options.max_evaluations - 1, 1));
   opt.set_xtol_abs(options.parameter_tolerance);
   if (options.objective_tolerance > 0.0) opt.set_ftol_rel(options.objective_tolerance);
   opt.set_initial_step(options.initial_step);
   std::vector<double> x(n);
   for (std::size_t i = 0; i < n; ++i) x[i] = ToScaled(parameters[i], parameters[i].initial);
+  // The start, evaluated first so that initial_objective is J(initial)
+  // (BOBYQA moves its first point away from the bounds).
+  std::vector<double> unused;
+  Objective(x, unused, &evaluation);
   double f = 0.0;
   try {
     const nlopt::result result = opt.optimize(x, f);
