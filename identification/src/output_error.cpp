@@ -607,6 +607,10 @@ OutputErrorSummary Estimate(const Model& model, const DriveModelOptions& model_o
   summary.termination = FromCeres(cs.termination_type);
   summary.message = cs.message;
   summary.iterations = static_cast<int>(cs.iterations.size()) - 1;
+  for (const ceres::IterationSummary& it : cs.iterations) {
+    summary.iteration_records.push_back({it.iteration, it.cost, it.gradient_max_norm,
+                                         it.step_norm, it.cumulative_time_in_seconds});
+  }
   summary.ceres.brief_report = cs.BriefReport();
   summary.ceres.full_report = cs.FullReport();
   summary.ceres.termination_type = ceres::TerminationTypeToString(cs.termination_type);

@@ -78,6 +78,9 @@ TEST(RigidDrive, NoiseFreeParametersWithinOnePercent) {
         << s.result.parameters[static_cast<std::size_t>(i)].name;
   }
   EXPECT_LT(s.fit.front().prediction.front().nrmse, 1e-4);
+  ASSERT_EQ(s.iteration_records.size(), static_cast<std::size_t>(s.iterations) + 1);
+  EXPECT_NEAR(s.iteration_records.back().cost, s.ceres.final_cost, 1e-9 * s.ceres.final_cost);
+  EXPECT_LT(s.iteration_records.back().cost, 1e-6 * s.iteration_records.front().cost);
   EXPECT_TRUE(s.result.parameters[4].fixed);
   EXPECT_EQ(s.result.estimates[4], 1.0);
 }

@@ -118,6 +118,15 @@ struct OutputErrorOptions {
   bool IsValid(std::string* why) const;
 };
 
+/// One iteration of the local solver.
+struct IterationRecord {
+  int iteration = 0;
+  double cost = 0.0;               ///< 1/2 sum of squared residuals
+  double gradient_max_norm = 0.0;  ///< in the scaled variables
+  double step_norm = 0.0;          ///< in the scaled variables
+  double cumulative_time_s = 0.0;
+};
+
 /// Raw details of the Ceres solve (ceres::Solver::Summary, copied so that
 /// Ceres stays a private dependency).
 struct CeresDetails {
@@ -165,6 +174,7 @@ struct OutputErrorSummary {
   Termination termination = Termination::kNotRun;
   std::string message;
   int iterations = 0;
+  std::vector<IterationRecord> iteration_records;
 
   EstimatedParameters result;
 
