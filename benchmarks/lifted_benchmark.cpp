@@ -26,6 +26,8 @@
 #include <Eigen/Core>
 #include <Eigen/QR>
 #include <algorithm>
+#include <ctime>
+#include <memory>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -330,44 +332,98 @@ double Seconds(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
+// ------------------------------------------------------------------ cache
+
+// A Trial benchmark reuses the law of the Setup benchmark of the same case
+// that ran just before it (the expensive setups run once, not twice). Only
+// one law is kept; a benchmark of another case drops it first, so the heap
+// baselines of later cases do not grow.
+struct CachedLaw {
+  std::string key;
+  std::unique_ptr<Problem> problem;
+  std::unique_ptr<NormOptimalIlc> ilc;
+};
+CachedLaw& Cache() {
+  static CachedLaw cache;
+  return cache;
+}
+
+std::string KeyOf(const Case& c, NormOptimalBackend backend, Bounds bounds) {
+  std::ostringstream os;
+  os << ToString(backend) << '/' << ToString(bounds) << '/' << c.N << '/' << c.n << '/' << c.m
+     << '/' << c.ltv;
+  return os.str();
+}
+
+// The problem and the law set up for it: from the cache if it holds this
+// case, else built here (outside any timing).
+CachedLaw TakeLaw(const Case& c, NormOptimalBackend backend, Bounds bounds) {
+  CachedLaw law = std::move(Cache());
+  Cache() = CachedLaw{};
+  if (law.key == KeyOf(c, backend, bounds) && law.ilc) return law;
+  law = CachedLaw{};  // free the other case's law before building this one
+  law.key = KeyOf(c, backend, bounds);
+  law.problem = std::make_unique<Problem>(c, bounds);
+  law.ilc = std::make_unique<NormOptimalIlc>(OptionsFor(backend));
+  law.ilc->Setup(law.problem->system, Weights(c.m), law.problem->constraints);
+  return law;
+}
+
+double ProcessCpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
 // --------------------------------------------------------------- benchmarks
 
-// Setup alone (factorisation, Riccati sweep, Ipopt structure); manual time
-// so that tearing down the previous setup is not counted.
+// Setup alone (factorisation, Riccati sweep, Ipopt structure); manual
+// (wall) time so that building the problem and tearing down the previous
+// setup are not counted. cpu_s is the process CPU time of one Setup.
 void BM_Setup(benchmark::State& state, NormOptimalBackend backend, Bounds bounds) {
   const Case c = CaseOf(state);
-  const Problem problem(c, bounds);
+  Cache() = CachedLaw{};  // free the previous case's law first
+  auto problem = std::make_unique<Problem>(c, bounds);
   const NormOptimalWeights weights = Weights(c.m);
-  double peak = 0.0;
+  double peak = 0.0, cpu = 0.0, retained = 0.0;
   ilc::design::NormOptimalSetupSummary summary;
+  std::unique_ptr<NormOptimalIlc> ilc;
   for (auto _ : state) {
-    std::optional<NormOptimalIlc> ilc;
-    ilc.emplace(OptionsFor(backend));
+    ilc.reset();
+    ilc = std::make_unique<NormOptimalIlc>(OptionsFor(backend));
     const ilc::bench::HeapScope heap;
+    const double cpu_start = ProcessCpuSeconds();
     const auto start = std::chrono::steady_clock::now();
-    summary = ilc->Setup(problem.system, weights, problem.constraints);
+    summary = ilc->Setup(problem->system, weights, problem->constraints);
     state.SetIterationTime(Seconds(start));
+    cpu += ProcessCpuSeconds() - cpu_start;
     peak = std::max(peak, heap.peak_bytes());
-    state.counters["bytes_retained"] = benchmark::Counter(
-        heap.retained_bytes(), benchmark::Counter::kDefaults, benchmark::Counter::kIs1024);
+    retained = heap.retained_bytes();
   }
   SizeCounters(state, c);
   MemoryCounters(state, c, peak);
+  if (ilc::bench::HeapCounting()) {
+    state.counters["bytes_retained"] =
+        benchmark::Counter(retained, benchmark::Counter::kDefaults, benchmark::Counter::kIs1024);
+  }
+  state.counters["cpu_s"] =
+      cpu / static_cast<double>(std::max<benchmark::IterationCount>(1, state.iterations()));
   if (summary.factor_nonzeros > 0) {
     state.counters["factor_nnz"] = static_cast<double>(summary.factor_nonzeros);
   }
   if (backend == NormOptimalBackend::kRiccati) {
     state.counters["riccati_stages"] = static_cast<double>(summary.riccati_stages);
   }
+  Cache() = CachedLaw{KeyOf(c, backend, bounds), std::move(problem), std::move(ilc)};
 }
 
-// One unconstrained trial update u1 = u0 + du from (u0, e0); the law is set
-// up once before the loop.
+// One unconstrained trial update u1 = u0 + du from (u0, e0) on a law set up
+// before the loop.
 void BM_Trial(benchmark::State& state, NormOptimalBackend backend) {
   const Case c = CaseOf(state);
-  const Problem problem(c, Bounds::kNone);
-  NormOptimalIlc ilc(OptionsFor(backend));
-  ilc.Setup(problem.system, Weights(c.m));
+  CachedLaw law = TakeLaw(c, backend, Bounds::kNone);
+  const Problem& problem = *law.problem;
+  NormOptimalIlc& ilc = *law.ilc;
   Eigen::VectorXd u1(c.N * c.m);
   NormOptimalSummary summary = ilc.Update(problem.u0, problem.e0, &u1);  // warm caches
   const ilc::bench::HeapScope heap;
@@ -394,9 +450,10 @@ void BM_Trial(benchmark::State& state, NormOptimalBackend backend) {
 // started from the previous one (the plant's response is not timed).
 void BM_IpoptTrial(benchmark::State& state, Bounds bounds, bool warm) {
   const Case c = CaseOf(state);
-  const Problem problem(c, bounds);
-  NormOptimalIlc ilc(OptionsFor(NormOptimalBackend::kIpopt));
-  ilc.Setup(problem.system, Weights(c.m), problem.constraints);
+  CachedLaw law = TakeLaw(c, NormOptimalBackend::kIpopt, bounds);
+  const Problem& problem = *law.problem;
+  NormOptimalIlc& ilc = *law.ilc;
+  ilc.ResetWarmStart();
   const Model model = ModelFor(c);
   const LiftedSystem plant = c.ltv ? problem.system : LiftedSystem(LtiModel(model, 1.1), c.N);
   Eigen::VectorXd u = problem.u0, e = problem.e0, u_next(c.N * c.m), y;
@@ -431,82 +488,96 @@ void BM_IpoptTrial(benchmark::State& state, Bounds bounds, bool warm) {
   state.counters["ipopt_iterations"] =
       iterations / static_cast<double>(std::max<benchmark::IterationCount>(1, state.iterations()));
   state.counters["active_fraction"] = active;
+  if (!warm) Cache() = std::move(law);  // for the warm-started benchmark of this case
 }
 
 // ------------------------------------------------------------------ grids
 
-constexpr std::int64_t kLti = 0, kLtv = 1;
-
 // The cross through (n, m) = (20, 2): n in {4, 20, 40} at m = 2 and m in
-// {1, 6} at n = 20, for N in {1e3, 1e4, 1e5}, LTI and LTV.
-void UnconstrainedGrid(benchmark::internal::Benchmark* b) {
-  b->ArgNames({"N", "n", "m", "ltv"});
-  for (const std::int64_t ltv : {kLti, kLtv}) {
-    for (const std::int64_t N : {1'000, 10'000, 100'000}) {
-      for (const std::int64_t n : {4, 20, 40}) b->Args({N, n, 2, ltv});
-      for (const std::int64_t m : {1, 6}) b->Args({N, 20, m, ltv});
+// {1, 6} at n = 20, for N in {1e3, 1e4}, LTI and LTV. At N = 1e5 Riccati
+// runs the whole cross; CHOLMOD only n = 4 and (20, 2) LTI, because its
+// setup peaks near 80 kB per sample at n = 20 and 290 kB at n = 40 (8 and
+// 29 GB at N = 1e5; see README).
+std::vector<Case> UnconstrainedCases(NormOptimalBackend backend) {
+  std::vector<Case> cases;
+  for (const bool ltv : {false, true}) {
+    for (const Eigen::Index N : {1'000, 10'000, 100'000}) {
+      const bool all = N < 100'000 || backend == NormOptimalBackend::kRiccati;
+      for (const Eigen::Index n : {4, 20, 40}) {
+        if (all || n == 4 || (n == 20 && !ltv)) cases.push_back({N, n, 2, ltv});
+      }
+      if (!all) continue;
+      for (const Eigen::Index m : {1, 6}) cases.push_back({N, 20, m, ltv});
     }
   }
+  return cases;
 }
 
 // Dense lifted matrices while N m <= 8000: N up to 4000 at (20, 2), the
-// (n, m) cross at N = 1000, and LTV at (20, 2).
-void DenseGrid(benchmark::internal::Benchmark* b) {
-  b->ArgNames({"N", "n", "m", "ltv"});
-  for (const std::int64_t N : {500, 1'000, 2'000, 4'000}) b->Args({N, 20, 2, kLti});
-  for (const std::int64_t n : {4, 40}) b->Args({1'000, n, 2, kLti});
-  for (const std::int64_t m : {1, 6}) b->Args({1'000, 20, m, kLti});
-  for (const std::int64_t N : {1'000, 2'000}) b->Args({N, 20, 2, kLtv});
+// (n, m) cross at N = 1000, and LTV (20, 2) at N = 1000.
+std::vector<Case> DenseCases() {
+  std::vector<Case> cases;
+  for (const Eigen::Index N : {500, 1'000, 2'000, 4'000}) cases.push_back({N, 20, 2, false});
+  for (const Eigen::Index n : {4, 40}) cases.push_back({1'000, n, 2, false});
+  for (const Eigen::Index m : {1, 6}) cases.push_back({1'000, 20, m, false});
+  cases.push_back({1'000, 20, 2, true});
+  return cases;
 }
 
-// Ipopt: (20, 2) at every N; n in {4, 40} and m in {1, 6} up to 1e4 (n = 40
-// at 1e5 is left out to keep the suite short); LTV (20, 2) up to 1e4.
-void IpoptGrid(benchmark::internal::Benchmark* b) {
-  b->ArgNames({"N", "n", "m", "ltv"});
-  for (const std::int64_t N : {1'000, 10'000, 100'000}) b->Args({N, 20, 2, kLti});
-  for (const std::int64_t N : {1'000, 10'000}) {
-    for (const std::int64_t n : {4, 40}) b->Args({N, n, 2, kLti});
-    for (const std::int64_t m : {1, 6}) b->Args({N, 20, m, kLti});
-    b->Args({N, 20, 2, kLtv});
-  }
+// Ipopt: the (n, m) cross and LTV (20, 2) at N = 1e3, (20, 2) LTI at
+// N = 1e4. N = 1e5 is left out: the solve needs about 320 kB of heap per
+// sample (32 GB) and minutes per trial (see README).
+std::vector<Case> IpoptCases() {
+  std::vector<Case> cases;
+  for (const Eigen::Index n : {4, 20, 40}) cases.push_back({1'000, n, 2, false});
+  for (const Eigen::Index m : {1, 6}) cases.push_back({1'000, 20, m, false});
+  cases.push_back({1'000, 20, 2, true});
+  cases.push_back({10'000, 20, 2, false});
+  return cases;
 }
 
-// Warm-started trials: (20, 2) only.
-void IpoptWarmGrid(benchmark::internal::Benchmark* b) {
-  b->ArgNames({"N", "n", "m", "ltv"});
-  for (const std::int64_t N : {1'000, 10'000, 100'000}) b->Args({N, 20, 2, kLti});
+bool WarmCase(const Case& c) { return c.n == 20 && c.m == 2 && !c.ltv; }
+
+benchmark::internal::Benchmark* WithArgs(benchmark::internal::Benchmark* b, const Case& c) {
+  return b->Args({c.N, c.n, c.m, c.ltv ? 1 : 0})
+      ->ArgNames({"N", "n", "m", "ltv"})
+      ->Unit(benchmark::kMillisecond);
 }
 
+// Each case registers its Setup right before its Trial (see CachedLaw).
 void RegisterAll() {
   using B = NormOptimalBackend;
   for (const B backend : {B::kRiccati, B::kCholmod, B::kDenseReference}) {
     const std::string name = ToString(backend);
-    auto grid = backend == B::kDenseReference ? DenseGrid : UnconstrainedGrid;
-    benchmark::RegisterBenchmark(("NormOptimal/Setup/" + name).c_str(), BM_Setup, backend,
-                                 Bounds::kNone)
-        ->Apply(grid)
-        ->UseManualTime()
-        ->Unit(benchmark::kMillisecond);
-    benchmark::RegisterBenchmark(("NormOptimal/Trial/" + name).c_str(), BM_Trial, backend)
-        ->Apply(grid)
-        ->Unit(benchmark::kMillisecond);
+    for (const Case& c : backend == B::kDenseReference ? DenseCases() : UnconstrainedCases(backend)) {
+      WithArgs(benchmark::RegisterBenchmark(("NormOptimal/Setup/" + name).c_str(), BM_Setup,
+                                            backend, Bounds::kNone),
+               c)
+          ->UseManualTime();
+      WithArgs(benchmark::RegisterBenchmark(("NormOptimal/Trial/" + name).c_str(), BM_Trial,
+                                            backend),
+               c);
+    }
   }
   for (const Bounds bounds : {Bounds::kBox, Bounds::kRate}) {
     const std::string name = std::string("ipopt-") + ToString(bounds);
-    benchmark::RegisterBenchmark(("NormOptimal/Setup/" + name).c_str(), BM_Setup, B::kIpopt,
-                                 bounds)
-        ->Apply(IpoptGrid)
-        ->UseManualTime()
-        ->Unit(benchmark::kMillisecond);
-    benchmark::RegisterBenchmark(("NormOptimal/Trial/" + name).c_str(), BM_IpoptTrial, bounds,
-                                 false)
-        ->Apply(IpoptGrid)
-        ->Unit(benchmark::kMillisecond);
-    benchmark::RegisterBenchmark(("NormOptimal/WarmTrial/" + name).c_str(), BM_IpoptTrial, bounds,
-                                 true)
-        ->Apply(IpoptWarmGrid)
-        ->Iterations(4)
-        ->Unit(benchmark::kMillisecond);
+    for (const Case& c : IpoptCases()) {
+      WithArgs(benchmark::RegisterBenchmark(("NormOptimal/Setup/" + name).c_str(), BM_Setup,
+                                            B::kIpopt, bounds),
+               c)
+          ->UseManualTime();
+      // Ipopt solves take seconds: a fixed count instead of Google
+      // Benchmark's adaptive one.
+      WithArgs(benchmark::RegisterBenchmark(("NormOptimal/Trial/" + name).c_str(), BM_IpoptTrial,
+                                            bounds, false),
+               c)
+          ->Iterations(c.N > 1'000 ? 1 : 2);
+      if (!WarmCase(c)) continue;
+      WithArgs(benchmark::RegisterBenchmark(("NormOptimal/WarmTrial/" + name).c_str(),
+                                            BM_IpoptTrial, bounds, true),
+               c)
+          ->Iterations(c.N > 1'000 ? 2 : 4);
+    }
   }
 }
 
@@ -523,7 +594,7 @@ std::string LoadedBlas() {
     const std::string path = line.substr(slash);
     const std::string file = path.substr(path.rfind('/') + 1);
     if (file.find("blas") != std::string::npos || file.find("lapack") != std::string::npos ||
-        file.find("mkl") != std::string::npos) {
+        file.find("atlas") != std::string::npos || file.find("mkl") != std::string::npos) {
       found.insert(path);
     }
   }
@@ -544,8 +615,22 @@ std::string CpuModel() {
   return "unknown";
 }
 
-// OpenBLAS, if loaded: its build configuration and thread count. Without
-// OPENBLAS_NUM_THREADS in the environment it is set to one thread here.
+// The library that provides `symbol` to the solvers (the first definition
+// in the global lookup order, as the dynamic linker binds it).
+std::string Provider(const char* symbol) {
+  void* address = dlsym(RTLD_DEFAULT, symbol);
+  Dl_info info{};
+  if (address == nullptr || dladdr(address, &info) == 0 || info.dli_fname == nullptr) {
+    return "not found";
+  }
+  return info.dli_fname;
+}
+
+// BLAS and OpenMP thread counts: one thread each unless OPENBLAS_NUM_THREADS
+// or OMP_NUM_THREADS say otherwise (MUMPS inside Ipopt and CHOLMOD use
+// OpenMP). Then the libraries in the context: which are mapped, which one
+// provides dgemm_ (level-3 BLAS of CHOLMOD and MUMPS) and dpotrf_ (LAPACK),
+// OpenBLAS's configuration.
 void AddBlasContext() {
   using GetConfig = char* (*)();
   using GetThreads = int (*)();
@@ -555,14 +640,19 @@ void AddBlasContext() {
       reinterpret_cast<GetThreads>(dlsym(RTLD_DEFAULT, "openblas_get_num_threads"));
   const auto set_threads =
       reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"));
+  const auto omp_get = reinterpret_cast<GetThreads>(dlsym(RTLD_DEFAULT, "omp_get_max_threads"));
+  const auto omp_set = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "omp_set_num_threads"));
   if (std::getenv("OPENBLAS_NUM_THREADS") == nullptr && set_threads != nullptr) set_threads(1);
-  benchmark::AddCustomContext("blas", LoadedBlas());
+  if (std::getenv("OMP_NUM_THREADS") == nullptr && omp_set != nullptr) omp_set(1);
+  benchmark::AddCustomContext("blas_mapped", LoadedBlas());
+  benchmark::AddCustomContext("blas_dgemm_from", Provider("dgemm_"));
+  benchmark::AddCustomContext("lapack_dpotrf_from", Provider("dpotrf_"));
   if (get_config != nullptr) benchmark::AddCustomContext("blas_config", get_config());
   if (get_threads != nullptr) {
     benchmark::AddCustomContext("blas_threads", std::to_string(get_threads()));
   }
+  if (omp_get != nullptr) benchmark::AddCustomContext("omp_threads", std::to_string(omp_get()));
 }
-
 
 // ------------------------------------------------------------------- plot
 

@@ -8,18 +8,18 @@ numbers are shown beside it. Without --readme the tables go to stdout; with
 it they replace the part of the README between the lines
 "<!-- tables:begin -->" and "<!-- tables:end -->" (written atomically).
 
-Standard library and numpy only.
+Standard library only.
 """
 
 import argparse
 import json
+import math
 import os
 import re
 import statistics
 import sys
 import tempfile
 
-import numpy as np
 
 NAME = re.compile(
     r"NormOptimal/(?P<kind>\w+)/(?P<backend>[\w-]+)/N:(?P<N>\d+)/n:(?P<n>\d+)/m:(?P<m>\d+)/ltv:(?P<ltv>\d)"
@@ -45,11 +45,15 @@ def load(path):
         record = dict(b)
         record["error"] = b.get("error_occurred", False)
         record["seconds"] = b["real_time"] * TO_SECONDS[b["time_unit"]]
+        # CPU time of the measured call: the cpu_s counter for Setup (manual
+        # wall time there), Google Benchmark's CPU time otherwise.
+        record["cpu"] = b["cpu_s"] if "cpu_s" in b else b["cpu_time"] * TO_SECONDS[b["time_unit"]]
         runs.setdefault(key, []).append(record)
     out = {}
     for key, records in runs.items():
         best = dict(records[0])
         best["seconds"] = statistics.median(r["seconds"] for r in records)
+        best["cpu"] = statistics.median(r["cpu"] for r in records)
         out[key] = best
     return data["context"], out
 
@@ -75,9 +79,12 @@ def context_table(context, path):
         ("mhz_per_cpu", "MHz"),
         ("load_avg", "load average at start (1, 5, 15 min)"),
         ("library_build_type", "Google Benchmark build"),
-        ("blas", "BLAS/LAPACK mapped"),
+        ("blas_mapped", "BLAS/LAPACK libraries mapped"),
+        ("blas_dgemm_from", "dgemm_ (level-3 BLAS) bound to"),
+        ("lapack_dpotrf_from", "dpotrf_ (LAPACK) bound to"),
         ("blas_config", "OpenBLAS configuration"),
         ("blas_threads", "BLAS threads"),
+        ("omp_threads", "OpenMP threads"),
         ("eigen", "Eigen"),
         ("heap_counting", "memory"),
     ]
@@ -112,7 +119,7 @@ def dense_extrapolation(runs, N_target, n, m, ltv):
     if len(measured) >= 2:
         N0 = measured[-2]
         s0 = runs[("Setup", "dense-reference", N0, n, m, ltv)]["seconds"]
-        exponent = np.log(setup / s0) / np.log(N / N0)
+        exponent = math.log(setup / s0) / math.log(N / N0)
     scale = N_target / N
     return {
         "N": N,
@@ -133,39 +140,60 @@ def verdict(value, limit):
 
 
 def target_rows(runs):
+    """label -> (wall seconds, CPU seconds, limit or None)."""
     N, n, m, ltv = TARGET
     rows = {}
+
+    def times(*records):
+        if not all(records):
+            return None, None
+        return sum(r["seconds"] for r in records), sum(r["cpu"] for r in records)
+
     for backend in ("riccati", "cholmod"):
         s = get(runs, "Setup", backend, N, n, m, ltv)
         t = get(runs, "Trial", backend, N, n, m, ltv)
-        rows[f"{backend} setup (<= 30 ms)"] = (s["seconds"] if s else None, 30e-3)
-        rows[f"{backend} trial (<= 3 ms)"] = (t["seconds"] if t else None, 3e-3)
+        rows[f"{backend} setup (<= 30 ms)"] = (*times(s), 30e-3)
+        rows[f"{backend} trial (<= 3 ms)"] = (*times(t), 3e-3)
+        ls = get(runs, "Setup", backend, N, n, m, 1)
+        lt = get(runs, "Trial", backend, N, n, m, 1)
+        rows[f"{backend} LTV setup"] = (*times(ls), None)
+        rows[f"{backend} LTV trial"] = (*times(lt), None)
     for bounds in ("box", "rate"):
         s = get(runs, "Setup", f"ipopt-{bounds}", N, n, m, ltv)
         t = get(runs, "Trial", f"ipopt-{bounds}", N, n, m, ltv)
-        total = s["seconds"] + t["seconds"] if s and t else None
         label = f"ipopt {bounds}: setup + cold trial" + (" (<= 2 s)" if bounds == "box" else "")
-        rows[label] = (total, 2.0 if bounds == "box" else None)
+        rows[label] = (*times(s, t), 2.0 if bounds == "box" else None)
         w = get(runs, "WarmTrial", f"ipopt-{bounds}", N, n, m, ltv)
-        rows[f"ipopt {bounds}: warm-started trial"] = (w["seconds"] if w else None, None)
+        rows[f"ipopt {bounds}: warm-started trial"] = (*times(w), None)
     return rows
+
+
+def pair(wall, cpu):
+    return "-" if wall is None else f"{ms(wall)} / {ms(cpu)}"
 
 
 def targets_table(runs_list, paths):
     N, n, m, ltv = TARGET
     lines = [
-        f"N = {N}, n = {n}, m = {m}, LTI. Times in ms"
-        + (" (one column per run)." if len(runs_list) > 1 else "."),
+        f"N = {N}, n = {n}, m = {m}, LTI unless marked. Wall / CPU time in ms, one column per run; "
+        "the verdict uses the worst wall time of the runs, and in brackets the CPU time "
+        "(what the code costs when it has a core to itself).",
         "",
         "| quantity | " + " | ".join(os.path.basename(p) for p in paths) + " | target |",
         "|---|" + "---|" * len(paths) + "---|",
     ]
     per_run = [target_rows(r) for r in runs_list]
     for label in per_run[0]:
-        values = [pr[label][0] for pr in per_run]
-        limit = per_run[0][label][1]
-        status = verdict(max((v for v in values if v is not None), default=None), limit) if limit else ""
-        lines.append(f"| {label} | " + " | ".join(ms(v) for v in values) + f" | {status} |")
+        walls = [pr[label][0] for pr in per_run]
+        cpus = [pr[label][1] for pr in per_run]
+        limit = per_run[0][label][2]
+        status = ""
+        if limit:
+            worst_wall = max((v for v in walls if v is not None), default=None)
+            worst_cpu = max((v for v in cpus if v is not None), default=None)
+            status = f"{verdict(worst_wall, limit)} (CPU: {verdict(worst_cpu, limit)})"
+        lines.append(
+            f"| {label} | " + " | ".join(pair(w, c) for w, c in zip(walls, cpus)) + f" | {status} |")
     # Speed-up against the dense lifted solve, extrapolated from its largest N.
     for runs, path in zip(runs_list, paths):
         d = dense_extrapolation(runs, N, n, m, ltv)
@@ -178,14 +206,17 @@ def targets_table(runs_list, paths):
         exponent = f"{d['exponent']:.2f}" if d["exponent"] is not None else "n/a"
         lines += [
             "",
-            f"Dense lifted solve ({os.path.basename(path)}): measured up to N = {d['N']} "
-            f"(N m = {d['N'] * m}): setup {ms(d['setup'])} ms, trial {ms(d['trial'])} ms; the "
-            f"setup grows as N^{exponent} between the two largest N. Extrapolated to N = {N} with "
-            f"N^3 (setup: forming G^T Q G and its Cholesky factor) and N^2 (trial: two triangular "
-            f"solves): setup {d['setup_extrapolated']:.3g} s, trial {ms(d['trial_extrapolated'])} ms.",
+            f"Dense lifted solve ({os.path.basename(path)}, wall time): measured up to N = {d['N']} "
+            f"(N m = {d['N'] * m}, the largest the issue allows): setup {ms(d['setup'])} ms, trial "
+            f"{ms(d['trial'])} ms; its setup grows as N^{exponent} between the two largest N. "
+            f"Extrapolated to N = {N} with N^3 (setup: G^T Q G and its Cholesky factor) and N^2 "
+            f"(trial: a product and two triangular solves): setup {d['setup_extrapolated']:.3g} s, "
+            f"trial {ms(d['trial_extrapolated'])} ms (not measured: G alone would take "
+            f"{(N * m) ** 2 * 8 / 2**30:.1f} GiB per copy).",
             f"Riccati setup + trial = {ms(ours)} ms: **{dense_total / ours:.3g}x** faster than the "
-            f"dense setup + trial (target >= 1000x: {'met' if dense_total / ours >= 1000 else 'missed'}); "
-            f"trial alone {d['trial_extrapolated'] / t['seconds']:.3g}x.",
+            f"dense setup + trial (target >= 1000x: "
+            f"{'met' if dense_total / ours >= 1000 else 'missed'}); trial alone "
+            f"{d['trial_extrapolated'] / t['seconds']:.3g}x.",
         ]
     return lines
 
@@ -201,43 +232,56 @@ def family(runs, kinds_backends):
     return groups
 
 
-def scaling_table(runs, field, label, fmt):
-    """Per-sample time or bytes against N, with the spread around the mean over N = 1e3..1e5."""
+def scaling_table(runs, field, label):
+    """Per-sample time (wall and CPU) or bytes against N, with the spread over N = 1e3..1e5."""
     pairs = sorted({(k[0], k[1]) for k in runs})
     groups = family(runs, pairs)
     Ns = (1000, 10000, 100000)
     lines = [
-        f"| case | n | m | LTV | " + " | ".join(f"N = {N:g}" for N in Ns) + " | spread |",
+        "| case | n | m | LTV | " + " | ".join(f"N = {N:g}" for N in Ns) + " | spread |",
         "|---|---|---|---|" + "---|" * len(Ns) + "---|",
     ]
+
+    def spread_time(values):
+        mean = sum(values) / len(values)
+        dev = max(abs(v / mean - 1) for v in values)
+        return f"+-{dev * 100:.0f} %" + ("" if dev <= 0.25 else " (over 25 %)")
+
     for (kind, backend, n, m, ltv), by_N in sorted(groups.items()):
-        if not all(N in by_N for N in Ns):
+        present = [N for N in Ns if N in by_N and not by_N[N]["error"]]
+        if len(present) < 2:
             continue
-        values = []
+        cells, walls, cpus, sizes = [], [], [], []
         for N in Ns:
-            r = by_N[N]
-            v = None if r["error"] else (r["seconds"] / N if field == "time" else r.get("bytes", 0) / N)
-            values.append(v)
-        ok = [v for v in values if v is not None]
-        spread = ""
-        if len(ok) == len(Ns) and field == "time":
-            mean = sum(ok) / len(ok)
-            dev = max(abs(v / mean - 1) for v in ok)
-            spread = f"+-{dev * 100:.0f} %" + ("" if dev <= 0.25 else " (over 25 %)")
-        elif len(ok) == len(Ns):
-            spread = f"{max(ok) / min(ok):.2f}x (max/min)"
+            r = by_N.get(N)
+            if r is None:
+                cells.append("not run")
+            elif r["error"]:
+                cells.append("failed")
+            elif field == "time":
+                walls.append(r["seconds"] / N)
+                cpus.append(r["cpu"] / N)
+                cells.append(f"{us(walls[-1])} / {us(cpus[-1])}")
+            else:
+                sizes.append(r.get("bytes", 0) / N)
+                cells.append(f"{sizes[-1]:.4g}")
+        if field == "time":
+            spread = f"wall {spread_time(walls)}, CPU {spread_time(cpus)}"
+            if kind == "Setup" and backend == "riccati" and not ltv:
+                spread += "; LTI setup is O(1) in N (stationary gain)"
+        else:
+            spread = f"{max(sizes) / min(sizes):.2f}x (max/min)" if min(sizes) > 0 else ""
         lines.append(
-            f"| {kind} {backend} | {n} | {m} | {'yes' if ltv else 'no'} | "
-            + " | ".join(fmt(v) if v is not None else "failed" for v in values)
-            + f" | {spread} |"
-        )
+            f"| {kind} {backend} | {n} | {m} | {'yes' if ltv else 'no'} | " + " | ".join(cells)
+            + f" | {spread} |")
     return [label, ""] + lines
 
 
 def full_table(runs):
     lines = [
-        "| case | N | n | m | LTV | time [ms] | per sample [us] | heap peak [MiB] | notes |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| case | N | n | m | LTV | wall [ms] | CPU [ms] | wall per sample [us] | heap peak [MiB] "
+        "| notes |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     order = {"Setup": 0, "Trial": 1, "WarmTrial": 2}
     for key in sorted(runs, key=lambda k: (k[1], order.get(k[0], 9), k[5], k[2], k[3], k[4])):
@@ -260,6 +304,7 @@ def full_table(runs):
             notes.append(f"{r['active_fraction'] * 100:.0f} % active")
         lines.append(
             f"| {kind} {backend} | {N} | {n} | {m} | {'yes' if ltv else 'no'} | {ms(r['seconds'])} "
+            f"| {ms(r['cpu'])} "
             f"| {us(r['seconds'] / N)} | {mib(r)} | {'; '.join(notes)} |"
         )
     return lines
@@ -275,12 +320,12 @@ def render(paths):
     lines += ["### Targets", ""] + targets_table(runs_list, paths) + [""]
     lines += ["### Time per sample against N", ""]
     lines += scaling_table(
-        runs_list[0], "time", "Microseconds per sample; spread = largest deviation from the mean "
-        "over the three N (target +-25 %).", us) + [""]
+        runs_list[0], "time", "Microseconds per sample, wall / CPU; spread = largest deviation "
+        "from the mean over the N measured (target +-25 %).") + [""]
     lines += ["### Memory against N", ""]
     lines += scaling_table(
-        runs_list[0], "bytes", "Peak heap bytes per sample (linear memory = constant across N).",
-        lambda v: f"{v:.4g}") + [""]
+        runs_list[0], "bytes", "Peak heap bytes per sample (linear memory = constant across N).")
+    lines += [""]
     lines += ["### All cases", ""] + full_table(runs_list[0]) + [""]
     return "\n".join(lines)
 
