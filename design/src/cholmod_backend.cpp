@@ -43,22 +43,27 @@ class CholmodContext {
 
   // Analyses and factors the upper triangle of the SPD matrix `upper`.
   // Returns false (with a reason) if it is not positive definite.
-  bool Factor(Eigen::SparseMatrix<double, Eigen::ColMajor, int>& upper, std::string* why) {
-    upper.makeCompressed();
+  bool Factor(UpperCsc& upper, std::string* why) {
     cholmod_sparse A{};
-    A.nrow = static_cast<std::size_t>(upper.rows());
-    A.ncol = static_cast<std::size_t>(upper.cols());
-    A.nzmax = static_cast<std::size_t>(upper.nonZeros());
-    A.p = upper.outerIndexPtr();
-    A.i = upper.innerIndexPtr();
-    A.x = upper.valuePtr();
+    A.nrow = static_cast<std::size_t>(upper.size);
+    A.ncol = static_cast<std::size_t>(upper.size);
+    A.nzmax = upper.value.size();
+    A.p = upper.column_start.data();
+    A.i = upper.row.data();
+    A.x = upper.value.data();
     A.stype = 1;  // upper triangle stored
     A.itype = CHOLMOD_INT;
     A.xtype = CHOLMOD_REAL;
     A.dtype = CHOLMOD_DOUBLE;
     A.sorted = 1;
     A.packed = 1;
-    common_.supernodal = CHOLMOD_AUTO;
+    // The stage-ordered variables make M block tridiagonal: the natural
+    // order is already a good elimination order (AMD found 6 % less fill at
+    // several times the analysis cost).
+    common_.nmethods = 1;
+    common_.method[0].ordering = CHOLMOD_NATURAL;
+    common_.postorder = 1;
+    common_.supernodal = CHOLMOD_SUPERNODAL;
     factor_ = cholmod_analyze(&A, &common_);
     if (factor_ == nullptr) {
       *why = "cholmod_analyze failed (status " + std::to_string(common_.status) + ")";
@@ -116,20 +121,10 @@ class CholmodBackend final : public Backend {
     pr_ = &pr;
     layout_ = MakeSparseQpLayout(pr);
     const Eigen::Index nv = layout_.variables, nr = layout_.rows;
-    std::vector<Eigen::Triplet<double>> triplets;
-    ConstraintTriplets(pr, layout_, &triplets);
-    E_.resize(nr, nv);
-    E_.setFromTriplets(triplets.begin(), triplets.end());
-    Et_ = E_.transpose();
-    HessianLowerTriplets(pr, layout_, &triplets);
-    Sparse lower(nv, nv);
-    lower.setFromTriplets(triplets.begin(), triplets.end());
-    H_ = lower.selfadjointView<Eigen::Lower>();
-    double hmax = 0.0;
-    for (Eigen::Index j = 0; j < nv; ++j) hmax = std::max(hmax, H_.coeff(j, j));
+    const double hmax = HessianScale(pr);
     rho_ = options_.cholmod_penalty * (hmax > 0.0 ? hmax : 1.0);
-    Sparse M = H_ + rho_ * Sparse(Et_ * E_);
-    Sparse upper = M.triangularView<Eigen::Upper>();
+    UpperCsc upper;
+    AssemblePenalisedUpper(pr, layout_, rho_, &upper);
     context_ = std::make_unique<CholmodContext>();
     std::string why;
     ILC_CHECK_ARGUMENT(context_->Factor(upper, &why), "NormOptimalIlc (cholmod): ", why,
@@ -144,6 +139,7 @@ class CholmodBackend final : public Backend {
     lambda_.resize(nr);
     rp_.resize(nr);
     tmp_.resize(nr);
+    work_.resize(nv);
   }
 
   void Solve(const Eigen::Ref<const Eigen::VectorXd>& u, const Eigen::Ref<const Eigen::VectorXd>& e,
@@ -165,8 +161,9 @@ class CholmodBackend final : public Backend {
       if (g_.cwiseAbs().maxCoeff() == 0.0) break;  // du = 0 exactly
       if (steps >= options_.cholmod_max_refinements) break;
       // [H E^T; E -1/rho] [dz; dl] = [rd; rp]  =>  M dz = rd + rho E^T rp, dl = rho (E dz - rp).
-      rhs_ = rd_;
-      rhs_.noalias() += rho_ * (Et_ * rp_);
+      ApplyConstraintsTranspose(*pr_, layout_, rp_, &rhs_);
+      rhs_ *= rho_;
+      rhs_ += rd_;
       if (!context_->Solve(rhs_, &dz_)) {
         summary->termination = T::kFailed;
         summary->message = "cholmod_solve2 failed";
@@ -174,13 +171,14 @@ class CholmodBackend final : public Backend {
         return;
       }
       z_ += dz_;
-      tmp_.noalias() = E_ * dz_;
+      ApplyConstraints(*pr_, layout_, dz_, &tmp_);
       lambda_ += rho_ * (tmp_ - rp_);
       ++steps;
-      rd_ = g_;
-      rd_.noalias() -= H_ * z_;
-      rd_.noalias() -= Et_ * lambda_;
-      rp_.noalias() = -(E_ * z_);
+      ApplyHessian(*pr_, layout_, z_, &rd_);
+      ApplyConstraintsTranspose(*pr_, layout_, lambda_, &work_);
+      rd_ = g_ - rd_ - work_;
+      ApplyConstraints(*pr_, layout_, z_, &rp_);
+      rp_ = -rp_;
     }
     ExtractInputs(*pr_, layout_, z_, du);
     summary->iterations = steps;
@@ -195,14 +193,12 @@ class CholmodBackend final : public Backend {
   }
 
  private:
-  using Sparse = Eigen::SparseMatrix<double, Eigen::ColMajor, int>;
   NormOptimalOptions options_;
   const NormOptimalProblem* pr_ = nullptr;
   SparseQpLayout layout_;
-  Sparse E_, Et_, H_;
   double rho_ = 1.0;
   std::unique_ptr<CholmodContext> context_;
-  Eigen::VectorXd g_, z_, dz_, rd_, rhs_, lambda_, rp_, tmp_;
+  Eigen::VectorXd g_, z_, dz_, rd_, rhs_, lambda_, rp_, tmp_, work_;
 };
 
 }  // namespace

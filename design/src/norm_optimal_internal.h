@@ -79,6 +79,32 @@ void LinearTerm(const NormOptimalProblem& problem, const SparseQpLayout& layout,
                 const Eigen::Ref<const Eigen::VectorXd>& u,
                 const Eigen::Ref<const Eigen::VectorXd>& e, Eigen::VectorXd* g);
 
+/// out = E z (layout.rows entries), without forming E.
+void ApplyConstraints(const NormOptimalProblem& problem, const SparseQpLayout& layout,
+                      const Eigen::Ref<const Eigen::VectorXd>& z, Eigen::VectorXd* out);
+/// out = E^T lambda (layout.variables entries).
+void ApplyConstraintsTranspose(const NormOptimalProblem& problem, const SparseQpLayout& layout,
+                               const Eigen::Ref<const Eigen::VectorXd>& lambda,
+                               Eigen::VectorXd* out);
+/// out = H z.
+void ApplyHessian(const NormOptimalProblem& problem, const SparseQpLayout& layout,
+                  const Eigen::Ref<const Eigen::VectorXd>& z, Eigen::VectorXd* out);
+/// Largest diagonal entry of H.
+double HessianScale(const NormOptimalProblem& problem);
+
+/// Upper triangle of M = H + rho E^T E in compressed columns (0-based,
+/// sorted rows). M is block tridiagonal in the stage blocks
+/// z_k = [v_k, y_k, x_{k+1}]; it is assembled stage by stage from dense
+/// blocks (explicit zeros inside a block are kept), O(N (n + m + p)^2)
+/// entries, without forming E^T E as a sparse product.
+struct UpperCsc {
+  Eigen::Index size = 0;
+  std::vector<int> column_start, row;
+  std::vector<double> value;
+};
+void AssemblePenalisedUpper(const NormOptimalProblem& problem, const SparseQpLayout& layout,
+                            double rho, UpperCsc* out);
+
 /// du (Nf m) gathered from z.
 void ExtractInputs(const NormOptimalProblem& problem, const SparseQpLayout& layout,
                    const Eigen::Ref<const Eigen::VectorXd>& z, Eigen::VectorXd* du);

@@ -131,7 +131,7 @@ struct NormOptimalOptions {
   /// stops when max|P_k - P_{k+1}| <= riccati_stationary_tolerance * max|P_k|
   /// and the stationary gain is reused for all earlier samples. 0 disables
   /// this. In [0, 1e-6].
-  double riccati_stationary_tolerance = 1e-15;
+  double riccati_stationary_tolerance = 1e-12;
 
   /// kCholmod: dual regularisation rho = cholmod_penalty * (largest diagonal
   /// of the Hessian); > 0. Larger converges in fewer refinement steps but
