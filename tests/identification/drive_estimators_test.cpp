@@ -226,6 +226,39 @@ TEST(EquationError, TwoMassNoiseFreeStiffnessWithinOnePercent) {
   EXPECT_NEAR(s.result.estimates[TwoMassDrive::kJm], 4e-3, 4e-5) << s.result.Table();
 }
 
+// With noise the positions must be low-passed before differencing, and the
+// filter rounds off the velocity reversals where the friction's tanh is
+// sharp: f_c and d come out biased (measured: -14 % and +6 %), J and tau_0
+// stay within 1 %. Started there, the output error removes the bias.
+TEST(EquationError, NoisyRigidSeedsTheOutputError) {
+  DriveData d = Load("rigid_drive.csv", {"q"});
+  std::mt19937 rng(3);
+  std::normal_distribution<double> noise(0.0, 1e-5);
+  for (Eigen::Index k = 0; k < d.samples(); ++k) d.outputs(k, 0) += noise(rng);
+  EquationErrorOptions o;
+  o.lowpass_cutoff_hz = 30.0;
+  o.trim_samples = 50;
+  const ParameterSet start = DefaultParameters(Model(DriveKind::kRigid));
+  const EquationErrorSummary s = EstimateEquationError(Model(DriveKind::kRigid), start, {d}, o);
+  ASSERT_EQ(s.termination, Termination::kConverged) << s.BriefReport();
+  const double truth[] = {0.05, 0.2, 0.5, 0.3};
+  const double tol[] = {0.01, 0.1, 0.2, 0.02};
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_NEAR(s.result.estimates[i], truth[i], tol[i] * truth[i])
+        << s.result.parameters[static_cast<std::size_t>(i)].name << "\n" << s.result.Table();
+  }
+  OutputErrorOptions oe;
+  oe.shooting_interval = 200;
+  oe.substeps = 4;
+  const OutputErrorSummary r =
+      EstimateOutputError(Model(DriveKind::kRigid), s.result.ToParameterSet(start), {d}, oe);
+  ASSERT_EQ(r.termination, Termination::kConverged) << r.FullReport();
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_NEAR(r.result.estimates[i], truth[i], 0.01 * truth[i])
+        << r.result.parameters[static_cast<std::size_t>(i)].name << "\n" << r.result.Table();
+  }
+}
+
 TEST(EquationError, FreeGearRatioIsRejected) {
   const DriveData d = Load("two_mass_drive.csv", {"theta_m", "theta_l"});
   ParameterSet start = DefaultParameters(Model(DriveKind::kTwoMass));
