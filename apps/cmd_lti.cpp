@@ -31,8 +31,7 @@ void RunLti(const LtiOptions& options) {
   ProgressReporter progress("lti", config.trials, progress_options);
   const design::LtiSandboxResult result =
       design::RunLtiSandbox(config, [&](int trial, const design::LtiSandboxResult& so_far) {
-        progress.Update(trial + 1,
-                        "|e| " + FormatScientific(so_far.summary.error_norms(trial), 2));
+        progress.Update(trial + 1, "|e| " + FormatScientific(so_far.summary.error_norms(trial), 2));
       });
   progress.Finish();
   const design::SandboxOutputs outputs =

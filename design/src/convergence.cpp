@@ -15,8 +15,7 @@ namespace ilc::design {
 namespace {
 
 double Now() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
-      .count();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
 bool Fail(std::string* why, const std::string& message) {
@@ -166,9 +165,7 @@ LinearOperator LinearOperator::FromSparse(const Eigen::SparseMatrix<double>& a) 
   LinearOperator op;
   op.rows = a.rows();
   op.cols = a.cols();
-  op.apply = [m](const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::VectorXd* y) {
-    *y = *m * x;
-  };
+  op.apply = [m](const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::VectorXd* y) { *y = *m * x; };
   op.apply_transpose = [m](const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::VectorXd* y) {
     *y = m->transpose() * x;
   };
@@ -211,6 +208,32 @@ Eigen::MatrixXd LinearOperator::ToDense() const {
   return a;
 }
 
+LinearOperator Transpose(const LinearOperator& a) {
+  CheckOperator(a, "Transpose");
+  LinearOperator op;
+  op.rows = a.cols;
+  op.cols = a.rows;
+  op.apply = a.apply_transpose;
+  op.apply_transpose = a.apply;
+  return op;
+}
+
+LinearOperator Scale(double alpha, const LinearOperator& a) {
+  CheckOperator(a, "Scale");
+  LinearOperator op;
+  op.rows = a.rows;
+  op.cols = a.cols;
+  op.apply = [=](const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::VectorXd* y) {
+    a.apply(x, y);
+    *y *= alpha;
+  };
+  op.apply_transpose = [=](const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::VectorXd* y) {
+    a.apply_transpose(x, y);
+    *y *= alpha;
+  };
+  return op;
+}
+
 LinearOperator Compose(const LinearOperator& a, const LinearOperator& b) {
   CheckOperator(a, "Compose");
   CheckOperator(b, "Compose");
@@ -224,8 +247,7 @@ LinearOperator Compose(const LinearOperator& a, const LinearOperator& b) {
     b.apply(x, tmp.get());
     a.apply(*tmp, y);
   };
-  op.apply_transpose = [a, b, tmp](const Eigen::Ref<const Eigen::VectorXd>& x,
-                                   Eigen::VectorXd* y) {
+  op.apply_transpose = [a, b, tmp](const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::VectorXd* y) {
     a.apply_transpose(x, tmp.get());
     b.apply_transpose(*tmp, y);
   };
@@ -394,8 +416,8 @@ FrequencyConvergenceReport FrequencyConvergence(
   ILC_CHECK_ARGUMENT(!plants.empty(), "FrequencyConvergence: no plant given");
   ILC_CHECK_ARGUMENT(q.size() == 0 || q.size() == nf, "FrequencyConvergence: q has ", q.size(),
                      " entries, expected ", nf, " (one per frequency) or none (Q = 1)");
-  ILC_CHECK_ARGUMENT(l.size() == nf, "FrequencyConvergence: l has ", l.size(), " entries, expected ",
-                     nf);
+  ILC_CHECK_ARGUMENT(l.size() == nf, "FrequencyConvergence: l has ", l.size(),
+                     " entries, expected ", nf);
   Eigen::MatrixXd factor(static_cast<Eigen::Index>(plants.size()), nf);
   for (std::size_t i = 0; i < plants.size(); ++i) {
     ILC_CHECK_ARGUMENT(plants[i].size() == nf, "FrequencyConvergence: plant ", i, " has ",
@@ -438,9 +460,9 @@ std::vector<StateSpace> SampleModels(
   std::string why;
   ILC_CHECK_ARGUMENT(options.IsValid(&why), "SampleModels: invalid options: ", why);
   const Eigen::Index n = mean.size();
-  ILC_CHECK_ARGUMENT(covariance.rows() == n && covariance.cols() == n, "SampleModels: covariance is ",
-                     covariance.rows(), "x", covariance.cols(), ", expected ", n, "x", n,
-                     " (the size of mean)");
+  ILC_CHECK_ARGUMENT(covariance.rows() == n && covariance.cols() == n,
+                     "SampleModels: covariance is ", covariance.rows(), "x", covariance.cols(),
+                     ", expected ", n, "x", n, " (the size of mean)");
   ILC_CHECK_ARGUMENT(mean.allFinite() && covariance.allFinite(),
                      "SampleModels: mean and covariance must be finite");
   ILC_CHECK_ARGUMENT(static_cast<bool>(model_of), "SampleModels: model_of is empty");

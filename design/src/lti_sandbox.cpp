@@ -1,5 +1,6 @@
 #include "ilc/design/lti_sandbox.h"
 
+#include <Eigen/SparseCore>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -7,10 +8,12 @@
 #include <set>
 #include <sstream>
 #include <stdexcept>
+#include <vector>
 
 #include "ilc/core/errors.h"
 #include "ilc/core/log.h"
 #include "ilc/core/plot.h"
+#include "ilc/design/convergence.h"
 #include "ilc/design/lifted.h"
 
 namespace ilc::design {
@@ -19,8 +22,7 @@ namespace {
 namespace fs = std::filesystem;
 
 double Now() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
-      .count();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
 bool Fail(std::string* why, const std::string& message) {
@@ -28,9 +30,7 @@ bool Fail(std::string* why, const std::string& message) {
   return false;
 }
 
-std::string Size(const Eigen::MatrixXd& m) {
-  return internal::Concat(m.rows(), "x", m.cols());
-}
+std::string Size(const Eigen::MatrixXd& m) { return internal::Concat(m.rows(), "x", m.cols()); }
 
 // Sample-major supervector [x[0]; x[1]; ...] of an N x c signal.
 Eigen::VectorXd ToSupervector(const Eigen::Ref<const Eigen::MatrixXd>& x) {
@@ -106,8 +106,8 @@ Eigen::MatrixXd ParseGainMatrix(const ConfigNode& node, Eigen::Index rows, Eigen
   }
   const Eigen::MatrixXd matrix = node.As<Eigen::MatrixXd>();
   if (matrix.rows() != rows || matrix.cols() != cols) {
-    throw node.Error(internal::Concat("is ", Size(matrix), ", expected ", rows, "x", cols, " (",
-                                      what, ")"));
+    throw node.Error(
+        internal::Concat("is ", Size(matrix), ", expected ", rows, "x", cols, " (", what, ")"));
   }
   if (!matrix.allFinite()) throw node.Error("must be finite");
   return matrix;
@@ -125,8 +125,8 @@ Eigen::VectorXd ParseBound(const ConfigNode& node, Eigen::Index channels, const 
   if (node.IsScalar()) return Eigen::VectorXd::Constant(channels, node.As<double>());
   const Eigen::VectorXd v = node.As<Eigen::VectorXd>();
   if (v.size() != channels) {
-    throw node.Error(internal::Concat("has ", v.size(), " entries, expected ", channels, " (",
-                                      what, ") or one number for all"));
+    throw node.Error(internal::Concat("has ", v.size(), " entries, expected ", channels, " (", what,
+                                      ") or one number for all"));
   }
   return v;
 }
@@ -163,8 +163,8 @@ QFilterOptions ParseQFilter(const ConfigNode& node, double sample_time) {
     options.order = node.GetInRange<int>("order", 1, 20, 5);
     options.cutoff_hz = node.GetPositive<double>("cutoff_hz");
     if (!(options.cutoff_hz < 0.5 / sample_time)) {
-      throw node["cutoff_hz"].Error(internal::Concat("must be below the Nyquist frequency ",
-                                                     0.5 / sample_time, " Hz"));
+      throw node["cutoff_hz"].Error(
+          internal::Concat("must be below the Nyquist frequency ", 0.5 / sample_time, " Hz"));
     }
   } else if (options.kind == QFilterKind::kContinuous) {
     options.numerator = node.Get<Eigen::VectorXd>("numerator");
@@ -215,8 +215,8 @@ SandboxLaw ParseLaw(const ConfigNode& node, const StateSpace& model,
     const bool constrained = type == "constrained-norm-optimal";
     law.kind = constrained ? SandboxLawKind::kConstrainedNormOptimal : SandboxLawKind::kNormOptimal;
     if (constrained) {
-      node.RequireOnlyKeys({"type", "Q", "R", "S", "u_min", "u_max", "rate_min", "rate_max",
-                            "y_min", "y_max"});
+      node.RequireOnlyKeys(
+          {"type", "Q", "R", "S", "u_min", "u_max", "rate_min", "rate_max", "y_min", "y_max"});
       law.backend = NormOptimalBackend::kIpopt;
       auto& b = law.constraints;
       if (node.Has("u_min")) b.u_min = ParseBound(node["u_min"], c, "one per correction input");
@@ -232,8 +232,9 @@ SandboxLaw ParseLaw(const ConfigNode& node, const StateSpace& model,
       std::string why;
       if (!b.IsValid(c, p, &why)) throw node.Error(why);
       if (b.empty()) {
-        throw node.Error("no bounds given; use u_min/u_max, rate_min/rate_max or y_min/y_max "
-                         "(or type norm-optimal)");
+        throw node.Error(
+            "no bounds given; use u_min/u_max, rate_min/rate_max or y_min/y_max "
+            "(or type norm-optimal)");
       }
     } else {
       node.RequireOnlyKeys({"type", "Q", "R", "S", "backend"});
@@ -252,8 +253,8 @@ SandboxLaw ParseLaw(const ConfigNode& node, const StateSpace& model,
                           : Eigen::MatrixXd::Zero(c, c);
   } else if (type == "plant-inverse") {
     law.kind = SandboxLawKind::kPlantInverse;
-    node.RequireOnlyKeys({"type", "gain", "inversion", "cancellable_zero_radius", "extension",
-                          "q_filter", "order"});
+    node.RequireOnlyKeys(
+        {"type", "gain", "inversion", "cancellable_zero_radius", "extension", "q_filter", "order"});
     if (c != 1 || p != 1) {
       throw node["type"].Error(internal::Concat(
           "plant-inverse needs one correction input and one output (SISO), got ", c,
@@ -279,9 +280,9 @@ SandboxLaw ParseLaw(const ConfigNode& node, const StateSpace& model,
     law.kind = SandboxLawKind::kPd;
     node.RequireOnlyKeys({"type", "kp", "kd", "preview"});
     law.kp = ParseGainMatrix(node["kp"], c, p, "kp is c x p: correction inputs x outputs");
-    law.kd = node.Has("kd") ? ParseGainMatrix(node["kd"], c, p,
-                                              "kd is c x p: correction inputs x outputs")
-                            : Eigen::MatrixXd::Zero(c, p);
+    law.kd = node.Has("kd")
+                 ? ParseGainMatrix(node["kd"], c, p, "kd is c x p: correction inputs x outputs")
+                 : Eigen::MatrixXd::Zero(c, p);
     law.preview = node.GetInRange<int>("preview", 1, 1000000, 1);
   }
   return law;
@@ -302,8 +303,8 @@ Eigen::MatrixXd ReadReference(const ConfigNode& node, double sample_time, Eigen:
     std::string list;
     for (const auto& name : columns) list += (list.empty() ? "" : ", ") + name;
     throw node.Error(internal::Concat("the reference ", file->string(), " has ", columns.size(),
-                                      " columns besides the time column (", list,
-                                      "), expected ", outputs, ": one per plant output"));
+                                      " columns besides the time column (", list, "), expected ",
+                                      outputs, ": one per plant output"));
   }
   const double h = log.SampleTime();
   if (std::abs(h - sample_time) > 1e-6 * sample_time) {
@@ -322,6 +323,42 @@ void PdUpdate(const SandboxLaw& law, const Eigen::MatrixXd& e, Eigen::MatrixXd* 
     u->row(k).noalias() += e.row(k + d) * law.kp.transpose();
     u->row(k).noalias() += (e.row(k + d) - e.row(k + d - 1)) * law.kd.transpose();
   }
+}
+
+// L of the PD law as a sparse (N c) x (N p) matrix on supervectors.
+Eigen::SparseMatrix<double> PdMatrix(const SandboxLaw& law, Eigen::Index n) {
+  const Eigen::Index c = law.kp.rows(), p = law.kp.cols(), d = law.preview;
+  std::vector<Eigen::Triplet<double>> entries;
+  for (Eigen::Index k = 0; k + d < n; ++k) {
+    for (Eigen::Index l = 0; l < c; ++l) {
+      for (Eigen::Index q = 0; q < p; ++q) {
+        entries.emplace_back(k * c + l, (k + d) * p + q, law.kp(l, q) + law.kd(l, q));
+        entries.emplace_back(k * c + l, (k + d - 1) * p + q, -law.kd(l, q));
+      }
+    }
+  }
+  Eigen::SparseMatrix<double> m(n * c, n * p);
+  m.setFromTriplets(entries.begin(), entries.end());
+  return m;
+}
+
+// sigma_max of I - L G_plant restricted to the inputs that change the error.
+double LiftedFactor(const LtiSandboxConfig& config, const StateSpace& model_c) {
+  const Eigen::Index n = config.samples(), c = config.corrections();
+  const LiftedSystem plant(CorrectionModel(config.plant, config.correction_inputs), n);
+  LinearOperator l;
+  Eigen::Index frozen = plant.shift();
+  if (config.law.kind == SandboxLawKind::kGradient) {
+    l = Scale(config.law.step, Transpose(LinearOperator::FromLifted(LiftedSystem(model_c, n))));
+  } else {
+    l = LinearOperator::FromSparse(PdMatrix(config.law, n));
+    frozen = std::max<Eigen::Index>(frozen, config.law.preview);
+  }
+  if (frozen >= n) return std::numeric_limits<double>::quiet_NaN();
+  const LiftedConvergenceReport report =
+      LiftedConvergence(LinearOperator{}, l, {LinearOperator::FromLifted(plant)}, frozen * c);
+  return report.estimates.front().IsConverged() ? report.worst
+                                                : std::numeric_limits<double>::quiet_NaN();
 }
 
 }  // namespace
@@ -378,13 +415,13 @@ bool LtiSandboxConfig::IsValid(std::string* why) const {
     return Fail(why, "plant and model must be discrete (discretize continuous ones first)");
   }
   if (std::abs(plant.sample_time - model.sample_time) > 1e-12 * plant.sample_time) {
-    return Fail(why, internal::Concat("model Ts = ", model.sample_time, " s differs from plant Ts = ",
-                                      plant.sample_time, " s"));
+    return Fail(why, internal::Concat("model Ts = ", model.sample_time,
+                                      " s differs from plant Ts = ", plant.sample_time, " s"));
   }
   if (model.inputs() != plant.inputs() || model.outputs() != plant.outputs()) {
-    return Fail(why, internal::Concat("model has ", model.inputs(), " inputs and ",
-                                      model.outputs(), " outputs, the plant ", plant.inputs(),
-                                      " and ", plant.outputs()));
+    return Fail(why,
+                internal::Concat("model has ", model.inputs(), " inputs and ", model.outputs(),
+                                 " outputs, the plant ", plant.inputs(), " and ", plant.outputs()));
   }
   const Eigen::Index p = plant.outputs(), m = plant.inputs(), c = corrections();
   if (reference.rows() < 2 || reference.cols() != p || !reference.allFinite()) {
@@ -402,7 +439,8 @@ bool LtiSandboxConfig::IsValid(std::string* why) const {
       if (i < 0 || i >= m) {
         return Fail(why, internal::Concat("input index ", i, " out of range [0, ", m, ")"));
       }
-      if (!seen.insert(i).second) return Fail(why, internal::Concat("input index ", i, " repeated"));
+      if (!seen.insert(i).second)
+        return Fail(why, internal::Concat("input index ", i, " repeated"));
     }
   }
   if (trials < 1) return Fail(why, internal::Concat("trials = ", trials, " must be >= 1"));
@@ -434,8 +472,8 @@ bool LtiSandboxConfig::IsValid(std::string* why) const {
       break;
     case SandboxLawKind::kPd:
       if (law.kp.rows() != c || law.kp.cols() != p || law.kd.rows() != c || law.kd.cols() != p) {
-        return Fail(why, internal::Concat("law.kp is ", Size(law.kp), " and law.kd ",
-                                          Size(law.kd), ", expected ", c, "x", p));
+        return Fail(why, internal::Concat("law.kp is ", Size(law.kp), " and law.kd ", Size(law.kd),
+                                          ", expected ", c, "x", p));
       }
       if (law.preview < 1) return Fail(why, "law.preview must be >= 1");
       break;
@@ -558,8 +596,10 @@ LtiSandboxResult RunLtiSandbox(const LtiSandboxConfig& config,
     }
     case SandboxLawKind::kGradient:
       lifted = std::make_unique<LiftedSystem>(model_c, n);
+      summary.lifted_factor = LiftedFactor(config, model_c);
       break;
     case SandboxLawKind::kPd:
+      summary.lifted_factor = LiftedFactor(config, model_c);
       break;
   }
   summary.setup_time_s = Now() - start;
@@ -658,7 +698,7 @@ nlohmann::json SandboxSummaryJson(const LtiSandboxConfig& config, const LtiSandb
       l["gain"] = law.gain;
       l["inversion"] = law.inversion.method == InversionMethod::kExact   ? "exact"
                        : law.inversion.method == InversionMethod::kZpetc ? "zpetc"
-                                                                        : "stable_inversion";
+                                                                         : "stable_inversion";
       l["q_filter"] = law.q_filter.kind == QFilterKind::kNone          ? "none"
                       : law.q_filter.kind == QFilterKind::kButterworth ? "butterworth"
                                                                        : "continuous";
@@ -671,11 +711,13 @@ nlohmann::json SandboxSummaryJson(const LtiSandboxConfig& config, const LtiSandb
       break;
     case SandboxLawKind::kGradient:
       l["step"] = law.step;
+      l["lifted_factor"] = s.lifted_factor;
       break;
     case SandboxLawKind::kPd:
       l["kp"] = MatrixToJson(law.kp);
       l["kd"] = MatrixToJson(law.kd);
       l["preview"] = law.preview;
+      l["lifted_factor"] = s.lifted_factor;
       break;
   }
   j["law"] = l;
@@ -739,12 +781,13 @@ SandboxOutputs WriteSandboxOutputs(const LtiSandboxConfig& config, const LtiSand
   figure.title = config.name.empty() ? "LTI sandbox" : "LTI sandbox: " + config.name;
   figure.columns = 1;
   const LtiSandboxSummary& s = result.summary;
-  PlotPanel& norms = figure.AddPanel(std::string("error norm per trial (") + ToString(s.law) + ")",
-                                     PlotAxis::Make("trial"),
-                                     PlotAxis::Make("|e|_2", "", /*log_scale=*/true));
-  norms.AddLine("|e_j|_2",
-                Eigen::VectorXd::LinSpaced(s.trials_run, 0.0, static_cast<double>(s.trials_run - 1)),
-                s.error_norms)
+  PlotPanel& norms =
+      figure.AddPanel(std::string("error norm per trial (") + ToString(s.law) + ")",
+                      PlotAxis::Make("trial"), PlotAxis::Make("|e|_2", "", /*log_scale=*/true));
+  norms
+      .AddLine("|e_j|_2",
+               Eigen::VectorXd::LinSpaced(s.trials_run, 0.0, static_cast<double>(s.trials_run - 1)),
+               s.error_norms)
       .style = SeriesStyle::kLinesPoints;
   PlotPanel& signals =
       figure.AddPanel("first and last error", PlotAxis::Make("time", "s"), PlotAxis::Make("error"));

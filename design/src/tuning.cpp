@@ -13,8 +13,7 @@ namespace ilc::design {
 namespace {
 
 double Now() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
-      .count();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
 bool Fail(std::string* why, const std::string& message) {
@@ -84,10 +83,12 @@ bool TuningOptions::IsValid(std::string* why) const {
     return Fail(why, internal::Concat("max_evaluations = ", max_evaluations, " must be >= 1"));
   }
   if (!(parameter_tolerance > 0.0)) {
-    return Fail(why, internal::Concat("parameter_tolerance = ", parameter_tolerance, " must be > 0"));
+    return Fail(why,
+                internal::Concat("parameter_tolerance = ", parameter_tolerance, " must be > 0"));
   }
   if (!(objective_tolerance >= 0.0)) {
-    return Fail(why, internal::Concat("objective_tolerance = ", objective_tolerance, " must be >= 0"));
+    return Fail(why,
+                internal::Concat("objective_tolerance = ", objective_tolerance, " must be >= 0"));
   }
   if (!(initial_step > 0.0 && initial_step <= 1.0)) {
     return Fail(why, internal::Concat("initial_step = ", initial_step, " must be in (0, 1]"));
@@ -131,8 +132,10 @@ TuningSummary Tune(const std::vector<TuningParameter>& parameters,
   for (const TuningParameter& p : parameters) {
     ILC_CHECK_ARGUMENT(std::isfinite(p.lower) && std::isfinite(p.upper) && p.lower <= p.initial &&
                            p.initial <= p.upper,
-                       "Tune: parameter '", p.name, "': expected finite lower <= initial <= upper, "
-                       "got ", p.lower, " <= ", p.initial, " <= ", p.upper);
+                       "Tune: parameter '", p.name,
+                       "': expected finite lower <= initial <= upper, "
+                       "got ",
+                       p.lower, " <= ", p.initial, " <= ", p.upper);
     ILC_CHECK_ARGUMENT(!p.log_scale || p.lower > 0.0, "Tune: parameter '", p.name,
                        "' is on a log scale and needs lower > 0, got ", p.lower);
   }
@@ -145,9 +148,9 @@ TuningSummary Tune(const std::vector<TuningParameter>& parameters,
 
   // BOBYQA needs at least two variables' worth of interpolation points;
   // a single parameter is searched by Subplex instead.
-  const nlopt::algorithm algorithm =
-      n == 1 && options.algorithm == TuningAlgorithm::kBobyqa ? nlopt::LN_SBPLX
-                                                              : ToNlopt(options.algorithm);
+  const nlopt::algorithm algorithm = n == 1 && options.algorithm == TuningAlgorithm::kBobyqa
+                                         ? nlopt::LN_SBPLX
+                                         : ToNlopt(options.algorithm);
   nlopt::opt opt(algorithm, static_cast<unsigned>(n));  // owns the nlopt_opt (RAII)
   summary.nlopt.algorithm = opt.get_algorithm_name();
   opt.set_lower_bounds(std::vector<double>(n, 0.0));
@@ -208,8 +211,8 @@ bool SandboxTuningOptions::IsValid(std::string* why) const {
                                       "] must satisfy 0 < min <= max"));
   }
   if (!(convergence_margin >= 0.0 && convergence_margin < 1.0)) {
-    return Fail(why, internal::Concat("convergence_margin = ", convergence_margin,
-                                      " must be in [0, 1)"));
+    return Fail(
+        why, internal::Concat("convergence_margin = ", convergence_margin, " must be in [0, 1)"));
   }
   if (!(weight_min > 0.0 && weight_min < weight_max)) {
     return Fail(why, internal::Concat("weight bounds [", weight_min, ", ", weight_max,
@@ -221,10 +224,11 @@ bool SandboxTuningOptions::IsValid(std::string* why) const {
 double PredictedErrorRatio(const LtiSandboxConfig& config, const std::vector<StateSpace>& plants,
                            int prediction_trials, double convergence_margin,
                            Eigen::VectorXd* ratios, double* worst_factor) {
-  ILC_CHECK_ARGUMENT(prediction_trials >= 2, "PredictedErrorRatio: prediction_trials = ",
-                     prediction_trials, " must be >= 2");
-  const std::vector<StateSpace> models = plants.empty() ? std::vector<StateSpace>{config.model}
-                                                        : plants;
+  ILC_CHECK_ARGUMENT(prediction_trials >= 2,
+                     "PredictedErrorRatio: prediction_trials = ", prediction_trials,
+                     " must be >= 2");
+  const std::vector<StateSpace> models =
+      plants.empty() ? std::vector<StateSpace>{config.model} : plants;
   Eigen::VectorXd r(static_cast<Eigen::Index>(models.size()));
   double worst = 0.0, factor_max = std::numeric_limits<double>::quiet_NaN();
   for (std::size_t i = 0; i < models.size(); ++i) {
@@ -235,9 +239,11 @@ double PredictedErrorRatio(const LtiSandboxConfig& config, const std::vector<Sta
     const LtiSandboxSummary& s = result.summary;
     const double e0 = s.error_norms(0), ek = s.error_norms(s.error_norms.size() - 1);
     double ratio = e0 > 0.0 ? ek / e0 : 0.0;
-    if (!s.IsCompleted() || !std::isfinite(ratio)) ratio = std::max(std::isfinite(ratio) ? ratio : 0.0, 2.0);
+    if (!s.IsCompleted() || !std::isfinite(ratio))
+      ratio = std::max(std::isfinite(ratio) ? ratio : 0.0, 2.0);
     if (std::isfinite(s.frequency_factor)) {
-      factor_max = std::isnan(factor_max) ? s.frequency_factor : std::max(factor_max, s.frequency_factor);
+      factor_max =
+          std::isnan(factor_max) ? s.frequency_factor : std::max(factor_max, s.frequency_factor);
       if (s.frequency_factor >= 1.0 - convergence_margin) {
         ratio = std::max(ratio, 1.0 + s.frequency_factor);
       }
@@ -268,15 +274,16 @@ SandboxTuningResult TuneSandboxLaw(const LtiSandboxConfig& config,
     ILC_CHECK_ARGUMENT(config.law.kind == SandboxLawKind::kPlantInverse &&
                            config.law.q_filter.kind == QFilterKind::kButterworth,
                        "TuneSandboxLaw: kQFilter tunes a plant-inverse law with a Butterworth Q "
-                       "filter, got ", ToString(config.law.kind));
+                       "filter, got ",
+                       ToString(config.law.kind));
     const double nyquist = 0.5 / config.sample_time();
-    ILC_CHECK_ARGUMENT(options.cutoff_max_hz < nyquist, "TuneSandboxLaw: cutoff_max_hz = ",
-                       options.cutoff_max_hz, " must be below the Nyquist frequency ", nyquist,
-                       " Hz");
-    parameters.push_back({"cutoff_hz",
-                          std::clamp(config.law.q_filter.cutoff_hz, options.cutoff_min_hz,
-                                     options.cutoff_max_hz),
-                          options.cutoff_min_hz, options.cutoff_max_hz, true});
+    ILC_CHECK_ARGUMENT(options.cutoff_max_hz < nyquist,
+                       "TuneSandboxLaw: cutoff_max_hz = ", options.cutoff_max_hz,
+                       " must be below the Nyquist frequency ", nyquist, " Hz");
+    parameters.push_back(
+        {"cutoff_hz",
+         std::clamp(config.law.q_filter.cutoff_hz, options.cutoff_min_hz, options.cutoff_max_hz),
+         options.cutoff_min_hz, options.cutoff_max_hz, true});
     parameters.push_back({"gain", std::clamp(config.law.gain, options.gain_min, options.gain_max),
                           options.gain_min, options.gain_max, false});
     apply = [](const Eigen::VectorXd& v, LtiSandboxConfig* c) {

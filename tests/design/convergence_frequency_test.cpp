@@ -23,10 +23,10 @@ constexpr double kTs = 0.01;
 // A 5 Hz servo with damping zeta, ZOH at 100 Hz.
 StateSpace Servo(double wb_hz, double zeta = 0.7) {
   const double wb = 2 * kPi * wb_hz;
-  return Discretize(ToStateSpace(TransferFunction{Eigen::VectorXd::Constant(1, wb * wb),
-                                                  Eigen::Vector3d(1.0, 2 * zeta * wb, wb * wb),
-                                                  0.0}),
-                    kTs);
+  return Discretize(
+      ToStateSpace(TransferFunction{Eigen::VectorXd::Constant(1, wb * wb),
+                                    Eigen::Vector3d(1.0, 2 * zeta * wb, wb * wb), 0.0}),
+      kTs);
 }
 
 // z^-d as a discrete shift register.
@@ -80,10 +80,9 @@ TEST(ConvergenceFrequency, CriterionPredictsTheTrialSequence) {
   lowpass.cutoff_hz = 1.5;
   for (const QFilterOptions& q : {none, lowpass}) {
     const LtiSandboxConfig config = DelayedPlantConfig(q, 40);
-    const SerialIlcChannel channel("c", PlantInverse::FromStateSpace(config.model, config.law.inversion),
-                                   QFilter(q, kTs));
-    const FrequencyConvergenceReport report =
-        FrequencyConvergence(channel, {config.plant}, f);
+    const SerialIlcChannel channel(
+        "c", PlantInverse::FromStateSpace(config.model, config.law.inversion), QFilter(q, kTs));
+    const FrequencyConvergenceReport report = FrequencyConvergence(channel, {config.plant}, f);
     const LtiSandboxResult result = RunLtiSandbox(config);
     const Eigen::VectorXd& norms = result.summary.error_norms;
     ASSERT_GE(norms.size(), 20);
@@ -113,8 +112,8 @@ TEST(ConvergenceFrequency, GenericFormMatchesClosedForm) {
   for (Eigen::Index k = 0; k < 11; ++k) {
     const std::complex<double> z = std::polar(1.0, 2 * kPi * f(k) * kTs);
     l(k) = 1.0;
-    p1(k) = 1.0 / z;          // one sample of delay: |1 - z^-1| = 2 |sin(pi f Ts)|
-    p2(k) = 0.5;              // half the gain: 0.5
+    p1(k) = 1.0 / z;  // one sample of delay: |1 - z^-1| = 2 |sin(pi f Ts)|
+    p2(k) = 0.5;      // half the gain: 0.5
     q(k) = 0.9;
   }
   const FrequencyConvergenceReport report = FrequencyConvergence(f, q, l, {p1, p2});

@@ -61,19 +61,19 @@ class LtiSandboxConfigTest : public ::testing::Test {
 
 // A valid two-state SISO configuration; lines are numbered in the comments.
 const char* kValid =
-    "name: msd\n"                                     // 1
-    "plant:\n"                                        // 2
-    "  A: [[1, 0.01], [-0.1, 0.98]]\n"                // 3
-    "  B: [[0], [0.01]]\n"                            // 4
-    "  C: [[1, 0]]\n"                                 // 5
-    "  Ts: 0.01\n"                                    // 6
-    "reference: ref.csv\n"                            // 7
-    "reference_inputs: []\n"                          // 8
-    "correction_inputs: [0]\n"                        // 9
-    "trials: 4\n"                                     // 10
-    "law:\n"                                          // 11
-    "  type: gradient\n"                              // 12
-    "  step: 0.5\n";                                  // 13
+    "name: msd\n"                       // 1
+    "plant:\n"                          // 2
+    "  A: [[1, 0.01], [-0.1, 0.98]]\n"  // 3
+    "  B: [[0], [0.01]]\n"              // 4
+    "  C: [[1, 0]]\n"                   // 5
+    "  Ts: 0.01\n"                      // 6
+    "reference: ref.csv\n"              // 7
+    "reference_inputs: []\n"            // 8
+    "correction_inputs: [0]\n"          // 9
+    "trials: 4\n"                       // 10
+    "law:\n"                            // 11
+    "  type: gradient\n"                // 12
+    "  step: 0.5\n";                    // 13
 
 std::string Replace(std::string text, const std::string& from, const std::string& to) {
   const auto at = text.find(from);
@@ -88,7 +88,7 @@ TEST_F(LtiSandboxConfigTest, ValidConfigurationGivesPlantModelAndReference) {
   EXPECT_EQ(config.trials, 4);
   EXPECT_DOUBLE_EQ(config.sample_time(), 0.01);
   EXPECT_EQ(config.plant.D.rows(), 1);
-  EXPECT_EQ(config.plant.D(0, 0), 0.0);  // D defaults to zero
+  EXPECT_EQ(config.plant.D(0, 0), 0.0);                               // D defaults to zero
   EXPECT_TRUE(CompareMatrices(config.model.A, config.plant.A, 0.0));  // model defaults to plant
   EXPECT_EQ(config.reference(7, 0), 7.0);
   EXPECT_EQ(config.law.kind, SandboxLawKind::kGradient);
@@ -140,8 +140,8 @@ TEST_F(LtiSandboxConfigTest, MismatchedMatrixSizesNameTheMatrix) {
   EXPECT_THAT(d, HasSubstr("field 'plant.D': D is 1x2, expected 1x1"));
   const std::string a = ErrorOf(Replace(kValid, "A: [[1, 0.01], [-0.1, 0.98]]", "A: [[1, 0.01]]"));
   EXPECT_THAT(a, HasSubstr("lti.yaml:3: field 'plant.A': A is 1x2, expected a square matrix"));
-  const std::string q = ErrorOf(
-      Replace(kValid, "  type: gradient\n  step: 0.5\n", "  type: norm-optimal\n  Q: [[1, 0], [0, 1]]\n"));
+  const std::string q = ErrorOf(Replace(kValid, "  type: gradient\n  step: 0.5\n",
+                                        "  type: norm-optimal\n  Q: [[1, 0], [0, 1]]\n"));
   EXPECT_THAT(q, HasSubstr("field 'law.Q': is 2x2, expected 1x1"));
 }
 
@@ -156,12 +156,16 @@ TEST_F(LtiSandboxConfigTest, ReferenceColumnsMustMatchTheOutputs) {
 }
 
 TEST_F(LtiSandboxConfigTest, InputIndexOutOfRangeIsNamed) {
-  const std::string message = ErrorOf(Replace(kValid, "correction_inputs: [0]", "correction_inputs: [1]"));
+  const std::string message =
+      ErrorOf(Replace(kValid, "correction_inputs: [0]", "correction_inputs: [1]"));
   EXPECT_THAT(message, HasSubstr("lti.yaml:9: field 'correction_inputs[0]'"));
-  EXPECT_THAT(message, HasSubstr("input index 1 is out of range: the plant has 1 inputs, expected 0..0"));
-  const std::string twice = ErrorOf(Replace(kValid, "correction_inputs: [0]", "correction_inputs: [0, 0]"));
+  EXPECT_THAT(message,
+              HasSubstr("input index 1 is out of range: the plant has 1 inputs, expected 0..0"));
+  const std::string twice =
+      ErrorOf(Replace(kValid, "correction_inputs: [0]", "correction_inputs: [0, 0]"));
   EXPECT_THAT(twice, HasSubstr("field 'correction_inputs[1]': input index 0 is given twice"));
-  const std::string count = ErrorOf(Replace(kValid, "reference_inputs: []", "reference_inputs: [0, 0]"));
+  const std::string count =
+      ErrorOf(Replace(kValid, "reference_inputs: []", "reference_inputs: [0, 0]"));
   EXPECT_THAT(count, HasSubstr("field 'reference_inputs[1]'"));
 }
 
@@ -174,7 +178,8 @@ TEST_F(LtiSandboxConfigTest, LawParametersAreChecked) {
   const std::string q = ErrorOf(Replace(kValid, "  type: gradient\n  step: 0.5\n",
                                         "  type: plant-inverse\n  q_filter: {type: butterworth, "
                                         "cutoff_hz: 80}\n"));
-  EXPECT_THAT(q, HasSubstr("field 'law.q_filter.cutoff_hz': must be below the Nyquist frequency 50 Hz"));
+  EXPECT_THAT(
+      q, HasSubstr("field 'law.q_filter.cutoff_hz': must be below the Nyquist frequency 50 Hz"));
   const std::string missing = ErrorOf(Replace(kValid, "reference: ref.csv\n", ""));
   EXPECT_THAT(missing, HasSubstr("missing required key 'reference'"));
 }

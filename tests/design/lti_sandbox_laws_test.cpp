@@ -48,7 +48,8 @@ StateSpace Discrete(Eigen::MatrixXd a, Eigen::MatrixXd b, Eigen::MatrixXd c, Eig
 StateSpace NonMinimumPhase() {
   TransferFunction tf;
   tf.numerator = Eigen::Vector3d(0.5, -0.9, 0.225);  // 0.5 (z^2 - 1.8 z + 0.45)
-  tf.denominator = Eigen::Vector4d(1.0, -0.8 - 1.0, 0.34 + 0.8, -0.8 * 0.34);  // (z - 0.8)(z^2 - z + 0.34)
+  tf.denominator =
+      Eigen::Vector4d(1.0, -0.8 - 1.0, 0.34 + 0.8, -0.8 * 0.34);  // (z - 0.8)(z^2 - z + 0.34)
   tf.sample_time = 0.01;
   return ToStateSpace(tf);
 }
@@ -89,9 +90,8 @@ TEST(LtiSandboxLaws, NormOptimalWithoutInputWeightsReachesZeroErrorInOneTrial) {
   Eigen::MatrixXd r(n, 2);
   r.col(0) = Bump(n, 0.1, 0.6, 1.0);
   r.col(1) = Bump(n, 0.3, 0.9, -0.5);
-  for (NormOptimalBackend backend :
-       {NormOptimalBackend::kRiccati, NormOptimalBackend::kCholmod,
-        NormOptimalBackend::kDenseReference}) {
+  for (NormOptimalBackend backend : {NormOptimalBackend::kRiccati, NormOptimalBackend::kCholmod,
+                                     NormOptimalBackend::kDenseReference}) {
     LtiSandboxConfig config = Config(Mimo(), r, 3);
     config.reference_inputs = {0, 1};  // the correction is added to the reference
     config.law.kind = SandboxLawKind::kNormOptimal;
@@ -164,10 +164,10 @@ TEST(LtiSandboxLaws, ExactPlantInverseConvergesInOneTrial) {
   // A 5 Hz servo (minimum phase after ZOH at 100 Hz: its sampling zero is
   // inside the unit circle), closed loop: the correction adds to the reference.
   const double wb = 2 * kPi * 5.0;
-  const StateSpace plant = Discretize(
-      ToStateSpace(TransferFunction{Eigen::VectorXd::Constant(1, wb * wb),
-                                    Eigen::Vector3d(1.0, 2 * 0.7 * wb, wb * wb), 0.0}),
-      0.01);
+  const StateSpace plant =
+      Discretize(ToStateSpace(TransferFunction{Eigen::VectorXd::Constant(1, wb * wb),
+                                               Eigen::Vector3d(1.0, 2 * 0.7 * wb, wb * wb), 0.0}),
+                 0.01);
   ASSERT_LT(Zeros(plant).cwiseAbs().maxCoeff(), 1.0);
   const Eigen::Index n = 300;
   Eigen::MatrixXd r(n, 1);
@@ -200,6 +200,10 @@ TEST(LtiSandboxLaws, GradientStepIsTheDenseAdjoint) {
   ASSERT_TRUE(result.summary.IsCompleted()) << result.summary.BriefReport();
   const Eigen::VectorXd u1 = config.law.step * g.transpose() * r.col(0);
   EXPECT_TRUE(CompareMatrices(result.corrections[1].col(0), u1, 1e-12, Tolerance::kRelative));
+  // The lifted factor: on the free inputs (all but the last) T = I - step
+  // G_f^T G_f, sigma_max = 1 - step sigma_min(G_f)^2.
+  const Eigen::VectorXd sv = Eigen::JacobiSVD<Eigen::MatrixXd>(g.leftCols(n - 1)).singularValues();
+  EXPECT_NEAR(result.summary.lifted_factor, 1.0 - config.law.step * sv(n - 2) * sv(n - 2), 1e-8);
   // 0 < step < 2 / sigma^2: |e_{j+1}| <= |e_j|.
   const Eigen::VectorXd& norms = result.summary.error_norms;
   for (Eigen::Index j = 1; j < norms.size(); ++j) EXPECT_LT(norms(j), norms(j - 1));
@@ -209,9 +213,9 @@ TEST(LtiSandboxLaws, PdWithDeadbeatGainZeroesOneMoreSamplePerTrial) {
   // y[k+1] = 0.9 y[k] + 0.5 u[k]: CB = 0.5, kp = 2 makes I - kp G strictly
   // lower triangular, so after trial j the first j + 1 errors are zero
   // (sample 0 is zero from the start, r[0] = 0).
-  const StateSpace plant = Discrete(Eigen::MatrixXd::Constant(1, 1, 0.9),
-                                    Eigen::MatrixXd::Constant(1, 1, 0.5),
-                                    Eigen::MatrixXd::Identity(1, 1), Eigen::MatrixXd::Zero(1, 1));
+  const StateSpace plant =
+      Discrete(Eigen::MatrixXd::Constant(1, 1, 0.9), Eigen::MatrixXd::Constant(1, 1, 0.5),
+               Eigen::MatrixXd::Identity(1, 1), Eigen::MatrixXd::Zero(1, 1));
   const Eigen::Index n = 20;
   Eigen::MatrixXd r(n, 1);
   for (Eigen::Index k = 0; k < n; ++k) r(k, 0) = std::sin(0.3 * static_cast<double>(k));
@@ -225,12 +229,21 @@ TEST(LtiSandboxLaws, PdWithDeadbeatGainZeroesOneMoreSamplePerTrial) {
     EXPECT_LT(result.errors[j].topRows(j + 1).cwiseAbs().maxCoeff(), 1e-12) << "trial " << j;
     EXPECT_GT(std::abs(result.errors[j](j + 1, 0)), 1e-3) << "trial " << j;
   }
+  // Lifted factor: I - kp S G (S the one-step preview) on the first N - 1
+  // inputs, against the dense SVD.
+  const Eigen::MatrixXd g = DenseByImpulses(plant, n);
+  Eigen::MatrixXd t = Eigen::MatrixXd::Identity(n, n);
+  for (Eigen::Index k = 0; k + 1 < n; ++k) t.row(k) -= 2.0 * g.row(k + 1);
+  const double sigma =
+      Eigen::JacobiSVD<Eigen::MatrixXd>(t.topLeftCorner(n - 1, n - 1)).singularValues()(0);
+  EXPECT_NEAR(result.summary.lifted_factor / sigma, 1.0, 1e-8);
   // With kd the update is u_1[k] = kp e_0[k+1] + kd (e_0[k+1] - e_0[k]).
   config.law.kd = Eigen::MatrixXd::Constant(1, 1, 0.4);
   config.trials = 2;
   const LtiSandboxResult with_kd = RunLtiSandbox(config);
   Eigen::VectorXd u1 = Eigen::VectorXd::Zero(n);
-  for (Eigen::Index k = 0; k + 1 < n; ++k) u1(k) = 2.0 * r(k + 1, 0) + 0.4 * (r(k + 1, 0) - r(k, 0));
+  for (Eigen::Index k = 0; k + 1 < n; ++k)
+    u1(k) = 2.0 * r(k + 1, 0) + 0.4 * (r(k + 1, 0) - r(k, 0));
   EXPECT_TRUE(CompareMatrices(with_kd.corrections[1].col(0), u1, 1e-14));
 }
 

@@ -1,6 +1,8 @@
 // NLopt tuning: closed-form minima of scaled and logarithmic parameters, and
 // the sandbox tuning of a Q-filtered plant inverse on a plant with a delay
 // the model does not know, against a grid search of the same objective.
+#include "ilc/design/tuning.h"
+
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
@@ -10,7 +12,6 @@
 
 #include "ilc/core/lti.h"
 #include "ilc/core/transfer_function.h"
-#include "ilc/design/tuning.h"
 
 namespace ilc::design {
 namespace {
@@ -19,8 +20,8 @@ constexpr double kPi = std::numbers::pi;
 constexpr double kTs = 0.01;
 
 TEST(Tuning, FindsClosedFormMinimumOnScaledParameters) {
-  const std::vector<TuningParameter> parameters = {
-      {"weight", 0.05, 1e-2, 1e2, true}, {"gain", 0.9, 0.0, 1.0, false}};
+  const std::vector<TuningParameter> parameters = {{"weight", 0.05, 1e-2, 1e2, true},
+                                                   {"gain", 0.9, 0.0, 1.0, false}};
   const auto objective = [](const Eigen::VectorXd& v) {
     return std::pow(std::log10(v(0)) - std::log10(3.0), 2) + std::pow(v(1) - 0.25, 2);
   };
@@ -35,10 +36,9 @@ TEST(Tuning, FindsClosedFormMinimumOnScaledParameters) {
   EXPECT_NEAR(s.initial_objective, objective(Eigen::Vector2d(0.05, 0.9)), 1e-12);
 
   // One parameter, on a bound: the minimum of (x - 2)^2 on [0, 1] is x = 1.
-  const TuningSummary one =
-      Tune({{"x", 0.5, 0.0, 1.0, false}}, [](const Eigen::VectorXd& v) {
-        return (v(0) - 2.0) * (v(0) - 2.0);
-      });
+  const TuningSummary one = Tune({{"x", 0.5, 0.0, 1.0, false}}, [](const Eigen::VectorXd& v) {
+    return (v(0) - 2.0) * (v(0) - 2.0);
+  });
   EXPECT_NEAR(one.parameters(0), 1.0, 1e-4) << one.BriefReport();
 }
 
@@ -56,10 +56,10 @@ TEST(Tuning, RefusesInconsistentBounds) {
 
 StateSpace Servo() {
   const double wb = 2 * kPi * 5.0;
-  return Discretize(ToStateSpace(TransferFunction{Eigen::VectorXd::Constant(1, wb * wb),
-                                                  Eigen::Vector3d(1.0, 2 * 0.7 * wb, wb * wb),
-                                                  0.0}),
-                    kTs);
+  return Discretize(
+      ToStateSpace(TransferFunction{Eigen::VectorXd::Constant(1, wb * wb),
+                                    Eigen::Vector3d(1.0, 2 * 0.7 * wb, wb * wb), 0.0}),
+      kTs);
 }
 
 StateSpace WithDelay(const StateSpace& g, int d) {

@@ -63,6 +63,10 @@ struct LinearOperator {
   Eigen::MatrixXd ToDense() const;
 };
 
+/// A^T (apply and apply_transpose swapped).
+LinearOperator Transpose(const LinearOperator& a);
+/// alpha A.
+LinearOperator Scale(double alpha, const LinearOperator& a);
 /// a * b (a.cols == b.rows). @throws std::invalid_argument on mismatched sizes.
 LinearOperator Compose(const LinearOperator& a, const LinearOperator& b);
 /// alpha a + beta b (same sizes). @throws std::invalid_argument on mismatched sizes.
@@ -101,8 +105,8 @@ struct SpectralNormSummary {
   double sigma_max = std::numeric_limits<double>::quiet_NaN();  ///< the estimate
   /// Relative accuracy bound of sigma_max reached (half that of lambda).
   double relative_accuracy = std::numeric_limits<double>::quiet_NaN();
-  int products = 0;               ///< products with T^T T (2 operator applications each)
-  Eigen::VectorXd right_vector;   ///< unit v with |T v| ~ sigma_max
+  int products = 0;              ///< products with T^T T (2 operator applications each)
+  Eigen::VectorXd right_vector;  ///< unit v with |T v| ~ sigma_max
   double time_s = 0.0;
   bool IsConverged() const {
     return termination == Termination::kConverged || termination == Termination::kZeroOperator;
@@ -167,9 +171,9 @@ FrequencyConvergenceReport FrequencyConvergence(
 /// For a serial ILC channel (its Q, gain g and L; serial_ilc.h) on each
 /// discrete SISO plant: ConvergenceFactor(channel, P_i, f).
 /// @throws std::invalid_argument as ConvergenceFactor, or if plants is empty.
-FrequencyConvergenceReport FrequencyConvergence(const SerialIlcChannel& channel,
-                                                const std::vector<StateSpace>& plants,
-                                                const Eigen::Ref<const Eigen::VectorXd>& frequencies_hz);
+FrequencyConvergenceReport FrequencyConvergence(
+    const SerialIlcChannel& channel, const std::vector<StateSpace>& plants,
+    const Eigen::Ref<const Eigen::VectorXd>& frequencies_hz);
 
 /// Models sampled from a Gaussian parameter distribution.
 struct ModelSamplingOptions {
@@ -189,7 +193,8 @@ struct ModelSamplingOptions {
 ///         not symmetric (1e-10 relative) or has a negative eigenvalue
 ///         below -1e-10 |covariance|, or the options are invalid.
 std::vector<StateSpace> SampleModels(
-    const Eigen::Ref<const Eigen::VectorXd>& mean, const Eigen::Ref<const Eigen::MatrixXd>& covariance,
+    const Eigen::Ref<const Eigen::VectorXd>& mean,
+    const Eigen::Ref<const Eigen::MatrixXd>& covariance,
     const std::function<StateSpace(const Eigen::VectorXd&)>& model_of,
     const ModelSamplingOptions& options = {}, std::vector<Eigen::VectorXd>* parameters = nullptr);
 

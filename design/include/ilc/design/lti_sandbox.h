@@ -94,19 +94,19 @@ struct SandboxLaw {
 /// A parsed sandbox configuration (see docs/lti-sandbox.md for the file).
 struct LtiSandboxConfig {
   std::string name;
-  std::string file;                    ///< the configuration file ("" if built in code)
-  StateSpace plant;                    ///< discrete, m inputs, p outputs
-  StateSpace model;                    ///< discrete, same sizes and sample time as plant
-  Eigen::MatrixXd reference;           ///< N x p, N >= 2
-  std::filesystem::path reference_file;  ///< "" if given in code
+  std::string file;                             ///< the configuration file ("" if built in code)
+  StateSpace plant;                             ///< discrete, m inputs, p outputs
+  StateSpace model;                             ///< discrete, same sizes and sample time as plant
+  Eigen::MatrixXd reference;                    ///< N x p, N >= 2
+  std::filesystem::path reference_file;         ///< "" if given in code
   std::vector<Eigen::Index> reference_inputs;   ///< p entries or none, in [0, m)
   std::vector<Eigen::Index> correction_inputs;  ///< c >= 1 distinct entries in [0, m)
   SandboxLaw law;
   int trials = 10;  ///< >= 1; trial 0 is uncorrected
 
-  Eigen::Index samples() const { return reference.rows(); }          ///< N
-  Eigen::Index outputs() const { return plant.outputs(); }           ///< p
-  Eigen::Index corrections() const {                                  ///< c
+  Eigen::Index samples() const { return reference.rows(); }  ///< N
+  Eigen::Index outputs() const { return plant.outputs(); }   ///< p
+  Eigen::Index corrections() const {                         ///< c
     return static_cast<Eigen::Index>(correction_inputs.size());
   }
   double sample_time() const { return plant.sample_time; }  ///< Ts, s
@@ -156,6 +156,11 @@ struct LtiSandboxSummary {
   /// the plant's correction channel (serial_ilc.h, ConvergenceFactor) over
   /// 0..Nyquist; NaN for the other laws.
   double frequency_factor = std::numeric_limits<double>::quiet_NaN();
+  /// Gradient and PD laws: sigma_max of the iteration operator
+  /// I - L G_plant of the correction on the inputs that change the error
+  /// (convergence.h, LiftedConvergence; Lanczos), < 1: the correction
+  /// converges monotonically. NaN for the other laws or if not converged.
+  double lifted_factor = std::numeric_limits<double>::quiet_NaN();
   double setup_time_s = 0.0;  ///< building the law
   double total_time_s = 0.0;  ///< the whole run
 
@@ -188,11 +193,11 @@ nlohmann::json SandboxSummaryJson(const LtiSandboxConfig& config, const LtiSandb
 
 /// What WriteSandboxOutputs wrote.
 struct SandboxOutputs {
-  std::filesystem::path summary;  ///< DIR/summary.json
-  std::filesystem::path errors;   ///< DIR/errors.csv: t, first and last error per output
+  std::filesystem::path summary;      ///< DIR/summary.json
+  std::filesystem::path errors;       ///< DIR/errors.csv: t, first and last error per output
   std::filesystem::path corrections;  ///< DIR/corrections.csv: t, last correction per input
-  std::filesystem::path plot;     ///< DIR/errors.png (may be missing without gnuplot)
-  std::string plot_report;        ///< PlotSummary::BriefReport()
+  std::filesystem::path plot;         ///< DIR/errors.png (may be missing without gnuplot)
+  std::string plot_report;            ///< PlotSummary::BriefReport()
 };
 
 /// Writes summary.json, errors.csv, corrections.csv and errors.png (error

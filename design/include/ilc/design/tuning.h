@@ -76,8 +76,8 @@ struct TuningSummary {
     kFailed,          ///< NLopt failed (e.g. round-off); parameters are the best found
   };
   struct NloptDetails {
-    int status = 0;           ///< nlopt::result, 0 if not run
-    std::string algorithm;    ///< e.g. "BOBYQA bound-constrained optimization ..."
+    int status = 0;         ///< nlopt::result, 0 if not run
+    std::string algorithm;  ///< e.g. "BOBYQA bound-constrained optimization ..."
   };
   Termination termination = Termination::kNotRun;
   std::string message;

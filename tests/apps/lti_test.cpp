@@ -1,0 +1,108 @@
+// `ilc lti`: the shipped non-minimum-phase norm-optimal example end to end
+// (summary.json against the reference it was given and the monotonicity
+// theorem, errors.csv, the plot, progress on stderr) and a bad
+// configuration's message.
+#include <gtest/gtest.h>
+
+#include <Eigen/Core>
+#include <cmath>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "ilc/core/atomic_file.h"
+#include "ilc/core/log.h"
+#include "ilc/core/plot.h"
+#include "run_command.h"
+
+namespace fs = std::filesystem;
+using ilc::testing::FreshTempDir;
+using ilc::testing::RunIlc;
+
+namespace {
+
+const fs::path kExamples = fs::path(ILC_SOURCE_DIR) / "examples" / "lti";
+
+TEST(LtiCommand, NormOptimalExampleWritesSummaryErrorsAndPlot) {
+  const fs::path dir = FreshTempDir("lti_nmp");
+  const fs::path out = dir / "out";
+  const auto run =
+      RunIlc({"lti", (kExamples / "nmp_norm_optimal.yaml").string(), "--out", out.string()}, dir);
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_NE(run.err.find("lti: 20/20 trials"), std::string::npos) << run.err;
+  EXPECT_NE(run.out.find("norm-optimal: 20 trials"), std::string::npos) << run.out;
+
+  const nlohmann::json summary = nlohmann::json::parse(ilc::ReadTextFile(out / "summary.json"));
+  EXPECT_EQ(summary["law"]["type"], "norm-optimal");
+  EXPECT_EQ(summary["termination"], "completed");
+  const auto norms = summary["error_norms"].get<std::vector<double>>();
+  const auto rms = summary["error_rms"].get<std::vector<double>>();
+  ASSERT_EQ(norms.size(), 20u);
+  ASSERT_EQ(rms.size(), 20u);
+  ASSERT_EQ(summary["solver"]["updates"].size(), 19u);
+
+  // Trial 0 is uncorrected and the reference drives no input: e_0 = r.
+  const ilc::Log reference = ilc::ReadLog(kExamples / "nmp_reference.csv");
+  const double r_norm = reference.Column("y").norm();
+  EXPECT_NEAR(norms[0], r_norm, 1e-12 * r_norm);
+  const double n = static_cast<double>(reference.NumSamples());
+  for (std::size_t j = 0; j < norms.size(); ++j) {
+    EXPECT_NEAR(rms[j], norms[j] / std::sqrt(n), 1e-14 * norms[0]);
+    // Norm-optimal ILC with R = 0 on the nominal plant: non-increasing.
+    if (j > 0) {
+      EXPECT_LE(norms[j], norms[j - 1] * (1 + 1e-12)) << j;
+    }
+  }
+  EXPECT_LT(norms.back(), 0.2 * norms.front());
+
+  const ilc::Log errors = ilc::ReadLog(out / "errors.csv");
+  EXPECT_LT((errors.Column("e_first_0") - reference.Column("y")).cwiseAbs().maxCoeff(), 1e-15);
+  EXPECT_NEAR(errors.Column("e_last_0").norm(), norms.back(), 1e-12 * norms[0]);
+  EXPECT_TRUE(fs::exists(out / "corrections.csv"));
+  if (!ilc::FindGnuplot().empty()) {
+    EXPECT_EQ(summary["plot"]["status"], "written");
+    EXPECT_GT(fs::file_size(out / "errors.png"), 1000u);
+  }
+  fs::remove_all(dir);
+}
+
+TEST(LtiCommand, PlantInverseAndPdExamplesConverge) {
+  for (const char* name : {"msd_plant_inverse.yaml", "coupled_pd.yaml"}) {
+    const fs::path dir = FreshTempDir(std::string("lti_") + name);
+    const auto run =
+        RunIlc({"lti", (kExamples / name).string(), "--out", (dir / "out").string(), "-q"}, dir);
+    ASSERT_EQ(run.exit_code, 0) << name << ": " << run.err;
+    EXPECT_EQ(run.err, "");  // --quiet: no progress, no plot warning
+    const nlohmann::json summary =
+        nlohmann::json::parse(ilc::ReadTextFile(dir / "out" / "summary.json"));
+    const auto norms = summary["error_norms"].get<std::vector<double>>();
+    EXPECT_LT(norms.back(), 1e-2 * norms.front()) << name;
+    fs::remove_all(dir);
+  }
+}
+
+TEST(LtiCommand, BadConfigurationNamesFileLineAndField) {
+  const fs::path dir = FreshTempDir("lti_bad");
+  ilc::WriteFileAtomically(dir / "ref.csv", "y\n0\n1\n2\n");
+  ilc::WriteFileAtomically(dir / "lti.yaml",
+                           "plant:\n"
+                           "  A: [[0.5]]\n"
+                           "  B: [[1]]\n"
+                           "  C: [[1]]\n"
+                           "  Ts: 0.1\n"
+                           "reference: ref.csv\n"
+                           "reference_inputs: []\n"
+                           "correction_inputs: [0]\n"
+                           "trials: 3\n"
+                           "law: {type: gradient, stepp: 1}\n");
+  const auto run =
+      RunIlc({"lti", (dir / "lti.yaml").string(), "--out", (dir / "out").string()}, dir);
+  EXPECT_EQ(run.exit_code, 1);
+  EXPECT_NE(run.err.find("ilc lti: error: "), std::string::npos) << run.err;
+  EXPECT_NE(run.err.find("lti.yaml:10: unknown key 'law.stepp' (did you mean 'step'?)"),
+            std::string::npos)
+      << run.err;
+  EXPECT_FALSE(fs::exists(dir / "out" / "summary.json"));
+  fs::remove_all(dir);
+}
+
+}  // namespace
