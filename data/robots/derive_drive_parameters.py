@@ -35,10 +35,9 @@ for name, n1, n2, jm, ji, f, jl, tau_rated, w_rated in joints:
     dr1 = 2 * d_req / n2**2
     neq = n1 * n2
     fmc = 0.02 * tau_rated
-    fic = 0.01 * tau_rated * n1
     flc = 0.02 * tau_rated * neq
     dm = 0.01 * tau_rated / w_rated
     di = 0.005 * tau_rated * n1 / (w_rated / n1)
     dl = 0.01 * tau_rated * neq / (w_rated / neq)
     print(f"{name}: kr1 {kr1:.4g} kr2 {kr2:.4g} dr1 {dr1:.4g} dr2 {dr2:.4g} "
-          f"fmc {fmc:.3g} fic {fic:.3g} flc {flc:.4g} dm {dm:.3g} di {di:.3g} dl {dl:.4g}")
+          f"fmc {fmc:.3g} flc {flc:.4g} dm {dm:.3g} di {di:.3g} dl {dl:.4g}")

@@ -47,7 +47,7 @@ torsion:                        # spec. section 3: k_t(z) = k l0 / (l0 + z)
 friction:
   # Coulomb friction f sgn(v) is smoothed as f v / sqrt(v^2 + v_s^2); v_s is this
   # value on the motor side and this divided by the gear ratios on the
-  # intermediate and load sides. 0.5 rad/s of a motor is 1/40 .. 1/1000 of
+  # load side. 0.5 rad/s of a motor is 1/40 .. 1/1000 of
   # its speed during the task, so the friction is at full value while moving.
   coulomb_velocity_scale_rad_per_s: 0.5
 
@@ -56,7 +56,8 @@ friction:
 # the locked-motor mode of spec. section 4 at the middle of the task (8, 10,
 # 15, 15, 25, 25 Hz), dampers for 4 % damping split the same way, Coulomb
 # friction 2 % and viscous 1 % of a rated motor torque (12, 12, 15, 10, 15,
-# 15 N m) on the motor and load sides, about half that on the intermediate.
+# 15 N m) on the motor and load sides, a little viscous loss on the
+# intermediate (the plant treats its inertia as negligible; see plant.h).
 drives:
   joint1:                       # carriage along X (prismatic)
     n1: 10
@@ -71,7 +72,6 @@ drives:
     di_nms_per_rad: 0.024
     dl: 30                      # N s/m
     fmc_nm: 0.24
-    fic_nm: 1.2
     flc: 60                     # N
   joint2:                       # Link 2 yaw (rotary)
     n1: 5
@@ -86,7 +86,6 @@ drives:
     di_nms_per_rad: 0.01
     dl: 18                      # N m s/rad
     fmc_nm: 0.24
-    fic_nm: 0.6
     flc: 36                     # N m
   joint3:                       # lift of Link 3 (prismatic)
     n1: 3
@@ -101,7 +100,6 @@ drives:
     di_nms_per_rad: 2.25e-3
     dl: 444.1
     fmc_nm: 0.3
-    fic_nm: 0.45
     flc: 282.7
   joint4:                       # lift of Link 4 (prismatic)
     n1: 3
@@ -116,7 +114,6 @@ drives:
     di_nms_per_rad: 1.5e-3
     dl: 296.1
     fmc_nm: 0.2
-    fic_nm: 0.3
     flc: 188.5
   joint5:                       # upper hand's arm (rotary)
     n1: 4
@@ -131,7 +128,6 @@ drives:
     di_nms_per_rad: 4.8e-3
     dl: 3.84
     fmc_nm: 0.3
-    fic_nm: 0.6
     flc: 24
   joint6:                       # lower hand's arm (rotary)
     n1: 4
@@ -146,5 +142,4 @@ drives:
     di_nms_per_rad: 4.8e-3
     dl: 3.84
     fmc_nm: 0.3
-    fic_nm: 0.6
     flc: 24

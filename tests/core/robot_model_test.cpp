@@ -119,7 +119,7 @@ TEST(RobotModel, KinematicsOfTheStraightLineArm) {
 
 TEST(RobotPlant, EnergyConservedWithoutFrictionDampingAndInputs) {
   RobotParameters p = ShippedParameters();
-  for (DriveParameters& d : p.drives) d.dm = d.di = d.dl = d.dr1 = d.dr2 = d.fmc = d.fic = d.flc = 0;
+  for (DriveParameters& d : p.drives) d.dm = d.di = d.dl = d.dr1 = d.dr2 = d.fmc = d.flc = 0;
   p.torsion.d3 = p.torsion.d4 = 0;
   p.inertia.gravity = 0;  // with no input the lifts would fall
   const RobotModel model(p, true);
@@ -145,7 +145,7 @@ TEST(RobotPlant, EnergyConservedWithoutFrictionDampingAndInputs) {
 TEST(RobotPlant, EnergyWithGravityAndConstantHoldingTorque) {
   // A constant motor torque u does work u th_m: E - u . th_m is conserved.
   RobotParameters p = ShippedParameters();
-  for (DriveParameters& d : p.drives) d.dm = d.di = d.dl = d.dr1 = d.dr2 = d.fmc = d.fic = d.flc = 0;
+  for (DriveParameters& d : p.drives) d.dm = d.di = d.dl = d.dr1 = d.dr2 = d.fmc = d.flc = 0;
   p.torsion.d3 = p.torsion.d4 = 0;
   const RobotModel model(p, true);
   Vector6 u;

@@ -80,7 +80,6 @@ bool RobotParameters::IsValid(std::string* why) const {
     c.NonNegative(p + "dr1", d.dr1);
     c.NonNegative(p + "dr2", d.dr2);
     c.NonNegative(p + "fmc", d.fmc);
-    c.NonNegative(p + "fic", d.fic);
     c.NonNegative(p + "flc", d.flc);
   }
   c.Positive("coulomb_velocity_scale", coulomb_velocity_scale);

@@ -96,8 +96,7 @@ RobotParameters ReadRobotParameters(const ConfigNode& root) {
     for (int j = 0; j < kNumJoints; ++j) {
       const ConfigNode n = d["joint" + std::to_string(j + 1)];
       n.RequireOnlyKeys({"n1", "n2", "jm_kgm2", "ji_kgm2", "kr1_nm_per_rad", "dr1_nms_per_rad",
-                         "kr2", "dr2", "dm_nms_per_rad", "di_nms_per_rad", "dl", "fmc_nm",
-                         "fic_nm", "flc"});
+                         "kr2", "dr2", "dm_nms_per_rad", "di_nms_per_rad", "dl", "fmc_nm", "flc"});
       DriveParameters& dp = p.drives[j];
       dp.n1 = n.GetPositive<double>("n1");
       dp.n2 = n.GetPositive<double>("n2");
@@ -111,7 +110,6 @@ RobotParameters ReadRobotParameters(const ConfigNode& root) {
       dp.di = NonNegative(n, "di_nms_per_rad");
       dp.dl = NonNegative(n, "dl");
       dp.fmc = NonNegative(n, "fmc_nm");
-      dp.fic = NonNegative(n, "fic_nm");
       dp.flc = NonNegative(n, "flc");
     }
   }

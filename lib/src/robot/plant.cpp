@@ -11,6 +11,27 @@ inline double SmoothSign(double v, double vs) { return v / std::sqrt(v * v + vs 
 
 }  // namespace
 
+namespace {
+
+// Intermediate angle and rate for drive j (see plant.h): the first-order
+// force balance of the massless intermediate, or the series-spring
+// position when the stage has no damping.
+inline void Intermediate(const DriveParameters& d, double thm, double thmd, double q, double qd,
+                         double thi_state, double* thi, double* thid) {
+  const double damping = d.dr1 + d.dr2 / (d.n2 * d.n2) + d.di;
+  if (damping > 0.0) {
+    *thi = thi_state;
+    *thid = (d.kr1 * (thm / d.n1 - thi_state) + d.dr1 * thmd / d.n1 -
+             d.kr2 / d.n2 * (thi_state / d.n2 - q) + d.dr2 / d.n2 * qd) /
+            damping;
+  } else {
+    *thi = (d.kr1 * thm / d.n1 + d.kr2 * q / d.n2) / (d.kr1 + d.kr2 / (d.n2 * d.n2));
+    *thid = 0.0;
+  }
+}
+
+}  // namespace
+
 void PlantDerivative(const RobotModel& model, const PlantState& x, const Vector6& u,
                      RobotData& data, PlantState* xdot) {
   const RobotParameters& p = model.parameters();
@@ -20,16 +41,17 @@ void PlantDerivative(const RobotModel& model, const PlantState& x, const Vector6
   for (int j = 0; j < kNumJoints; ++j) {
     const DriveParameters& d = p.drives[j];
     const int c = kJointCoordinate[j];
-    const double thm = x(16 + j), thmd = x(22 + j), thi = x(28 + j), thid = x(34 + j);
+    const double thm = x(16 + j), thmd = x(22 + j);
+    double thi, thid;
+    Intermediate(d, thm, thmd, q(c), qd(c), x(28 + j), &thi, &thid);
     const double tau1 = d.kr1 * (thm / d.n1 - thi) + d.dr1 * (thmd / d.n1 - thid);
     const double tau2 = d.kr2 * (thi / d.n2 - q(c)) + d.dr2 * (thid / d.n2 - qd(c));
     const double fm = d.fmc != 0.0 ? d.fmc * SmoothSign(thmd, vs) : 0.0;
-    const double fi = d.fic != 0.0 ? d.fic * SmoothSign(thid, vs / d.n1) : 0.0;
     const double fl = d.flc != 0.0 ? d.flc * SmoothSign(qd(c), vs / (d.n1 * d.n2)) : 0.0;
     (*xdot)(16 + j) = thmd;
-    (*xdot)(22 + j) = (u(j) - d.dm * thmd - fm - tau1 / d.n1) / d.jm;
+    (*xdot)(22 + j) = (u(j) - d.dm * thmd - fm - tau1 / d.n1) / (d.jm + d.ji / (d.n1 * d.n1));
     (*xdot)(28 + j) = thid;
-    (*xdot)(34 + j) = (tau1 - tau2 / d.n2 - d.di * thid - fi) / d.ji;
+    (*xdot)(34 + j) = 0.0;
     Q(c) += tau2 - d.dl * qd(c) - fl;
   }
   xdot->segment<8>(0) = qd;
@@ -55,9 +77,11 @@ double TotalEnergy(const RobotModel& model, const PlantState& x, RobotData& data
   for (int j = 0; j < kNumJoints; ++j) {
     const DriveParameters& d = p.drives[j];
     const int c = kJointCoordinate[j];
-    const double thm = x(16 + j), thmd = x(22 + j), thi = x(28 + j), thid = x(34 + j);
+    const double thm = x(16 + j), thmd = x(22 + j);
+    double thi, thid;
+    Intermediate(d, thm, thmd, q(c), x(8 + c), x(28 + j), &thi, &thid);
     const double s1 = thm / d.n1 - thi, s2 = thi / d.n2 - q(c);
-    e += 0.5 * (d.jm * thmd * thmd + d.ji * thid * thid + d.kr1 * s1 * s1 + d.kr2 * s2 * s2);
+    e += 0.5 * ((d.jm + d.ji / (d.n1 * d.n1)) * thmd * thmd + d.kr1 * s1 * s1 + d.kr2 * s2 * s2);
   }
   return e;
 }

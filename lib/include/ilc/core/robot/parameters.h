@@ -86,7 +86,8 @@ struct Torsion {
   double d4 = 1.0e3;  ///< N m s/rad
 };
 
-/// One two-stage elastic drive (paper eqs. 1-3). "Load units" are m for
+/// One two-stage elastic drive (paper eqs. 1-3; see plant.h for how the
+/// intermediate inertia is treated). "Load units" are m for
 /// the prismatic Joints 1, 3, 4 and rad otherwise; n2 then has units rad/m
 /// and k_r2, d_r2, the load-side friction and damping are in N/m, N s/m, N.
 struct DriveParameters {
@@ -102,7 +103,6 @@ struct DriveParameters {
   double kr2 = 1e7;   ///< second-stage stiffness, load units
   double dr2 = 1e3;   ///< second-stage damping, load units
   double fmc = 0.0;   ///< motor Coulomb friction, N m
-  double fic = 0.0;   ///< intermediate Coulomb friction, N m
   double flc = 0.0;   ///< load-side Coulomb friction, load units (N or N m)
 };
 
@@ -114,7 +114,7 @@ struct RobotParameters {
   std::array<DriveParameters, kNumJoints> drives;
   /// Coulomb friction f sgn(v) is modelled as f v / sqrt(v^2 + v_s^2) with
   /// v_s = coulomb_velocity_scale on the motor side (rad/s) and the same
-  /// scale divided by the gear ratios on the intermediate and load sides.
+  /// scale divided by N1 N2 on the load side.
   double coulomb_velocity_scale = 0.5;  ///< motor rad/s
   /// Which hand carries the payload: 5 or 6 (0: none regardless of the
   /// task's payload switch).

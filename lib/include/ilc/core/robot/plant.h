@@ -3,18 +3,30 @@
 // elastic drives (paper eqs. 1-3, multi-joint form eqs. 7-8), integrated
 // with fixed-step classical Runge-Kutta 4.
 //
-// State x (40): [q (8), q' (8), th_m (6), th_m' (6), th_i (6), th_i' (6)]
+// State x (40): [q (8), q' (8), th_m (6), th_m' (6), th_i (6), unused (6)]
 // with q the load coordinates of parameters.h, th_m the motor angles (rad)
 // and th_i the intermediate angles (rad). For drive j acting on coordinate
 // c = kJointCoordinate[j]:
 //   tau_1 = k_r1 (th_m / N1 - th_i) + d_r1 (th_m' / N1 - th_i')
 //   tau_2 = k_r2 (th_i / N2 - q_c) + d_r2 (th_i' / N2 - q_c')
-//   J_m th_m'' = u - d_m th_m' - f_mc sgn(th_m') - tau_1 / N1           (1)
-//   J_i th_i'' = tau_1 - tau_2 / N2 - d_i th_i' - f_ic sgn(th_i')       (2)
-//   generalized force on q_c: tau_2 - d_l q_c' - f_lc sgn(q_c')          (3)
+//   (J_m + J_i / N1^2) th_m'' = u - d_m th_m' - f_mc sgn(th_m') - tau_1 / N1   (1)
+//   0 = tau_1 - tau_2 / N2 - d_i th_i'                                      (2)
+//   generalized force on q_c: tau_2 - d_l q_c' - f_lc sgn(q_c')              (3)
+// Eq. (2) is the paper's with the intermediate inertia J_i neglected
+// (singular perturbation): J_i is tiny (J_i N2^2 <= 0.6 kg m^2 against load
+// inertias of 80..3000), and with the stage dampers it forms a mode with a
+// real eigenvalue near -(d_r1 N2^2 + d_r2) / (J_i N2^2), about -1.3e5 1/s
+// for Joint 6, which an explicit integrator would have to resolve with
+// 10 us steps. Without it th_i obeys the first-order balance (2) with time
+// constant (d_r1 + d_r2 / N2^2 + d_i) / (k_r1 + k_r2 / N2^2) (~0.5 ms), and
+// J_i rides on the motor (J_eq of eq. 4). With both stage dampers and d_i
+// zero, (2) is algebraic and th_i is the series-spring position (the state
+// entry is then ignored). Both springs, both dampers and the
+// two-stage locked-motor mode are kept; only the intermediate's own
+// kilohertz mode is dropped.
 // sgn(v) is smoothed as v / sqrt(v^2 + v_s^2) (RobotParameters::
-// coulomb_velocity_scale on the motor side, divided by N1 and N1 N2 on the
-// intermediate and load sides).
+// coulomb_velocity_scale on the motor side, divided by N1 N2 on the load
+// side).
 
 #include "ilc/core/robot/model.h"
 
