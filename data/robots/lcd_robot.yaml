@@ -38,10 +38,21 @@ inertia:                        # spec. section 2 (representative values)
     hand: 6                                # hand that carries it: 5, 6 (0: never)
 
 torsion:                        # spec. section 3: k_t(z) = k l0 / (l0 + z)
-  k3_nm_per_rad: 2.8e6          # Link 2 twist (Joint 3), CALIBRATED below
-  k4_nm_per_rad: 1.9e6          # Link 3 twist (Joint 4)
+  # CALIBRATED (spec. section 7) with the task's move time (move_s = 1.6 s,
+  # TaskOptions): the specification's starting values 2.8e6 / 1.9e6 with
+  # 1.4 s moves gave a tip X error of [-11.7, +4.2] mm, RMS 3.7 mm at 6.1 m
+  # (the Joint 2 servo yields to the twisting torque too, which the 1-DOF
+  # estimate of section 7 leaves out), with the first torsional mode at
+  # 3.1 Hz. Both stiffnesses x1.35 and 1.6 s moves give [-6.3, +1.9] mm,
+  # RMS 2.19 mm, spectral peak 0.56 Hz (97 % of the energy below 2 Hz),
+  # torsional mode 3.49 Hz with Joint 6 extended, phi_e / (ph3 + ph4)
+  # correlation 0.994; at 1.6 m RMS 0.94 mm (tests/core/robot_task_test.cpp).
+  k3_nm_per_rad: 3.78e6         # Link 2 twist (Joint 3); 1.16e6 at the top (z3 = 2.25 m)
+  k4_nm_per_rad: 2.565e6        # Link 3 twist (Joint 4); 7.9e5 at the top
   l0_m: 1.0
-  d3_nms_per_rad: 2700          # torsion damping
+  # About 5 % damping of the first torsional mode at the top
+  # (d = 2 zeta sqrt(k_t I) with I ~ 850 kg m^2 for the start values).
+  d3_nms_per_rad: 2700
   d4_nms_per_rad: 2200
 
 friction:

@@ -142,7 +142,7 @@ struct TaskOptions {
   double extension_start_m = -1.0;  ///< wrist extension e at rest
   double extension_end_m = 1.8;     ///< e at the far end
   double still_s = 0.5;           ///< at rest before and after
-  double move_s = 1.4;            ///< each quintic move
+  double move_s = 1.6;            ///< each quintic move (calibrated, see lcd_robot.yaml)
   double dwell_s = 1.0;           ///< at the far end
   bool IsValid(std::string* why) const;
 };
