@@ -21,11 +21,16 @@ class RiccatiBackend final : public Backend {
              NormOptimalSummary* summary) override;
 
  private:
-  // Gain of one stage with an input: v = kff - K x, x+ = Acl x + B kff.
+  // One stage with an input, as two stacked matrices so that a trial costs
+  // two matrix-vector products per sample:
+  //   [p_k; kff_k]   = backward * [p_{k+1}; e_j[k]; u_j[i]]
+  //   [v_k; x_{k+1}] = forward  * [x_k; kff_k]
+  // with v = kff - K x, x+ = (A - B K) x + B kff, and (H = D^T Q D + S + R + B^T P+ B)
+  //   p_k = (A - B K)^T p+ + (C^T - K^T D^T) Q e + K^T R u,
+  //   kff = H^{-1} (B^T p+ + D^T Q e - R u).
   struct Gain {
-    Eigen::MatrixXd K;     // m x n
-    Eigen::MatrixXd Hinv;  // m x m, (D^T Q D + S + R + B^T P+ B)^{-1}
-    Eigen::MatrixXd Acl;   // n x n, A - B K
+    Eigen::MatrixXd backward;  // (n + m) x (n + p + m)
+    Eigen::MatrixXd forward;   // (m + n) x (n + m)
   };
 
   NormOptimalOptions options_;
@@ -34,7 +39,7 @@ class RiccatiBackend final : public Backend {
   std::vector<int> slot_;  // by model time k: index into gains_, -1 without input
   // Per-trial work, allocated in Setup.
   Eigen::MatrixXd kff_;  // m x N
-  Eigen::VectorXd p_, p_prev_, x_, x_next_, w_, g_, v_;
+  Eigen::VectorXd stack_in_, stack_out_, p_prev_, w_;
 };
 
 void RiccatiBackend::Setup(const NormOptimalProblem& pr, NormOptimalSetupSummary* summary) {
@@ -87,12 +92,30 @@ void RiccatiBackend::Setup(const NormOptimalProblem& pr, NormOptimalSetupSummary
                          ": some input combination changes no weighted error (check Q and the "
                          "model's Markov parameters, e.g. unequal relative degrees per channel) "
                          "and is not weighted by S or R; add S or R");
+      const Eigen::MatrixXd Hinv = llt.solve(Eigen::MatrixXd::Identity(m, m));
+      const Eigen::MatrixXd K = llt.solve(Gx);
+      Eigen::MatrixXd Acl = A;
+      Acl.noalias() -= B * K;
       Gain gain;
-      gain.Hinv = llt.solve(Eigen::MatrixXd::Identity(m, m));
-      gain.K = llt.solve(Gx);
-      gain.Acl = A;
-      gain.Acl.noalias() -= B * gain.K;
-      P_new.noalias() -= Gx.transpose() * gain.K;
+      gain.backward.setZero(n + m, n + p + m);
+      gain.backward.topLeftCorner(n, n) = Acl.transpose();
+      gain.backward.bottomLeftCorner(m, n).noalias() = Hinv * B.transpose();
+      if (output) {
+        const Eigen::MatrixXd& Q = pr.Q.At(k);
+        gain.backward.block(0, n, n, p).noalias() = (C.transpose() - K.transpose() * D.transpose()) * Q;
+        gain.backward.block(n, n, m, p).noalias() = Hinv * D.transpose() * Q;
+      }
+      if (!pr.R.IsZero()) {
+        const Eigen::MatrixXd& R = pr.R.At(k - pr.d);
+        gain.backward.topRightCorner(n, m).noalias() = K.transpose() * R;
+        gain.backward.bottomRightCorner(m, m).noalias() = -Hinv * R;
+      }
+      gain.forward.resize(m + n, n + m);
+      gain.forward.topLeftCorner(m, n) = -K;
+      gain.forward.topRightCorner(m, m).setIdentity();
+      gain.forward.bottomLeftCorner(n, n) = Acl;
+      gain.forward.bottomRightCorner(n, m) = B;
+      P_new.noalias() -= Gx.transpose() * K;
       gains_.push_back(std::move(gain));
       slot_[ks] = static_cast<int>(gains_.size() - 1);
     }
@@ -107,13 +130,10 @@ void RiccatiBackend::Setup(const NormOptimalProblem& pr, NormOptimalSetupSummary
   }
   summary->riccati_stages = computed;
   kff_.resize(m, N);
-  p_.resize(n);
+  stack_in_.resize(n + p + m);
+  stack_out_.resize(n + m);
   p_prev_.resize(n);
-  x_.resize(n);
-  x_next_.resize(n);
   w_.resize(p);
-  g_.resize(m);
-  v_.resize(m);
 }
 
 void RiccatiBackend::Solve(const Eigen::Ref<const Eigen::VectorXd>& u,
@@ -123,45 +143,43 @@ void RiccatiBackend::Solve(const Eigen::Ref<const Eigen::VectorXd>& u,
   const NormOptimalProblem& pr = *pr_;
   const LiftedSystem& sys = pr.system;
   const Eigen::Index N = pr.N, m = pr.m, p = pr.p;
-  // Backward: value function V_k(x) = x^T P_k x - 2 p_k^T x + const,
-  // p_k = C^T Q e_k - K^T (D^T Q e_k - R u_k) + Acl^T p_{k+1}.
-  p_.setZero();
+  // Backward: value function V_k(x) = x^T P_k x - 2 p_k^T x + const.
+  const Eigen::Index n = pr.n;
+  auto pv = stack_in_.head(n);  // p_{k+1}, then p_k
+  pv.setZero();
+  stack_in_.tail(p + m).setZero();
   for (Eigen::Index k = N - 1; k >= pr.d; --k) {
     const int slot = slot_[static_cast<std::size_t>(k)];
-    const bool output = pr.HasOutput(k);
-    if (output) w_.noalias() = pr.Q.At(k) * e.segment(k * p, p);
     if (slot >= 0) {
       const Gain& gain = gains_[static_cast<std::size_t>(slot)];
       const Eigen::Index in = k - pr.d;
-      if (output) {
-        g_.noalias() = sys.D(k).transpose() * w_;
-      } else {
-        g_.setZero();
-      }
-      if (!pr.R.IsZero()) g_.noalias() -= pr.R.At(in) * u.segment(in * m, m);
-      p_prev_.noalias() = gain.Acl.transpose() * p_;
-      p_prev_.noalias() -= gain.K.transpose() * g_;
-      g_.noalias() += sys.B(k).transpose() * p_;
-      kff_.col(k).noalias() = gain.Hinv * g_;
+      if (pr.HasOutput(k)) stack_in_.segment(n, p) = e.segment(k * p, p);
+      stack_in_.tail(m) = u.segment(in * m, m);
+      stack_out_.noalias() = gain.backward * stack_in_;
+      pv = stack_out_.head(n);
+      kff_.col(k) = stack_out_.tail(m);
     } else {
-      p_prev_.noalias() = sys.A(k).transpose() * p_;
+      // No input at this sample (the end of the trial): p_k = A^T p+ + C^T Q e.
+      p_prev_.noalias() = sys.A(k).transpose() * pv;
+      if (pr.HasOutput(k)) {
+        w_.noalias() = pr.Q.At(k) * e.segment(k * p, p);
+        p_prev_.noalias() += sys.C(k).transpose() * w_;
+      }
+      pv = p_prev_;
     }
-    if (output) p_prev_.noalias() += sys.C(k).transpose() * w_;
-    p_ = p_prev_;
   }
-  // Forward from x_d = 0.
+  // Forward from x_d = 0: [v; x+] = forward * [x; kff].
   du->resize(pr.free_inputs * m);
-  x_.setZero();
+  auto xv = stack_in_.head(n);
+  xv.setZero();
   for (Eigen::Index k = pr.d; k < N; ++k) {
     const int slot = slot_[static_cast<std::size_t>(k)];
     if (slot < 0) break;  // no input from here on: nothing left to compute
     const Gain& gain = gains_[static_cast<std::size_t>(slot)];
-    v_ = kff_.col(k);
-    v_.noalias() -= gain.K * x_;
-    du->segment((k - pr.d) * m, m) = v_;
-    x_next_.noalias() = gain.Acl * x_;
-    x_next_.noalias() += sys.B(k) * kff_.col(k);
-    x_ = x_next_;
+    stack_in_.segment(n, m) = kff_.col(k);
+    stack_out_.noalias() = gain.forward * stack_in_.head(n + m);
+    du->segment((k - pr.d) * m, m) = stack_out_.head(m);
+    xv = stack_out_.tail(n);
   }
   summary->termination = NormOptimalSummary::Termination::kSolved;
 }
