@@ -63,13 +63,14 @@ TriangulationResult TriangulateRotationCentre(const Eigen::Ref<const Eigen::Matr
   Eigen::Vector2d sum = Eigen::Vector2d::Zero();
   double weight = 0.0;
   for (Eigen::Index start = 0; start + window <= n; start += window) {
-    // d . c = d . P_ref for every sample, d = P_act - P_ref.
+    // The centre is on the perpendicular bisector of P_ref and P_act:
+    // d . c = d . (P_ref + P_act) / 2, d = P_act - P_ref (exact for any angle).
     Eigen::Matrix2d A = Eigen::Matrix2d::Zero();
     Eigen::Vector2d b = Eigen::Vector2d::Zero();
     for (Eigen::Index k = start; k < start + window; ++k) {
       const Eigen::Vector2d d = (act.row(k) - ref.row(k)).transpose();
       A += d * d.transpose();
-      b += d * d.dot(ref.row(k).transpose());
+      b += d * d.dot(0.5 * (ref.row(k) + act.row(k)).transpose());
     }
     const double tr = A.trace(), det = A.determinant();
     const double lmin = 0.5 * tr - std::sqrt(std::max(0.25 * tr * tr - det, 0.0));

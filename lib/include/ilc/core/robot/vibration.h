@@ -27,9 +27,10 @@ Eigen::VectorXd OffsetError(const Eigen::Ref<const Eigen::MatrixXd>& tip,
                             const Eigen::Ref<const Eigen::MatrixXd>& o_j2);
 
 /// One-sensor rotation-centre triangulation (paper section II-C). Over
-/// windows of `window` samples the centre c is assumed fixed and each
-/// sample's small rotation moves the point perpendicular to (P_ref - c):
-/// (P_act - P_ref) . (P_ref - c) = 0, a linear least-squares problem in c.
+/// windows of `window` samples the centre c is assumed fixed, so it lies on
+/// the perpendicular bisector of each pair (P_ref, P_act):
+/// (P_act - P_ref) . (c - (P_ref + P_act) / 2) = 0, a linear least-squares
+/// problem in c.
 /// Windows whose 2 x 2 normal matrix has a smallest eigenvalue below
 /// `min_information` (m^4) are skipped; the centres of the others are
 /// averaged, weighted by that eigenvalue.
