@@ -227,6 +227,22 @@ TEST(NormOptimal, StationaryRiccatiMatchesFullSweep) {
   EXPECT_TRUE(CompareMatrices(ub, ua, 1e-10, Tolerance::kRelative));
 }
 
+// On a long trial (no dense reference possible at reasonable cost) the two
+// sparse backends, which share no code beyond the model, agree.
+TEST(NormOptimal, SparseBackendsAgreeOnLongTrial) {
+  const StateSpace model = RandomModel(8, 2, 2, 33, true);
+  const Eigen::Index N = 5000;
+  LiftedSystemOptions lifting;
+  lifting.input_delay = 2;
+  const LiftedSystem sys(model, N, lifting);
+  const NormOptimalWeights w = MimoWeights(2, 2, 1e-2, 1e-3);
+  const Eigen::VectorXd u = RandomVector(N * 2, 13), e = RandomVector(N * 2, 14);
+  NormOptimalSummary chol_summary;
+  const Eigen::VectorXd ric = Solve(NormOptimalBackend::kRiccati, sys, w, u, e);
+  const Eigen::VectorXd chol = Solve(NormOptimalBackend::kCholmod, sys, w, u, e, &chol_summary);
+  EXPECT_TRUE(CompareMatrices(chol, ric, 1e-8, Tolerance::kRelative)) << chol_summary.BriefReport();
+}
+
 // Per-sample blocks (with off-diagonal terms) agree between the sparse
 // backends and the dense reference.
 TEST(NormOptimal, PerSampleBlockWeights) {
