@@ -15,6 +15,7 @@
 namespace ilc::app {
 
 void RegisterFilterCommand(CLI::App& app);
+void RegisterIdentifyCommand(CLI::App& app);
 void RegisterLtiCommand(CLI::App& app);
 void RegisterUpdateCommand(CLI::App& app);
 void RegisterVersionCommand(CLI::App& app);

@@ -18,6 +18,7 @@ constexpr Register kCommands[] = {
     ilc::app::RegisterFilterCommand,
     ilc::app::RegisterLtiCommand,
     ilc::app::RegisterUpdateCommand,
+    ilc::app::RegisterIdentifyCommand,
 };
 
 // "ilc filter" for the subcommand that was running, "ilc" before one was
