@@ -47,12 +47,15 @@ Eigen::VectorXd Convolve(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
 // P_nom(s) = w_b^2 / (s^2 + 2 0.7 w_b s + w_b^2) and the true plant
 // P = P_nom R with a lightly damped 3.2 Hz resonance that L does not know,
 // R(s) = (w_r / w_z)^2 (s^2 + 2 0.1 w_z s + w_z^2) / (s^2 + 2 0.03 w_r s + w_r^2),
-// w_z = 2 pi 4.5 Hz. Both discretized by ZOH at 1 kHz.
+// w_z = 2 pi 4.5 Hz. Both discretized by ZOH at 1 kHz. `scale` multiplies
+// every frequency (with the Q cutoff and 1/trial length scaled alike, the
+// iteration is the same; used to keep the lifted test small).
 struct Sandbox {
   static constexpr double kTs = 1e-3;
   StateSpace nominal, plant;
-  Sandbox() {
-    const double wb = 2 * kPi * 5.0, wr = 2 * kPi * 3.2, wz = 2 * kPi * 4.5;
+  explicit Sandbox(double scale = 1.0) {
+    const double wb = 2 * kPi * 5.0 * scale, wr = 2 * kPi * 3.2 * scale,
+                 wz = 2 * kPi * 4.5 * scale;
     const Eigen::Vector3d servo(1.0, 2 * 0.7 * wb, wb * wb);
     const Eigen::Vector3d zeros(1.0, 2 * 0.1 * wz, wz * wz);
     const Eigen::Vector3d mode(1.0, 2 * 0.03 * wr, wr * wr);
@@ -106,9 +109,11 @@ TEST(SerialIlc, ExactInverseWithoutQConvergesInOneTrial) {
   EXPECT_TRUE(CompareMatrices(e1.head(m), Eigen::VectorXd::Zero(m), 1e-12 * norms[0]));
 }
 
-TEST(SerialIlc, QAtTwoHzConvergesMonotonicallyToTheLiftedFixedPoint) {
-  const Sandbox sandbox;
-  const SerialIlcChannel channel = sandbox.Channel(2.0);
+TEST(SerialIlc, QBelowTheResonanceContractsToTheLiftedFixedPoint) {
+  // Frequencies doubled (Q at 4 Hz, a 0.5 s trial): the iteration of a
+  // 1 s trial of the 2 Hz design at a quarter of the lifted cost.
+  const Sandbox sandbox(2.0);
+  const SerialIlcChannel channel = sandbox.Channel(4.0);
   const Eigen::VectorXd f = Eigen::VectorXd::LinSpaced(5001, 0.0, 500.0);
   const ConvergenceReport report = ConvergenceFactor(channel, sandbox.plant, f);
   EXPECT_TRUE(report.Converges()) << report.max_factor << " at " << report.max_at_hz << " Hz";
@@ -118,8 +123,8 @@ TEST(SerialIlc, QAtTwoHzConvergesMonotonicallyToTheLiftedFixedPoint) {
   // included): columns are the responses to unit vectors. Fixed point of
   // c = Q c + L Q (d - P c), d = e_0 = r - P r:
   // (I - Q + L Q P) c = L Q d, e = d - P c.
-  const Eigen::Index n = 1000;
-  const Eigen::VectorXd r = Bump(n, Sandbox::kTs, 0.1, 0.9, 1.0);
+  const Eigen::Index n = 500;
+  const Eigen::VectorXd r = Bump(n, Sandbox::kTs, 0.05, 0.45, 1.0);
   Eigen::MatrixXd pm(n, n), qm(n, n), lm(n, n);
   for (Eigen::Index i = 0; i < n; ++i) {
     const Eigen::VectorXd unit = Eigen::VectorXd::Unit(n, i);
@@ -157,7 +162,7 @@ TEST(SerialIlc, EndExtensionsDecideConvergenceOnAFiniteTrial) {
   // trials, the ends are part of the design.
   const Sandbox sandbox;
   const Eigen::VectorXd r = Bump(3000, Sandbox::kTs, 0.5, 2.5, 1.0);
-  const std::vector<double> good = Iterate(sandbox.Channel(2.0), sandbox.plant, r, 40, nullptr);
+  const std::vector<double> good = Iterate(sandbox.Channel(2.0), sandbox.plant, r, 25, nullptr);
   EXPECT_LT(good.back(), 0.1 * good.front());
   EXPECT_NEAR(good.back(), good[good.size() - 2], 1e-6 * good.back());
   PlantInverseOptions hold;
@@ -169,7 +174,7 @@ TEST(SerialIlc, EndExtensionsDecideConvergenceOnAFiniteTrial) {
                              QFilter(odd, Sandbox::kTs));
   EXPECT_TRUE(ConvergenceFactor(bad, sandbox.plant, Eigen::VectorXd::LinSpaced(501, 0.0, 500.0))
                   .Converges());
-  const std::vector<double> diverging = Iterate(bad, sandbox.plant, r, 40, nullptr);
+  const std::vector<double> diverging = Iterate(bad, sandbox.plant, r, 25, nullptr);
   EXPECT_GT(diverging.back(), 1e3 * diverging.front());
 }
 
