@@ -12,5 +12,11 @@ target_link_libraries(ilc PRIVATE ilc::design ilc::identification ilc::core
 # loaded BLAS with dlsym.
 target_link_libraries(ilc PRIVATE Ceres::ceres PkgConfig::IPOPT NLopt::nlopt
   SuiteSparse::CHOLMOD ${CMAKE_DL_LIBS})
+# BLAS and LAPACK come first among the shared libraries so that the dynamic
+# linker binds dgemm_ and friends to the system alternative (OpenBLAS after
+# scripts/setup.sh): libceres also needs ATLAS's libf77blas, which would
+# otherwise serve every BLAS call of the process, CHOLMOD's and Ipopt's too.
+target_link_options(ilc BEFORE PRIVATE
+  "LINKER:--push-state,--no-as-needed,-lblas,-llapack,--pop-state")
 target_compile_definitions(ilc PRIVATE ILC_VERSION="${PROJECT_VERSION}")
 install(TARGETS ilc RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -10,6 +10,7 @@
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <string>
@@ -20,8 +21,8 @@
 namespace ilc::app {
 namespace {
 
-// Shared objects mapped into this process whose file name contains one of
-// the BLAS/LAPACK library names, in load order, without repeats.
+// Shared objects mapped into this process whose file name starts with one
+// of the given library names, in load order, without repeats.
 std::vector<std::string> LoadedLibraries(const std::vector<std::string>& stems) {
   std::vector<std::string> found;
   std::ifstream maps("/proc/self/maps");
@@ -43,10 +44,36 @@ std::vector<std::string> LoadedLibraries(const std::vector<std::string>& stems) 
 
 std::string Implementation(const std::string& path) {
   if (path.find("openblas") != std::string::npos) return "OpenBLAS";
-  if (path.find("atlas") != std::string::npos) return "ATLAS";
+  // libf77blas is ATLAS's Fortran interface.
+  if (path.find("atlas") != std::string::npos || path.find("libf77blas") != std::string::npos) {
+    return "ATLAS";
+  }
   if (path.find("mkl") != std::string::npos) return "Intel MKL";
   if (path.find("blis") != std::string::npos) return "BLIS";
   return "reference (netlib)";
+}
+
+// "BLAS: OpenBLAS (<its configuration>) /path/libblas.so.3": the library
+// the dynamic linker binds `symbol` to, i.e. the one every call goes to.
+void PrintProvider(const std::string& kind, const char* symbol) {
+  std::cout << kind << ": ";
+  void* address = dlsym(RTLD_DEFAULT, symbol);
+  Dl_info info{};
+  if (address == nullptr || dladdr(address, &info) == 0 || info.dli_fname == nullptr) {
+    std::cout << "none loaded (no " << symbol << ")\n";
+    return;
+  }
+  std::error_code ec;
+  std::string path = std::filesystem::canonical(info.dli_fname, ec).string();
+  if (ec) path = info.dli_fname;
+  const std::string name = Implementation(path);
+  std::cout << name;
+  // OpenBLAS can describe itself (version, kernel, threading); looked up at
+  // run time so that the command works with any BLAS.
+  using ConfigFn = char* (*)();
+  const auto config = reinterpret_cast<ConfigFn>(dlsym(RTLD_DEFAULT, "openblas_get_config"));
+  if (name == "OpenBLAS" && config != nullptr) std::cout << " (" << config() << ")";
+  std::cout << " " << path << " (" << symbol << ")\n";
 }
 
 void PrintVersion() {
@@ -66,39 +93,26 @@ void PrintVersion() {
             << " (SuiteSparse " << suitesparse[0] << "." << suitesparse[1] << "." << suitesparse[2]
             << ")\n";
 
-  // OpenBLAS can describe itself (version, kernel, threading); look it up at
-  // run time so the command works with any BLAS.
-  using ConfigFn = char* (*)();
-  const auto openblas_config =
-      reinterpret_cast<ConfigFn>(dlsym(RTLD_DEFAULT, "openblas_get_config"));
-  const std::vector<std::string> blas =
-      LoadedLibraries({"libblas", "libopenblas", "libatlas", "libsatlas", "libtatlas", "libmkl_rt",
-                       "libblis", "libcblas"});
-  if (blas.empty()) std::cout << "BLAS: none loaded\n";
-  // One line per implementation, listing the files it was loaded from
-  // (Debian's libblas.so.3 alternative and the library behind it).
+  PrintProvider("BLAS", "dgemm_");
+  PrintProvider("LAPACK", "dpotrf_");
+  // Several implementations can be loaded at once (libceres links ATLAS's
+  // libf77blas on Debian); only the one printed above serves the calls.
+  const std::vector<std::string> loaded =
+      LoadedLibraries({"libblas", "libopenblas", "libatlas", "libsatlas", "libtatlas", "libf77blas",
+                       "libcblas", "liblapack", "libmkl_rt", "libblis"});
   std::vector<std::string> implementations;
-  for (const std::string& path : blas) {
+  std::cout << "BLAS/LAPACK libraries loaded:";
+  for (const std::string& path : loaded) {
+    std::cout << " " << path;
     if (std::find(implementations.begin(), implementations.end(), Implementation(path)) ==
         implementations.end()) {
       implementations.push_back(Implementation(path));
     }
   }
-  for (const std::string& name : implementations) {
-    std::cout << "BLAS: " << name;
-    if (name == "OpenBLAS" && openblas_config != nullptr)
-      std::cout << " (" << openblas_config() << ")";
-    std::cout << " from";
-    for (const std::string& path : blas) {
-      if (Implementation(path) == name) std::cout << " " << path;
-    }
-    std::cout << "\n";
-  }
+  std::cout << "\n";
   if (implementations.size() > 1) {
-    std::cout << "warning: more than one BLAS implementation is loaded\n";
-  }
-  for (const std::string& path : LoadedLibraries({"liblapack"})) {
-    std::cout << "LAPACK: " << Implementation(path) << " " << path << "\n";
+    std::cout << "warning: more than one BLAS implementation is loaded; the calls go to the "
+                 "one named on the BLAS line\n";
   }
 }
 

@@ -49,8 +49,8 @@ int main() {
   // detected; the first output cannot be influenced and is not weighted.
   const ilc::design::LiftedSystem lifted(plant, samples);
 
-  // Weights: Q = 1 on the error (m^2), S on the trial-to-trial change of the
-  // force (N^2). |G| at low frequency is 1/k = 0.01 m/N, so S = 1e-9 lets
+  // Weights: Q = 1 / m^2 on the error, S in 1 / N^2 on the trial-to-trial
+  // change of the force. |G| at low frequency is 1/k = 0.01 m/N, so S = 1e-9 lets
   // the smooth part of the error fall by ~ S / (S + 1e-4) = 1e-5 per trial.
   // The last few samples learn slowly: the last outputs depend on the last
   // inputs only through |G| ~ Ts^2 / m, which S outweighs.
@@ -87,19 +87,20 @@ int main() {
     worst_residual = std::max(worst_residual, summary.residual);
     u = u_next;
   }
-  Eigen::VectorXd e_last = r - y;
+  const double interior = (r - y).head(1900).cwiseAbs().maxCoeff();
   std::printf("last trial: max|e| = %.3e m over t < 1.9 s (the end samples learn slowly)\n",
-              e_last.head(1900).cwiseAbs().maxCoeff());
+              interior);
   std::printf("force: max|u| = %.3f N (static force k x = %.1f N)\n", u.cwiseAbs().maxCoeff(),
               k * 0.1);
 
-  // Self-check: monotone decrease by more than 1e4 in 10 trials, every
-  // update solved to a relative gradient below 1e-8.
+  // Self-check: monotone decrease by more than 1e4 in 10 trials, below
+  // 1 um before the last 0.1 s, every update solved to a relative gradient
+  // below 1e-8.
   const double ratio = last / first;
-  const bool ok = solved && monotone && ratio < 1e-4 && worst_residual < 1e-8;
+  const bool ok = solved && monotone && ratio < 1e-4 && interior < 1e-6 && worst_residual < 1e-8;
   std::printf(
       "check: error norm fell from %.3e to %.3e (ratio %.1e < 1e-4), monotone %s, "
-      "worst relative gradient %.1e < 1e-8: %s\n",
-      first, last, ratio, monotone ? "yes" : "no", worst_residual, ok ? "ok" : "FAILED");
+      "max|e| before 1.9 s %.1e < 1e-6, worst relative gradient %.1e < 1e-8: %s\n",
+      first, last, ratio, monotone ? "yes" : "no", interior, worst_residual, ok ? "ok" : "FAILED");
   return ok ? 0 : 1;
 }

@@ -225,6 +225,18 @@ class IpoptBackend final : public Backend {
     o.SetStringValue("jac_c_constant", "yes");
     o.SetStringValue("jac_d_constant", "yes");
     o.SetStringValue("hessian_constant", "yes");
+    for (const auto& [name, value] : options_.ipopt_string_options) {
+      ILC_CHECK_ARGUMENT(o.SetStringValue(name, value), "NormOptimalOptions.ipopt_string_options: ",
+                         "Ipopt rejected ", name, " = '", value, "'");
+    }
+    for (const auto& [name, value] : options_.ipopt_integer_options) {
+      ILC_CHECK_ARGUMENT(o.SetIntegerValue(name, value), "NormOptimalOptions.ipopt_integer_options: ",
+                         "Ipopt rejected ", name, " = ", value);
+    }
+    for (const auto& [name, value] : options_.ipopt_numeric_options) {
+      ILC_CHECK_ARGUMENT(o.SetNumericValue(name, value), "NormOptimalOptions.ipopt_numeric_options: ",
+                         "Ipopt rejected ", name, " = ", value);
+    }
     const Ipopt::ApplicationReturnStatus init = app_->Initialize();
     ILC_CHECK_ARGUMENT(init == Ipopt::Solve_Succeeded,
                        "NormOptimalIlc (ipopt): Ipopt could not be initialised (status ",

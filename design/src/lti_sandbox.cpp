@@ -316,13 +316,15 @@ Eigen::MatrixXd ReadReference(const ConfigNode& node, double sample_time, Eigen:
 
 // --- Running -----------------------------------------------------------------
 
-// The PD update of the file comment, in place.
+// The PD update of the file comment, in place: two matrix products per
+// trial instead of a loop over samples with row temporaries.
 void PdUpdate(const SandboxLaw& law, const Eigen::MatrixXd& e, Eigen::MatrixXd* u) {
   const Eigen::Index n = e.rows(), d = law.preview;
-  for (Eigen::Index k = 0; k + d < n; ++k) {
-    u->row(k).noalias() += e.row(k + d) * law.kp.transpose();
-    u->row(k).noalias() += (e.row(k + d) - e.row(k + d - 1)) * law.kd.transpose();
-  }
+  if (d >= n) return;
+  const Eigen::Index rows = n - d;
+  u->topRows(rows).noalias() += e.middleRows(d, rows) * law.kp.transpose();
+  u->topRows(rows).noalias() +=
+      (e.middleRows(d, rows) - e.middleRows(d - 1, rows)) * law.kd.transpose();
 }
 
 // L of the PD law as a sparse (N c) x (N p) matrix on supervectors.
@@ -693,6 +695,19 @@ nlohmann::json SandboxSummaryJson(const LtiSandboxConfig& config, const LtiSandb
       l["R"] = MatrixToJson(law.R);
       l["S"] = MatrixToJson(law.S);
       l["backend"] = ToString(law.backend);
+      if (!law.constraints.empty()) {
+        nlohmann::json bounds;
+        const auto put = [&](const char* key, const Eigen::VectorXd& v) {
+          if (v.size() > 0) bounds[key] = VectorToJson(v);
+        };
+        put("u_min", law.constraints.u_min);
+        put("u_max", law.constraints.u_max);
+        put("rate_min", law.constraints.rate_min);
+        put("rate_max", law.constraints.rate_max);
+        put("y_min", law.constraints.y_min);
+        put("y_max", law.constraints.y_max);
+        l["constraints"] = bounds;
+      }
       break;
     case SandboxLawKind::kPlantInverse:
       l["gain"] = law.gain;

@@ -532,12 +532,18 @@ std::string RobotDriveParameters(const DriveModelOptions& model, const std::stri
       put("dm_nms_per_rad", v[S::kDm]);
       put("di_nms_per_rad", v[S::kDi]);
       put("dl", v[S::kDl]);
-      put("fmc_nm", v[S::kFmc]);
-      put("fic_nm", v[S::kFic]);
+      // The robot plant lumps the intermediate stage into the motor
+      // (lib/include/ilc/core/robot/plant.h), so the intermediate Coulomb
+      // friction enters as its motor-side equivalent fic / n1; its standard
+      // deviation is combined as if fmc and fic were uncorrelated.
+      if (is_std) {
+        put("fmc_nm", std::hypot(v[S::kFmc], v[S::kFic] / estimates[S::kN1]));
+      } else {
+        put("fmc_nm", v[S::kFmc] + v[S::kFic] / v[S::kN1]);
+      }
       put("flc", v[S::kFlc]);
     } else {
       using M = TwoMassDrive;
-      (void)is_std;
       put("n_eq", v[M::kN]);
       put("j_eq_kgm2", v[M::kJm]);
       put("d_eq_nms_per_rad", v[M::kDm]);

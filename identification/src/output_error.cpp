@@ -235,6 +235,10 @@ class Problem {
     }
   }
 
+  // The intervals point at w_: never copied or moved.
+  Problem(const Problem&) = delete;
+  Problem& operator=(const Problem&) = delete;
+
   Eigen::MatrixXd InitialNodeStates(const Eigen::VectorXd& p, const DriveData& d) const {
     const auto nodes = ShootingNodes(d.samples(), K_);
     const Eigen::MatrixXd v = SmoothedDerivative(d.outputs, d.sample_time);

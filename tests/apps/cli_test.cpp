@@ -35,10 +35,10 @@ TEST(Cli, UsageErrorsExitWithTwo) {
   const auto bogus = RunIlc({"bogus"}, dir);
   EXPECT_EQ(bogus.exit_code, 2);
   // Other subcommands may follow filter in the list.
-  EXPECT_TRUE(std::regex_match(bogus.err,
-                               std::regex("ilc: error: unknown command 'bogus'; available: "
-                                          "version, filter(, [a-z-]+)*\n"
-                                          "Run 'ilc --help' for usage.\n")))
+  EXPECT_TRUE(
+      std::regex_match(bogus.err, std::regex("ilc: error: unknown command 'bogus'; available: "
+                                             "version, filter(, [a-z-]+)*\n"
+                                             "Run 'ilc --help' for usage.\n")))
       << bogus.err;
   fs::remove_all(dir);
 }
@@ -52,7 +52,8 @@ TEST(Cli, VersionNamesTheLibrariesAndTheLoadedBlas) {
     EXPECT_NE(r.out.find(library), std::string::npos) << library << "\n" << r.out;
   }
   std::smatch blas;
-  ASSERT_TRUE(std::regex_search(r.out, blas, std::regex("\nBLAS: ([^\n]*)\n"))) << r.out;
+  ASSERT_TRUE(std::regex_search(r.out, blas, std::regex("\nBLAS: ([^\n]*) \\(dgemm_\\)\n")))
+      << r.out;
   // Independent check: the library Debian's libblas.so.3 alternative points
   // at is the one the command reports as loaded.
   const fs::path alternative = "/usr/lib/x86_64-linux-gnu/libblas.so.3";
@@ -63,6 +64,16 @@ TEST(Cli, VersionNamesTheLibrariesAndTheLoadedBlas) {
       EXPECT_EQ(blas[1].str().rfind("OpenBLAS (OpenBLAS ", 0), 0u) << r.out;
     }
   }
+  std::smatch loaded;
+  ASSERT_TRUE(
+      std::regex_search(r.out, loaded, std::regex("\nBLAS/LAPACK libraries loaded:([^\n]*)\n")))
+      << r.out;
+  const bool several = loaded[1].str().find("openblas") != std::string::npos &&
+                       loaded[1].str().find("atlas") != std::string::npos;
+  EXPECT_EQ(
+      r.out.find("\nwarning: more than one BLAS implementation is loaded") != std::string::npos,
+      several)
+      << r.out;
   const auto flag = RunIlc({"--version"}, dir);
   EXPECT_EQ(flag.exit_code, 0);
   EXPECT_EQ(flag.out, r.out.substr(4, r.out.find('\n') - 4) + "\n");

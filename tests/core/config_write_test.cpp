@@ -41,7 +41,8 @@ TEST(ConfigWrite, YamlRoundTripsBitForBit) {
   EXPECT_TRUE(ilc::testing::CompareMatrices(back.Get<Eigen::MatrixXd>("Q"), q, 0.0));
   EXPECT_TRUE(std::signbit(back["Q"].Element(1).Element(2).As<double>()));
   EXPECT_EQ(back.Get<double>("cost"), 0.1 + 0.2);
-  EXPECT_EQ(back.Get<std::vector<std::string>>("tricky"), j["tricky"].get<std::vector<std::string>>());
+  EXPECT_EQ(back.Get<std::vector<std::string>>("tricky"),
+            j["tricky"].get<std::vector<std::string>>());
 }
 
 TEST(ConfigWrite, NonFiniteNumbers) {
@@ -78,8 +79,9 @@ TEST(ConfigWrite, FilesByExtensionReadBackThroughConfigNode) {
     ilc::WriteConfigFile(dir / "s.txt", j);
     FAIL() << "no throw";
   } catch (const std::invalid_argument& e) {
-    EXPECT_EQ(std::string(e.what()), "WriteConfigFile: " + (dir / "s.txt").string() +
-                                         ": unknown extension '.txt', expected .json, .yaml or .yml");
+    EXPECT_EQ(std::string(e.what()),
+              "WriteConfigFile: " + (dir / "s.txt").string() +
+                  ": unknown extension '.txt', expected .json, .yaml or .yml");
   }
   EXPECT_FALSE(fs::exists(dir / "s.txt"));
   // Only the three outputs: no temporaries left behind.
@@ -88,8 +90,8 @@ TEST(ConfigWrite, FilesByExtensionReadBackThroughConfigNode) {
 }
 
 TEST(ConfigWrite, YamlLayoutIsReadable) {
-  const nlohmann::json j = {{"gain", 0.5}, {"order", 4}, {"Q", {{1.0, 0.0}, {0.0, 1.0}}},
-                            {"name", "1.5"}};
+  const nlohmann::json j = {
+      {"gain", 0.5}, {"order", 4}, {"Q", {{1.0, 0.0}, {0.0, 1.0}}}, {"name", "1.5"}};
   EXPECT_EQ(ilc::ToYamlString(j),
             "Q:\n"
             "  - [1.0, 0.0]\n"

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -118,6 +119,33 @@ TEST_F(LtiSandboxConfigTest, ContinuousPlantIsDiscretizedByZeroOrderHold) {
   EXPECT_TRUE(CompareMatrices(config.plant.A, ad, 1e-14));
   EXPECT_TRUE(CompareMatrices(config.plant.B, bd_factor * continuous.B, 1e-14));
   EXPECT_TRUE(CompareMatrices(config.plant.C, continuous.C, 0.0));
+}
+
+TEST_F(LtiSandboxConfigTest, NormOptimalWeightsAndBoundsAreRead) {
+  const LtiSandboxConfig config =
+      Load(Replace(kValid, "  type: gradient\n  step: 0.5\n",
+                   "  type: constrained-norm-optimal\n  Q: [[2]]\n  S: [0.01]\n"
+                   "  u_min: -2\n  u_max: [3]\n  y_max: .inf\n"));
+  EXPECT_EQ(config.law.kind, SandboxLawKind::kConstrainedNormOptimal);
+  EXPECT_EQ(config.law.backend, NormOptimalBackend::kIpopt);
+  EXPECT_EQ(config.law.Q(0, 0), 2.0);
+  EXPECT_EQ(config.law.S(0, 0), 0.01);
+  EXPECT_EQ(config.law.R(0, 0), 0.0);
+  EXPECT_EQ(config.law.constraints.u_min(0), -2.0);
+  EXPECT_EQ(config.law.constraints.u_max(0), 3.0);
+  EXPECT_TRUE(std::isinf(config.law.constraints.y_max(0)));
+  const std::string none = ErrorOf(Replace(kValid, "  type: gradient\n  step: 0.5\n",
+                                           "  type: constrained-norm-optimal\n  Q: 1\n"));
+  EXPECT_THAT(none, HasSubstr("field 'law': no bounds given"));
+  const std::string psd = ErrorOf(
+      Replace(kValid, "  type: gradient\n  step: 0.5\n", "  type: norm-optimal\n  Q: -1\n"));
+  EXPECT_THAT(psd, HasSubstr("field 'law.Q'"));
+  const std::string mimo =
+      ErrorOf(Replace(Replace(Replace(kValid, "B: [[0], [0.01]]", "B: [[0, 1], [0.01, 0]]"),
+                              "correction_inputs: [0]", "correction_inputs: [0, 1]"),
+                      "  type: gradient\n  step: 0.5\n", "  type: plant-inverse\n"));
+  EXPECT_THAT(mimo, HasSubstr("field 'law.type': plant-inverse needs one correction input and "
+                              "one output (SISO), got 2 correction inputs"));
 }
 
 TEST_F(LtiSandboxConfigTest, UnknownKeyNamesItsLine) {

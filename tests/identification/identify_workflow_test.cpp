@@ -194,8 +194,8 @@ TEST(RobotExport, TwoStageDriveReadsBackThroughTheRobotParameterReader) {
   EXPECT_DOUBLE_EQ(d.dm, 7e-4);
   EXPECT_DOUBLE_EQ(d.di, 0.011);
   EXPECT_DOUBLE_EQ(d.dl, 17.0);
-  EXPECT_DOUBLE_EQ(d.fmc, 0.25);
-  EXPECT_DOUBLE_EQ(d.fic, 0.61);
+  // Intermediate Coulomb friction folded into the motor: 0.25 + 0.61 / 5.
+  EXPECT_DOUBLE_EQ(d.fmc, 0.25 + 0.61 / 5.0);
   EXPECT_DOUBLE_EQ(d.flc, 35.0);
   EXPECT_TRUE(exported["drives"].Has("joint2_std"));
 }

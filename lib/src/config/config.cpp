@@ -161,22 +161,21 @@ void Validate(const YAML::Node& node, const std::string& file, int depth, std::s
   }
   if (depth > kMaxDepth) {
     const std::size_t line = node.Mark().is_null() ? 0 : Line1(node.Mark());
-    throw InputError({file, line, ""},
-                     "document nested deeper than 64 levels (recursive alias?)");
+    throw InputError({file, line, ""}, "document nested deeper than 64 levels (recursive alias?)");
   }
   if (node.IsMap()) {
     std::unordered_map<std::string, std::size_t> seen;
     for (auto it = node.begin(); it != node.end(); ++it) {
       const std::size_t line = Line1(it->first.Mark());
       if (!it->first.IsScalar()) {
-        throw InputError({file, line, ""}, "map keys must be plain names, got " +
-                                               Describe(it->first));
+        throw InputError({file, line, ""},
+                         "map keys must be plain names, got " + Describe(it->first));
       }
       const auto [where, inserted] = seen.emplace(it->first.Scalar(), line);
       if (!inserted) {
         throw InputError({file, line, ""}, "duplicate key '" + it->first.Scalar() +
-                                               "' (first at line " +
-                                               std::to_string(where->second) + ")");
+                                               "' (first at line " + std::to_string(where->second) +
+                                               ")");
       }
       Validate(it->second, file, depth + 1, count);
     }
@@ -190,9 +189,8 @@ void Validate(const YAML::Node& node, const std::string& file, int depth, std::s
 ConfigNode::ConfigNode()
     : document_(std::make_shared<Document>()), node_(std::make_shared<Handle>()) {}
 
-ConfigNode::ConfigNode(std::shared_ptr<const Document> document,
-                       std::shared_ptr<const Handle> node, std::string path, std::size_t line,
-                       std::size_t column)
+ConfigNode::ConfigNode(std::shared_ptr<const Document> document, std::shared_ptr<const Handle> node,
+                       std::string path, std::size_t line, std::size_t column)
     : document_(std::move(document)),
       node_(std::move(node)),
       kind_(KindOf(node_->node)),
@@ -204,7 +202,7 @@ ConfigNode ConfigNode::LoadFile(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
   std::error_code ec;
   if (!in || fs::is_directory(path, ec)) {
-    const std::string reason = !fs::exists(path, ec)      ? "no such file"
+    const std::string reason = !fs::exists(path, ec)        ? "no such file"
                                : fs::is_directory(path, ec) ? "is a directory"
                                                             : "permission denied or unreadable";
     throw InputError({path.string(), 0, ""}, "cannot read file: " + reason);
@@ -251,9 +249,7 @@ ConfigNode ConfigNode::Child(const Handle& child, std::string path, std::size_t 
                     usable ? Column1(n.Mark()) : fallback_column);
 }
 
-std::size_t ConfigNode::size() const {
-  return (IsMap() || IsSequence()) ? node_->node.size() : 0;
-}
+std::size_t ConfigNode::size() const { return (IsMap() || IsSequence()) ? node_->node.size() : 0; }
 
 const std::string& ConfigNode::file() const { return document_->file; }
 
@@ -336,10 +332,10 @@ void ConfigNode::RequireOnlyKeys(const std::vector<std::string>& allowed) const 
       }
     }
     std::vector<std::string_view> names(allowed.begin(), allowed.end());
-    throw InputError({document_->file, Line1(it->first.Mark()), ""},
-                     "unknown key '" + JoinPath(path_, key) + "'" + hint +
-                         (names.empty() ? "; this map takes no keys"
-                                        : "; expected one of: " + JoinList(names)));
+    throw InputError(
+        {document_->file, Line1(it->first.Mark()), ""},
+        "unknown key '" + JoinPath(path_, key) + "'" + hint +
+            (names.empty() ? "; this map takes no keys" : "; expected one of: " + JoinList(names)));
   }
 }
 
@@ -400,10 +396,11 @@ std::string ConfigNode::As<std::string>() const {
 namespace {
 template <class T>
 std::vector<T> ListOf(const ConfigNode& node, const char* what) {
-  if (!node.IsSequence()) throw node.Error(std::string("expected a list of ") + what + ", got " +
-                                           (node.IsMap()      ? "a map"
-                                            : node.IsScalar() ? "'" + node.As<std::string>() + "'"
-                                                              : "an empty value (null)"));
+  if (!node.IsSequence())
+    throw node.Error(std::string("expected a list of ") + what + ", got " +
+                     (node.IsMap()      ? "a map"
+                      : node.IsScalar() ? "'" + node.As<std::string>() + "'"
+                                        : "an empty value (null)"));
   std::vector<T> out;
   out.reserve(node.size());
   for (const ConfigNode& element : node.Elements()) out.push_back(element.As<T>());

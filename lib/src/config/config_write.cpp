@@ -106,8 +106,8 @@ void WriteYaml(const std::filesystem::path& path, const nlohmann::json& value) {
 void WriteJson(const std::filesystem::path& path, const nlohmann::json& value) {
   // dump() writes inf/nan as null; error_handler::replace keeps invalid
   // UTF-8 from aborting a summary.
-  WriteFileAtomically(path, value.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) +
-                                "\n");
+  WriteFileAtomically(path,
+                      value.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
 }
 
 void WriteConfigFile(const std::filesystem::path& path, const nlohmann::json& value) {
@@ -117,8 +117,8 @@ void WriteConfigFile(const std::filesystem::path& path, const nlohmann::json& va
   } else if (ext == ".yaml" || ext == ".yml") {
     WriteYaml(path, value);
   } else {
-    ILC_CHECK_ARGUMENT(false, "WriteConfigFile: ", path.string(),
-                       ": unknown extension '", ext, "', expected .json, .yaml or .yml");
+    ILC_CHECK_ARGUMENT(false, "WriteConfigFile: ", path.string(), ": unknown extension '", ext,
+                       "', expected .json, .yaml or .yml");
   }
 }
 

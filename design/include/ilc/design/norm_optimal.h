@@ -41,6 +41,7 @@
 
 #include <Eigen/Core>
 #include <limits>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -157,6 +158,11 @@ struct NormOptimalOptions {
   int ipopt_print_level = 0;
   /// kIpopt: Ipopt's linear solver (e.g. "mumps", "ma27").
   std::string ipopt_linear_solver = "mumps";
+  /// kIpopt: further Ipopt options by name, applied after the ones above
+  /// (e.g. {"mumps_pivot_order", 0}); an unknown name makes Setup throw.
+  std::map<std::string, std::string> ipopt_string_options;
+  std::map<std::string, int> ipopt_integer_options;
+  std::map<std::string, double> ipopt_numeric_options;
 
   bool IsValid(std::string* why) const;
 };
