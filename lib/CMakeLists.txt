@@ -25,7 +25,7 @@ ilc_core_module(config USES common LIBS yaml-cpp nlohmann_json::nlohmann_json)
 ilc_core_module(learning_state USES common log config)
 ilc_core_module(trajectory USES common)
 ilc_core_module(plot USES common)
-ilc_core_module(robot USES common log config trajectory)
+ilc_core_module(robot USES common log config trajectory plot)
 
 add_library(ilc_core INTERFACE)
 add_library(ilc::core ALIAS ilc_core)
