@@ -9,6 +9,7 @@
 #include <stdexcept>
 #include <system_error>
 
+#include "design_config.h"
 #include "ilc/core/errors.h"
 #include "ilc/core/lti.h"
 #include "ilc/core/transfer_function.h"
@@ -49,26 +50,6 @@ class ChannelNode {
   ConfigNode channel_, defaults_;
 };
 
-PlantInverseOptions ParseInversion(const ConfigNode& node) {
-  PlantInverseOptions options;
-  const std::string method = node.GetChoice("inversion", {"zpetc", "stable_inversion", "exact"},
-                                            "zpetc");
-  options.method = method == "zpetc"              ? InversionMethod::kZpetc
-                   : method == "stable_inversion" ? InversionMethod::kStableInversion
-                                                  : InversionMethod::kExact;
-  if (node.Has("cancellable_zero_radius")) {
-    const double radius = node["cancellable_zero_radius"].AsInRange(0.0, 1.0);
-    if (!(radius > 0.0)) throw node["cancellable_zero_radius"].Error("must be in (0, 1], got 0");
-    options.cancellable_zero_radius = radius;
-  }
-  const std::string extension =
-      node.GetChoice("extension", {"odd_reflection", "hold", "zero"}, "odd_reflection");
-  options.extension = extension == "odd_reflection" ? EndExtension::kOddReflection
-                      : extension == "hold"         ? EndExtension::kHold
-                                                    : EndExtension::kZero;
-  return options;
-}
-
 PlantInverse ParseLearningFilter(const ConfigNode& node, double sample_time) {
   const std::string type = node.GetChoice("type", {"joint", "inverse"});
   try {
@@ -85,7 +66,7 @@ PlantInverse ParseLearningFilter(const ConfigNode& node, double sample_time) {
       model.j_l = node.GetPositive<double>("j_l");
       std::string why;
       if (!model.IsValid(&why)) throw node.Error(why);
-      return JointLearningFilter(model, sample_time, ParseInversion(node));
+      return JointLearningFilter(model, sample_time, ParseInversionOptions(node));
     }
     node.RequireOnlyKeys({"type", "numerator", "denominator", "domain", "inversion",
                           "cancellable_zero_radius", "extension"});
@@ -96,7 +77,7 @@ PlantInverse ParseLearningFilter(const ConfigNode& node, double sample_time) {
     std::string why;
     if (!IsValid(tf, &why)) throw node.Error(why);
     if (!IsProper(tf)) throw node["numerator"].Error("the model P must be proper");
-    const PlantInverseOptions options = ParseInversion(node);
+    const PlantInverseOptions options = ParseInversionOptions(node);
     if (domain == "discrete") return PlantInverse::FromTransferFunction(tf, options);
     return PlantInverse::FromStateSpace(Discretize(ToStateSpace(tf), sample_time), options);
   } catch (const std::invalid_argument& e) {
@@ -105,37 +86,7 @@ PlantInverse ParseLearningFilter(const ConfigNode& node, double sample_time) {
 }
 
 QFilter ParseQFilter(const ConfigNode& node, double sample_time) {
-  node.RequireOnlyKeys({"type", "order", "cutoff_hz", "numerator", "denominator", "zero_phase",
-                        "pad"});
-  QFilterOptions options;
-  const std::string type = node.GetChoice("type", {"butterworth", "continuous", "none"});
-  options.kind = type == "butterworth"  ? QFilterKind::kButterworth
-                 : type == "continuous" ? QFilterKind::kContinuous
-                                        : QFilterKind::kNone;
-  if (options.kind == QFilterKind::kButterworth) {
-    options.order = node.GetInRange<int>("order", 1, 20, 5);
-    options.cutoff_hz = node.GetPositive<double>("cutoff_hz", 2.0);
-    if (!(options.cutoff_hz < 0.5 / sample_time)) {
-      throw node["cutoff_hz"].Error(internal::Concat("must be below the Nyquist frequency ",
-                                                     0.5 / sample_time, " Hz"));
-    }
-  } else if (options.kind == QFilterKind::kContinuous) {
-    options.numerator = node.Get<Eigen::VectorXd>("numerator");
-    options.denominator = node.Get<Eigen::VectorXd>("denominator");
-  }
-  options.zero_phase = node.Get("zero_phase", true);
-  const std::string pad = node.GetChoice("pad", {"constant", "odd", "even", "none"}, "constant");
-  options.pad_type = pad == "constant" ? PadType::kConstant
-                     : pad == "odd"    ? PadType::kOdd
-                     : pad == "even"   ? PadType::kEven
-                                       : PadType::kNone;
-  std::string why;
-  if (!options.IsValid(&why)) throw node.Error(why);
-  try {
-    return QFilter(options, sample_time);
-  } catch (const std::invalid_argument& e) {
-    throw node.Error(e.what());
-  }
+  return QFilter(ParseQFilterOptions(node, sample_time, 2.0), sample_time);
 }
 
 double Rms(const Eigen::Ref<const Eigen::VectorXd>& x) {
@@ -165,8 +116,8 @@ LearningDesignKey LearningDesign::Key() const {
 
 LearningDesign ParseLearningDesign(const ConfigNode& root) {
   if (!root.IsMap()) throw root.Error("expected a learning design (a map)");
-  root.RequireOnlyKeys({"name", "sample_time_s", "samples", "time_column",
-                        "sampling_tolerance", "defaults", "channels"});
+  root.RequireOnlyKeys({"name", "sample_time_s", "samples", "time_column", "sampling_tolerance",
+                        "defaults", "channels"});
   LearningDesign design;
   design.file = root.file();
   design.fingerprint = Fingerprint(root.ToJson().dump());
@@ -176,8 +127,8 @@ LearningDesign ParseLearningDesign(const ConfigNode& root) {
   design.time_column = root.Get("time_column", "t");
   design.sampling_tolerance = root.GetInRange<double>("sampling_tolerance", 0.0, 1.0, 1e-6);
   const ConfigNode defaults = root.Has("defaults") ? root["defaults"] : ConfigNode();
-  const std::vector<std::string> inherited = {"error_sign", "unit", "learning_filter",
-                                              "q_filter", "learning_gain", "order",
+  const std::vector<std::string> inherited = {"error_sign",    "unit",          "learning_filter",
+                                              "q_filter",      "learning_gain", "order",
                                               "taper_start_s", "taper_end_s"};
   if (root.Has("defaults")) defaults.RequireOnlyKeys(inherited);
 
@@ -209,11 +160,11 @@ LearningDesign ParseLearningDesign(const ConfigNode& root) {
       options.learning_gain = channel["learning_gain"].AsPositive<double>();
     }
     if (channel.Has("order")) {
-      options.order = channel["order"].AsChoice({"filter_before_learning",
-                                                 "filter_after_learning"}) ==
-                              "filter_before_learning"
-                          ? LearningOrder::kFilterBeforeLearning
-                          : LearningOrder::kFilterAfterLearning;
+      options.order =
+          channel["order"].AsChoice({"filter_before_learning", "filter_after_learning"}) ==
+                  "filter_before_learning"
+              ? LearningOrder::kFilterBeforeLearning
+              : LearningOrder::kFilterAfterLearning;
     }
     const double duration = static_cast<double>(design.samples) * design.sample_time;
     if (channel.Has("taper_start_s")) {
@@ -223,9 +174,9 @@ LearningDesign ParseLearningDesign(const ConfigNode& root) {
       options.taper_end_s = channel["taper_end_s"].AsInRange(0.0, duration);
     }
     if (options.taper_start_s + options.taper_end_s > duration) {
-      throw entry.Error(internal::Concat("taper_start_s + taper_end_s = ",
-                                         options.taper_start_s + options.taper_end_s,
-                                         " s exceeds the trial's ", duration, " s"));
+      throw entry.Error(internal::Concat(
+          "taper_start_s + taper_end_s = ", options.taper_start_s + options.taper_end_s,
+          " s exceeds the trial's ", duration, " s"));
     }
     PlantInverse l = ParseLearningFilter(channel["learning_filter"], design.sample_time);
     QFilterOptions default_q;
@@ -252,9 +203,9 @@ Eigen::MatrixXd ExtractErrors(const LearningDesign& design, const Log& trial_log
   options.exact_columns = false;
   options.check_units = false;
   if (trial_log.NumSamples() < 2) {
-    throw InputError({trial_log.source(), 0, ""},
-                     internal::Concat(trial_log.NumSamples(), " samples, expected ",
-                                      design.samples));
+    throw InputError(
+        {trial_log.source(), 0, ""},
+        internal::Concat(trial_log.NumSamples(), " samples, expected ", design.samples));
   }
   CheckCompatible(expected, trial_log, options);
   Eigen::MatrixXd errors = trial_log.Gather(expected.columns);
@@ -285,8 +236,7 @@ LearningState UpdateLearningState(const LearningDesign& design, const LearningSt
                                   const Log& trial_log, UpdateSummary* summary) {
   const std::string mismatch = DescribeMismatch(design.Key(), previous.design);
   if (!mismatch.empty()) {
-    throw InputError({"learning state", 0, "design"},
-                     "belongs to another design: " + mismatch);
+    throw InputError({"learning state", 0, "design"}, "belongs to another design: " + mismatch);
   }
   std::string why;
   if (!previous.IsValid(&why)) throw InputError({"learning state", 0, ""}, why);
@@ -333,8 +283,8 @@ Log CorrectionsLog(const LearningDesign& design, const LearningState& state) {
 UpdateSummary RunUpdate(const UpdateFiles& files) {
   std::error_code ec;
   ILC_CHECK_ARGUMENT(!files.out.empty(), "ilc update: no output directory given");
-  ILC_CHECK_ARGUMENT(!fs::exists(files.out, ec) || fs::is_directory(files.out, ec),
-                     "output ", files.out.string(), " exists and is not a directory");
+  ILC_CHECK_ARGUMENT(!fs::exists(files.out, ec) || fs::is_directory(files.out, ec), "output ",
+                     files.out.string(), " exists and is not a directory");
   const fs::path corrections_path = files.out / "corrections.csv";
   const fs::path state_path = files.out / "state.json";
   for (const fs::path& output : {corrections_path, state_path}) {
@@ -357,8 +307,7 @@ UpdateSummary RunUpdate(const UpdateFiles& files) {
     const std::string mismatch = DescribeMismatch(design.Key(), previous.design);
     if (!mismatch.empty()) {
       throw InputError({files.state.string(), 0, "design"},
-                       "belongs to another design than " + files.design.string() + ": " +
-                           mismatch);
+                       "belongs to another design than " + files.design.string() + ": " + mismatch);
     }
   }
   UpdateSummary summary;

@@ -10,6 +10,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "design_config.h"
 #include "ilc/core/errors.h"
 #include "ilc/core/log.h"
 #include "ilc/core/plot.h"
@@ -131,61 +132,6 @@ Eigen::VectorXd ParseBound(const ConfigNode& node, Eigen::Index channels, const 
   return v;
 }
 
-PlantInverseOptions ParseInversion(const ConfigNode& node) {
-  PlantInverseOptions options;
-  const std::string method =
-      node.GetChoice("inversion", {"exact", "zpetc", "stable_inversion"}, "zpetc");
-  options.method = method == "exact"   ? InversionMethod::kExact
-                   : method == "zpetc" ? InversionMethod::kZpetc
-                                       : InversionMethod::kStableInversion;
-  if (node.Has("cancellable_zero_radius")) {
-    const double radius = node["cancellable_zero_radius"].AsInRange(0.0, 1.0);
-    if (!(radius > 0.0)) throw node["cancellable_zero_radius"].Error("must be in (0, 1], got 0");
-    options.cancellable_zero_radius = radius;
-  }
-  const std::string extension =
-      node.GetChoice("extension", {"odd_reflection", "hold", "zero"}, "odd_reflection");
-  options.extension = extension == "odd_reflection" ? EndExtension::kOddReflection
-                      : extension == "hold"         ? EndExtension::kHold
-                                                    : EndExtension::kZero;
-  return options;
-}
-
-QFilterOptions ParseQFilter(const ConfigNode& node, double sample_time) {
-  node.RequireOnlyKeys(
-      {"type", "order", "cutoff_hz", "numerator", "denominator", "zero_phase", "pad"});
-  QFilterOptions options;
-  const std::string type = node.GetChoice("type", {"butterworth", "continuous", "none"});
-  options.kind = type == "butterworth"  ? QFilterKind::kButterworth
-                 : type == "continuous" ? QFilterKind::kContinuous
-                                        : QFilterKind::kNone;
-  if (options.kind == QFilterKind::kButterworth) {
-    options.order = node.GetInRange<int>("order", 1, 20, 5);
-    options.cutoff_hz = node.GetPositive<double>("cutoff_hz");
-    if (!(options.cutoff_hz < 0.5 / sample_time)) {
-      throw node["cutoff_hz"].Error(
-          internal::Concat("must be below the Nyquist frequency ", 0.5 / sample_time, " Hz"));
-    }
-  } else if (options.kind == QFilterKind::kContinuous) {
-    options.numerator = node.Get<Eigen::VectorXd>("numerator");
-    options.denominator = node.Get<Eigen::VectorXd>("denominator");
-  }
-  options.zero_phase = node.Get("zero_phase", true);
-  const std::string pad = node.GetChoice("pad", {"constant", "odd", "even", "none"}, "constant");
-  options.pad_type = pad == "constant" ? PadType::kConstant
-                     : pad == "odd"    ? PadType::kOdd
-                     : pad == "even"   ? PadType::kEven
-                                       : PadType::kNone;
-  std::string why;
-  if (!options.IsValid(&why)) throw node.Error(why);
-  try {
-    QFilter check(options, sample_time);
-  } catch (const std::invalid_argument& e) {
-    throw node.Error(e.what());
-  }
-  return options;
-}
-
 std::vector<Eigen::Index> ParseIndices(const ConfigNode& node, Eigen::Index inputs) {
   std::vector<Eigen::Index> out;
   const std::vector<ConfigNode> elements = node.Elements();
@@ -261,8 +207,9 @@ SandboxLaw ParseLaw(const ConfigNode& node, const StateSpace& model,
           " correction inputs and ", p, " outputs; use norm-optimal or gradient"));
     }
     law.gain = node.GetPositive<double>("gain", 1.0);
-    law.inversion = ParseInversion(node);
-    if (node.Has("q_filter")) law.q_filter = ParseQFilter(node["q_filter"], model.sample_time);
+    law.inversion = ParseInversionOptions(node);
+    if (node.Has("q_filter"))
+      law.q_filter = ParseQFilterOptions(node["q_filter"], model.sample_time, std::nullopt);
     const std::string order = node.GetChoice(
         "order", {"filter_before_learning", "filter_after_learning"}, "filter_before_learning");
     law.order = order == "filter_before_learning" ? LearningOrder::kFilterBeforeLearning
