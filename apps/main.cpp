@@ -19,6 +19,7 @@ constexpr Register kCommands[] = {
     ilc::app::RegisterLtiCommand,
     ilc::app::RegisterUpdateCommand,
     ilc::app::RegisterIdentifyCommand,
+    ilc::app::RegisterSimulateCommand,
 };
 
 // "ilc filter" for the subcommand that was running, "ilc" before one was

@@ -60,6 +60,8 @@ bool IntegrationOptions::IsValid(std::string* why) const {
 }
 
 bool SimulationOptions::IsValid(std::string* why) const {
+  if (progress_interval < 1)
+    return Fail(why, internal::Concat("progress_interval must be >= 1, got ", progress_interval));
   return nominal.IsValid(why) && controller.IsValid(why) && sensors.IsValid(why) &&
          integration.IsValid(why);
 }
@@ -368,6 +370,8 @@ SimulationResult Simulate(const RobotParameters& parameters, const Reference& re
     if (k + 1 < n) {
       for (int s = 0; s < options.integration.substeps; ++s) StepRk4(plant, u, h, x, w);
     }
+    if (options.progress && ((k + 1) % options.progress_interval == 0 || k + 1 == n))
+      options.progress(k + 1, n);
   }
   r.phi_e = AngleError(r.tip_reference, r.base_reference, r.tip, r.base);
   Eigen::MatrixXd o_j2 = Eigen::MatrixXd::Zero(n, 2);

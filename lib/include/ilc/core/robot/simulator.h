@@ -24,6 +24,7 @@
 // The simulator knows no learning law: r_q are input arrays.
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -95,6 +96,12 @@ struct SimulationOptions {
   SensorOptions sensors;
   IntegrationOptions integration;
   bool payload = true;
+  /// Called as progress(done, total) with the number of control samples
+  /// simulated every `progress_interval` samples and once at the end, on
+  /// the simulating thread; empty: not called. It does not change the run.
+  std::function<void(Eigen::Index done, Eigen::Index total)> progress;
+  /// Samples between two progress calls, >= 1.
+  Eigen::Index progress_interval = 500;
   bool IsValid(std::string* why) const;
 };
 
