@@ -25,8 +25,8 @@ bool QpTnlp::get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_ja
   return true;
 }
 
-bool QpTnlp::get_bounds_info(Ipopt::Index n, Ipopt::Number* xl, Ipopt::Number* xu,
-                             Ipopt::Index m, Ipopt::Number* gl, Ipopt::Number* gu) {
+bool QpTnlp::get_bounds_info(Ipopt::Index n, Ipopt::Number* xl, Ipopt::Number* xu, Ipopt::Index m,
+                             Ipopt::Number* gl, Ipopt::Number* gu) {
   std::copy(x_l.data(), x_l.data() + n, xl);
   std::copy(x_u.data(), x_u.data() + n, xu);
   std::copy(g_l.data(), g_l.data() + m, gl);
@@ -142,23 +142,40 @@ constexpr double kInf = 1e20;  // beyond Ipopt's nlp_{lower,upper}_bound_inf
 
 const char* StatusName(Ipopt::SolverReturn s) {
   switch (s) {
-    case Ipopt::SUCCESS: return "SUCCESS";
-    case Ipopt::MAXITER_EXCEEDED: return "MAXITER_EXCEEDED";
-    case Ipopt::CPUTIME_EXCEEDED: return "CPUTIME_EXCEEDED";
-    case Ipopt::STOP_AT_TINY_STEP: return "STOP_AT_TINY_STEP";
-    case Ipopt::STOP_AT_ACCEPTABLE_POINT: return "STOP_AT_ACCEPTABLE_POINT";
-    case Ipopt::LOCAL_INFEASIBILITY: return "LOCAL_INFEASIBILITY";
-    case Ipopt::USER_REQUESTED_STOP: return "USER_REQUESTED_STOP";
-    case Ipopt::FEASIBLE_POINT_FOUND: return "FEASIBLE_POINT_FOUND";
-    case Ipopt::DIVERGING_ITERATES: return "DIVERGING_ITERATES";
-    case Ipopt::RESTORATION_FAILURE: return "RESTORATION_FAILURE";
-    case Ipopt::ERROR_IN_STEP_COMPUTATION: return "ERROR_IN_STEP_COMPUTATION";
-    case Ipopt::INVALID_NUMBER_DETECTED: return "INVALID_NUMBER_DETECTED";
-    case Ipopt::TOO_FEW_DEGREES_OF_FREEDOM: return "TOO_FEW_DEGREES_OF_FREEDOM";
-    case Ipopt::INVALID_OPTION: return "INVALID_OPTION";
-    case Ipopt::OUT_OF_MEMORY: return "OUT_OF_MEMORY";
-    case Ipopt::INTERNAL_ERROR: return "INTERNAL_ERROR";
-    case Ipopt::UNASSIGNED: return "UNASSIGNED";
+    case Ipopt::SUCCESS:
+      return "SUCCESS";
+    case Ipopt::MAXITER_EXCEEDED:
+      return "MAXITER_EXCEEDED";
+    case Ipopt::CPUTIME_EXCEEDED:
+      return "CPUTIME_EXCEEDED";
+    case Ipopt::STOP_AT_TINY_STEP:
+      return "STOP_AT_TINY_STEP";
+    case Ipopt::STOP_AT_ACCEPTABLE_POINT:
+      return "STOP_AT_ACCEPTABLE_POINT";
+    case Ipopt::LOCAL_INFEASIBILITY:
+      return "LOCAL_INFEASIBILITY";
+    case Ipopt::USER_REQUESTED_STOP:
+      return "USER_REQUESTED_STOP";
+    case Ipopt::FEASIBLE_POINT_FOUND:
+      return "FEASIBLE_POINT_FOUND";
+    case Ipopt::DIVERGING_ITERATES:
+      return "DIVERGING_ITERATES";
+    case Ipopt::RESTORATION_FAILURE:
+      return "RESTORATION_FAILURE";
+    case Ipopt::ERROR_IN_STEP_COMPUTATION:
+      return "ERROR_IN_STEP_COMPUTATION";
+    case Ipopt::INVALID_NUMBER_DETECTED:
+      return "INVALID_NUMBER_DETECTED";
+    case Ipopt::TOO_FEW_DEGREES_OF_FREEDOM:
+      return "TOO_FEW_DEGREES_OF_FREEDOM";
+    case Ipopt::INVALID_OPTION:
+      return "INVALID_OPTION";
+    case Ipopt::OUT_OF_MEMORY:
+      return "OUT_OF_MEMORY";
+    case Ipopt::INTERNAL_ERROR:
+      return "INTERNAL_ERROR";
+    case Ipopt::UNASSIGNED:
+      return "UNASSIGNED";
   }
   return "UNKNOWN";
 }
@@ -168,52 +185,136 @@ double Bound(const Eigen::VectorXd& v, Eigen::Index c, double fallback) {
   return v[c];
 }
 
+// A block of the condensed QP (see ipopt_qp.h): model times [first, last),
+// variables z_b = [x_first (states, absent in the first block: x_d = 0),
+// v_first, ..., v_{first + inputs - 1}] from column offset on.
+struct CondensedBlock {
+  Eigen::Index first = 0, last = 0, offset = 0, states = 0, inputs = 0, size = 0;
+  Eigen::Index first_output = 0, outputs = 0;  ///< weighted outputs k in [first_output, last)
+  Eigen::MatrixXd T;                           ///< (outputs p) x size: y_k = T_k z_b, stacked by k
+  Eigen::MatrixXd F;                           ///< n x size: x_last = F z_b
+};
+
+// Samples per block: 2 n / m. Larger blocks mean fewer, larger dense
+// fronts in MUMPS's factorisation (less overhead per front, better BLAS
+// use) but denser block Hessians; at n = 20, m = 2 a cold solve took
+// 4.2 s of CPU with 10 samples per block and 3.7-4.7 s with 20 to 60.
+Eigen::Index BlockSamples(const NormOptimalOptions& options, const NormOptimalProblem& pr) {
+  if (options.ipopt_block_samples > 0) return options.ipopt_block_samples;
+  const double ratio = 2.0 * static_cast<double>(pr.n) / static_cast<double>(pr.m);
+  return std::max<Eigen::Index>(1, static_cast<Eigen::Index>(std::lround(ratio)));
+}
+
 class IpoptBackend final : public Backend {
  public:
   explicit IpoptBackend(const NormOptimalOptions& options) : options_(options) {}
 
   void Setup(const NormOptimalProblem& pr, NormOptimalSetupSummary* /*summary*/) override {
     pr_ = &pr;
-    layout_ = MakeSparseQpLayout(pr);
+    BuildBlocks(pr);
     tnlp_ = new QpTnlp();
     QpTnlp& t = *tnlp_;
-    t.variables = static_cast<int>(layout_.variables);
-    std::vector<Eigen::Triplet<double>> triplets;
-    ConstraintTriplets(pr, layout_, &triplets);
-    for (const auto& e : triplets) t.jacobian.push_back({e.row(), e.col(), e.value()});
+    t.variables = static_cast<int>(variables_);
+    const Eigen::Index n = pr.n;
+    // State continuity rows x_{first_b} - F_{b-1} z_{b-1} = 0, in time order.
+    std::size_t entries = 0;
+    for (std::size_t b = 1; b < blocks_.size(); ++b) {
+      entries += static_cast<std::size_t>(n * (blocks_[b - 1].size + 1));
+    }
+    t.jacobian.clear();
+    t.jacobian.reserve(entries);
+    int row = 0;
+    for (std::size_t b = 1; b < blocks_.size(); ++b) {
+      const CondensedBlock& prev = blocks_[b - 1];
+      for (Eigen::Index r = 0; r < n; ++r, ++row) {
+        for (Eigen::Index j = 0; j < prev.size; ++j) {
+          if (prev.F(r, j) != 0.0) {
+            t.jacobian.push_back({row, static_cast<int>(prev.offset + j), -prev.F(r, j)});
+          }
+        }
+        t.jacobian.push_back({row, static_cast<int>(blocks_[b].offset + r), 1.0});
+      }
+    }
+    // Output rows y_k[c] = T_k[c] z_b for the bounded output channels.
+    const auto& cs = pr.constraints;
+    output_rows_.clear();
+    for (const CondensedBlock& blk : blocks_) {
+      for (Eigen::Index k = blk.first_output; k < blk.last; ++k) {
+        for (Eigen::Index c = 0; c < pr.p; ++c) {
+          if (Bound(cs.y_min, c, -kInf) == -kInf && Bound(cs.y_max, c, kInf) == kInf) continue;
+          const Eigen::Index tr = (k - blk.first_output) * pr.p + c;
+          for (Eigen::Index j = 0; j < blk.size; ++j) {
+            if (blk.T(tr, j) != 0.0) {
+              t.jacobian.push_back({row, static_cast<int>(blk.offset + j), blk.T(tr, j)});
+            }
+          }
+          output_rows_.push_back({k, c});
+          ++row;
+        }
+      }
+    }
     // Rate rows u[i+1] - u[i] for channels with a rate bound, wherever one
     // of the two inputs is free.
-    const auto& cs = pr.constraints;
-    int row = static_cast<int>(layout_.rows);
     rate_rows_.clear();
     for (Eigen::Index c = 0; c < pr.m; ++c) {
-      const bool bounded = Bound(cs.rate_min, c, -kInf) > -kInf || Bound(cs.rate_max, c, kInf) < kInf;
+      const bool bounded =
+          Bound(cs.rate_min, c, -kInf) > -kInf || Bound(cs.rate_max, c, kInf) < kInf;
       if (!bounded) continue;
       for (Eigen::Index i = 0; i + 1 < pr.N && i < pr.free_inputs; ++i) {
-        const auto col = [&](Eigen::Index in) {
-          return static_cast<int>(layout_.v[static_cast<std::size_t>(in + pr.d)] + c);
-        };
-        t.jacobian.push_back({row, col(i), -1.0});
-        if (i + 1 < pr.free_inputs) t.jacobian.push_back({row, col(i + 1), 1.0});
+        t.jacobian.push_back({row, static_cast<int>(InputColumn(i) + c), -1.0});
+        if (i + 1 < pr.free_inputs) {
+          t.jacobian.push_back({row, static_cast<int>(InputColumn(i + 1) + c), 1.0});
+        }
         rate_rows_.push_back({i, c});
         ++row;
       }
     }
     t.rows = row;
-    HessianLowerTriplets(pr, layout_, &triplets);
-    QpTnlp::Sparse lower(layout_.variables, layout_.variables);
-    lower.setFromTriplets(triplets.begin(), triplets.end());
-    lower.makeCompressed();
-    for (Eigen::Index j = 0; j < lower.outerSize(); ++j) {
-      for (QpTnlp::Sparse::InnerIterator it(lower, j); it; ++it) {
-        t.hessian_lower.push_back({static_cast<int>(it.row()), static_cast<int>(it.col()), it.value()});
+    // Dense lower triangle of each block's Hessian T^T Q T + (S + R); the
+    // full symmetric H (for f and its gradient) in compressed columns.
+    Eigen::Index lower = 0, full = 0;
+    for (const CondensedBlock& blk : blocks_) {
+      lower += blk.size * (blk.size + 1) / 2;
+      full += blk.size * blk.size;
+    }
+    t.hessian_lower.clear();
+    t.hessian_lower.reserve(static_cast<std::size_t>(lower));
+    t.H.resize(variables_, variables_);
+    t.H.resizeNonZeros(full);
+    int* outer = t.H.outerIndexPtr();
+    int* inner = t.H.innerIndexPtr();
+    double* values = t.H.valuePtr();
+    Eigen::Index at = 0;
+    Eigen::MatrixXd H, QT;
+    for (const CondensedBlock& blk : blocks_) {
+      QT.resize(blk.T.rows(), blk.size);
+      for (Eigen::Index k = blk.first_output; k < blk.last; ++k) {
+        const Eigen::Index r0 = (k - blk.first_output) * pr.p;
+        QT.middleRows(r0, pr.p).noalias() = pr.Q.At(k) * blk.T.middleRows(r0, pr.p);
+      }
+      H.noalias() = blk.T.transpose() * QT;
+      if (!pr.SR.IsZero()) {
+        for (Eigen::Index i = 0; i < blk.inputs; ++i) {
+          const Eigen::Index local = blk.states + i * pr.m;
+          H.block(local, local, pr.m, pr.m) += pr.SR.At(blk.first - pr.d + i);
+        }
+      }
+      for (Eigen::Index j = 0; j < blk.size; ++j) {
+        const int c = static_cast<int>(blk.offset + j);
+        outer[c] = static_cast<int>(at);
+        for (Eigen::Index i = 0; i < blk.size; ++i, ++at) {
+          inner[at] = static_cast<int>(blk.offset + i);
+          values[at] = H(i, j);
+          if (i >= j) t.hessian_lower.push_back({static_cast<int>(blk.offset + i), c, H(i, j)});
+        }
       }
     }
-    t.H = lower.selfadjointView<Eigen::Lower>();
+    outer[variables_] = static_cast<int>(at);
     t.x_l.resize(t.variables);
     t.x_u.resize(t.variables);
     t.g_l.resize(t.rows);
     t.g_u.resize(t.rows);
+    t.g.resize(t.variables);
 
     app_ = IpoptApplicationFactory();
     Ipopt::OptionsList& o = *app_->Options();
@@ -225,18 +326,7 @@ class IpoptBackend final : public Backend {
     o.SetStringValue("jac_c_constant", "yes");
     o.SetStringValue("jac_d_constant", "yes");
     o.SetStringValue("hessian_constant", "yes");
-    for (const auto& [name, value] : options_.ipopt_string_options) {
-      ILC_CHECK_ARGUMENT(o.SetStringValue(name, value), "NormOptimalOptions.ipopt_string_options: ",
-                         "Ipopt rejected ", name, " = '", value, "'");
-    }
-    for (const auto& [name, value] : options_.ipopt_integer_options) {
-      ILC_CHECK_ARGUMENT(o.SetIntegerValue(name, value), "NormOptimalOptions.ipopt_integer_options: ",
-                         "Ipopt rejected ", name, " = ", value);
-    }
-    for (const auto& [name, value] : options_.ipopt_numeric_options) {
-      ILC_CHECK_ARGUMENT(o.SetNumericValue(name, value), "NormOptimalOptions.ipopt_numeric_options: ",
-                         "Ipopt rejected ", name, " = ", value);
-    }
+    ApplyExtraOptions();
     const Ipopt::ApplicationReturnStatus init = app_->Initialize();
     ILC_CHECK_ARGUMENT(init == Ipopt::Solve_Succeeded,
                        "NormOptimalIlc (ipopt): Ipopt could not be initialised (status ",
@@ -254,7 +344,7 @@ class IpoptBackend final : public Backend {
     using T = NormOptimalSummary::Termination;
     const NormOptimalProblem& pr = *pr_;
     QpTnlp& t = *tnlp_;
-    LinearTerm(pr, layout_, u, e, &t.g);
+    LinearTerm(u, e);
     FillBounds(u, y);
     const bool warm = options_.ipopt_warm_start && t.have_start;
     Ipopt::OptionsList& o = *app_->Options();
@@ -266,21 +356,38 @@ class IpoptBackend final : public Backend {
       // than a cold start: the iterate starts too close to the old bounds).
       t.start_x.setZero(t.variables);
       o.SetStringValue("warm_start_init_point", "yes");
-      for (const char* name : {"warm_start_bound_push", "warm_start_bound_frac",
-                               "warm_start_slack_bound_push", "warm_start_slack_bound_frac",
-                               "warm_start_mult_bound_push"}) {
+      for (const char* name :
+           {"warm_start_bound_push", "warm_start_bound_frac", "warm_start_slack_bound_push",
+            "warm_start_slack_bound_frac", "warm_start_mult_bound_push"}) {
         o.SetNumericValue(name, 1e-3);
       }
       o.SetNumericValue("mu_init", 1e-6);
       o.SetStringValue("mu_strategy", "adaptive");
+      o.SetStringValue("mehrotra_algorithm", "no");
     } else {
+      // Cold: Mehrotra's predictor-corrector (the problem is a convex QP)
+      // took 14 iterations instead of 19 at N = 1e4 (n = 20, m = 2, box).
       t.have_start = false;
       o.SetStringValue("warm_start_init_point", "no");
-      o.SetNumericValue("mu_init", 0.1);
-      o.SetStringValue("mu_strategy", "monotone");
+      SetColdStrategy(options_.ipopt_mehrotra);
     }
+    ApplyExtraOptions();
     t.status = Ipopt::UNASSIGNED;
-    const Ipopt::ApplicationReturnStatus app_status = app_->OptimizeTNLP(tnlp_);
+    Ipopt::ApplicationReturnStatus app_status = app_->OptimizeTNLP(tnlp_);
+    int iterations = t.iterations;
+    if (!warm && options_.ipopt_mehrotra && t.status != Ipopt::SUCCESS &&
+        t.status != Ipopt::STOP_AT_ACCEPTABLE_POINT) {
+      // Mehrotra's steps skip the filter line search and with it Ipopt's
+      // restoration phase, which is what detects infeasibility: the outcome
+      // comes from a re-solve with the monotone filter method.
+      t.have_start = false;
+      SetColdStrategy(false);
+      ApplyExtraOptions();
+      t.status = Ipopt::UNASSIGNED;
+      app_status = app_->OptimizeTNLP(tnlp_);
+      iterations += t.iterations;
+      t.iterations = iterations;
+    }
 
     NormOptimalSummary::IpoptDetails& details = summary->ipopt;
     details.status = static_cast<int>(t.status);
@@ -304,7 +411,8 @@ class IpoptBackend final : public Backend {
         break;
       case Ipopt::MAXITER_EXCEEDED:
         summary->termination = T::kMaxIterations;
-        summary->message = "Ipopt reached max_iter = " + std::to_string(options_.ipopt_max_iterations);
+        summary->message =
+            "Ipopt reached max_iter = " + std::to_string(options_.ipopt_max_iterations);
         break;
       case Ipopt::LOCAL_INFEASIBILITY:
         summary->termination = T::kInfeasible;
@@ -317,9 +425,13 @@ class IpoptBackend final : public Backend {
                            ")";
         break;
     }
-    const bool usable = summary->termination == T::kSolved || summary->termination == T::kMaxIterations;
+    const bool usable =
+        summary->termination == T::kSolved || summary->termination == T::kMaxIterations;
     if (usable) {
-      ExtractInputs(pr, layout_, t.x, du);
+      du->resize(pr.free_inputs * pr.m);
+      for (Eigen::Index i = 0; i < pr.free_inputs; ++i) {
+        du->segment(i * pr.m, pr.m) = t.x.segment(InputColumn(i), pr.m);
+      }
       t.have_start = true;
       t.start_z_l = t.z_l;
       t.start_z_u = t.z_u;
@@ -334,6 +446,108 @@ class IpoptBackend final : public Backend {
   struct RateRow {
     Eigen::Index i, c;
   };
+  struct OutputRow {
+    Eigen::Index k, c;
+  };
+
+  // Cold-start barrier strategy: Mehrotra's predictor-corrector, or the
+  // monotone Fiacco-McCormick method from mu = 0.1 with the filter line
+  // search.
+  void SetColdStrategy(bool mehrotra) {
+    Ipopt::OptionsList& o = *app_->Options();
+    o.SetStringValue("warm_start_init_point", "no");
+    o.SetStringValue("mehrotra_algorithm", mehrotra ? "yes" : "no");
+    o.SetStringValue("mu_strategy", mehrotra ? "adaptive" : "monotone");
+    o.SetNumericValue("mu_init", 0.1);
+  }
+
+  // The caller's extra options, after (and so over) the backend's own.
+  void ApplyExtraOptions() {
+    Ipopt::OptionsList& o = *app_->Options();
+    for (const auto& [name, value] : options_.ipopt_string_options) {
+      ILC_CHECK_ARGUMENT(o.SetStringValue(name, value),
+                         "NormOptimalOptions.ipopt_string_options: ", "Ipopt rejected ", name,
+                         " = '", value, "'");
+    }
+    for (const auto& [name, value] : options_.ipopt_integer_options) {
+      ILC_CHECK_ARGUMENT(o.SetIntegerValue(name, value),
+                         "NormOptimalOptions.ipopt_integer_options: ", "Ipopt rejected ", name,
+                         " = ", value);
+    }
+    for (const auto& [name, value] : options_.ipopt_numeric_options) {
+      ILC_CHECK_ARGUMENT(o.SetNumericValue(name, value),
+                         "NormOptimalOptions.ipopt_numeric_options: ", "Ipopt rejected ", name,
+                         " = ", value);
+    }
+  }
+
+  // Blocks of BlockSamples() samples from k = d on; within a block the
+  // state and output changes are propagated from z_b.
+  void BuildBlocks(const NormOptimalProblem& pr) {
+    const LiftedSystem& sys = pr.system;
+    block_samples_ = BlockSamples(options_, pr);
+    blocks_.clear();
+    Eigen::Index offset = 0;
+    Eigen::MatrixXd P, next;
+    for (Eigen::Index first = pr.d; first < pr.N; first += block_samples_) {
+      CondensedBlock blk;
+      blk.first = first;
+      blk.last = std::min(first + block_samples_, pr.N);
+      blk.offset = offset;
+      blk.states = first > pr.d ? pr.n : 0;
+      blk.inputs = std::max<Eigen::Index>(0, std::min(blk.last, pr.N - pr.r) - first);
+      blk.size = blk.states + blk.inputs * pr.m;
+      blk.first_output = std::max(first, pr.s);
+      blk.outputs = std::max<Eigen::Index>(0, blk.last - blk.first_output);
+      P.setZero(pr.n, blk.size);
+      if (blk.states > 0) P.leftCols(pr.n).setIdentity();
+      blk.T.setZero(blk.outputs * pr.p, blk.size);
+      for (Eigen::Index k = first; k < blk.last; ++k) {
+        const bool input = k < first + blk.inputs;
+        const Eigen::Index v = blk.states + (k - first) * pr.m;
+        if (k >= blk.first_output) {
+          auto Tk = blk.T.middleRows((k - blk.first_output) * pr.p, pr.p);
+          Tk.noalias() = sys.C(k) * P;
+          if (input) Tk.middleCols(v, pr.m) += sys.D(k);
+        }
+        if (blk.last == pr.N && k + 1 == blk.last) break;  // no state after the trial
+        next.noalias() = sys.A(k) * P;
+        if (input) next.middleCols(v, pr.m) += sys.B(k);
+        P.swap(next);
+      }
+      if (blk.last < pr.N) blk.F = P;
+      offset += blk.size;
+      blocks_.push_back(std::move(blk));
+    }
+    variables_ = offset;
+  }
+
+  // First column of free input i (m entries).
+  Eigen::Index InputColumn(Eigen::Index i) const {
+    const CondensedBlock& blk = blocks_[static_cast<std::size_t>(i / block_samples_)];
+    return blk.offset + blk.states + (i % block_samples_) * pr_->m;
+  }
+
+  // g: T_b^T Q e_j on each block, -R_i u_j[i] added on v_i.
+  void LinearTerm(const Eigen::Ref<const Eigen::VectorXd>& u,
+                  const Eigen::Ref<const Eigen::VectorXd>& e) {
+    const NormOptimalProblem& pr = *pr_;
+    Eigen::VectorXd& g = tnlp_->g;
+    for (const CondensedBlock& blk : blocks_) {
+      qe_.resize(blk.T.rows());
+      for (Eigen::Index k = blk.first_output; k < blk.last; ++k) {
+        qe_.segment((k - blk.first_output) * pr.p, pr.p).noalias() =
+            pr.Q.At(k) * e.segment(k * pr.p, pr.p);
+      }
+      g.segment(blk.offset, blk.size).noalias() = blk.T.transpose() * qe_;
+      if (pr.R.IsZero()) continue;
+      for (Eigen::Index j = 0; j < blk.inputs; ++j) {
+        const Eigen::Index i = blk.first - pr.d + j;
+        g.segment(blk.offset + blk.states + j * pr.m, pr.m).noalias() -=
+            pr.R.At(i) * u.segment(i * pr.m, pr.m);
+      }
+    }
+  }
 
   void FillBounds(const Eigen::Ref<const Eigen::VectorXd>& u,
                   const Eigen::Ref<const Eigen::VectorXd>& y) {
@@ -342,29 +556,23 @@ class IpoptBackend final : public Backend {
     QpTnlp& t = *tnlp_;
     t.x_l.setConstant(-kInf);
     t.x_u.setConstant(kInf);
-    for (Eigen::Index k = pr.d; k < pr.N; ++k) {
-      const auto ks = static_cast<std::size_t>(k);
-      if (layout_.v[ks] >= 0) {
-        const Eigen::Index in = k - pr.d;
-        for (Eigen::Index c = 0; c < pr.m; ++c) {
-          const double uj = u[in * pr.m + c];
-          const Eigen::Index col = layout_.v[ks] + c;
-          if (Bound(cs.u_min, c, -kInf) > -kInf) t.x_l[col] = cs.u_min[c] - uj;
-          if (Bound(cs.u_max, c, kInf) < kInf) t.x_u[col] = cs.u_max[c] - uj;
-        }
-      }
-      if (layout_.y[ks] >= 0 && cs.HasOutputBounds()) {
-        for (Eigen::Index c = 0; c < pr.p; ++c) {
-          const double yj = y[k * pr.p + c];
-          const Eigen::Index col = layout_.y[ks] + c;
-          if (Bound(cs.y_min, c, -kInf) > -kInf) t.x_l[col] = cs.y_min[c] - yj;
-          if (Bound(cs.y_max, c, kInf) < kInf) t.x_u[col] = cs.y_max[c] - yj;
-        }
+    for (Eigen::Index i = 0; i < pr.free_inputs; ++i) {
+      for (Eigen::Index c = 0; c < pr.m; ++c) {
+        const double uj = u[i * pr.m + c];
+        const Eigen::Index col = InputColumn(i) + c;
+        if (Bound(cs.u_min, c, -kInf) > -kInf) t.x_l[col] = cs.u_min[c] - uj;
+        if (Bound(cs.u_max, c, kInf) < kInf) t.x_u[col] = cs.u_max[c] - uj;
       }
     }
     t.g_l.setZero();
     t.g_u.setZero();
-    Eigen::Index row = layout_.rows;
+    Eigen::Index row = OutputRowsBegin();
+    for (const OutputRow& orow : output_rows_) {
+      const double yj = y[orow.k * pr.p + orow.c];
+      t.g_l[row] = Bound(cs.y_min, orow.c, -kInf) > -kInf ? cs.y_min[orow.c] - yj : -kInf;
+      t.g_u[row] = Bound(cs.y_max, orow.c, kInf) < kInf ? cs.y_max[orow.c] - yj : kInf;
+      ++row;
+    }
     for (const RateRow& rr : rate_rows_) {
       const double current = u[(rr.i + 1) * pr.m + rr.c] - u[rr.i * pr.m + rr.c];
       t.g_l[row] = Bound(cs.rate_min, rr.c, -kInf) > -kInf ? cs.rate_min[rr.c] - current : -kInf;
@@ -373,29 +581,31 @@ class IpoptBackend final : public Backend {
     }
   }
 
+  Eigen::Index OutputRowsBegin() const {
+    return pr_->n * static_cast<Eigen::Index>(blocks_.empty() ? 0 : blocks_.size() - 1);
+  }
+
   // Names the constraint set that makes the problem infeasible. Input
   // bounds alone are always feasible (u_min <= u_max), so the culprit is the
   // output or the rate bounds: one re-solve without the output bounds tells
   // which.
   std::string DescribeInfeasibility() {
-    const NormOptimalProblem& pr = *pr_;
     QpTnlp& t = *tnlp_;
     std::ostringstream os;
     os << "the constraints admit no next input (Ipopt: LOCAL_INFEASIBILITY): ";
     bool outputs_to_blame = false;
-    if (pr.constraints.HasOutputBounds()) {
+    if (!output_rows_.empty()) {
       outputs_to_blame = rate_rows_.empty();
       if (!outputs_to_blame) {
-        for (Eigen::Index k = pr.s; k < pr.N; ++k) {
-          const Eigen::Index col = layout_.y[static_cast<std::size_t>(k)];
-          t.x_l.segment(col, pr.p).setConstant(-kInf);
-          t.x_u.segment(col, pr.p).setConstant(kInf);
-        }
+        const auto rows = static_cast<Eigen::Index>(output_rows_.size());
+        t.g_l.segment(OutputRowsBegin(), rows).setConstant(-kInf);
+        t.g_u.segment(OutputRowsBegin(), rows).setConstant(kInf);
         t.have_start = false;
-        app_->Options()->SetStringValue("warm_start_init_point", "no");
-        app_->Options()->SetNumericValue("mu_init", 0.1);
+        SetColdStrategy(false);
+        ApplyExtraOptions();
         app_->OptimizeTNLP(tnlp_);
-        outputs_to_blame = t.status == Ipopt::SUCCESS || t.status == Ipopt::STOP_AT_ACCEPTABLE_POINT;
+        outputs_to_blame =
+            t.status == Ipopt::SUCCESS || t.status == Ipopt::STOP_AT_ACCEPTABLE_POINT;
       }
     }
     if (outputs_to_blame) {
@@ -403,15 +613,18 @@ class IpoptBackend final : public Backend {
          << (rate_rows_.empty() ? "" : " and rate") << " bounds";
     } else {
       os << "the rate bounds rate_min/rate_max cannot be met within the input bounds u_min/u_max "
-         << "(note that the last s = " << pr.s << " inputs of u_j are kept as they are)";
+         << "(note that the last s = " << pr_->s << " inputs of u_j are kept as they are)";
     }
     return os.str();
   }
 
   NormOptimalOptions options_;
   const NormOptimalProblem* pr_ = nullptr;
-  SparseQpLayout layout_;
+  Eigen::Index block_samples_ = 1, variables_ = 0;
+  std::vector<CondensedBlock> blocks_;
+  std::vector<OutputRow> output_rows_;
   std::vector<RateRow> rate_rows_;
+  Eigen::VectorXd qe_;
   Ipopt::SmartPtr<QpTnlp> tnlp_;
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app_;
 };

@@ -1,17 +1,20 @@
 #pragma once
 // Private to ilc::design: the constrained norm-optimal QP as an Ipopt TNLP.
 //
-// Variables z as in SparseQpLayout; constraints E z = 0 (dynamics and
-// output equations) followed by the rate rows u_{j+1}[i+1] - u_{j+1}[i];
-// the bounds on u_{j+1} and on the predicted outputs are variable bounds on
-// v and y. Objective 1/2 z^T H z - g^T z, so derivatives are exact and
-// constant: the Jacobian and Hessian values are handed over once per solve.
-
-#include <IpTNLP.hpp>
-#include <vector>
+// Variables z of the block-condensed QP (see norm_optimal.h, kIpopt):
+// block b covers model times [k_b, k_b + M) and holds x_{k_b} (the state
+// change, absent in the first block where x_d = 0) and the input changes
+// v_k of its samples. Constraints: the state continuity rows
+// x_{k_b} - F_{b-1} z_{b-1} = 0, then the output rows y_k = T_k z_b of
+// bounded output channels, then the rate rows u_{j+1}[i+1] - u_{j+1}[i];
+// the bounds on u_{j+1} are variable bounds on v. Objective
+// 1/2 z^T H z - g^T z, so derivatives are exact and constant: the Jacobian
+// and Hessian values are handed over once per solve.
 
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
+#include <IpTNLP.hpp>
+#include <vector>
 
 namespace ilc::design::internal {
 
@@ -28,8 +31,8 @@ class QpTnlp final : public Ipopt::TNLP {
   // Problem data (set by the backend).
   int variables = 0, rows = 0;
   std::vector<Entry> jacobian, hessian_lower;
-  Sparse H;                        // full symmetric Hessian, for f and its gradient
-  Eigen::VectorXd g;               // linear term
+  Sparse H;           // full symmetric Hessian, for f and its gradient
+  Eigen::VectorXd g;  // linear term
   Eigen::VectorXd x_l, x_u, g_l, g_u;
 
   // Warm start (set from the previous solution).

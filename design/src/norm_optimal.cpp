@@ -28,7 +28,8 @@ Weight Sum(const Weight& a, const Weight& b, Eigen::Index samples) {
   if (b.IsZero()) return a;
   if (a.IsConstant() && b.IsConstant()) return Weight::Block(a.At(0) + b.At(0));
   std::vector<Eigen::MatrixXd> blocks(static_cast<std::size_t>(samples));
-  for (Eigen::Index k = 0; k < samples; ++k) blocks[static_cast<std::size_t>(k)] = a.At(k) + b.At(k);
+  for (Eigen::Index k = 0; k < samples; ++k)
+    blocks[static_cast<std::size_t>(k)] = a.At(k) + b.At(k);
   return Weight::BlockPerSample(std::move(blocks));
 }
 
@@ -64,16 +65,18 @@ Weight Weight::BlockPerSample(std::vector<Eigen::MatrixXd> blocks) {
 bool Weight::IsValid(Eigen::Index channels, Eigen::Index samples, std::string* why) const {
   if (blocks_.empty()) return true;
   if (blocks_.size() != 1 && static_cast<Eigen::Index>(blocks_.size()) != samples) {
-    return Fail(why, ::ilc::internal::Concat("needs 1 or N = ", samples, " blocks, got ", blocks_.size()));
+    return Fail(
+        why, ::ilc::internal::Concat("needs 1 or N = ", samples, " blocks, got ", blocks_.size()));
   }
   for (std::size_t k = 0; k < blocks_.size(); ++k) {
     const Eigen::MatrixXd& b = blocks_[k];
     if (b.rows() != channels || b.cols() != channels) {
-      return Fail(why, ::ilc::internal::Concat("block at sample ", k, " must be ", channels, "x", channels,
-                                        ", got ", b.rows(), "x", b.cols()));
+      return Fail(why, ::ilc::internal::Concat("block at sample ", k, " must be ", channels, "x",
+                                               channels, ", got ", b.rows(), "x", b.cols()));
     }
     if (!b.allFinite()) {
-      return Fail(why, ::ilc::internal::Concat("block at sample ", k, " holds NaN or infinite entries"));
+      return Fail(why,
+                  ::ilc::internal::Concat("block at sample ", k, " holds NaN or infinite entries"));
     }
     const double scale = b.cwiseAbs().maxCoeff();
     if ((b - b.transpose()).cwiseAbs().maxCoeff() > 1e-12 * scale) {
@@ -84,8 +87,9 @@ bool Weight::IsValid(Eigen::Index channels, Eigen::Index samples, std::string* w
                               .eigenvalues()
                               .minCoeff();
       if (lmin < -1e-12 * scale) {
-        return Fail(why, ::ilc::internal::Concat("block at sample ", k,
-                                          " is not positive semidefinite (eigenvalue ", lmin, ")"));
+        return Fail(
+            why, ::ilc::internal::Concat("block at sample ", k,
+                                         " is not positive semidefinite (eigenvalue ", lmin, ")"));
       }
     }
   }
@@ -101,16 +105,16 @@ bool NormOptimalConstraints::IsValid(Eigen::Index inputs, Eigen::Index outputs,
     for (const auto* v : {&lo, &hi}) {
       const char* name = v == &lo ? lo_name : hi_name;
       if (v->size() != 0 && v->size() != size) {
-        return Fail(why, ::ilc::internal::Concat(name, " must be empty or have ", size, " entries, got ",
-                                          v->size()));
+        return Fail(why, ::ilc::internal::Concat(name, " must be empty or have ", size,
+                                                 " entries, got ", v->size()));
       }
       if (v->hasNaN()) return Fail(why, ::ilc::internal::Concat(name, " holds NaN"));
     }
     if (lo.size() != 0 && hi.size() != 0) {
       for (Eigen::Index c = 0; c < size; ++c) {
         if (lo[c] > hi[c]) {
-          return Fail(why, ::ilc::internal::Concat(lo_name, "[", c, "] = ", lo[c], " exceeds ", hi_name,
-                                            "[", c, "] = ", hi[c]));
+          return Fail(why, ::ilc::internal::Concat(lo_name, "[", c, "] = ", lo[c], " exceeds ",
+                                                   hi_name, "[", c, "] = ", hi[c]));
         }
       }
     }
@@ -125,10 +129,14 @@ bool NormOptimalConstraints::IsValid(Eigen::Index inputs, Eigen::Index outputs,
 
 const char* ToString(NormOptimalBackend backend) {
   switch (backend) {
-    case NormOptimalBackend::kRiccati: return "riccati";
-    case NormOptimalBackend::kCholmod: return "cholmod";
-    case NormOptimalBackend::kDenseReference: return "dense-reference";
-    case NormOptimalBackend::kIpopt: return "ipopt";
+    case NormOptimalBackend::kRiccati:
+      return "riccati";
+    case NormOptimalBackend::kCholmod:
+      return "cholmod";
+    case NormOptimalBackend::kDenseReference:
+      return "dense-reference";
+    case NormOptimalBackend::kIpopt:
+      return "ipopt";
   }
   return "unknown";
 }
@@ -136,44 +144,55 @@ const char* ToString(NormOptimalBackend backend) {
 const char* ToString(NormOptimalSummary::Termination termination) {
   using T = NormOptimalSummary::Termination;
   switch (termination) {
-    case T::kNotRun: return "not run";
-    case T::kSolved: return "solved";
-    case T::kMaxIterations: return "maximum iterations";
-    case T::kInfeasible: return "infeasible";
-    case T::kFailed: return "failed";
+    case T::kNotRun:
+      return "not run";
+    case T::kSolved:
+      return "solved";
+    case T::kMaxIterations:
+      return "maximum iterations";
+    case T::kInfeasible:
+      return "infeasible";
+    case T::kFailed:
+      return "failed";
   }
   return "unknown";
 }
 
 bool NormOptimalOptions::IsValid(std::string* why) const {
   if (!(riccati_stationary_tolerance >= 0.0 && riccati_stationary_tolerance <= 1e-6)) {
-    return Fail(why, ::ilc::internal::Concat("riccati_stationary_tolerance must lie in [0, 1e-6], got ",
-                                      riccati_stationary_tolerance));
+    return Fail(why,
+                ::ilc::internal::Concat("riccati_stationary_tolerance must lie in [0, 1e-6], got ",
+                                        riccati_stationary_tolerance));
   }
   if (!(cholmod_penalty > 0.0) || !std::isfinite(cholmod_penalty)) {
     return Fail(why, ::ilc::internal::Concat("cholmod_penalty must be > 0, got ", cholmod_penalty));
   }
   if (!(cholmod_tolerance > 0.0 && cholmod_tolerance < 1.0)) {
-    return Fail(why,
-                ::ilc::internal::Concat("cholmod_tolerance must lie in (0, 1), got ", cholmod_tolerance));
+    return Fail(why, ::ilc::internal::Concat("cholmod_tolerance must lie in (0, 1), got ",
+                                             cholmod_tolerance));
   }
   if (cholmod_max_refinements < 1) {
     return Fail(why, ::ilc::internal::Concat("cholmod_max_refinements must be >= 1, got ",
-                                      cholmod_max_refinements));
+                                             cholmod_max_refinements));
   }
   if (max_dense_entries < 1) {
-    return Fail(why, ::ilc::internal::Concat("max_dense_entries must be >= 1, got ", max_dense_entries));
+    return Fail(why,
+                ::ilc::internal::Concat("max_dense_entries must be >= 1, got ", max_dense_entries));
   }
   if (!(ipopt_tolerance > 0.0)) {
     return Fail(why, ::ilc::internal::Concat("ipopt_tolerance must be > 0, got ", ipopt_tolerance));
   }
   if (ipopt_max_iterations < 1) {
     return Fail(why, ::ilc::internal::Concat("ipopt_max_iterations must be >= 1, got ",
-                                      ipopt_max_iterations));
+                                             ipopt_max_iterations));
   }
   if (ipopt_print_level < 0 || ipopt_print_level > 12) {
     return Fail(why, ::ilc::internal::Concat("ipopt_print_level must lie in [0, 12], got ",
-                                      ipopt_print_level));
+                                             ipopt_print_level));
+  }
+  if (ipopt_block_samples < 0) {
+    return Fail(why, ::ilc::internal::Concat("ipopt_block_samples must be >= 0, got ",
+                                             ipopt_block_samples));
   }
   if (ipopt_linear_solver.empty()) return Fail(why, "ipopt_linear_solver must not be empty");
   return true;
@@ -269,12 +288,18 @@ NormOptimalSetupSummary NormOptimalIlc::Setup(const LiftedSystem& system,
   pr.free_inputs = N - pr.s;
 
   switch (options_.backend) {
-    case NormOptimalBackend::kRiccati: impl->backend = internal::MakeRiccatiBackend(options_); break;
-    case NormOptimalBackend::kCholmod: impl->backend = internal::MakeCholmodBackend(options_); break;
+    case NormOptimalBackend::kRiccati:
+      impl->backend = internal::MakeRiccatiBackend(options_);
+      break;
+    case NormOptimalBackend::kCholmod:
+      impl->backend = internal::MakeCholmodBackend(options_);
+      break;
     case NormOptimalBackend::kDenseReference:
       impl->backend = internal::MakeDenseBackend(options_);
       break;
-    case NormOptimalBackend::kIpopt: impl->backend = internal::MakeIpoptBackend(options_); break;
+    case NormOptimalBackend::kIpopt:
+      impl->backend = internal::MakeIpoptBackend(options_);
+      break;
   }
   NormOptimalSetupSummary summary;
   summary.backend = options_.backend;
@@ -303,16 +328,19 @@ NormOptimalSummary NormOptimalIlc::Update(const Eigen::Ref<const Eigen::VectorXd
   ILC_CHECK_ARGUMENT(u_next != nullptr, "NormOptimalIlc::Update: u_next is null");
   Impl& im = *impl_;
   const internal::NormOptimalProblem& pr = im.problem;
-  ILC_CHECK_ARGUMENT(u_j.size() == pr.N * pr.m, "NormOptimalIlc::Update: u_j must have N m = ",
-                     pr.N * pr.m, " entries (N = ", pr.N, ", m = ", pr.m, "), got ", u_j.size());
-  ILC_CHECK_ARGUMENT(e_j.size() == pr.N * pr.p, "NormOptimalIlc::Update: e_j must have N p = ",
-                     pr.N * pr.p, " entries (N = ", pr.N, ", p = ", pr.p, "), got ", e_j.size());
+  ILC_CHECK_ARGUMENT(u_j.size() == pr.N * pr.m,
+                     "NormOptimalIlc::Update: u_j must have N m = ", pr.N * pr.m,
+                     " entries (N = ", pr.N, ", m = ", pr.m, "), got ", u_j.size());
+  ILC_CHECK_ARGUMENT(e_j.size() == pr.N * pr.p,
+                     "NormOptimalIlc::Update: e_j must have N p = ", pr.N * pr.p,
+                     " entries (N = ", pr.N, ", p = ", pr.p, "), got ", e_j.size());
   ILC_CHECK_ARGUMENT(u_j.allFinite() && e_j.allFinite(),
                      "NormOptimalIlc::Update: u_j or e_j holds NaN or infinite entries");
   if (pr.constraints.HasOutputBounds()) {
     ILC_CHECK_ARGUMENT(y_j.size() == pr.N * pr.p, "NormOptimalIlc::Update: output bounds need y_j ",
                        "with N p = ", pr.N * pr.p, " entries, got ", y_j.size());
-    ILC_CHECK_ARGUMENT(y_j.allFinite(), "NormOptimalIlc::Update: y_j holds NaN or infinite entries");
+    ILC_CHECK_ARGUMENT(y_j.allFinite(),
+                       "NormOptimalIlc::Update: y_j holds NaN or infinite entries");
   }
 
   NormOptimalSummary summary;

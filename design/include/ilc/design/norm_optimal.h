@@ -35,9 +35,18 @@
 //  - kDenseReference: the dense normal equations above (LL^T of
 //    G^T Q G + S + R). For tests and small N only: it is refused beyond
 //    NormOptimalOptions::max_dense_entries.
-//  - kIpopt: the same sparse QP with bounds (NormOptimalConstraints), solved
-//    by Ipopt with exact constant sparse derivatives, warm started from the
-//    previous trial. The only backend that accepts constraints.
+//  - kIpopt: the QP with bounds (NormOptimalConstraints), solved by Ipopt
+//    with exact constant sparse derivatives, warm started from the previous
+//    trial. The only backend that accepts constraints. The trial is split
+//    into blocks of M samples (ipopt_block_samples, default round(2 n / m));
+//    a block's variables are its input changes and the state change at its
+//    first sample, and the states inside it and its outputs are condensed
+//    (linear in those variables), so the Hessian has one dense
+//    (n + M m)-square block per block and the equality constraints are the
+//    n state continuity rows between consecutive blocks. Compared with
+//    every state and output as a variable this shrinks the KKT system Ipopt
+//    factors each iteration from 2 n + 2 p + m to 2 n / M + m rows per
+//    sample (46 to 4 at n = 20, m = p = 2, M = 20).
 
 #include <Eigen/Core>
 #include <limits>
@@ -105,8 +114,8 @@ struct NormOptimalConstraints {
   Eigen::VectorXd y_min, y_max;
 
   bool empty() const {
-    return u_min.size() == 0 && u_max.size() == 0 && rate_min.size() == 0 &&
-           rate_max.size() == 0 && y_min.size() == 0 && y_max.size() == 0;
+    return u_min.size() == 0 && u_max.size() == 0 && rate_min.size() == 0 && rate_max.size() == 0 &&
+           y_min.size() == 0 && y_max.size() == 0;
   }
   bool HasOutputBounds() const { return y_min.size() > 0 || y_max.size() > 0; }
   /// Sizes, no NaN, min <= max.
@@ -154,8 +163,17 @@ struct NormOptimalOptions {
   /// kIpopt: start each trial after the first from the previous trial's
   /// solution and multipliers (warm_start_init_point).
   bool ipopt_warm_start = true;
+  /// kIpopt: cold starts (the first trial, or ipopt_warm_start = false) use
+  /// Mehrotra's predictor-corrector (mehrotra_algorithm, adaptive mu); if it
+  /// does not succeed, the solve is repeated with the monotone barrier
+  /// method and filter line search, whose restoration phase detects
+  /// infeasibility. false: only the latter.
+  bool ipopt_mehrotra = true;
   /// kIpopt: Ipopt's print_level (0 prints nothing), in [0, 12].
   int ipopt_print_level = 0;
+  /// kIpopt: samples per block of the condensed QP (see the file comment);
+  /// 0 chooses round(2 n / m). >= 0.
+  int ipopt_block_samples = 0;
   /// kIpopt: Ipopt's linear solver (e.g. "mumps", "ma27").
   std::string ipopt_linear_solver = "mumps";
   /// kIpopt: further Ipopt options by name, applied after the ones above
