@@ -5,8 +5,10 @@
 # Stages (each one a plain `ilc` command you can run by hand):
 #   1. the LTI sandbox examples (examples/lti/*.yaml): plant-inverse with a
 #      zero-phase Q-filter, norm-optimal on a non-minimum-phase plant, PD;
-#   2. the robot study (issue 3/4 commands: simulate, reproduce-paper), run
-#      when the `ilc` command offers them.
+#   2. the uncompensated robot task at six heights (`ilc simulate`), with
+#      the section-7 numbers in a table and fig. 4 per height;
+#   3. the paper's serial ILC (`ilc reproduce-paper`) and the comparison with
+#      norm-optimal ILC (`ilc compare`), when the `ilc` command offers them.
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 out=${1:-$root/out/study}
@@ -30,11 +32,30 @@ for summary in sorted(pathlib.Path(sys.argv[1]).glob("*/summary.json")):
     print(f"{summary.parent.name:<22}{len(norms):>7}{norms[0]:>18.4g}{norms[-1]:>17.4g}{norms[-1]/norms[0]:>10.2e}")
 PY
 
+echo "== robot: the uncompensated Joint 6 task over the heights (spec. section 7)"
+for height in 1.6 2.5 3.5 4.5 5.5 6.1; do
+  "$ilc" simulate --height "$height" --out "$out/simulate/h$height" --quiet
+done
+python3 - "$out/simulate" <<'PY'
+import json, pathlib, sys
+keys = ["tip_x_min_mm", "tip_x_max_mm", "tip_x_rms_mm", "dominant_frequency_hz",
+        "torsional_mode_hz", "phi_e_twist_correlation", "real_time_factor"]
+print(f"{'height m':>9}" + "".join(f"{k:>24}" for k in keys))
+rows = []
+for summary in pathlib.Path(sys.argv[1]).glob("h*/summary.json"):
+    rows.append((float(summary.parent.name[1:]), json.loads(summary.read_text())))
+for height, s in sorted(rows):
+    print(f"{height:>9.1f}" + "".join(f"{s[k]:>24.3f}" for k in keys))
+print("spec. section 7 at 6.1 m: tip X min -8..-6 mm, max +1..+3 mm, RMS 1.5..2.5 mm,")
+print("peak < 2 Hz, torsional mode 3..4 Hz, corr(phi_e, ph3+ph4) >= 0.98")
+PY
+
 if "$ilc" --help | grep -q "reproduce-paper"; then
   echo "== robot study: the paper's serial ILC at the highest position"
   "$ilc" reproduce-paper --out "$out/paper"
-elif "$ilc" --help | grep -q "simulate"; then
-  echo "== robot study: uncompensated task at 6.1 m"
-  "$ilc" simulate --height 6.1 --out "$out/simulate"
+fi
+if "$ilc" --help | grep -q "compare"; then
+  echo "== robot study: norm-optimal ILC against the paper's scheme"
+  "$ilc" compare --out "$out/compare"
 fi
 echo "study written to $out"
