@@ -3,9 +3,12 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "eigen_compare.h"
 #include "ilc/design/lifted.h"
@@ -74,9 +77,11 @@ Eigen::VectorXd Gradient(const LiftedSystem& sys, const NormOptimalWeights& w,
   const Eigen::Index N = sys.samples(), m = sys.inputs(), p = sys.outputs(), s = sys.shift();
   const Eigen::MatrixXd Gw = sys.Dense().block(s * p, 0, (N - s) * p, (N - s) * m);
   Eigen::VectorXd qe = e.tail((N - s) * p) - Gw * du;
-  for (Eigen::Index k = 0; k < N - s; ++k) qe.segment(k * p, p) = w.Q.At(k) * qe.segment(k * p, p).eval();
+  for (Eigen::Index k = 0; k < N - s; ++k)
+    qe.segment(k * p, p) = w.Q.At(k) * qe.segment(k * p, p).eval();
   Eigen::VectorXd grad = -Gw.transpose() * qe;
-  for (Eigen::Index i = 0; i < N - s; ++i) grad.segment(i * m, m) += w.S.At(i) * du.segment(i * m, m);
+  for (Eigen::Index i = 0; i < N - s; ++i)
+    grad.segment(i * m, m) += w.S.At(i) * du.segment(i * m, m);
   return grad;
 }
 
@@ -127,6 +132,102 @@ TEST(NormOptimalConstrained, BoxSolutionSatisfiesKktCertificate) {
   // The bounds matter: between 10 % and 60 % of the inputs are at a bound.
   EXPECT_GT(active, free / 10);
   EXPECT_LT(active, free * 6 / 10);
+}
+
+// The block-condensed QP gives the unconstrained optimum when the bounds
+// are inactive, for every block size (one sample per block, a size that
+// does not divide the trial, the default 2 n / m, one block for the whole
+// trial), on an LTI plant with input delay 3 and relative degree 2 with S
+// and R, and on an LTV plant: compared with the Riccati law.
+TEST(NormOptimalConstrained, BlockSizesGiveTheRiccatiOptimumWithInactiveBounds) {
+  const Eigen::Index N = 137;
+  LiftedSystemOptions delayed;
+  delayed.input_delay = 3;
+  LtvSystem ltv;
+  ltv.sample_time = 1e-3;
+  const StateSpace plant = TwoInputPlant();
+  for (Eigen::Index k = 0; k < N; ++k) {
+    const double phase = 2.0 * M_PI * static_cast<double>(k) / static_cast<double>(N);
+    ltv.A.push_back(plant.A * (1.0 - 0.02 * std::sin(phase)));
+    ltv.B.push_back(plant.B * (1.0 + 0.3 * std::cos(phase)));
+    ltv.C.push_back(plant.C);
+    ltv.D.push_back(plant.D);
+  }
+  const std::vector<LiftedSystem> systems = {LiftedSystem(plant, N, delayed), LiftedSystem(ltv)};
+  NormOptimalWeights w = Weights();
+  w.R = Weight::Diagonal(Eigen::Vector2d(2e-4, 5e-4));
+  NormOptimalConstraints wide;
+  wide.u_min = Eigen::Vector2d(-1e3, -1e3);
+  wide.u_max = Eigen::Vector2d(1e3, 1e3);
+  wide.rate_max = Eigen::Vector2d(1e3, 1e3);
+  for (const LiftedSystem& sys : systems) {
+    Eigen::VectorXd u0(N * 2);
+    for (Eigen::Index i = 0; i < N * 2; ++i) u0[i] = 0.3 * std::sin(0.05 * static_cast<double>(i));
+    const Trial t = RunTrial(sys, u0, Reference(N));
+    NormOptimalOptions riccati_options;
+    NormOptimalIlc riccati(riccati_options);
+    riccati.Setup(sys, w);
+    Eigen::VectorXd expected;
+    ASSERT_TRUE(riccati.Update(t.u, t.e, &expected).IsSolved());
+    for (const int block : {1, 9, 0, 1000}) {
+      NormOptimalOptions o = IpoptOptions();
+      o.ipopt_block_samples = block;
+      NormOptimalIlc ilc(o);
+      ilc.Setup(sys, w, wide);
+      Eigen::VectorXd u1;
+      const NormOptimalSummary summary = ilc.Update(t.u, t.e, &u1);
+      ASSERT_TRUE(summary.IsSolved()) << "block " << block << ": " << summary.BriefReport();
+      EXPECT_TRUE(
+          ::ilc::testing::CompareMatrices(u1, expected, 1e-8, ::ilc::testing::Tolerance::kRelative))
+          << "block " << block << ", delay " << sys.input_delay();
+    }
+  }
+}
+
+// With active box, rate and output bounds every block size reaches the same
+// constrained optimum (the KKT certificate above holds for the default).
+TEST(NormOptimalConstrained, BlockSizesAgreeWithActiveBounds) {
+  const Eigen::Index N = 101;
+  const LiftedSystem sys(TwoInputPlant(), N);
+  NormOptimalConstraints c;
+  c.u_min = Eigen::Vector2d(-4.0, -2.5);
+  c.u_max = Eigen::Vector2d(4.0, 2.5);
+  c.rate_min = Eigen::Vector2d(-0.6, -0.3);
+  c.rate_max = Eigen::Vector2d(0.6, 0.3);
+  c.y_max = Eigen::Vector2d(0.4, std::numeric_limits<double>::infinity());
+  const Trial t = RunTrial(sys, Eigen::VectorXd::Zero(N * 2), Reference(N));
+  Eigen::VectorXd reference_u;
+  for (const int block : {1, 0, 7, 200}) {
+    NormOptimalOptions o = IpoptOptions();
+    o.ipopt_block_samples = block;
+    NormOptimalIlc ilc(o);
+    ilc.Setup(sys, Weights(), c);
+    Eigen::VectorXd u1;
+    const NormOptimalSummary summary = ilc.Update(t.u, t.e, t.y, &u1);
+    ASSERT_TRUE(summary.IsSolved()) << "block " << block << ": " << summary.BriefReport();
+    EXPECT_LT(summary.primal_infeasibility, 1e-8) << "block " << block;
+    Eigen::VectorXd y1;
+    sys.Apply(u1, &y1);
+    for (Eigen::Index k = sys.shift(); k < N; ++k) {
+      EXPECT_LE(y1[2 * k], 0.4 + 1e-7) << "block " << block << " sample " << k;
+    }
+    EXPECT_GT(y1(Eigen::seq(0, Eigen::last, 2)).maxCoeff(), 0.4 - 1e-3) << "block " << block;
+    EXPECT_LE(u1.cwiseAbs().maxCoeff(), 4.0 + 1e-7) << "block " << block;
+    double largest_rate = 0.0;
+    for (Eigen::Index k = 0; k + 1 < N; ++k) {
+      largest_rate = std::max(largest_rate, std::abs(u1[(k + 1) * 2] - u1[k * 2]));
+      EXPECT_LE(std::abs(u1[(k + 1) * 2 + 1] - u1[k * 2 + 1]), 0.3 + 1e-7) << "block " << block;
+    }
+    EXPECT_LE(largest_rate, 0.6 + 1e-7) << "block " << block;
+    EXPECT_GT(largest_rate, 0.6 - 1e-3) << "block " << block;  // active
+    if (block == 1) {
+      reference_u = u1;
+    } else {
+      EXPECT_TRUE(::ilc::testing::CompareMatrices(u1, reference_u, 1e-6,
+                                                  ::ilc::testing::Tolerance::kRelative))
+          << "block " << block;
+    }
+  }
 }
 
 // Rate and output bounds are respected by u_{j+1} and the predicted output
@@ -181,7 +282,8 @@ TEST(NormOptimalConstrained, InfeasibleOutputBoundsAreReported) {
   const NormOptimalSummary summary = ilc.Update(t.u, t.e, t.y, &u_next);
   EXPECT_EQ(summary.termination, Termination::kInfeasible) << summary.BriefReport();
   EXPECT_EQ(summary.ipopt.status_name, "LOCAL_INFEASIBILITY");
-  EXPECT_NE(summary.message.find("output bounds y_min/y_max"), std::string::npos) << summary.message;
+  EXPECT_NE(summary.message.find("output bounds y_min/y_max"), std::string::npos)
+      << summary.message;
   EXPECT_TRUE(::ilc::testing::CompareMatrices(u_next, t.u, 0.0));  // u_{j+1} = u_j
 }
 
@@ -236,7 +338,8 @@ TEST(NormOptimalConstrained, WarmStartNeedsFewerIterations) {
   EXPECT_TRUE(ws.ipopt.warm_started);
   EXPECT_FALSE(cs.ipopt.warm_started);
   EXPECT_LT(ws.iterations, cs.iterations) << ws.BriefReport() << "\n" << cs.BriefReport();
-  EXPECT_TRUE(::ilc::testing::CompareMatrices(u2_warm, u2_cold, 1e-4, ::ilc::testing::Tolerance::kRelative));
+  EXPECT_TRUE(::ilc::testing::CompareMatrices(u2_warm, u2_cold, 1e-4,
+                                              ::ilc::testing::Tolerance::kRelative));
 }
 
 }  // namespace
