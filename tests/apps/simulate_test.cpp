@@ -15,7 +15,9 @@
 #include "ilc/core/atomic_file.h"
 #include "ilc/core/log.h"
 #include "ilc/core/plot.h"
+#include "ilc/core/robot/parameters_io.h"
 #include "ilc/core/robot/simulation_log.h"
+#include "ilc/core/robot/vibration.h"
 #include "run_command.h"
 
 namespace fs = std::filesystem;
@@ -141,11 +143,31 @@ TEST(Simulate, ExcitationRunFollowsTheMultisineOnItsJoint) {
   const ilc::Log log = ilc::ReadLog(dir / "out" / "log.csv");
   EXPECT_EQ(log.NumSamples(), 4001);
   EXPECT_EQ(log.names(), ilc::robot::SimulationLogColumns());
-  // Below 2 Hz the servo tracks: Joint 2's load angle carries the
-  // multisine, RMS amplitude / sqrt(2) between the ramps.
-  const Eigen::VectorXd q2 = log.Column("q_l2").segment(500, 3000);
-  const Eigen::VectorXd centred = q2.array() - q2.mean();
-  EXPECT_NEAR(Rms(centred), amplitude / std::sqrt(2.0), 0.15 * amplitude / std::sqrt(2.0));
+  // Below 2 Hz the servo tracks: Joint 2's load angle follows the
+  // multisine the library builds for the same options, with its RMS within
+  // a few per cent.
+  const ilc::robot::RobotParameters p =
+      ilc::robot::ReadRobotParameters(ilc::ConfigNode::LoadFile(kParams));
+  ilc::robot::ExcitationOptions x;
+  x.joint = 2;
+  x.signal = ilc::robot::ExcitationOptions::Signal::kMultisine;
+  x.amplitude = amplitude;
+  x.f_min_hz = 0.5;
+  x.f_max_hz = 2.0;
+  x.multisine_components = 3;
+  x.duration_s = 4.0;
+  x.ramp_s = 0.5;
+  const ilc::robot::Reference ref =
+      ilc::robot::BuildExcitationReference(ilc::robot::RobotModel(p, true), x);
+  ASSERT_EQ(ref.samples(), log.NumSamples());
+  const Eigen::VectorXd wanted = ref.q.col(ilc::robot::kTh2);
+  const Eigen::VectorXd got = log.Column("q_l2");
+  const double rms_wanted = Rms(wanted.array() - wanted(0));
+  EXPECT_GT(rms_wanted, 0.5 * amplitude / std::sqrt(2.0));
+  EXPECT_NEAR(Rms(got.array() - got(0)) / rms_wanted, 1.0, 0.05);
+  EXPECT_GT(ilc::robot::Correlation(got, wanted), 0.97);
+  // What remains is mostly the servo's phase lag (about 0.17 of the RMS).
+  EXPECT_LT(Rms(got - wanted), 0.3 * rms_wanted);
   // The other drives hold their posture.
   const Eigen::VectorXd q1 = log.Column("q_l1");
   EXPECT_LT(q1.maxCoeff() - q1.minCoeff(), 0.05 * amplitude);
