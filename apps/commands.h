@@ -17,6 +17,7 @@ namespace ilc::app {
 void RegisterFilterCommand(CLI::App& app);
 void RegisterIdentifyCommand(CLI::App& app);
 void RegisterLtiCommand(CLI::App& app);
+void RegisterReproducePaperCommand(CLI::App& app);
 void RegisterSimulateCommand(CLI::App& app);
 void RegisterUpdateCommand(CLI::App& app);
 void RegisterVersionCommand(CLI::App& app);

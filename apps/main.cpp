@@ -19,6 +19,7 @@ constexpr Register kCommands[] = {
     ilc::app::RegisterLtiCommand,
     ilc::app::RegisterUpdateCommand,
     ilc::app::RegisterIdentifyCommand,
+    ilc::app::RegisterReproducePaperCommand,
     ilc::app::RegisterSimulateCommand,
 };
 
