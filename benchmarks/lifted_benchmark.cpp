@@ -525,8 +525,8 @@ std::vector<Case> DenseCases() {
 }
 
 // Ipopt: the (n, m) cross and LTV (20, 2) at N = 1e3, (20, 2) LTI at
-// N = 1e4. N = 1e5 is left out: the solve needs about 320 kB of heap per
-// sample (32 GB) and minutes per trial (see README).
+// N = 1e4. N = 1e5 is left out: about a minute of CPU per cold trial
+// (0.3-0.5 s per Ipopt iteration at N = 1e4, linear in N; see README).
 std::vector<Case> IpoptCases() {
   std::vector<Case> cases;
   for (const Eigen::Index n : {4, 20, 40}) cases.push_back({1'000, n, 2, false});
