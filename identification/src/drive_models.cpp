@@ -60,8 +60,12 @@ bool DriveModelOptions::IsValid(std::string* why) const {
     }
     return false;
   }
-  if (motor_output_on_load_side && kind == DriveKind::kRigid) {
-    if (why != nullptr) *why = "motor_output_on_load_side needs an elastic model";
+  if (motor_output_on_load_side && (kind == DriveKind::kRigid || kind == DriveKind::kTorsion)) {
+    if (why != nullptr) *why = "motor_output_on_load_side needs an elastic drive model";
+    return false;
+  }
+  if (kind == DriveKind::kTorsion && load_motion == LoadMotion::kLinear) {
+    if (why != nullptr) *why = "the torsion model is rotary: load_motion must be rotary";
     return false;
   }
   return true;
@@ -87,6 +91,7 @@ int NumParameters(DriveKind kind) {
 
 std::vector<std::string> OutputNames(DriveKind kind) {
   if (kind == DriveKind::kRigid) return {"position"};
+  if (kind == DriveKind::kTorsion) return {"hand_yaw"};
   return {"motor_position", "load_position"};
 }
 
@@ -138,6 +143,16 @@ ParameterSet DefaultParameters(const DriveModelOptions& options) {
       set.Add(Fixed("gain", m.torque, "motor torque per unit of measured input", 1.0));
       set.Add(Fixed("e_l", l.pos, "load encoder offset against the motor encoder", 0.0));
       break;
+    case DriveKind::kTorsion: {
+      ParameterSpec inertia =
+          Positive("I", "kg m^2", "yaw inertia of the upper assembly about the twist axes");
+      inertia.fixed = true;
+      set.Add(inertia);
+      set.Add(Positive("k_t", "N m/rad", "series torsional stiffness of Joints 3 and 4"));
+      set.Add(Positive("d_t", "N m s/rad", "series torsional damping of Joints 3 and 4", 0.0));
+      set.Add(Fixed("psi_0", "rad", "offset of the measured hand yaw", 0.0));
+      break;
+    }
   }
   return set;
 }

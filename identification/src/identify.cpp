@@ -33,13 +33,23 @@ ColumnSpec ReadColumn(const ConfigNode& node) {
     c.name = node.As<std::string>();
     return c;
   }
-  node.RequireOnlyKeys({"name", "scale", "unit"});
+  node.RequireOnlyKeys({"name", "scale", "unit", "plus"});
   c.name = node.Get<std::string>("name");
   c.scale = node.Get<double>("scale", 1.0);
   if (!std::isfinite(c.scale) || c.scale == 0.0) {
     throw node["scale"].Error(Concat("must be finite and non-zero, got ", c.scale));
   }
   c.unit = node.Get("unit", "");
+  if (node.Has("plus")) {
+    for (const ConfigNode& t : node["plus"].Elements()) {
+      t.RequireOnlyKeys({"name", "scale"});
+      ColumnTerm term{t.Get<std::string>("name"), t.Get<double>("scale", 1.0)};
+      if (!std::isfinite(term.scale) || term.scale == 0.0) {
+        throw t["scale"].Error(Concat("must be finite and non-zero, got ", term.scale));
+      }
+      c.plus.push_back(std::move(term));
+    }
+  }
   return c;
 }
 
@@ -171,6 +181,20 @@ void WriteFitCsv(const fs::path& path, const DriveData& d, const Eigen::MatrixXd
   WriteLog(path, log);
 }
 
+const char* KindName(DriveKind kind) {
+  switch (kind) {
+    case DriveKind::kRigid:
+      return "rigid";
+    case DriveKind::kTwoMass:
+      return "two_mass";
+    case DriveKind::kTwoStage:
+      return "two_stage";
+    case DriveKind::kTorsion:
+      return "torsion";
+  }
+  return "unknown";
+}
+
 std::string SafeStem(const fs::path& p) {
   std::string s = p.stem().string();
   for (char& ch : s) {
@@ -196,10 +220,11 @@ IdentifyConfig ReadIdentifyConfig(const ConfigNode& root) {
   const ConfigNode model = root["model"];
   model.RequireOnlyKeys({"kind", "load_motion", "friction_velocity_scale",
                          "motor_output_on_load_side"});
-  const std::string kind = model.GetChoice("kind", {"rigid", "two_mass", "two_stage"});
-  c.model.kind = kind == "rigid"      ? DriveKind::kRigid
-                 : kind == "two_mass" ? DriveKind::kTwoMass
-                                      : DriveKind::kTwoStage;
+  const std::string kind = model.GetChoice("kind", {"rigid", "two_mass", "two_stage", "torsion"});
+  c.model.kind = kind == "rigid"       ? DriveKind::kRigid
+                 : kind == "two_mass"  ? DriveKind::kTwoMass
+                 : kind == "two_stage" ? DriveKind::kTwoStage
+                                       : DriveKind::kTorsion;
   c.model.load_motion = model.GetChoice("load_motion", {"rotary", "linear"}, "rotary") == "linear"
                             ? LoadMotion::kLinear
                             : LoadMotion::kRotary;
@@ -262,12 +287,17 @@ IdentifyConfig ReadIdentifyConfig(const ConfigNode& root) {
         "equation error is not available for the two_stage model (its intermediate stage is not "
         "measured); use output_error");
   }
+  if (c.model.kind == DriveKind::kTorsion && c.method == IdentifyMethod::kEquationError) {
+    throw root["estimator"]["method"].Error(
+        "equation error is not available for the torsion model; use output_error");
+  }
   if (root.Has("robot_export")) {
     const ConfigNode r = root["robot_export"];
     r.RequireOnlyKeys({"joint"});
     c.robot_export = r.GetChoice("joint", {"joint1", "joint2", "joint3", "joint4", "joint5", "joint6"});
-    if (c.model.kind == DriveKind::kRigid) {
-      throw r.Error("the rigid model has no drive parameters to export; use two_mass or two_stage");
+    if (c.model.kind == DriveKind::kRigid || c.model.kind == DriveKind::kTorsion) {
+      throw r.Error(Concat("the ", kind,
+                           " model has no drive parameters to export; use two_mass or two_stage"));
     }
   }
   return c;
@@ -276,11 +306,16 @@ IdentifyConfig ReadIdentifyConfig(const ConfigNode& root) {
 DriveData LoadDriveData(const IdentifyConfig& config, const fs::path& path) {
   LogReadOptions read;
   read.time_column = config.time_column;
-  read.columns.push_back(config.input.name);
-  for (const ColumnSpec& o : config.outputs) {
-    if (std::find(read.columns.begin(), read.columns.end(), o.name) == read.columns.end()) {
-      read.columns.push_back(o.name);
+  auto want = [&](const std::string& name) {
+    if (std::find(read.columns.begin(), read.columns.end(), name) == read.columns.end()) {
+      read.columns.push_back(name);
     }
+  };
+  want(config.input.name);
+  for (const ColumnTerm& t : config.input.plus) want(t.name);
+  for (const ColumnSpec& o : config.outputs) {
+    want(o.name);
+    for (const ColumnTerm& t : o.plus) want(t.name);
   }
   Log log = ReadLog(path, read);
   log = Crop(log, config.start_s, config.end_s);
@@ -299,10 +334,15 @@ DriveData LoadDriveData(const IdentifyConfig& config, const fs::path& path) {
   DriveData d;
   d.name = path.filename().string();
   d.sample_time = log.SampleTime();
-  d.input = log.Column(config.input.name) * config.input.scale;
+  auto signal = [&log](const ColumnSpec& c) {
+    Eigen::VectorXd v = log.Column(c.name) * c.scale;
+    for (const ColumnTerm& t : c.plus) v += log.Column(t.name) * t.scale;
+    return v;
+  };
+  d.input = signal(config.input);
   d.outputs.resize(log.NumSamples(), static_cast<Eigen::Index>(config.outputs.size()));
   for (std::size_t c = 0; c < config.outputs.size(); ++c) {
-    d.outputs.col(static_cast<Eigen::Index>(c)) = log.Column(config.outputs[c].name) * config.outputs[c].scale;
+    d.outputs.col(static_cast<Eigen::Index>(c)) = signal(config.outputs[c]);
   }
   const int min_samples = MinSamples(config);
   if (d.samples() < min_samples) {
@@ -339,7 +379,7 @@ IdentifyResult RunIdentify(const IdentifyConfig& config, const fs::path& out_dir
 
   ParameterSet start = config.parameters;
   const bool ee_possible =
-      config.model.kind != DriveKind::kTwoStage &&
+      config.model.kind != DriveKind::kTwoStage && config.model.kind != DriveKind::kTorsion &&
       (config.model.kind == DriveKind::kRigid ||
        (start.at(TwoMassDrive::kN).fixed && start.at(TwoMassDrive::kEl).fixed));
   if (config.method == IdentifyMethod::kEquationError ||
@@ -380,9 +420,7 @@ IdentifyResult RunIdentify(const IdentifyConfig& config, const fs::path& out_dir
   // parameters.json
   json j;
   j["config"] = config.source.string();
-  j["model"] = {{"kind", config.model.kind == DriveKind::kRigid      ? "rigid"
-                         : config.model.kind == DriveKind::kTwoMass ? "two_mass"
-                                                                    : "two_stage"},
+  j["model"] = {{"kind", KindName(config.model.kind)},
                 {"load_motion", config.model.load_motion == LoadMotion::kLinear ? "linear" : "rotary"},
                 {"friction_velocity_scale", config.model.friction_velocity_scale},
                 {"motor_output_on_load_side", config.model.motor_output_on_load_side}};
@@ -450,7 +488,9 @@ IdentifyResult RunIdentify(const IdentifyConfig& config, const fs::path& out_dir
     std::vector<std::pair<const DriveData*, const ExperimentFit*>> shown;
     shown.emplace_back(&estimation.front(), &result.output_error.fit.front());
     if (!validation.empty()) shown.emplace_back(&validation.front(), &result.validation.front());
-    const double f = config.model.kind == DriveKind::kRigid ? 0.0
+    const bool no_deflection =
+        config.model.kind == DriveKind::kRigid || config.model.kind == DriveKind::kTorsion;
+    const double f = no_deflection ? 0.0
                      : config.model.motor_output_on_load_side
                          ? 1.0
                          : 1.0 / (config.model.kind == DriveKind::kTwoMass
@@ -510,8 +550,9 @@ IdentifyResult RunIdentify(const IdentifyConfig& config, const fs::path& out_dir
 std::string RobotDriveParameters(const DriveModelOptions& model, const std::string& joint,
                                  const Eigen::Ref<const Eigen::VectorXd>& estimates,
                                  const Eigen::Ref<const Eigen::VectorXd>& std) {
-  ILC_CHECK_ARGUMENT(model.kind != DriveKind::kRigid,
-                     "RobotDriveParameters: the rigid model has no drive parameters");
+  ILC_CHECK_ARGUMENT(model.kind != DriveKind::kRigid && model.kind != DriveKind::kTorsion,
+                     "RobotDriveParameters: the ", KindName(model.kind),
+                     " model has no drive parameters");
   const int P = NumParameters(model.kind);
   ILC_CHECK_ARGUMENT(estimates.size() == P && std.size() == P, "RobotDriveParameters: expected ",
                      P, " estimates and standard deviations, got ", estimates.size(), " and ",

@@ -28,6 +28,10 @@ decltype(auto) VisitDriveModel(const DriveModelOptions& options, F&& f) {
       m.motor_output_on_load_side = options.motor_output_on_load_side;
       return f(m);
     }
+    case DriveKind::kTorsion: {
+      TorsionalLinkMode m;
+      return f(m);
+    }
   }
   throw std::invalid_argument("unknown drive model kind");
 }

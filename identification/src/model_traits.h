@@ -39,6 +39,14 @@ inline void StateFromOutputs(const TwoStageDrive& m, const double* p, const doub
   x[5] = ydot[1];
 }
 
+// The damping term d_t/I (psi - th2) of the second state is left out: the
+// node state is estimated anyway and the twist is small against psi'.
+inline void StateFromOutputs(const TorsionalLinkMode&, const double* p, const double* y,
+                             const double* ydot, double* x) {
+  x[0] = y[0] - p[TorsionalLinkMode::kPsi0];
+  x[1] = ydot[0];
+}
+
 /// Noise-equivalent scale of every state: the output noise sigma (per
 /// output) mapped to the state's unit, divided by Ts for velocities.
 inline void StateNoise(const RigidDrive&, const double*, const double* sigma, double Ts,
@@ -68,9 +76,16 @@ inline void StateNoise(const TwoStageDrive& m, const double* p, const double* si
   xs[5] = sigma[1] / Ts;
 }
 
+inline void StateNoise(const TorsionalLinkMode&, const double*, const double* sigma, double Ts,
+                       double* xs) {
+  xs[0] = sigma[0];
+  xs[1] = sigma[0] / Ts;
+}
+
 /// Factor f such that the apparent transmission deflection on the load
 /// side is y[0] f - y[1]; 0 for a rigid model (no deflection).
 inline double DeflectionFactor(const RigidDrive&, const double*) { return 0.0; }
+inline double DeflectionFactor(const TorsionalLinkMode&, const double*) { return 0.0; }
 inline double DeflectionFactor(const TwoMassDrive& m, const double* p) {
   return m.motor_output_on_load_side ? 1.0 : 1.0 / p[TwoMassDrive::kN];
 }

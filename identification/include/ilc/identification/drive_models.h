@@ -1,5 +1,6 @@
 #pragma once
-// Grey-box drive models as continuous-time ODEs templated on the scalar, and
+// Grey-box drive models (and the robot's torsional link mode,
+// TorsionalLinkMode) as continuous-time ODEs templated on the scalar, and
 // a fixed-step RK4 integrator, so that Ceres differentiates the simulation
 // exactly (ceres::Jet) and the double path allocates nothing per step.
 //
@@ -147,6 +148,49 @@ struct TwoStageDrive {
   }
 };
 
+/// Torsional link mode of the LCD robot (spec. section 3) as seen by the
+/// laser tracker: the upper assembly (Link 4 with both arms, hands and
+/// payload, lumped with Link 3) of yaw inertia I on the twist spring of the
+/// cylindrical Joints 3 and 4, whose base, Link 2, is turned by Joint 2:
+///   I psi'' = -k_t (psi - th2) - d_t (psi' - th2')
+/// with psi the yaw of Link 4 (= of the tracked hand) and th2 the Joint 2
+/// rotation (the measured input u, rad, load side). The twist is
+/// phi = psi - th2 = ph3 + ph4; k_t and d_t are the series stiffness and
+/// damping of the two columns at the test height,
+///   k_t = (1/k_t3(z3) + 1/k_t4(z4))^-1, k_t3(z3) = k3 l0 / (l0 + z3),
+///   k_t4(z4) = k4 l0 / (l0 + z4)
+/// (TorsionHeightLaw in torsion_model.h turns k_t into k3, k4). Joint 2 is
+/// moved through its motor reference (r_q of paper eq. 13) with the load
+/// reference still, so that V_ref of paper eq. (11) is constant and the
+/// signed phi_e (eq. 11) measures psi itself: y = psi + psi_0, psi_0 an
+/// offset of the tracker's reference direction.
+///
+/// States x = [psi, psi' + (d_t / I)(psi - th2)] (observable form, so that
+/// the input's derivative is not needed: x0' = x1 - (d_t/I)(x0 - u),
+/// x1' = -(k_t/I)(x0 - u)); output y = [psi + psi_0], rad.
+/// Parameters: I [kg m^2], k_t [N m/rad], d_t [N m s/rad], psi_0 [rad].
+/// Base excitation determines k_t / I and d_t / I only (the transfer
+/// function psi/th2 = (d_t s + k_t) / (I s^2 + d_t s + k_t)): hold I fixed
+/// at the inertia of the mass model (LumpedTorsionMode) or give it a prior.
+/// Feed th2 with InputHold::kLinear (it is a sampled continuous motion).
+struct TorsionalLinkMode {
+  static constexpr int kStates = 2;
+  static constexpr int kOutputs = 1;
+  static constexpr int kParameters = 4;
+  enum Index : int { kI = 0, kKt, kDt, kPsi0 };
+
+  template <typename T>
+  void Derivative(const T* p, const T* x, double u, T* dx) const {
+    const T phi = x[0] - u;
+    dx[0] = x[1] - p[kDt] / p[kI] * phi;
+    dx[1] = -p[kKt] / p[kI] * phi;
+  }
+  template <typename T>
+  void Output(const T* p, const T* x, T* y) const {
+    y[0] = x[0] + p[kPsi0];
+  }
+};
+
 /// How the input behaves between samples k and k+1.
 enum class InputHold {
   kZeroOrder,  ///< u(t) = u[k] (a drive fed by a digital controller)
@@ -190,7 +234,9 @@ void IntegrateSample(const Model& model, const T* p, double u_k, double u_k1, do
 // ---------------------------------------------------------------------------
 // Runtime description of a drive model.
 
-enum class DriveKind { kRigid, kTwoMass, kTwoStage };
+/// kTorsion is the torsional link mode (TorsionalLinkMode), not a drive,
+/// identified with the same estimators.
+enum class DriveKind { kRigid, kTwoMass, kTwoStage, kTorsion };
 enum class LoadMotion { kRotary, kLinear };
 
 /// Which model and its fixed structural choices.
@@ -199,6 +245,7 @@ struct DriveModelOptions {
   DriveKind kind = DriveKind::kRigid;
 
   /// Load side rotary (rad) or linear (m); decides the parameters' units.
+  /// kTorsion is rotary only.
   LoadMotion load_motion = LoadMotion::kRotary;
 
   /// v_s of the smooth Coulomb friction tanh(v / v_s), load-side rad/s or
@@ -218,7 +265,8 @@ int NumStates(DriveKind kind);
 int NumOutputs(DriveKind kind);
 int NumParameters(DriveKind kind);
 
-/// Names of the outputs, e.g. {"q"} or {"motor_position", "load_position"}.
+/// Names of the outputs, e.g. {"position"}, {"motor_position",
+/// "load_position"} or {"hand_yaw"} (kTorsion).
 std::vector<std::string> OutputNames(DriveKind kind);
 
 /// The model's parameters with names, units, descriptions and neutral

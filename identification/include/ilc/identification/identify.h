@@ -31,13 +31,23 @@
 
 namespace ilc::identification {
 
+/// One term scale * column of a ColumnSpec's sum.
+struct ColumnTerm {
+  std::string name;
+  double scale = 1.0;
+};
+
 /// One log column: its name in the file and the factor that turns its
 /// values into the SI unit `unit` (e.g. 0.017453292519943295 for degrees to
-/// rad).
+/// rad), plus optional further terms: the signal is
+///   scale * column(name) + sum_i plus[i].scale * column(plus[i].name),
+/// e.g. the hand yaw (base_x - tip_x) / 2.2 m of the tracker's two points
+/// (small angles).
 struct ColumnSpec {
   std::string name;
   double scale = 1.0;
   std::string unit;
+  std::vector<ColumnTerm> plus;
 };
 
 /// Which estimators run.
@@ -120,7 +130,8 @@ IdentifyResult RunIdentify(const IdentifyConfig& config, const std::filesystem::
 ///    `equivalent_drives.<joint>` (n_eq, j_eq_kgm2, d_eq_nms_per_rad, k_req,
 ///    d_req, jl, dl, fmc_nm, flc), the values a nominal model is built from.
 /// Standard deviations follow under `<joint>_std` with the same keys.
-/// @throws std::invalid_argument for the rigid model or size mismatches.
+/// @throws std::invalid_argument for the rigid and torsion models or size
+///         mismatches.
 std::string RobotDriveParameters(const DriveModelOptions& model, const std::string& joint,
                                  const Eigen::Ref<const Eigen::VectorXd>& estimates,
                                  const Eigen::Ref<const Eigen::VectorXd>& std);
