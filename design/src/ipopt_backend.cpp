@@ -139,6 +139,10 @@ void QpTnlp::finalize_solution(Ipopt::SolverReturn return_status, Ipopt::Index n
 namespace {
 
 constexpr double kInf = 1e20;  // beyond Ipopt's nlp_{lower,upper}_bound_inf
+// Mehrotra's method solved the benchmark and test problems in 10-20
+// iterations; on infeasible ones it ran to max_iter (500) before the filter
+// re-solve could report them.
+constexpr int kMehrotraIterations = 40;
 
 const char* StatusName(Ipopt::SolverReturn s) {
   switch (s) {
@@ -364,6 +368,7 @@ class IpoptBackend final : public Backend {
       o.SetNumericValue("mu_init", 1e-6);
       o.SetStringValue("mu_strategy", "adaptive");
       o.SetStringValue("mehrotra_algorithm", "no");
+      o.SetIntegerValue("max_iter", options_.ipopt_max_iterations);
     } else {
       // Cold: Mehrotra's predictor-corrector (the problem is a convex QP)
       // took 14 iterations instead of 19 at N = 1e4 (n = 20, m = 2, box).
@@ -455,6 +460,9 @@ class IpoptBackend final : public Backend {
   // search.
   void SetColdStrategy(bool mehrotra) {
     Ipopt::OptionsList& o = *app_->Options();
+    o.SetIntegerValue("max_iter", mehrotra
+                                      ? std::min(kMehrotraIterations, options_.ipopt_max_iterations)
+                                      : options_.ipopt_max_iterations);
     o.SetStringValue("warm_start_init_point", "no");
     o.SetStringValue("mehrotra_algorithm", mehrotra ? "yes" : "no");
     o.SetStringValue("mu_strategy", mehrotra ? "adaptive" : "monotone");

@@ -282,6 +282,9 @@ TEST(NormOptimalConstrained, InfeasibleOutputBoundsAreReported) {
   const NormOptimalSummary summary = ilc.Update(t.u, t.e, t.y, &u_next);
   EXPECT_EQ(summary.termination, Termination::kInfeasible) << summary.BriefReport();
   EXPECT_EQ(summary.ipopt.status_name, "LOCAL_INFEASIBILITY");
+  // The Mehrotra attempt stops early instead of running to max_iter = 500
+  // before the filter re-solve that reports the infeasibility.
+  EXPECT_LT(summary.iterations, 500) << summary.BriefReport();
   EXPECT_NE(summary.message.find("output bounds y_min/y_max"), std::string::npos)
       << summary.message;
   EXPECT_TRUE(::ilc::testing::CompareMatrices(u_next, t.u, 0.0));  // u_{j+1} = u_j

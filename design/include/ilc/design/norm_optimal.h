@@ -164,10 +164,11 @@ struct NormOptimalOptions {
   /// solution and multipliers (warm_start_init_point).
   bool ipopt_warm_start = true;
   /// kIpopt: cold starts (the first trial, or ipopt_warm_start = false) use
-  /// Mehrotra's predictor-corrector (mehrotra_algorithm, adaptive mu); if it
-  /// does not succeed, the solve is repeated with the monotone barrier
-  /// method and filter line search, whose restoration phase detects
-  /// infeasibility. false: only the latter.
+  /// Mehrotra's predictor-corrector (mehrotra_algorithm, adaptive mu) for at
+  /// most 40 iterations; if it does not succeed, the solve is repeated with
+  /// the monotone barrier method and filter line search, whose restoration
+  /// phase detects infeasibility. Summary iterations count both. false: only
+  /// the latter.
   bool ipopt_mehrotra = true;
   /// kIpopt: Ipopt's print_level (0 prints nothing), in [0, 12].
   int ipopt_print_level = 0;
