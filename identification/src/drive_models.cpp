@@ -64,7 +64,8 @@ bool DriveModelOptions::IsValid(std::string* why) const {
     if (why != nullptr) *why = "motor_output_on_load_side needs an elastic drive model";
     return false;
   }
-  if (kind == DriveKind::kTorsion && load_motion == LoadMotion::kLinear) {
+  if ((kind == DriveKind::kTorsion || kind == DriveKind::kTwoMassTorsion) &&
+      load_motion == LoadMotion::kLinear) {
     if (why != nullptr) *why = "the torsion model is rotary: load_motion must be rotary";
     return false;
   }
@@ -92,6 +93,7 @@ int NumParameters(DriveKind kind) {
 std::vector<std::string> OutputNames(DriveKind kind) {
   if (kind == DriveKind::kRigid) return {"position"};
   if (kind == DriveKind::kTorsion) return {"hand_yaw"};
+  if (kind == DriveKind::kTwoMassTorsion) return {"motor_position", "load_position", "hand_yaw"};
   return {"motor_position", "load_position"};
 }
 
@@ -108,6 +110,7 @@ ParameterSet DefaultParameters(const DriveModelOptions& options) {
       set.Add(Fixed("gain", l.torque, "drive torque (force) per unit of measured input", 1.0));
       break;
     case DriveKind::kTwoMass:
+    case DriveKind::kTwoMassTorsion:
       set.Add(Positive("J_m", m.inertia, "motor inertia"));
       set.Add(Positive("d_m", m.viscous, "motor viscous friction", 0.0));
       set.Add(Positive("f_mc", m.torque, "motor Coulomb friction", 0.0));
@@ -121,6 +124,12 @@ ParameterSet DefaultParameters(const DriveModelOptions& options) {
       set.Add(Fixed("N", l.ratio, "gear ratio (motor angle per load position)", 1.0));
       set.Add(Fixed("gain", m.torque, "motor torque per unit of measured input", 1.0));
       set.Add(Fixed("e_l", l.pos, "load encoder offset against the motor encoder", 0.0));
+      if (options.kind == DriveKind::kTwoMassTorsion) {
+        set.Add(Positive("I", "kg m^2", "yaw inertia of the upper assembly about the twist axes"));
+        set.Add(Positive("k_t", "N m/rad", "series torsional stiffness of Joints 3 and 4"));
+        set.Add(Positive("d_t", "N m s/rad", "series torsional damping of Joints 3 and 4", 0.0));
+        set.Add(Fixed("psi_0", "rad", "offset of the measured hand yaw", 0.0));
+      }
       break;
     case DriveKind::kTwoStage:
       set.Add(Positive("J_m", m.inertia, "motor inertia"));

@@ -146,8 +146,8 @@ EquationErrorSummary EstimateEquationError(const DriveModelOptions& model,
   ILC_CHECK_ARGUMENT(model.kind != DriveKind::kTwoStage,
                      "equation error is not available for the two-stage drive (its intermediate "
                      "stage is not measured); use the output-error estimator");
-  ILC_CHECK_ARGUMENT(model.kind != DriveKind::kTorsion,
-                     "equation error is not available for the torsion model; use the "
+  ILC_CHECK_ARGUMENT(model.kind != DriveKind::kTorsion && model.kind != DriveKind::kTwoMassTorsion,
+                     "equation error is not available for the torsion models; use the "
                      "output-error estimator");
   const int P = NumParameters(model.kind);
   ILC_CHECK_ARGUMENT(parameters.size() == P, "the model has ", P, " parameters, the parameter set ",

@@ -191,6 +191,8 @@ const char* KindName(DriveKind kind) {
       return "two_stage";
     case DriveKind::kTorsion:
       return "torsion";
+    case DriveKind::kTwoMassTorsion:
+      return "two_mass_torsion";
   }
   return "unknown";
 }
@@ -220,11 +222,13 @@ IdentifyConfig ReadIdentifyConfig(const ConfigNode& root) {
   const ConfigNode model = root["model"];
   model.RequireOnlyKeys({"kind", "load_motion", "friction_velocity_scale",
                          "motor_output_on_load_side"});
-  const std::string kind = model.GetChoice("kind", {"rigid", "two_mass", "two_stage", "torsion"});
+  const std::string kind =
+      model.GetChoice("kind", {"rigid", "two_mass", "two_stage", "torsion", "two_mass_torsion"});
   c.model.kind = kind == "rigid"       ? DriveKind::kRigid
                  : kind == "two_mass"  ? DriveKind::kTwoMass
                  : kind == "two_stage" ? DriveKind::kTwoStage
-                                       : DriveKind::kTorsion;
+                 : kind == "torsion"   ? DriveKind::kTorsion
+                                       : DriveKind::kTwoMassTorsion;
   c.model.load_motion = model.GetChoice("load_motion", {"rotary", "linear"}, "rotary") == "linear"
                             ? LoadMotion::kLinear
                             : LoadMotion::kRotary;
@@ -287,9 +291,10 @@ IdentifyConfig ReadIdentifyConfig(const ConfigNode& root) {
         "equation error is not available for the two_stage model (its intermediate stage is not "
         "measured); use output_error");
   }
-  if (c.model.kind == DriveKind::kTorsion && c.method == IdentifyMethod::kEquationError) {
+  if ((c.model.kind == DriveKind::kTorsion || c.model.kind == DriveKind::kTwoMassTorsion) &&
+      c.method == IdentifyMethod::kEquationError) {
     throw root["estimator"]["method"].Error(
-        "equation error is not available for the torsion model; use output_error");
+        Concat("equation error is not available for the ", kind, " model; use output_error"));
   }
   if (root.Has("robot_export")) {
     const ConfigNode r = root["robot_export"];
@@ -380,6 +385,7 @@ IdentifyResult RunIdentify(const IdentifyConfig& config, const fs::path& out_dir
   ParameterSet start = config.parameters;
   const bool ee_possible =
       config.model.kind != DriveKind::kTwoStage && config.model.kind != DriveKind::kTorsion &&
+      config.model.kind != DriveKind::kTwoMassTorsion &&
       (config.model.kind == DriveKind::kRigid ||
        (start.at(TwoMassDrive::kN).fixed && start.at(TwoMassDrive::kEl).fixed));
   if (config.method == IdentifyMethod::kEquationError ||
@@ -493,7 +499,8 @@ IdentifyResult RunIdentify(const IdentifyConfig& config, const fs::path& out_dir
     const double f = no_deflection ? 0.0
                      : config.model.motor_output_on_load_side
                          ? 1.0
-                         : 1.0 / (config.model.kind == DriveKind::kTwoMass
+                         : 1.0 / (config.model.kind == DriveKind::kTwoMass ||
+                                          config.model.kind == DriveKind::kTwoMassTorsion
                                       ? result.result.estimates[TwoMassDrive::kN]
                                       : result.result.estimates[TwoStageDrive::kN1] *
                                             result.result.estimates[TwoStageDrive::kN2]);

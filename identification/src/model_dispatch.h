@@ -28,6 +28,12 @@ decltype(auto) VisitDriveModel(const DriveModelOptions& options, F&& f) {
       m.motor_output_on_load_side = options.motor_output_on_load_side;
       return f(m);
     }
+    case DriveKind::kTwoMassTorsion: {
+      TwoMassTorsionDrive m;
+      m.velocity_scale = options.friction_velocity_scale;
+      m.motor_output_on_load_side = options.motor_output_on_load_side;
+      return f(m);
+    }
     case DriveKind::kTorsion: {
       TorsionalLinkMode m;
       return f(m);

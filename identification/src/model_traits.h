@@ -10,8 +10,8 @@ namespace ilc::identification::internal {
 
 /// State from outputs y (NumOutputs) and their time derivatives ydot, with
 /// the transmissions assumed undeflected where a state is not measured.
-inline void StateFromOutputs(const RigidDrive&, const double*, const double* y,
-                             const double* ydot, double* x) {
+inline void StateFromOutputs(const RigidDrive&, const double*, const double* y, const double* ydot,
+                             double* x) {
   x[0] = y[0];
   x[1] = ydot[0];
 }
@@ -45,6 +45,18 @@ inline void StateFromOutputs(const TorsionalLinkMode&, const double* p, const do
                              const double* ydot, double* x) {
   x[0] = y[0] - p[TorsionalLinkMode::kPsi0];
   x[1] = ydot[0];
+}
+
+inline void StateFromOutputs(const TwoMassTorsionDrive& m, const double* p, const double* y,
+                             const double* ydot, double* x) {
+  using M = TwoMassTorsionDrive;
+  const double c = m.motor_output_on_load_side ? p[M::kN] : 1.0;
+  x[0] = c * y[0];
+  x[1] = c * ydot[0];
+  x[2] = y[1] - p[M::kEl];
+  x[3] = ydot[1];
+  x[4] = y[2] - p[M::kPsi0];
+  x[5] = ydot[2];
 }
 
 /// Noise-equivalent scale of every state: the output noise sigma (per
@@ -82,16 +94,29 @@ inline void StateNoise(const TorsionalLinkMode&, const double*, const double* si
   xs[1] = sigma[0] / Ts;
 }
 
+inline void StateNoise(const TwoMassTorsionDrive& m, const double* p, const double* sigma,
+                       double Ts, double* xs) {
+  const double c = m.motor_output_on_load_side ? std::abs(p[TwoMassTorsionDrive::kN]) : 1.0;
+  xs[0] = c * sigma[0];
+  xs[1] = xs[0] / Ts;
+  xs[2] = sigma[1];
+  xs[3] = sigma[1] / Ts;
+  xs[4] = sigma[2];
+  xs[5] = sigma[2] / Ts;
+}
+
 /// Factor f such that the apparent transmission deflection on the load
 /// side is y[0] f - y[1]; 0 for a rigid model (no deflection).
 inline double DeflectionFactor(const RigidDrive&, const double*) { return 0.0; }
 inline double DeflectionFactor(const TorsionalLinkMode&, const double*) { return 0.0; }
+inline double DeflectionFactor(const TwoMassTorsionDrive& m, const double* p) {
+  return m.motor_output_on_load_side ? 1.0 : 1.0 / p[TwoMassTorsionDrive::kN];
+}
 inline double DeflectionFactor(const TwoMassDrive& m, const double* p) {
   return m.motor_output_on_load_side ? 1.0 : 1.0 / p[TwoMassDrive::kN];
 }
 inline double DeflectionFactor(const TwoStageDrive& m, const double* p) {
-  return m.motor_output_on_load_side ? 1.0
-                                     : 1.0 / (p[TwoStageDrive::kN1] * p[TwoStageDrive::kN2]);
+  return m.motor_output_on_load_side ? 1.0 : 1.0 / (p[TwoStageDrive::kN1] * p[TwoStageDrive::kN2]);
 }
 
 }  // namespace ilc::identification::internal

@@ -191,6 +191,54 @@ struct TorsionalLinkMode {
   }
 };
 
+/// Joint 2 with the torsional link mode on its load: the two-mass drive of
+/// eqs. (5)-(6) whose load (Link 2, J_l) carries the upper assembly (I) on
+/// the twist spring of Joints 3 and 4 (TorsionalLinkMode):
+///   J_m th_m'' + d_m th_m' = gain u - f_mc S(th_m') - tau_m - (1/N) tau_s
+///   J_l th_l'' + d_l th_l' = tau_s - f_lc S(th_l') - tau_l + tau_t
+///   I psi'' = -tau_t,   tau_t = k_t (psi - th_l) + d_t (psi' - th_l')
+/// with tau_s as in TwoMassDrive. States x = [th_m, th_m', th_l, th_l', psi,
+/// psi'], outputs y = [c th_m, th_l + e_l, psi + psi_0] (c as in
+/// TwoMassDrive; psi the hand yaw from the tracker, e.g. (base_x - tip_x) /
+/// 2.2 m for small angles, or phi_e plus the reference yaw). With the
+/// motor torque measured, I is identifiable.
+/// Parameters: the 13 of TwoMassDrive, then I, k_t, d_t, psi_0.
+struct TwoMassTorsionDrive {
+  static constexpr int kStates = 6;
+  static constexpr int kOutputs = 3;
+  static constexpr int kParameters = 17;
+  enum Index : int {
+    kJm = 0, kDm, kFmc, kTaum, kJl, kDl, kFlc, kTaul, kKr, kDr, kN, kGain, kEl,
+    kI, kKt, kDt, kPsi0
+  };
+
+  double velocity_scale = 1e-3;
+  bool motor_output_on_load_side = false;
+
+  template <typename T>
+  void Derivative(const T* p, const T* x, double u, T* dx) const {
+    const T& N = p[kN];
+    const T tau_s = p[kKr] * (x[0] / N - x[2]) + p[kDr] * (x[1] / N - x[3]);
+    const T tau_t = p[kKt] * (x[4] - x[2]) + p[kDt] * (x[5] - x[3]);
+    dx[0] = x[1];
+    dx[1] = (p[kGain] * u - p[kDm] * x[1] - p[kFmc] * SmoothSign(x[1] / N, velocity_scale) -
+             p[kTaum] - tau_s / N) /
+            p[kJm];
+    dx[2] = x[3];
+    dx[3] = (tau_s + tau_t - p[kDl] * x[3] - p[kFlc] * SmoothSign(x[3], velocity_scale) -
+             p[kTaul]) /
+            p[kJl];
+    dx[4] = x[5];
+    dx[5] = -tau_t / p[kI];
+  }
+  template <typename T>
+  void Output(const T* p, const T* x, T* y) const {
+    y[0] = motor_output_on_load_side ? T(x[0] / p[kN]) : x[0];
+    y[1] = x[2] + p[kEl];
+    y[2] = x[4] + p[kPsi0];
+  }
+};
+
 /// How the input behaves between samples k and k+1.
 enum class InputHold {
   kZeroOrder,  ///< u(t) = u[k] (a drive fed by a digital controller)
@@ -236,7 +284,8 @@ void IntegrateSample(const Model& model, const T* p, double u_k, double u_k1, do
 
 /// kTorsion is the torsional link mode (TorsionalLinkMode), not a drive,
 /// identified with the same estimators.
-enum class DriveKind { kRigid, kTwoMass, kTwoStage, kTorsion };
+/// kTwoMassTorsion is TwoMassTorsionDrive.
+enum class DriveKind { kRigid, kTwoMass, kTwoStage, kTorsion, kTwoMassTorsion };
 enum class LoadMotion { kRotary, kLinear };
 
 /// Which model and its fixed structural choices.
