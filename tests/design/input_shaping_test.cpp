@@ -48,8 +48,11 @@ TEST(InputShaping, ResidualVibrationIsZeroAtTheDesignModeAndOneUnshaped) {
     // 20 % off in frequency: ZVD is the more robust one.
     const double v = ResidualVibration(s, 3.2 * 1.2, 0.04);
     EXPECT_GT(v, 0.0);
-    if (kind == ShaperKind::kZv) EXPECT_GT(v, 0.25);
-    if (kind == ShaperKind::kZvd) EXPECT_LT(v, 0.12);
+    if (kind == ShaperKind::kZv) {
+      EXPECT_GT(v, 0.25);
+    } else {
+      EXPECT_LT(v, 0.12);
+    }
   }
   InputShaper unshaped;
   unshaped.times = Eigen::VectorXd::Zero(1);
