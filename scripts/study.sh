@@ -53,6 +53,16 @@ PY
 if "$ilc" --help | grep -q "reproduce-paper"; then
   echo "== robot study: the paper's serial ILC at the highest position"
   "$ilc" reproduce-paper --out "$out/paper"
+  echo "== robot study: the same law over the heights"
+  "$ilc" reproduce-paper --heights 1.6,3.5,6.1 --quiet --out "$out/paper_heights"
+  python3 - "$out/paper_heights/summary.json" <<'PY'
+import json, sys
+keys = ["tip_x_rms_mm_first", "tip_x_rms_mm_after_iteration_1", "tip_x_rms_mm_last",
+        "tip_x_floor_rms_mm", "peak_to_peak_reduction_percent"]
+print(f"{'height m':>9}" + "".join(f"{k:>32}" for k in keys))
+for h in json.load(open(sys.argv[1]))["heights"]:
+    print(f"{h['height_m']:>9.1f}" + "".join(f"{h[k]:>32.3f}" for k in keys))
+PY
 fi
 if "$ilc" --help | grep -q "compare"; then
   echo "== robot study: norm-optimal ILC against the paper's scheme"
