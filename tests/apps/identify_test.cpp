@@ -1,12 +1,19 @@
 // `ilc identify CONFIG --out DIR` end to end on the rigid-drive reference
-// data of tests/identification/data (made by make_drive_data.py).
+// data of tests/identification/data (made by make_drive_data.py), and the
+// worked examples of examples/identify/ on simulated robot logs.
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <iostream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "ilc/core/atomic_file.h"
+#include "ilc/core/log.h"
+#include "ilc/core/robot/drives.h"
+#include "ilc/core/robot/parameters_io.h"
+#include "ilc/core/robot/simulation_log.h"
+#include "ilc/core/robot/simulator.h"
 #include "run_command.h"
 
 namespace fs = std::filesystem;
@@ -44,10 +51,12 @@ TEST(IdentifyCommand, WritesParametersJsonWithEstimatesStdAndUnits) {
   const fs::path dir = FreshTempDir("identify");
   if (!IdentifyRegistered(dir)) GTEST_SKIP() << "'ilc identify' is not registered in main.cpp";
   ilc::WriteFileAtomically(dir / "identify.yaml", Config("J: {value: 0.08, lower: 0.0}"));
-  const auto r = RunIlc({"identify", (dir / "identify.yaml").string(), "--out", (dir / "out").string()}, dir);
+  const auto r =
+      RunIlc({"identify", (dir / "identify.yaml").string(), "--out", (dir / "out").string()}, dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.err.find("identify: output error"), std::string::npos) << r.err;  // progress
-  const nlohmann::json j = nlohmann::json::parse(ilc::ReadTextFile(dir / "out" / "parameters.json"));
+  const nlohmann::json j =
+      nlohmann::json::parse(ilc::ReadTextFile(dir / "out" / "parameters.json"));
   EXPECT_NEAR(j["parameters"]["J"]["estimate"].get<double>(), 0.05, 5e-4);
   EXPECT_NEAR(j["parameters"]["f_c"]["estimate"].get<double>(), 0.5, 5e-3);
   EXPECT_GT(j["parameters"]["J"]["std"].get<double>(), 0.0);
@@ -59,13 +68,113 @@ TEST(IdentifyCommand, WritesParametersJsonWithEstimatesStdAndUnits) {
 TEST(IdentifyCommand, LowerAboveUpperFailsWithFileLineField) {
   const fs::path dir = FreshTempDir("identify_bad");
   if (!IdentifyRegistered(dir)) GTEST_SKIP() << "'ilc identify' is not registered in main.cpp";
-  ilc::WriteFileAtomically(dir / "identify.yaml", Config("J: {value: 0.08, lower: 1.0, upper: 0.5}"));
-  const auto r = RunIlc({"identify", (dir / "identify.yaml").string(), "--out", (dir / "out").string()}, dir);
+  ilc::WriteFileAtomically(dir / "identify.yaml",
+                           Config("J: {value: 0.08, lower: 1.0, upper: 0.5}"));
+  const auto r =
+      RunIlc({"identify", (dir / "identify.yaml").string(), "--out", (dir / "out").string()}, dir);
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("identify.yaml:8: field 'parameters.J': parameter 'J': lower bound 1 > "
                        "upper bound 0.5"),
             std::string::npos)
       << r.err;
   EXPECT_FALSE(fs::exists(dir / "out" / "parameters.json"));
+  fs::remove_all(dir);
+}
+
+// --- The simulated robot: examples/identify/*.yaml on logs made like the
+// `ilc simulate` commands their comments give (the library calls behind
+// that command, so no subprocess simulates).
+
+namespace {
+
+ilc::robot::RobotParameters RobotPlant() {
+  return ilc::robot::ReadRobotParameters(
+      ilc::ConfigNode::LoadFile(std::string(ILC_SOURCE_DIR) + "/data/robots/lcd_robot.yaml"));
+}
+
+// Writes root/out/<name>/log.csv for the excitation and copies the example
+// configuration to root/examples/identify/, where its relative log path
+// points at that log.
+void MakeExampleLog(const fs::path& root, const std::string& name,
+                    const ilc::robot::ExcitationOptions& e, const std::string& example) {
+  const ilc::robot::RobotParameters plant = RobotPlant();
+  const ilc::robot::RobotModel model(plant, true);
+  const ilc::robot::Reference ref = ilc::robot::BuildExcitationReference(model, e);
+  const ilc::robot::SimulationResult r = ilc::robot::Simulate(plant, ref, {});
+  fs::create_directories(root / "out" / name);
+  ilc::WriteLog(root / "out" / name / "log.csv", ilc::robot::SimulationLog(r));
+  fs::create_directories(root / "examples" / "identify");
+  fs::copy_file(fs::path(ILC_SOURCE_DIR) / "examples" / "identify" / example,
+                root / "examples" / "identify" / example, fs::copy_options::overwrite_existing);
+}
+
+}  // namespace
+
+// ilc simulate --excite 1 --height 1.6 --extension -1.0 --amplitude 1e-3
+//   --f-min 3 --f-max 20 --duration 6 (default sensors: 20 um tracker noise,
+//   quantised encoders), then examples/identify/joint1_two_mass.yaml.
+TEST(IdentifyCommand, Joint1ExampleRecoversTheEquivalentDriveOfEq4) {
+  const fs::path dir = FreshTempDir("identify_joint1");
+  if (!IdentifyRegistered(dir)) GTEST_SKIP() << "'ilc identify' is not registered in main.cpp";
+  ilc::robot::ExcitationOptions e;
+  e.joint = 1;
+  e.height_m = 1.6;
+  e.extension_m = -1.0;
+  e.amplitude = 1e-3;
+  e.f_min_hz = 3.0;
+  e.f_max_hz = 20.0;
+  e.duration_s = 6.0;
+  MakeExampleLog(dir, "joint1", e, "joint1_two_mass.yaml");
+  const auto r = RunIlc({"identify", (dir / "examples/identify/joint1_two_mass.yaml").string(),
+                         "--out", (dir / "out/joint1_identify").string(), "--quiet"},
+                        dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j =
+      nlohmann::json::parse(ilc::ReadTextFile(dir / "out/joint1_identify/parameters.json"));
+  const ilc::robot::EquivalentDrive eq = ilc::robot::MakeEquivalentDrive(RobotPlant().drives[0]);
+  const double k = j["parameters"]["k_r"]["estimate"].get<double>();
+  const double d = j["parameters"]["d_r"]["estimate"].get<double>();
+  EXPECT_NEAR(k, eq.k_req, 0.02 * eq.k_req);
+  EXPECT_NEAR(d, eq.d_req, 0.02 * eq.d_req);
+  EXPECT_EQ(j["parameters"]["k_r"]["unit"].get<std::string>(), "N/m");
+  const std::string exported = ilc::ReadTextFile(dir / "out/joint1_identify/robot_drive.yaml");
+  EXPECT_NE(exported.find("equivalent_drives"), std::string::npos) << exported;
+  EXPECT_NE(exported.find("k_req"), std::string::npos) << exported;
+  fs::remove_all(dir);
+}
+
+// ilc simulate --excite 2 --height 6.1 --extension 1.8 --amplitude 3e-4
+//   --f-min 1.5 --f-max 8 --duration 8, then examples/identify/torsion.yaml
+//   (hand yaw from the tracker's two points through `plus`).
+TEST(IdentifyCommand, TorsionExampleRecoversTheColumnStiffness) {
+  const fs::path dir = FreshTempDir("identify_torsion");
+  if (!IdentifyRegistered(dir)) GTEST_SKIP() << "'ilc identify' is not registered in main.cpp";
+  ilc::robot::ExcitationOptions e;
+  e.joint = 2;
+  e.height_m = 6.1;
+  e.extension_m = 1.8;
+  e.amplitude = 3e-4;
+  e.f_min_hz = 1.5;
+  e.f_max_hz = 8.0;
+  e.duration_s = 8.0;
+  MakeExampleLog(dir, "joint2", e, "torsion.yaml");
+  const auto r = RunIlc({"identify", (dir / "examples/identify/torsion.yaml").string(), "--out",
+                         (dir / "out/torsion_identify").string(), "--quiet"},
+                        dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j =
+      nlohmann::json::parse(ilc::ReadTextFile(dir / "out/torsion_identify/parameters.json"));
+  // Series stiffness of the columns at the top (z3 = z4 = 2.25 m).
+  const ilc::robot::RobotParameters plant = RobotPlant();
+  const ilc::robot::RobotModel model(plant, true);
+  ilc::robot::Vector8 q = ilc::robot::Vector8::Zero();
+  q(ilc::robot::kZ3) = q(ilc::robot::kZ4) = 2.25;
+  const Eigen::Vector2d kt = ilc::robot::TorsionStiffness(model, q);
+  const double truth = 1.0 / (1.0 / kt(0) + 1.0 / kt(1));
+  const double k = j["parameters"]["k_t"]["estimate"].get<double>();
+  std::cout << "k_t " << k << " +- " << j["parameters"]["k_t"]["std"] << " N m/rad, plant " << truth
+            << " (" << 100.0 * (k / truth - 1.0) << " %)\n";
+  EXPECT_NEAR(k, truth, 0.03 * truth);
+  EXPECT_EQ(j["model"]["kind"].get<std::string>(), "torsion");
   fs::remove_all(dir);
 }

@@ -1,7 +1,8 @@
 // The torsional link mode (TorsionalLinkMode, torsion_model.h): its
-// frequency response against the closed form, the output-error Jacobian
-// against central differences, identification on its own simulation, and
-// the lumped reduction of the robot's two twist springs.
+// frequency response against the closed form, the output-error Jacobians
+// (also of TwoMassTorsionDrive) against central differences,
+// identification on its own simulation, and the lumped reduction of the
+// robot's two twist springs.
 #include "ilc/identification/torsion_model.h"
 
 #include <gtest/gtest.h>
@@ -121,6 +122,58 @@ TEST(TorsionalLinkMode, OutputErrorJacobianMatchesCentralDifferences) {
     }
     const Eigen::VectorXd fd = (OutputErrorResiduals(TorsionModel(), pp, np, d, sigma, o) -
                                 OutputErrorResiduals(TorsionModel(), pm, nm, d, sigma, o)) /
+                               (2.0 * step);
+    const double scale = std::max(fd.cwiseAbs().maxCoeff(), 1e-12);
+    worst = std::max(worst, (J.col(j) - fd).cwiseAbs().maxCoeff() / scale);
+  }
+  EXPECT_LT(worst, std::sqrt(h)) << "worst column-relative difference " << worst;
+}
+
+// The same check for Joint 2 with the twist on its load.
+TEST(TwoMassTorsionDrive, OutputErrorJacobianMatchesCentralDifferences) {
+  DriveModelOptions m;
+  m.kind = DriveKind::kTwoMassTorsion;
+  m.friction_velocity_scale = 0.01;
+  Eigen::VectorXd p(TwoMassTorsionDrive::kParameters);
+  p << 4e-3, 1e-3, 0.2, 0.01, 120.0, 18.0, 30.0, 0.5, 2e6, 2500.0, 150.0, 1.0, 1e-4, kI, kKt, kDt,
+      kPsi0;
+  DriveData d;
+  d.name = "joint 2 chirp";
+  d.sample_time = 1e-3;
+  d.input = Chirp(300, d.sample_time, 3.0, 15.0, 20.0);
+  d.outputs = SimulateDrive(m, p, Eigen::VectorXd::Zero(6), d.input, d.sample_time, 2,
+                            InputHold::kZeroOrder);
+  OutputErrorOptions o;
+  o.shooting_interval = 60;
+  o.substeps = 2;
+  const std::vector<double> sigma{1e-5, 1e-6, 1.3e-5};
+  Eigen::VectorXd q = p;
+  q[TwoMassTorsionDrive::kKr] *= 0.9;
+  q[TwoMassTorsionDrive::kKt] *= 1.1;
+  Eigen::MatrixXd nodes = InitialNodeStates(m, q, d, o.shooting_interval);
+  nodes.array() *= 1.01;
+  Eigen::MatrixXd J;
+  const Eigen::VectorXd r0 = OutputErrorResiduals(m, q, nodes, d, sigma, o, &J);
+  ASSERT_EQ(J.cols(), q.size() + nodes.size());
+  ASSERT_GT(r0.norm(), 1.0);
+  const double h = 1e-6;
+  double worst = 0.0;
+  for (Eigen::Index j = 0; j < J.cols(); ++j) {
+    Eigen::VectorXd pp = q, pm = q;
+    Eigen::MatrixXd np = nodes, nm = nodes;
+    double step;
+    if (j < q.size()) {
+      step = h * std::max(std::abs(q[j]), 1e-3);
+      pp[j] += step;
+      pm[j] -= step;
+    } else {
+      const Eigen::Index i = (j - q.size()) / nodes.cols(), c = (j - q.size()) % nodes.cols();
+      step = h * std::max(std::abs(nodes(i, c)), 1e-3);
+      np(i, c) += step;
+      nm(i, c) -= step;
+    }
+    const Eigen::VectorXd fd = (OutputErrorResiduals(m, pp, np, d, sigma, o) -
+                                OutputErrorResiduals(m, pm, nm, d, sigma, o)) /
                                (2.0 * step);
     const double scale = std::max(fd.cwiseAbs().maxCoeff(), 1e-12);
     worst = std::max(worst, (J.col(j) - fd).cwiseAbs().maxCoeff() / scale);
