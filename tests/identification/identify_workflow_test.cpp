@@ -32,8 +32,12 @@ const std::string kRigidLog = std::string(ILC_TEST_DATA_DIR) + "/rigid_drive.csv
 // A rigid-drive configuration on the reference data; `extra` is appended.
 std::string RigidConfig(const std::string& parameters = "", const std::string& extra = "") {
   return "logs:\n"
-         "  estimation: [" + kRigidLog + "]\n"
-         "  validation: " + kRigidLog + "\n"
+         "  estimation: [" +
+         kRigidLog +
+         "]\n"
+         "  validation: " +
+         kRigidLog +
+         "\n"
          "columns:\n"
          "  input: {name: u, unit: N m}\n"
          "  outputs:\n"
@@ -97,10 +101,11 @@ TEST(IdentifyWorkflow, RigidDriveWritesParametersWithStdAndUnits) {
 
 TEST(IdentifyWorkflow, LowerAboveUpperNamesFileLineAndField) {
   const std::string text = RigidConfig();
-  const std::string bad = std::string(text).replace(text.find("J: {value: 0.08, lower: 0.0}"),
-                                                    28, "J: {value: 0.08, lower: 1.0, upper: 0.5}");
-  EXPECT_EQ(InputErrorOf([&] { ReadIdentifyConfig(Parse(bad)); }),
-            "identify.yaml:12: field 'parameters.J': parameter 'J': lower bound 1 > upper bound 0.5");
+  const std::string bad = std::string(text).replace(text.find("J: {value: 0.08, lower: 0.0}"), 28,
+                                                    "J: {value: 0.08, lower: 1.0, upper: 0.5}");
+  EXPECT_EQ(
+      InputErrorOf([&] { ReadIdentifyConfig(Parse(bad)); }),
+      "identify.yaml:12: field 'parameters.J': parameter 'J': lower bound 1 > upper bound 0.5");
 }
 
 TEST(IdentifyWorkflow, UnknownParameterAndWrongOutputCount) {
@@ -112,6 +117,49 @@ TEST(IdentifyWorkflow, UnknownParameterAndWrongOutputCount) {
   EXPECT_THAT(InputErrorOf([&] { ReadIdentifyConfig(Parse(text)); }),
               HasSubstr("field 'columns.outputs': the two_mass model has 2 outputs "
                         "(motor_position, load_position), got 1 columns"));
+}
+
+TEST(IdentifyWorkflow, ColumnSumsAndTheirErrors) {
+  // q + 2 u - 2 u is q again.
+  std::string text = RigidConfig();
+  text.replace(text.find("{name: q, scale: 1.0, unit: rad}"), 32,
+               "{name: q, unit: rad, plus: [{name: u, scale: 2.0}, {name: u, scale: -2.0}]}");
+  const IdentifyConfig c = ReadIdentifyConfig(Parse(text));
+  ASSERT_EQ(c.outputs.front().plus.size(), 2u);
+  const DriveData d = LoadDriveData(c, kRigidLog);
+  const Log log = ReadLog(kRigidLog);
+  EXPECT_LT((d.outputs.col(0) - log.Column("q")).cwiseAbs().maxCoeff(),
+            1e-12 * log.Column("u").cwiseAbs().maxCoeff());
+  std::string zero = RigidConfig();
+  zero.replace(zero.find("{name: q, scale: 1.0, unit: rad}"), 32,
+               "{name: q, plus: [{name: u, scale: 0.0}]}");
+  EXPECT_THAT(InputErrorOf([&] { ReadIdentifyConfig(Parse(zero)); }),
+              HasSubstr("identify.yaml:7: field 'columns.outputs[0].plus[0].scale': must be finite "
+                        "and non-zero, got 0"));
+  std::string unknown = RigidConfig();
+  unknown.replace(unknown.find("{name: q, scale: 1.0, unit: rad}"), 32,
+                  "{name: q, plus: [{name: q_offset}]}");
+  const IdentifyConfig cu = ReadIdentifyConfig(Parse(unknown));
+  EXPECT_THAT(InputErrorOf([&] { LoadDriveData(cu, kRigidLog); }), HasSubstr("q_offset"));
+}
+
+TEST(IdentifyWorkflow, TorsionModelsRejectEquationErrorAndRobotExport) {
+  std::string text = RigidConfig();
+  text.replace(text.find("kind: rigid"), 11, "kind: torsion");
+  const std::string params =
+      text.substr(text.find("parameters:"), text.find("estimator:") - text.find("parameters:"));
+  text.replace(text.find(params), params.size(), "parameters:\n  I: 800\n  k_t: 4.0e5\n");
+  std::string ee = text;
+  ee.replace(ee.find("method: both"), 12, "method: equation_error");
+  EXPECT_THAT(InputErrorOf([&] { ReadIdentifyConfig(Parse(ee)); }),
+              HasSubstr("equation error is not available for the torsion model"));
+  EXPECT_THAT(
+      InputErrorOf([&] { ReadIdentifyConfig(Parse(text + "robot_export: {joint: joint2}\n")); }),
+      HasSubstr("the torsion model has no drive parameters to export"));
+  const IdentifyConfig c = ReadIdentifyConfig(Parse(text));
+  EXPECT_EQ(c.model.kind, DriveKind::kTorsion);
+  EXPECT_EQ(c.parameters.at("I").initial, 800.0);
+  EXPECT_TRUE(c.parameters.at("I").fixed);
 }
 
 TEST(IdentifyWorkflow, UnknownColumnNamesTheLogAndColumn) {
@@ -142,9 +190,8 @@ TEST(IdentifyWorkflow, TooShortAndConstantInputLogs) {
 }
 
 TEST(IdentifyWorkflow, MisspeltKeyIsAnError) {
-  EXPECT_THAT(InputErrorOf([&] {
-                ReadIdentifyConfig(Parse(RigidConfig("", "  shooting_intervall: 3\n")));
-              }),
+  EXPECT_THAT(InputErrorOf(
+                  [&] { ReadIdentifyConfig(Parse(RigidConfig("", "  shooting_intervall: 3\n"))); }),
               HasSubstr("unknown key 'estimator.shooting_intervall'"));
 }
 
@@ -177,11 +224,13 @@ TEST(RobotExport, TwoStageDriveReadsBackThroughTheRobotParameterReader) {
   const ConfigNode exported = ConfigNode::Parse(yaml, "robot_drive.yaml");
 
   nlohmann::json robot =
-      ConfigNode::LoadFile(fs::path(ILC_SOURCE_DIR) / "data" / "robots" / "lcd_robot.yaml").ToJson();
+      ConfigNode::LoadFile(fs::path(ILC_SOURCE_DIR) / "data" / "robots" / "lcd_robot.yaml")
+          .ToJson();
   robot["drives"]["joint2"] = exported["drives"]["joint2"].ToJson();
   const fs::path dir = TempDir("export");
   WriteYaml(dir / "robot.yaml", robot);
-  const robot::RobotParameters r = robot::ReadRobotParameters(ConfigNode::LoadFile(dir / "robot.yaml"));
+  const robot::RobotParameters r =
+      robot::ReadRobotParameters(ConfigNode::LoadFile(dir / "robot.yaml"));
   const robot::DriveParameters& d = r.drives[1];
   EXPECT_DOUBLE_EQ(d.n1, 5.0);
   EXPECT_DOUBLE_EQ(d.n2, 30.0);
