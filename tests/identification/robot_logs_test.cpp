@@ -188,8 +188,9 @@ TEST(RobotLogs, Joint1WithQuantisedEncodersWithinThreeSigmaOfTheNoiseFreeFit) {
 
 // Joint 2 turns everything above it through the twist springs of Joints 3
 // and 4, whose mode (7 Hz at the bottom with Joint 6 extended) sits next to
-// Joint 2's own (9-10 Hz): a two-mass drive cannot describe that load (it
-// returns J_l = 18 kg m^2 against M_22 = 367 and k_r 74 % high), so Joint 2
+// Joint 2's own (9-10 Hz): a two-mass drive cannot describe that load (at
+// the bottom with both hands retracted it returned J_l = 18 kg m^2 against
+// M_22 = 367 and k_r 74 % high), so Joint 2
 // is identified with the twist on its load (TwoMassTorsionDrive), the hand
 // yaw from the tracker's two points as the third output. Chirp 3-20 Hz of
 // 3 mrad at the bottom, Joint 6 extended, 6 s. What remains (measured):

@@ -126,12 +126,13 @@ IdentifyResult RunIdentify(const IdentifyConfig& config, const std::filesystem::
 ///    jm_kgm2, ji_kgm2, kr1_nm_per_rad, dr1_nms_per_rad, kr2, dr2,
 ///    dm_nms_per_rad, di_nms_per_rad, dl, fmc_nm, fic_nm, flc), so the
 ///    section can replace the file's and be read by ReadRobotParameters;
-///  - two-mass model: the equivalent single-stage drive of eq. (4) under
+///  - two-mass model (and the drive part of two_mass_torsion): the
+///    equivalent single-stage drive of eq. (4) under
 ///    `equivalent_drives.<joint>` (n_eq, j_eq_kgm2, d_eq_nms_per_rad, k_req,
 ///    d_req, jl, dl, fmc_nm, flc), the values a nominal model is built from.
 /// Standard deviations follow under `<joint>_std` with the same keys.
-/// @throws std::invalid_argument for the rigid and torsion models or size
-///         mismatches.
+/// @throws std::invalid_argument for the rigid and torsion (TorsionalLinkMode)
+///         models or size mismatches.
 std::string RobotDriveParameters(const DriveModelOptions& model, const std::string& joint,
                                  const Eigen::Ref<const Eigen::VectorXd>& estimates,
                                  const Eigen::Ref<const Eigen::VectorXd>& std);
