@@ -14,6 +14,7 @@
 
 namespace ilc::app {
 
+void RegisterCompareCommand(CLI::App& app);
 void RegisterFilterCommand(CLI::App& app);
 void RegisterIdentifyCommand(CLI::App& app);
 void RegisterLtiCommand(CLI::App& app);

@@ -21,6 +21,7 @@ constexpr Register kCommands[] = {
     ilc::app::RegisterIdentifyCommand,
     ilc::app::RegisterReproducePaperCommand,
     ilc::app::RegisterSimulateCommand,
+    ilc::app::RegisterCompareCommand,
 };
 
 // "ilc filter" for the subcommand that was running, "ilc" before one was

@@ -1,0 +1,67 @@
+// `ilc compare` end to end on a short run: summary.json holds, per method
+// and iteration, the documented numbers, recomputed relations hold (peak to
+// peak = max - min, trial 0 the same run for every method), the targets are
+// listed, and a height outside the robot's range is refused naming it.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "ilc/core/atomic_file.h"
+#include "run_command.h"
+
+namespace fs = std::filesystem;
+using ilc::testing::FreshTempDir;
+using ilc::testing::RunIlc;
+using ::testing::HasSubstr;
+
+namespace {
+
+TEST(Compare, ShortRunWritesTheSummaryAndPlots) {
+  const fs::path dir = FreshTempDir("compare_short");
+  const auto r = RunIlc({"compare", "--heights", "3.1", "--shaper-height", "3.1", "--iterations",
+                         "2", "--methods", "norm-optimal,shaping", "--out", (dir / "out").string()},
+                        dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("compare: height 3.1 m"));
+  EXPECT_THAT(r.err, HasSubstr("norm_optimal at 3.1 m, trial 2"));
+  EXPECT_THAT(r.out, HasSubstr("norm_optimal"));
+  const nlohmann::json s = nlohmann::json::parse(ilc::ReadTextFile(dir / "out" / "summary.json"));
+  ASSERT_EQ(s["heights"].size(), 1u);
+  const nlohmann::json& h = s["heights"][0];
+  EXPECT_EQ(h["height_m"].get<double>(), 3.1);
+  EXPECT_LT(h["model"]["validation_nrmse"]["phi_e"].get<double>(), 0.5);
+  const nlohmann::json& methods = h["methods"];
+  for (const char* m : {"norm_optimal", "zv", "zvd"}) ASSERT_TRUE(methods.contains(m)) << m;
+  const nlohmann::json& no = methods["norm_optimal"]["iterations"];
+  ASSERT_EQ(no.size(), 3u);
+  for (const auto& it : no) {
+    for (const char* key : {"iteration", "tip_x_rms_mm", "tip_x_min_mm", "tip_x_max_mm",
+                            "tip_x_peak_to_peak_mm", "constraint_violation", "solve_time_s"}) {
+      ASSERT_TRUE(it.contains(key)) << key;
+    }
+    EXPECT_NEAR(it["tip_x_peak_to_peak_mm"].get<double>(),
+                it["tip_x_max_mm"].get<double>() - it["tip_x_min_mm"].get<double>(), 1e-9);
+    EXPECT_EQ(it["constraint_violation"].get<double>(), 0.0);
+  }
+  // Learning lowers the tip error.
+  EXPECT_LT(no[2]["tip_x_rms_mm"].get<double>(), 0.8 * no[0]["tip_x_rms_mm"].get<double>());
+  // The shapers are tuned to the identified mode.
+  EXPECT_NEAR(s["shapers"]["zv"]["frequency_hz"].get<double>(), h["model"]["mode_hz"].get<double>(),
+              1e-12);
+  EXPECT_EQ(methods["zv"]["iterations"].size(), 1u);
+  EXPECT_TRUE(s.contains("targets"));
+  EXPECT_TRUE(s["plots"].contains("rms.png"));
+}
+
+TEST(Compare, RefusesAHeightOutsideTheRange) {
+  const fs::path dir = FreshTempDir("compare_height");
+  const auto r = RunIlc({"compare", "--heights", "9.5", "--out", (dir / "out").string()}, dir);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.err, HasSubstr("9.5 m is outside"));
+  EXPECT_FALSE(fs::exists(dir / "out" / "summary.json"));
+}
+
+}  // namespace

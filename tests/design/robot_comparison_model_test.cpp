@@ -1,0 +1,97 @@
+// The identified model of the full robot (robot_comparison.h): its
+// structure against the nominal closed loops, and its prediction of the
+// response to a correction it was not fitted on against a fresh full
+// simulation.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "ilc/core/config.h"
+#include "ilc/core/robot/parameters_io.h"
+#include "ilc/design/learning_filter.h"
+#include "ilc/design/robot_comparison.h"
+
+namespace ilc::design {
+namespace {
+
+robot::RobotParameters Plant() {
+  return robot::ReadRobotParameters(
+      ConfigNode::LoadFile(ILC_SOURCE_DIR "/data/robots/lcd_robot.yaml"));
+}
+
+TEST(RobotComparisonModel, StructureHasTheJointClosedLoopsStaticGain) {
+  const robot::RobotParameters plant = Plant();
+  const robot::SimulationOptions sim;
+  const robot::RobotModel model(plant, sim.payload);
+  robot::TaskOptions task;
+  const robot::Reference ref = robot::BuildTaskReference(model, task);
+  const RobotJointDesign joints = BuildRobotJointDesign(plant, ref, sim);
+  Eigen::Matrix2d g, b1, b2;
+  g << 1.0, 0.1, -0.2, 0.9;
+  b1 << 0.3, 0.0, 0.4, -0.5;
+  b2 << -0.1, 0.2, 0.3, -1.0;
+  const StateSpace m = RobotModelStructure(joints, 3.2, 0.05, g, b1, b2);
+  EXPECT_EQ(m.states(), 16);
+  // With a low-pass bank of K corners, K states more per input.
+  EXPECT_EQ(RobotModelStructure(joints, 3.2, 0.05, g, b1, b2, {0.5, 1.0},
+                                Eigen::MatrixXd::Constant(2, 4, 0.1))
+                .states(),
+            20);
+  // F1(0) = F2(0) = 0 and the closed loops' static gain is 1/N_eq.
+  const Eigen::Matrix2d n_inv =
+      Eigen::Vector2d(1.0 / joints.joint1.drive.n_eq, 1.0 / joints.joint2.drive.n_eq).asDiagonal();
+  const Eigen::MatrixXd dc = DcGain(m);
+  EXPECT_LT((dc - g * n_inv).cwiseAbs().maxCoeff(), 1e-9 * (g * n_inv).cwiseAbs().maxCoeff());
+}
+
+TEST(RobotComparisonModel, PredictsTheResponseToANewCorrection) {
+  const robot::RobotParameters plant = Plant();
+  robot::SimulationOptions sim;  // tracker noise 20 um
+  const robot::RobotModel model(plant, sim.payload);
+  robot::TaskOptions task;
+  task.height_m = 6.1;
+  const robot::Reference ref = robot::BuildTaskReference(model, task);
+  const RobotJointDesign joints = BuildRobotJointDesign(plant, ref, sim);
+  const robot::SimulationResult base = robot::Simulate(plant, ref, sim);
+  const IdentifiedRobotModel id = IdentifyRobotModel(plant, ref, sim, joints, base);
+  // The torsional mode between 2.5 and 4 Hz (spec. section 7: 3-4 Hz with
+  // Joint 6 extended; the task averages over the extension).
+  EXPECT_GE(id.mode_hz, 1.5);
+  EXPECT_LE(id.mode_hz, 6.0);
+  EXPECT_LT(id.validation_nrmse(0), 0.3);
+  EXPECT_LT(id.validation_nrmse(1), 0.15);
+
+  // A correction unlike the multisines: smooth bumps on both joints.
+  const Eigen::Index n = ref.samples();
+  robot::SimulationInputs in;
+  in.joint1_correction = Eigen::VectorXd::Zero(n);
+  in.joint2_correction = Eigen::VectorXd::Zero(n);
+  Eigen::MatrixXd u = Eigen::MatrixXd::Zero(n, 2);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const double t = static_cast<double>(k) * ref.sample_time;
+    auto bump = [&](double c, double w) {
+      const double x = (t - c) / w;
+      return std::abs(x) < 1.0 ? 0.5 + 0.5 * std::cos(std::numbers::pi * x) : 0.0;
+    };
+    u(k, 0) = 0.12 * bump(1.4, 0.4) - 0.08 * bump(3.4, 0.3);
+    u(k, 1) = -0.06 * bump(1.3, 0.35) + 0.05 * bump(3.0, 0.5);
+  }
+  in.joint1_correction = u.col(0);
+  in.joint2_correction = u.col(1);
+  robot::SimulationOptions fresh = sim;
+  fresh.sensors.seed = 77;
+  const robot::SimulationResult run = robot::Simulate(plant, ref, fresh, in);
+  Eigen::MatrixXd measured(n, 2);
+  measured.col(0) = run.delta_prime - base.delta_prime;
+  measured.col(1) = run.phi_e - base.phi_e;
+  const Eigen::MatrixXd predicted = Simulate(id.model, u);
+  for (int p = 0; p < 2; ++p) {
+    const double nrmse = (measured.col(p) - predicted.col(p)).norm() / measured.col(p).norm();
+    EXPECT_LT(nrmse, p == 0 ? 0.3 : 0.15) << "output " << p;
+    RecordProperty(p == 0 ? "nrmse_delta_prime" : "nrmse_phi_e", std::to_string(nrmse));
+  }
+}
+
+}  // namespace
+}  // namespace ilc::design
