@@ -1,5 +1,7 @@
 #include "ilc/core/robot/simulator.h"
 
+#include <Eigen/LU>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <random>
@@ -20,21 +22,63 @@ bool Fail(std::string* why, const std::string& message) {
 
 bool PositiveFinite(double v) { return std::isfinite(v) && v > 0.0; }
 
+// Adds tau_r = P_mu_hat^-1 r_q (file comment of simulator.h) to tau_ff:
+// the motor torque that moves the nominal equivalent drive's motor along
+// r_q (motor rad) with the load J_l(t) (load units) on its spring.
+void AddCorrectionFeedforward(const EquivalentDrive& d, const Eigen::VectorXd& load_inertia,
+                              const Eigen::VectorXd& r, double T,
+                              Eigen::Ref<Eigen::VectorXd> tau_ff) {
+  const Eigen::Index n = r.size();
+  auto rate = [&](Eigen::Index k) {
+    const Eigen::Index a = std::max<Eigen::Index>(k - 1, 0),
+                       b = std::min<Eigen::Index>(k + 1, n - 1);
+    return (r(b) - r(a)) / (T * static_cast<double>(b - a));
+  };
+  auto acceleration = [&](Eigen::Index k) {
+    if (n < 3) return 0.0;
+    const Eigen::Index c = std::clamp<Eigen::Index>(k, 1, n - 2);
+    return (r(c + 1) - 2.0 * r(c) + r(c - 1)) / (T * T);
+  };
+  // Load spring force input f = (d_req r' + k_req r) / N_eq.
+  auto force = [&](Eigen::Index k) { return (d.d_req * rate(k) + d.k_req * r(k)) / d.n_eq; };
+  // x = [z, z'] with J_l z'' + (d_l + d_req) z' + k_req z = f, trapezoidal rule.
+  const double c = d.dl + d.d_req, kr = d.k_req;
+  Eigen::Vector2d x(force(0) / kr, 0.0);
+  double f_prev = force(0);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    if (k > 0) {
+      const double f = force(k);
+      Eigen::Matrix2d a_prev, a_next;
+      a_prev << 0.0, 1.0, -kr / load_inertia(k - 1), -c / load_inertia(k - 1);
+      a_next << 0.0, 1.0, -kr / load_inertia(k), -c / load_inertia(k);
+      const Eigen::Vector2d b(0.0, 0.5 * T * (f_prev / load_inertia(k - 1) + f / load_inertia(k)));
+      x = (Eigen::Matrix2d::Identity() - 0.5 * T * a_next)
+              .partialPivLu()
+              .solve((Eigen::Matrix2d::Identity() + 0.5 * T * a_prev) * x + b);
+      f_prev = f;
+    }
+    const double rd = rate(k);
+    tau_ff(k) += d.j_eq * acceleration(k) + d.d_eq * rd +
+                 (d.k_req * (r(k) / d.n_eq - x(0)) + d.d_req * (rd / d.n_eq - x(1))) / d.n_eq;
+  }
+}
+
 }  // namespace
 
 bool NominalModelOptions::IsValid(std::string* why) const {
   if (!PositiveFinite(inertia_scale))
     return Fail(why, internal::Concat("nominal.inertia_scale must be > 0, got ", inertia_scale));
   if (!PositiveFinite(stiffness_scale))
-    return Fail(why, internal::Concat("nominal.stiffness_scale must be > 0, got ", stiffness_scale));
+    return Fail(why,
+                internal::Concat("nominal.stiffness_scale must be > 0, got ", stiffness_scale));
   return true;
 }
 
 bool ControllerOptions::IsValid(std::string* why) const {
   for (int j = 0; j < kNumJoints; ++j) {
     if (!PositiveFinite(velocity_bandwidth_hz[j]))
-      return Fail(why, internal::Concat("controller.velocity_bandwidth_hz[", j, "] must be > 0, got ",
-                                        velocity_bandwidth_hz[j]));
+      return Fail(why, internal::Concat("controller.velocity_bandwidth_hz[", j,
+                                        "] must be > 0, got ", velocity_bandwidth_hz[j]));
     if (!(std::isfinite(position_bandwidth_hz[j]) && position_bandwidth_hz[j] >= 0))
       return Fail(why, internal::Concat("controller.position_bandwidth_hz[", j,
                                         "] must be >= 0, got ", position_bandwidth_hz[j]));
@@ -49,7 +93,8 @@ bool SensorOptions::IsValid(std::string* why) const {
     return Fail(why, internal::Concat("sensors.encoder_counts_per_rev must be >= 0, got ",
                                       encoder_counts_per_rev));
   if (!(std::isfinite(tracker_noise_m) && tracker_noise_m >= 0))
-    return Fail(why, internal::Concat("sensors.tracker_noise_m must be >= 0, got ", tracker_noise_m));
+    return Fail(why,
+                internal::Concat("sensors.tracker_noise_m must be >= 0, got ", tracker_noise_m));
   return true;
 }
 
@@ -90,7 +135,8 @@ bool ExcitationOptions::IsValid(std::string* why) const {
   if (!PositiveFinite(duration_s))
     return Fail(why, internal::Concat("excitation.duration_s must be > 0, got ", duration_s));
   if (!(std::isfinite(ramp_s) && ramp_s >= 0 && 2 * ramp_s <= duration_s))
-    return Fail(why, internal::Concat("excitation.ramp_s must be in [0, duration_s / 2], got ", ramp_s));
+    return Fail(why,
+                internal::Concat("excitation.ramp_s must be in [0, duration_s / 2], got ", ramp_s));
   if (multisine_components < 1)
     return Fail(why, internal::Concat("excitation.multisine_components must be >= 1, got ",
                                       multisine_components));
@@ -103,8 +149,8 @@ RobotParameters NominalParameters(const RobotParameters& plant, const NominalMod
   RobotParameters p = plant;
   Inertia& in = p.inertia;
   in.carriage_mass *= o.inertia_scale;
-  for (BodyInertia* b : {&in.link2, &in.link3, &in.link4, &in.upper_arm, &in.forearm, &in.hand,
-                         &in.payload}) {
+  for (BodyInertia* b :
+       {&in.link2, &in.link3, &in.link4, &in.upper_arm, &in.forearm, &in.hand, &in.payload}) {
     b->mass *= o.inertia_scale;
     b->izz *= o.inertia_scale;
   }
@@ -137,9 +183,10 @@ void ArmFromExtension(const RobotModel& model, const SampledMotion& e, int coord
 
 void CheckHeight(const RobotModel& model, double height) {
   const Geometry& g = model.parameters().geometry;
-  ILC_CHECK_ARGUMENT(height >= g.base_height - 1e-12 && height <= g.base_height + 2 * g.lift_max + 1e-12,
-                     "task height ", height, " m outside [", g.base_height, ", ",
-                     g.base_height + 2 * g.lift_max, "] m");
+  ILC_CHECK_ARGUMENT(
+      height >= g.base_height - 1e-12 && height <= g.base_height + 2 * g.lift_max + 1e-12,
+      "task height ", height, " m outside [", g.base_height, ", ", g.base_height + 2 * g.lift_max,
+      "] m");
 }
 
 Reference PostureReference(const RobotModel& model, Eigen::Index n, double height, double rate_hz) {
@@ -161,8 +208,11 @@ Reference BuildTaskReference(const RobotModel& model, const TaskOptions& o, doub
   ILC_CHECK_ARGUMENT(o.IsValid(&why), "BuildTaskReference: ", why);
   CheckHeight(model, o.height_m);
   Motion e(o.extension_start_m);
-  e.Hold(o.still_s).Quintic(o.extension_end_m, o.move_s).Hold(o.dwell_s)
-      .Quintic(o.extension_start_m, o.move_s).Hold(o.still_s);
+  e.Hold(o.still_s)
+      .Quintic(o.extension_end_m, o.move_s)
+      .Hold(o.dwell_s)
+      .Quintic(o.extension_start_m, o.move_s)
+      .Hold(o.still_s);
   const SampledMotion s = e.Sample(rate_hz);
   Reference ref = PostureReference(model, s.time.size(), o.height_m, rate_hz);
   const bool j6 = o.kind == TaskKind::kJoint6;
@@ -188,7 +238,8 @@ Reference BuildExcitationReference(const RobotModel& model, const ExcitationOpti
   if (o.signal == ExcitationOptions::Signal::kMultisine) {
     const int m = o.multisine_components;
     for (int i = 0; i < m; ++i) {
-      const double fi = m == 1 ? o.f_min_hz : o.f_min_hz * std::pow(o.f_max_hz / o.f_min_hz, double(i) / (m - 1));
+      const double fi =
+          m == 1 ? o.f_min_hz : o.f_min_hz * std::pow(o.f_max_hz / o.f_min_hz, double(i) / (m - 1));
       f.push_back(fi);
       phase.push_back(-M_PI * i * (i + 1) / m);  // Schroeder
     }
@@ -239,8 +290,8 @@ SimulationResult Simulate(const RobotParameters& parameters, const Reference& re
   const Eigen::Index n = ref.samples();
   ILC_CHECK_ARGUMENT(n >= 2 && ref.q.cols() == 8 && ref.qd.rows() == n && ref.qd.cols() == 8 &&
                          ref.qdd.rows() == n && ref.qdd.cols() == 8,
-                     "Simulate: reference must be N x 8 (N >= 2) for q, qd, qdd, got ", ref.q.rows(),
-                     "x", ref.q.cols(), ", ", ref.qd.rows(), "x", ref.qd.cols(), ", ",
+                     "Simulate: reference must be N x 8 (N >= 2) for q, qd, qdd, got ",
+                     ref.q.rows(), "x", ref.q.cols(), ", ", ref.qd.rows(), "x", ref.qd.cols(), ", ",
                      ref.qdd.rows(), "x", ref.qdd.cols());
   ILC_CHECK_ARGUMENT(ref.tracked_hand == 5 || ref.tracked_hand == 6,
                      "Simulate: tracked_hand must be 5 or 6, got ", ref.tracked_hand);
@@ -249,8 +300,9 @@ SimulationResult Simulate(const RobotParameters& parameters, const Reference& re
                      ref.sample_time, " s, the controller runs at ", T, " s");
   const Eigen::VectorXd* corrections[2] = {&inputs.joint1_correction, &inputs.joint2_correction};
   for (int j = 0; j < 2; ++j) {
-    ILC_CHECK_ARGUMENT(corrections[j]->size() == 0 || corrections[j]->size() == n, "Simulate: joint ",
-                       j + 1, " correction has ", corrections[j]->size(), " samples, expected 0 or ", n);
+    ILC_CHECK_ARGUMENT(corrections[j]->size() == 0 || corrections[j]->size() == n,
+                       "Simulate: joint ", j + 1, " correction has ", corrections[j]->size(),
+                       " samples, expected 0 or ", n);
   }
   const auto wall_start = std::chrono::steady_clock::now();
 
@@ -261,6 +313,7 @@ SimulationResult Simulate(const RobotParameters& parameters, const Reference& re
 
   // Offline: feedforward, motor reference (eq. 19), its rate.
   Eigen::MatrixXd tau_ff(n, kNumJoints), q_mr(n, kNumJoints), q_mr_rate(n, kNumJoints);
+  Eigen::MatrixXd load_inertia(n, 2);  // nominal M_cc of Joints 1 and 2 along q_ld
   {
     RobotData data;
     std::array<double, kNumJoints> y{};  // filter states of (J_l s^2 + d_l s) / (d_req s + k_req)
@@ -273,7 +326,9 @@ SimulationResult Simulate(const RobotParameters& parameters, const Reference& re
         const int c = kJointCoordinate[j];
         const EquivalentDrive& d = eq[j];
         const double jl = data.M(c, c);
-        tau_ff(k, j) = d.j_eq * d.n_eq * qdd(c) + d.d_eq * d.n_eq * qd(c) + (tau(c) + d.dl * qd(c)) / d.n_eq;
+        if (j < 2) load_inertia(k, j) = jl;
+        tau_ff(k, j) =
+            d.j_eq * d.n_eq * qdd(c) + d.d_eq * d.n_eq * qd(c) + (tau(c) + d.dl * qd(c)) / d.n_eq;
         const double u = jl * qdd(c) + d.dl * qd(c);
         if (k == 0) {
           y[j] = u / d.k_req;
@@ -287,10 +342,15 @@ SimulationResult Simulate(const RobotParameters& parameters, const Reference& re
       }
     }
     for (int j = 0; j < 2; ++j) {
-      if (corrections[j]->size() == n) q_mr.col(j) += *corrections[j];
+      if (corrections[j]->size() != n) continue;
+      q_mr.col(j) += *corrections[j];
+      if (options.controller.correction_feedforward) {
+        AddCorrectionFeedforward(eq[j], load_inertia.col(j), *corrections[j], T, tau_ff.col(j));
+      }
     }
     for (Eigen::Index k = 0; k < n; ++k) {
-      const Eigen::Index a = std::max<Eigen::Index>(k - 1, 0), b = std::min<Eigen::Index>(k + 1, n - 1);
+      const Eigen::Index a = std::max<Eigen::Index>(k - 1, 0),
+                         b = std::min<Eigen::Index>(k + 1, n - 1);
       q_mr_rate.row(k) = (q_mr.row(b) - q_mr.row(a)) / (T * static_cast<double>(b - a));
     }
   }
@@ -314,7 +374,8 @@ SimulationResult Simulate(const RobotParameters& parameters, const Reference& re
   Vector6 u_hold;
   PlantState x = EquilibriumState(plant, ref.q.row(0).transpose(), &u_hold);
   const double res = options.sensors.encoder_counts_per_rev > 0
-                         ? 2 * M_PI / options.sensors.encoder_counts_per_rev : 0.0;
+                         ? 2 * M_PI / options.sensors.encoder_counts_per_rev
+                         : 0.0;
   auto encode = [res](double angle) { return res > 0 ? std::round(angle / res) * res : angle; };
   std::array<double, kNumJoints> integ{}, prev{};
   for (int j = 0; j < kNumJoints; ++j) {
@@ -350,7 +411,8 @@ SimulationResult Simulate(const RobotParameters& parameters, const Reference& re
     const Vector8 qref = ref.q.row(k).transpose();
     r.tip_reference.row(k) = PointPosition(plant, tip_point, qref).transpose();
     r.base_reference.row(k) = PointPosition(plant, base_point, qref).transpose();
-    Eigen::Vector2d tip = PointPosition(plant, tip_point, q), base = PointPosition(plant, base_point, q);
+    Eigen::Vector2d tip = PointPosition(plant, tip_point, q),
+                    base = PointPosition(plant, base_point, q);
     if (sigma > 0) {
       for (int i = 0; i < 2; ++i) tip(i) += sigma * noise(rng);
       for (int i = 0; i < 2; ++i) base(i) += sigma * noise(rng);
@@ -378,7 +440,8 @@ SimulationResult Simulate(const RobotParameters& parameters, const Reference& re
   o_j2.col(0) = ref.q.col(kX1);
   r.delta_prime = OffsetError(r.tip, r.tip_reference, r.phi_e, o_j2);
   r.tip_x_error = r.tip_reference.col(0) - r.tip.col(0);
-  r.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  r.wall_time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   r.real_time_factor = r.wall_time_s > 0 ? r.time(n - 1) / r.wall_time_s : 0.0;
   return r;
 }

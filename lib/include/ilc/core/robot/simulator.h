@@ -10,6 +10,14 @@
 //    nominal static load (gravity), so the robot starts at rest;
 //  - reference correction (paper eq. 13): q_mr = q_md + r_q, with r_q given
 //    for Joints 1 and 2 in motor rad (SimulationInputs), zero for the others;
+//  - correction feedforward (paper eq. 20, ControllerOptions::
+//    correction_feedforward): tau_r = P_mu_hat^-1 r_q of the nominal
+//    equivalent drive with load inertia J_l = M_cc(q_ld(t)):
+//      J_l z'' + (d_l + d_req) z' + k_req z = (d_req r_q' + k_req r_q) / N_eq,
+//      tau_r = J_eq r_q'' + d_eq r_q' + (k_req (r_q / N_eq - z)
+//              + d_req (r_q' / N_eq - z')) / N_eq,
+//    z the load's response (trapezoidal rule), r_q', r_q'' central
+//    differences of the given samples;
 //  - feedforward tau_ff = J_eq N_eq q_ld'' + d_eq N_eq q_ld' +
 //      (tau_rigid,c + d_l q_ld') / N_eq, tau_rigid the rigid nominal model's
 //    inverse dynamics (RigidInverseDynamics) along q_ld;
@@ -49,6 +57,12 @@ struct ControllerOptions {
   std::array<double, kNumJoints> position_bandwidth_hz{1.0, 1.25, 1.9, 1.9, 3.1, 3.1};
   /// Control and sampling rate, Hz.
   double rate_hz = 1000.0;
+  /// Paper eq. (20): the linear model feedforward acts on the corrected
+  /// motor reference q_md + r_q, so a correction r_q also adds the torque
+  /// P_mu_hat^-1 r_q (the nominal equivalent drive's motor torque that moves
+  /// the motor along r_q). False: r_q reaches the motor through the
+  /// feedback C only.
+  bool correction_feedforward = true;
   bool IsValid(std::string* why) const;
 };
 
@@ -107,17 +121,17 @@ struct SimulationOptions {
 
 /// Samples of one run at the control rate, N rows each.
 struct SimulationResult {
-  Eigen::VectorXd time;               ///< s
-  Eigen::MatrixXd q;                  ///< N x 8 load coordinates (true)
-  Eigen::MatrixXd motor_position;     ///< N x 6 true motor angles, rad
-  Eigen::MatrixXd encoder;            ///< N x 6 measured motor angles, rad
-  Eigen::MatrixXd motor_torque;       ///< N x 6 applied torque u (held over the period), N m
-  Eigen::MatrixXd motor_reference;    ///< N x 6 q_mr = q_md + r_q, rad
-  Eigen::MatrixXd load_reference;     ///< N x 8 q_ld
-  Eigen::MatrixXd tip, base;          ///< N x 2 tracker measurements (X, Y), m
+  Eigen::VectorXd time;             ///< s
+  Eigen::MatrixXd q;                ///< N x 8 load coordinates (true)
+  Eigen::MatrixXd motor_position;   ///< N x 6 true motor angles, rad
+  Eigen::MatrixXd encoder;          ///< N x 6 measured motor angles, rad
+  Eigen::MatrixXd motor_torque;     ///< N x 6 applied torque u (held over the period), N m
+  Eigen::MatrixXd motor_reference;  ///< N x 6 q_mr = q_md + r_q, rad
+  Eigen::MatrixXd load_reference;   ///< N x 8 q_ld
+  Eigen::MatrixXd tip, base;        ///< N x 2 tracker measurements (X, Y), m
   Eigen::MatrixXd tip_reference, base_reference;  ///< N x 2 rigid kinematics of q_ld, m
-  Eigen::VectorXd phi_e;              ///< signed eq. (11), rad
-  Eigen::VectorXd delta_prime;        ///< eq. (14), m
+  Eigen::VectorXd phi_e;                          ///< signed eq. (11), rad
+  Eigen::VectorXd delta_prime;                    ///< eq. (14), m
   /// Tip X error, reference minus measurement (the sign of the paper's
   /// e = q_ld - q_l, eq. 23), m.
   Eigen::VectorXd tip_x_error;
@@ -145,12 +159,12 @@ enum class TaskKind { kJoint6, kJoint5 };
 /// Loading/unloading task: still, extend, dwell, retract, still.
 struct TaskOptions {
   TaskKind kind = TaskKind::kJoint6;
-  double height_m = 6.1;          ///< hand height z_h in [1.6, 6.1]
+  double height_m = 6.1;            ///< hand height z_h in [1.6, 6.1]
   double extension_start_m = -1.0;  ///< wrist extension e at rest
   double extension_end_m = 1.8;     ///< e at the far end
-  double still_s = 0.5;           ///< at rest before and after
-  double move_s = 1.6;            ///< each quintic move (calibrated, see lcd_robot.yaml)
-  double dwell_s = 1.0;           ///< at the far end
+  double still_s = 0.5;             ///< at rest before and after
+  double move_s = 1.6;              ///< each quintic move (calibrated, see lcd_robot.yaml)
+  double dwell_s = 1.0;             ///< at the far end
   bool IsValid(std::string* why) const;
 };
 
@@ -164,16 +178,16 @@ Reference BuildTaskReference(const RobotModel& model, const TaskOptions& options
 
 /// Identification excitation on one joint at a fixed posture.
 struct ExcitationOptions {
-  int joint = 1;                 ///< 1..6
+  int joint = 1;  ///< 1..6
   enum class Signal { kChirp, kMultisine } signal = Signal::kChirp;
-  double amplitude = 1e-3;       ///< load units (m or rad)
+  double amplitude = 1e-3;  ///< load units (m or rad)
   double f_min_hz = 0.5;
   double f_max_hz = 20.0;
   double duration_s = 10.0;
-  double ramp_s = 0.5;           ///< raised-cosine fade in/out
+  double ramp_s = 0.5;            ///< raised-cosine fade in/out
   int multisine_components = 20;  ///< log-spaced, Schroeder phases
   double height_m = 6.1;
-  double extension_m = 1.8;      ///< extension of the tracked hand (Joint 6)
+  double extension_m = 1.8;  ///< extension of the tracked hand (Joint 6)
   bool IsValid(std::string* why) const;
 };
 
