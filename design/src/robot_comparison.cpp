@@ -154,8 +154,8 @@ void CheckBounds(const Eigen::VectorXd& u, const NormOptimalConstraints& c, doub
   const Eigen::Index n = u.size() / 2;
   auto check = [&](double v, double lo, double hi) {
     *violation = std::max({*violation, v - hi, lo - v});
-    if (std::isfinite(hi) && std::abs(v - hi) <= 1e-6 * std::abs(hi)) ++*active;
-    if (std::isfinite(lo) && std::abs(v - lo) <= 1e-6 * std::abs(lo)) ++*active;
+    if (std::isfinite(hi) && std::abs(v - hi) <= 1e-4 * std::abs(hi)) ++*active;
+    if (std::isfinite(lo) && std::abs(v - lo) <= 1e-4 * std::abs(lo)) ++*active;
   };
   for (Eigen::Index k = 0; k < n; ++k) {
     for (int i = 0; i < 2; ++i) {

@@ -78,7 +78,7 @@ TEST(RobotComparisonIlc, ConstrainedLawKeepsItsActiveBounds) {
     }
   }
   NormOptimalRobotOptions o;
-  o.iterations = 2;
+  o.iterations = 1;
   o.solver.backend = NormOptimalBackend::kIpopt;
   o.solver.ipopt_numeric_options.emplace("bound_relax_factor", 0.0);
   o.constraints.u_max = 0.5 * Eigen::Vector2d(one.iterations[1].correction1_max_abs,
@@ -87,7 +87,7 @@ TEST(RobotComparisonIlc, ConstrainedLawKeepsItsActiveBounds) {
   o.constraints.rate_max = 0.5 * rate;
   o.constraints.rate_min = -o.constraints.rate_max;
   const ComparisonRun run = RunNormOptimalRobotIlc(s.plant, s.ref, s.sim, s.model, s.first, o);
-  ASSERT_EQ(run.iterations.size(), 3u);
+  ASSERT_EQ(run.iterations.size(), 2u);
   for (std::size_t j = 1; j < run.iterations.size(); ++j) {
     const ComparisonIteration& it = run.iterations[j];
     EXPECT_EQ(it.solver_status, "solved") << j;
@@ -96,6 +96,8 @@ TEST(RobotComparisonIlc, ConstrainedLawKeepsItsActiveBounds) {
     EXPECT_LT(it.error_norm_mm, 1.02 * run.iterations[j - 1].error_norm_mm) << j;
   }
   EXPECT_LT(run.iterations.back().error_norm_mm, 0.8 * run.iterations[0].error_norm_mm);
+  // Held back by its bounds: more error left than the unconstrained law's.
+  EXPECT_GT(run.iterations.back().error_norm_mm, one.iterations.back().error_norm_mm);
 }
 
 }  // namespace

@@ -174,7 +174,8 @@ struct ComparisonIteration {
   /// Largest violation of the bounds by the applied corrections (0 if
   /// none), in the units of the bound (motor rad, motor rad per sample).
   double constraint_violation = 0.0;
-  /// Active bounds of the applied corrections (within 1e-6 relative).
+  /// Active bounds of the applied corrections (within 1e-4 of the bound,
+  /// relative: the interior-point iterates stay strictly inside).
   Eigen::Index active_bounds = 0;
   /// Time of the update that produced this trial's corrections, s.
   double solve_time_s = 0.0;
