@@ -308,7 +308,8 @@ RobotStudyResult RunRobotStudy(const robot::RobotParameters& plant,
   result.design = ParseRobotLearningDesign(result.design_json);
 
   // The design on its own nominal model.
-  const Eigen::VectorXd frequencies = Eigen::VectorXd::LinSpaced(1001, 0.0, 50.0);
+  // From 0.05 Hz: P_mu integrates (a pole at z = 1).
+  const Eigen::VectorXd frequencies = Eigen::VectorXd::LinSpaced(1000, 0.05, 50.0);
   PlantInverseOptions inversion;
   inversion.method = options.learning.inversion;
   inversion.extension = options.learning.extension;
@@ -318,8 +319,20 @@ RobotStudyResult RunRobotStudy(const robot::RobotParameters& plant,
   for (std::size_t j = 0; j < 2; ++j) {
     const JointLearningModel m =
         BuildJointLearningModel(*joints[j], *gains[j], result.joints.sample_time, inversion);
-    *reports[j] = ConvergenceFactor(result.design.law->channels()[j],
-                                    SelectOutput(m.closed_loop, 1), frequencies);
+    if (options.simulation.controller.correction_feedforward) {
+      // With the feedforward of eq. (20) the nominal map from r_q to the
+      // load is P_lu (P_mu^-1 + C) S_p = P_lu / P_mu = P_eu.
+      const std::vector<Eigen::MatrixXcd> p = FrequencyResponse(m.plant, frequencies);
+      Eigen::VectorXcd p_eu(frequencies.size());
+      for (Eigen::Index i = 0; i < frequencies.size(); ++i) {
+        const Eigen::MatrixXcd& pi = p[static_cast<std::size_t>(i)];
+        p_eu(i) = pi(1, 0) / pi(0, 0);
+      }
+      *reports[j] = ConvergenceFactor(result.design.law->channels()[j], p_eu, frequencies);
+    } else {
+      *reports[j] = ConvergenceFactor(result.design.law->channels()[j],
+                                      SelectOutput(m.closed_loop, 1), frequencies);
+    }
   }
 
   LearningState state = LearningState::Initial(result.design.Key());

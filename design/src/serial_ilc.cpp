@@ -56,7 +56,8 @@ bool QFilterOptions::IsValid(std::string* why) const {
       break;
   }
   if (pad_length < -1) {
-    return Fail(why, internal::Concat("pad_length = ", pad_length, " must be >= 0 (or -1: automatic)"));
+    return Fail(why,
+                internal::Concat("pad_length = ", pad_length, " must be >= 0 (or -1: automatic)"));
   }
   return true;
 }
@@ -67,8 +68,8 @@ QFilter::QFilter(const QFilterOptions& options, double sample_time)
     : options_(options), sample_time_(sample_time) {
   std::string why;
   ILC_CHECK_ARGUMENT(options.IsValid(&why), "QFilter: invalid options: ", why);
-  ILC_CHECK_ARGUMENT(std::isfinite(sample_time) && sample_time > 0.0, "QFilter: sample_time = ",
-                     sample_time, " s, expected > 0");
+  ILC_CHECK_ARGUMENT(std::isfinite(sample_time) && sample_time > 0.0,
+                     "QFilter: sample_time = ", sample_time, " s, expected > 0");
   const double fs = 1.0 / sample_time;
   switch (options.kind) {
     case QFilterKind::kNone:
@@ -82,7 +83,8 @@ QFilter::QFilter(const QFilterOptions& options, double sample_time)
     case QFilterKind::kContinuous: {
       const StateSpace continuous =
           ToStateSpace(TransferFunction{options.numerator, options.denominator, 0.0});
-      ILC_CHECK_ARGUMENT(IsStable(continuous), "QFilter: Q(s) has a pole with Re(s) >= 0; "
+      ILC_CHECK_ARGUMENT(IsStable(continuous),
+                         "QFilter: Q(s) has a pole with Re(s) >= 0; "
                          "a Q filter must be stable");
       const StateSpace discrete = Discretize(continuous, sample_time);
       if (discrete.states() == 0) {
@@ -152,10 +154,12 @@ Eigen::VectorXcd QFilter::FrequencyResponse(
 
 bool SerialIlcOptions::IsValid(std::string* why) const {
   if (!std::isfinite(learning_gain) || !(learning_gain > 0.0)) {
-    return Fail(why, internal::Concat("learning_gain = ", learning_gain, " must be finite and > 0"));
+    return Fail(why,
+                internal::Concat("learning_gain = ", learning_gain, " must be finite and > 0"));
   }
   if (!std::isfinite(taper_start_s) || taper_start_s < 0.0) {
-    return Fail(why, internal::Concat("taper_start_s = ", taper_start_s, " must be finite and >= 0"));
+    return Fail(why,
+                internal::Concat("taper_start_s = ", taper_start_s, " must be finite and >= 0"));
   }
   if (!std::isfinite(taper_end_s) || taper_end_s < 0.0) {
     return Fail(why, internal::Concat("taper_end_s = ", taper_end_s, " must be finite and >= 0"));
@@ -163,8 +167,8 @@ bool SerialIlcOptions::IsValid(std::string* why) const {
   return true;
 }
 
-SerialIlcChannel::SerialIlcChannel(std::string name, PlantInverse learning_filter,
-                                   QFilter q_filter, SerialIlcOptions options)
+SerialIlcChannel::SerialIlcChannel(std::string name, PlantInverse learning_filter, QFilter q_filter,
+                                   SerialIlcOptions options)
     : name_(std::move(name)),
       l_(std::move(learning_filter)),
       q_(std::move(q_filter)),
@@ -225,16 +229,47 @@ SerialIlc::SerialIlc(std::vector<SerialIlcChannel> channels) : channels_(std::mo
 Eigen::MatrixXd SerialIlc::Update(const Eigen::Ref<const Eigen::MatrixXd>& corrections,
                                   const Eigen::Ref<const Eigen::MatrixXd>& errors) const {
   const auto c = static_cast<Eigen::Index>(channels_.size());
-  ILC_CHECK_ARGUMENT(corrections.cols() == c && errors.cols() == c &&
-                         corrections.rows() == errors.rows(),
-                     "SerialIlc::Update: corrections are ", corrections.rows(), "x",
-                     corrections.cols(), " and errors ", errors.rows(), "x", errors.cols(),
-                     ", expected both N x ", c, " (one column per channel)");
+  ILC_CHECK_ARGUMENT(
+      corrections.cols() == c && errors.cols() == c && corrections.rows() == errors.rows(),
+      "SerialIlc::Update: corrections are ", corrections.rows(), "x", corrections.cols(),
+      " and errors ", errors.rows(), "x", errors.cols(), ", expected both N x ", c,
+      " (one column per channel)");
   Eigen::MatrixXd next(errors.rows(), c);
   for (Eigen::Index i = 0; i < c; ++i) {
     next.col(i) = channels_[static_cast<std::size_t>(i)].Update(corrections.col(i), errors.col(i));
   }
   return next;
+}
+
+ConvergenceReport ConvergenceFactor(const SerialIlcChannel& channel,
+                                    const Eigen::Ref<const Eigen::VectorXcd>& plant_response,
+                                    const Eigen::Ref<const Eigen::VectorXd>& frequencies_hz) {
+  const double ts = channel.sample_time();
+  ILC_CHECK_ARGUMENT(plant_response.size() == frequencies_hz.size(),
+                     "ConvergenceFactor: ", plant_response.size(), " plant response values for ",
+                     frequencies_hz.size(), " frequencies");
+  for (Eigen::Index i = 0; i < frequencies_hz.size(); ++i) {
+    ILC_CHECK_ARGUMENT(frequencies_hz(i) >= 0.0 && frequencies_hz(i) <= 0.5 / ts,
+                       "ConvergenceFactor: frequency ", frequencies_hz(i),
+                       " Hz is not in [0, Nyquist = ", 0.5 / ts, " Hz]");
+    ILC_CHECK_ARGUMENT(
+        std::isfinite(plant_response(i).real()) && std::isfinite(plant_response(i).imag()),
+        "ConvergenceFactor: plant response at ", frequencies_hz(i), " Hz is not finite");
+  }
+  ConvergenceReport report;
+  report.frequencies_hz = frequencies_hz;
+  report.factor.resize(frequencies_hz.size());
+  const Eigen::VectorXcd q = channel.q_filter().FrequencyResponse(frequencies_hz);
+  const Eigen::VectorXcd l = channel.learning_filter().FrequencyResponse(frequencies_hz);
+  const double g = channel.options().learning_gain;
+  for (Eigen::Index i = 0; i < frequencies_hz.size(); ++i) {
+    report.factor(i) = std::abs(q(i)) * std::abs(1.0 - g * l(i) * plant_response(i));
+    if (report.factor(i) > report.max_factor || i == 0) {
+      report.max_factor = report.factor(i);
+      report.max_at_hz = frequencies_hz(i);
+    }
+  }
+  return report;
 }
 
 ConvergenceReport ConvergenceFactor(const SerialIlcChannel& channel, const StateSpace& plant,
@@ -244,29 +279,20 @@ ConvergenceReport ConvergenceFactor(const SerialIlcChannel& channel, const State
   ILC_CHECK_ARGUMENT(plant.IsDiscrete() && plant.inputs() == 1 && plant.outputs() == 1 &&
                          std::abs(plant.sample_time - ts) <= 1e-12 * ts,
                      "ConvergenceFactor: the plant must be discrete SISO at the channel's sample "
-                     "time ", ts, " s; got ", plant.inputs(), " inputs, ", plant.outputs(),
+                     "time ",
+                     ts, " s; got ", plant.inputs(), " inputs, ", plant.outputs(),
                      " outputs, sample time ", plant.sample_time, " s");
   for (Eigen::Index i = 0; i < frequencies_hz.size(); ++i) {
     ILC_CHECK_ARGUMENT(frequencies_hz(i) >= 0.0 && frequencies_hz(i) <= 0.5 / ts,
                        "ConvergenceFactor: frequency ", frequencies_hz(i),
                        " Hz is not in [0, Nyquist = ", 0.5 / ts, " Hz]");
   }
-  ConvergenceReport report;
-  report.frequencies_hz = frequencies_hz;
-  report.factor.resize(frequencies_hz.size());
-  const Eigen::VectorXcd q = channel.q_filter().FrequencyResponse(frequencies_hz);
-  const Eigen::VectorXcd l = channel.learning_filter().FrequencyResponse(frequencies_hz);
   const std::vector<Eigen::MatrixXcd> p = FrequencyResponse(plant, frequencies_hz);
-  const double g = channel.options().learning_gain;
+  Eigen::VectorXcd response(frequencies_hz.size());
   for (Eigen::Index i = 0; i < frequencies_hz.size(); ++i) {
-    report.factor(i) =
-        std::abs(q(i)) * std::abs(1.0 - g * l(i) * p[static_cast<std::size_t>(i)](0, 0));
-    if (report.factor(i) > report.max_factor || i == 0) {
-      report.max_factor = report.factor(i);
-      report.max_at_hz = frequencies_hz(i);
-    }
+    response(i) = p[static_cast<std::size_t>(i)](0, 0);
   }
-  return report;
+  return ConvergenceFactor(channel, response, frequencies_hz);
 }
 
 }  // namespace ilc::design

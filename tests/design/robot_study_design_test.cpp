@@ -221,3 +221,29 @@ TEST(RobotStudyDesign, InvalidOptionsNameTheField) {
 
 }  // namespace
 }  // namespace ilc::design
+
+namespace ilc::design {
+namespace {
+
+// Eq. (23)-(24): with the correction feedforward of eq. (20) the nominal
+// map from r_q to the load is P_eu = P_lu / P_mu, which L inverts exactly,
+// so the nominal factor |Q (1 - L P_eu)| vanishes; through the feedback
+// alone (T_l = P_lu C S_p) it does not.
+TEST(RobotStudyDesign, NominalConvergenceFactorWithAndWithoutTheEq20Feedforward) {
+  RobotStudyOptions options;
+  options.iterations = 0;
+  options.task.height_m = 1.6;
+  const RobotStudyResult with = RunRobotStudy(Plant(), options);
+  // 1.5e-5 measured: rounding in the cancelled common poles of the ratio.
+  EXPECT_LT(with.analysis.joint1.max_factor, 1e-4);
+  EXPECT_LT(with.analysis.joint2.max_factor, 1e-4);
+  options.simulation.controller.correction_feedforward = false;
+  const RobotStudyResult without = RunRobotStudy(Plant(), options);
+  EXPECT_GT(without.analysis.joint1.max_factor, 0.1);
+  EXPECT_GT(without.analysis.joint2.max_factor, 0.1);
+  EXPECT_LT(without.analysis.joint1.max_factor, 1.0);
+  EXPECT_LT(without.analysis.joint2.max_factor, 1.0);
+}
+
+}  // namespace
+}  // namespace ilc::design

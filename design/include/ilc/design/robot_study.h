@@ -189,9 +189,11 @@ struct RobotStudyOptions {
 
 /// Frequency-domain view of the design on its own nominal model.
 struct RobotDesignAnalysis {
-  /// max_f |Q| |1 - g L T_l| per channel, T_l the nominal closed loop of
-  /// the joint from the motor reference to the load (torsion and coupling
-  /// ignored, as in the design); ConvergenceFactor on 0..50 Hz.
+  /// max_f |Q| |1 - g L T_l| per channel, T_l the nominal map of the joint
+  /// from the correction r_q to the load (torsion and coupling ignored, as
+  /// in the design): P_lu / P_mu = P_eu with the correction feedforward of
+  /// eq. (20) (ControllerOptions::correction_feedforward), else the loop
+  /// closed by the feedback alone; ConvergenceFactor on 0.05..50 Hz.
   ConvergenceReport joint1, joint2;
   /// RMS of (1 - Q) e_0 for the first trial's tip X error, mm: the error
   /// the law cannot learn (e_inf = (1 - Q) / (1 - Q + g Q L P) e_0 with

@@ -54,9 +54,9 @@
 namespace ilc::design {
 
 enum class QFilterKind {
-  kNone,          ///< Q = 1
-  kButterworth,   ///< Butterworth low-pass of `order` at `cutoff_hz`
-  kContinuous,    ///< Q(s) = numerator / denominator, discretized by ZOH
+  kNone,         ///< Q = 1
+  kButterworth,  ///< Butterworth low-pass of `order` at `cutoff_hz`
+  kContinuous,   ///< Q(s) = numerator / denominator, discretized by ZOH
 };
 
 struct QFilterOptions {
@@ -207,6 +207,14 @@ struct ConvergenceReport {
 /// @throws std::invalid_argument if P is not discrete SISO at that sample
 ///         time or a frequency is not in [0, Nyquist].
 ConvergenceReport ConvergenceFactor(const SerialIlcChannel& channel, const StateSpace& plant,
+                                    const Eigen::Ref<const Eigen::VectorXd>& frequencies_hz);
+
+/// The same from P's frequency response, one value per frequency (e.g. a
+/// ratio of two responses, or a measured one).
+/// @throws std::invalid_argument on a size mismatch, a non-finite value or
+///         a frequency not in [0, Nyquist].
+ConvergenceReport ConvergenceFactor(const SerialIlcChannel& channel,
+                                    const Eigen::Ref<const Eigen::VectorXcd>& plant_response,
                                     const Eigen::Ref<const Eigen::VectorXd>& frequencies_hz);
 
 }  // namespace ilc::design
