@@ -183,9 +183,8 @@ class CholmodBackend final : public Backend {
     ExtractInputs(*pr_, layout_, z_, du);
     summary->iterations = steps;
     summary->residual = residual;
-    summary->termination = residual <= options_.cholmod_tolerance || steps == 0
-                               ? T::kSolved
-                               : T::kMaxIterations;
+    summary->termination =
+        residual <= options_.cholmod_tolerance || steps == 0 ? T::kSolved : T::kMaxIterations;
     if (summary->termination == T::kMaxIterations) {
       summary->message = "KKT residual " + std::to_string(residual) + " after " +
                          std::to_string(steps) + " refinement steps";

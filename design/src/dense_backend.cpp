@@ -22,8 +22,8 @@ class DenseBackend final : public Backend {
                        " lifted matrix, more than max_dense_entries = ", options_.max_dense_entries,
                        "; use backend kRiccati or kCholmod");
     // G_w: outputs s..N-1 by free inputs 0..Nf-1.
-    G_ = pr.system.Dense(std::numeric_limits<Eigen::Index>::max())
-             .block(pr.s * pr.p, 0, rows, cols);
+    G_ =
+        pr.system.Dense(std::numeric_limits<Eigen::Index>::max()).block(pr.s * pr.p, 0, rows, cols);
     QG_.resize(rows, cols);
     for (Eigen::Index k = pr.s; k < pr.N; ++k) {
       const Eigen::Index r0 = (k - pr.s) * pr.p;

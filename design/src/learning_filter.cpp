@@ -20,8 +20,8 @@ bool NominalJointModel::IsValid(std::string* why) const {
     const char* name;
     double value;
     bool positive;  // > 0 required, else >= 0
-  } fields[] = {{"drive.j_eq", drive.j_eq, true},   {"j_l", j_l, true},
-                {"drive.k_req", drive.k_req, true}, {"drive.d_eq", drive.d_eq, false},
+  } fields[] = {{"drive.j_eq", drive.j_eq, true},    {"j_l", j_l, true},
+                {"drive.k_req", drive.k_req, true},  {"drive.d_eq", drive.d_eq, false},
                 {"drive.d_req", drive.d_req, false}, {"drive.dl", drive.dl, false}};
   for (const auto& f : fields) {
     if (!std::isfinite(f.value) || (f.positive ? !(f.value > 0.0) : !(f.value >= 0.0))) {
@@ -116,7 +116,8 @@ PlantInverse LearningFilterFromRatio(const StateSpace& p_lu, const StateSpace& p
                      " s, P_mu ", p_mu.sample_time, " s");
   const int r_lu = RelativeDegree(p_lu), r_mu = RelativeDegree(p_mu);
   ILC_CHECK_ARGUMENT(r_lu >= r_mu, "LearningFilterFromRatio: relative degree of P_lu (", r_lu,
-                     ") is below that of P_mu (", r_mu, "): L = P_lu^-1 P_mu would be strictly "
+                     ") is below that of P_mu (", r_mu,
+                     "): L = P_lu^-1 P_mu would be strictly "
                      "proper in the wrong direction; check the order of the arguments");
   const double h_lu = MarkovParameters(p_lu, r_lu)[static_cast<std::size_t>(r_lu)](0, 0);
   const double h_mu = MarkovParameters(p_mu, r_mu)[static_cast<std::size_t>(r_mu)](0, 0);
@@ -144,10 +145,9 @@ JointLearningModel BuildJointLearningModel(const NominalJointModel& model,
       Feedback(Series(controller, plant), StaticGain(select_motor, sample_time));
   const Eigen::VectorXcd poles = Poles(loop);
   const double radius = poles.size() > 0 ? poles.cwiseAbs().maxCoeff() : 0.0;
-  ILC_CHECK_ARGUMENT(radius < 1.0, "BuildJointLearningModel: the closed loop with kp = ",
-                     gains.kp, ", ki = ", gains.ki, ", kd = ", gains.kd,
-                     " is unstable (largest pole radius ", radius,
-                     "); lower the gains or the bandwidth");
+  ILC_CHECK_ARGUMENT(radius < 1.0, "BuildJointLearningModel: the closed loop with kp = ", gains.kp,
+                     ", ki = ", gains.ki, ", kd = ", gains.kd, " is unstable (largest pole radius ",
+                     radius, "); lower the gains or the bandwidth");
   return JointLearningModel{
       plant, loop,
       LearningFilterFromRatio(SelectOutput(plant, 1), SelectOutput(plant, 0), options)};

@@ -98,7 +98,8 @@ void LiftedSystem::Initialise(const LiftedSystemOptions& options) {
   const double tol = options.zero_tolerance;
   // Relative degree: the smallest lag j with a non-zero block H(l + j, l),
   // over all input times l whose effect falls inside the trial.
-  const Eigen::Index last_input = samples_ - 1 - input_delay_;  // model time of the last useful input
+  const Eigen::Index last_input =
+      samples_ - 1 - input_delay_;  // model time of the last useful input
   Eigen::Index best = std::numeric_limits<Eigen::Index>::max();
   Eigen::MatrixXd M;
   const Eigen::Index lti_limit = states();  // Cayley-Hamilton: lags beyond n add nothing
@@ -125,16 +126,16 @@ void LiftedSystem::Initialise(const LiftedSystemOptions& options) {
       scale *= Aj.norm();
     }
   }
-  ILC_CHECK_ARGUMENT(best != std::numeric_limits<Eigen::Index>::max() &&
-                         input_delay_ + best < samples_,
-                     "LiftedSystem: no output of the ", samples_, "-sample trial depends on the ",
-                     "input (all Markov parameters vanish within the trial, input_delay ",
-                     input_delay_, "); check B, C, D");
+  ILC_CHECK_ARGUMENT(
+      best != std::numeric_limits<Eigen::Index>::max() && input_delay_ + best < samples_,
+      "LiftedSystem: no output of the ", samples_, "-sample trial depends on the ",
+      "input (all Markov parameters vanish within the trial, input_delay ", input_delay_,
+      "); check B, C, D");
   const int detected = static_cast<int>(best);
   if (options.relative_degree >= 0) {
     ILC_CHECK_ARGUMENT(options.relative_degree <= detected, "LiftedSystemOptions: relative_degree ",
-                       options.relative_degree, " exceeds the detected relative degree ",
-                       detected, " (a non-zero Markov parameter would be ignored)");
+                       options.relative_degree, " exceeds the detected relative degree ", detected,
+                       " (a non-zero Markov parameter would be ignored)");
     relative_degree_ = options.relative_degree;
   } else {
     relative_degree_ = detected;

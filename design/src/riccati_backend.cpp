@@ -46,8 +46,8 @@ void RiccatiBackend::Setup(const NormOptimalProblem& pr, NormOptimalSetupSummary
   pr_ = &pr;
   const Eigen::Index N = pr.N, n = pr.n, m = pr.m, p = pr.p;
   const LiftedSystem& sys = pr.system;
-  const bool may_stop = options_.riccati_stationary_tolerance > 0.0 && sys.IsTimeInvariant() &&
-                        pr.ConstantWeights();
+  const bool may_stop =
+      options_.riccati_stationary_tolerance > 0.0 && sys.IsTimeInvariant() && pr.ConstantWeights();
   gains_.clear();
   slot_.assign(static_cast<std::size_t>(N), -1);
   Eigen::MatrixXd P = Eigen::MatrixXd::Zero(n, n), P_new(n, n), BtP(m, n), H(m, m), Gx(m, n),
@@ -84,9 +84,8 @@ void RiccatiBackend::Setup(const NormOptimalProblem& pr, NormOptimalSetupSummary
       }
       llt.compute(H);
       const double hmax = H.diagonal().cwiseAbs().maxCoeff();
-      const double lmin = llt.info() == Eigen::Success
-                              ? llt.matrixLLT().diagonal().minCoeff()
-                              : 0.0;
+      const double lmin =
+          llt.info() == Eigen::Success ? llt.matrixLLT().diagonal().minCoeff() : 0.0;
       ILC_CHECK_ARGUMENT(lmin * lmin > 1e-14 * hmax && hmax > 0.0,
                          "NormOptimalIlc: the problem is singular at input sample ", k - pr.d,
                          ": some input combination changes no weighted error (check Q and the "
@@ -102,7 +101,8 @@ void RiccatiBackend::Setup(const NormOptimalProblem& pr, NormOptimalSetupSummary
       gain.backward.bottomLeftCorner(m, n).noalias() = Hinv * B.transpose();
       if (output) {
         const Eigen::MatrixXd& Q = pr.Q.At(k);
-        gain.backward.block(0, n, n, p).noalias() = (C.transpose() - K.transpose() * D.transpose()) * Q;
+        gain.backward.block(0, n, n, p).noalias() =
+            (C.transpose() - K.transpose() * D.transpose()) * Q;
         gain.backward.block(n, n, m, p).noalias() = Hinv * D.transpose() * Q;
       }
       if (!pr.R.IsZero()) {

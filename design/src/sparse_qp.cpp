@@ -1,7 +1,7 @@
 // The states-as-variables QP shared by the CHOLMOD and Ipopt backends.
-#include "norm_optimal_internal.h"
-
 #include <algorithm>
+
+#include "norm_optimal_internal.h"
 
 namespace ilc::design::internal {
 
@@ -43,7 +43,8 @@ void AddBlock(const Eigen::MatrixXd& M, Eigen::Index row, Eigen::Index col, doub
               std::vector<Eigen::Triplet<double>>* t) {
   for (Eigen::Index j = 0; j < M.cols(); ++j) {
     for (Eigen::Index i = 0; i < M.rows(); ++i) {
-      if (M(i, j) != 0.0) t->emplace_back(static_cast<int>(row + i), static_cast<int>(col + j), sign * M(i, j));
+      if (M(i, j) != 0.0)
+        t->emplace_back(static_cast<int>(row + i), static_cast<int>(col + j), sign * M(i, j));
     }
   }
 }
@@ -57,13 +58,15 @@ void ConstraintTriplets(const NormOptimalProblem& pr, const SparseQpLayout& L,
     const LiftedSystem& sys = pr.system;
     if (L.dynamics_row[i] >= 0) {
       const Eigen::Index row = L.dynamics_row[i];
-      for (Eigen::Index c = 0; c < pr.n; ++c) t->emplace_back(static_cast<int>(row + c), static_cast<int>(L.x[i + 1] + c), 1.0);
+      for (Eigen::Index c = 0; c < pr.n; ++c)
+        t->emplace_back(static_cast<int>(row + c), static_cast<int>(L.x[i + 1] + c), 1.0);
       if (L.x[i] >= 0) AddBlock(sys.A(k), row, L.x[i], -1.0, t);
       if (L.v[i] >= 0) AddBlock(sys.B(k), row, L.v[i], -1.0, t);
     }
     if (L.output_row[i] >= 0) {
       const Eigen::Index row = L.output_row[i];
-      for (Eigen::Index c = 0; c < pr.p; ++c) t->emplace_back(static_cast<int>(row + c), static_cast<int>(L.y[i] + c), 1.0);
+      for (Eigen::Index c = 0; c < pr.p; ++c)
+        t->emplace_back(static_cast<int>(row + c), static_cast<int>(L.y[i] + c), 1.0);
       if (L.x[i] >= 0) AddBlock(sys.C(k), row, L.x[i], -1.0, t);
       if (L.v[i] >= 0) AddBlock(sys.D(k), row, L.v[i], -1.0, t);
     }
@@ -76,7 +79,8 @@ void HessianLowerTriplets(const NormOptimalProblem& pr, const SparseQpLayout& L,
   auto add_lower = [t](const Eigen::MatrixXd& M, Eigen::Index offset) {
     for (Eigen::Index j = 0; j < M.cols(); ++j) {
       for (Eigen::Index i = j; i < M.rows(); ++i) {
-        if (M(i, j) != 0.0) t->emplace_back(static_cast<int>(offset + i), static_cast<int>(offset + j), M(i, j));
+        if (M(i, j) != 0.0)
+          t->emplace_back(static_cast<int>(offset + i), static_cast<int>(offset + j), M(i, j));
       }
     }
   };
@@ -88,8 +92,8 @@ void HessianLowerTriplets(const NormOptimalProblem& pr, const SparseQpLayout& L,
 }
 
 void LinearTerm(const NormOptimalProblem& pr, const SparseQpLayout& L,
-                const Eigen::Ref<const Eigen::VectorXd>& u, const Eigen::Ref<const Eigen::VectorXd>& e,
-                Eigen::VectorXd* g) {
+                const Eigen::Ref<const Eigen::VectorXd>& u,
+                const Eigen::Ref<const Eigen::VectorXd>& e, Eigen::VectorXd* g) {
   g->setZero(L.variables);
   for (Eigen::Index k = pr.d; k < pr.N; ++k) {
     const auto i = static_cast<std::size_t>(k);

@@ -85,17 +85,16 @@ PlantInverse::PlantInverse(const Eigen::Ref<const Eigen::VectorXcd>& zeros,
                      ", expected a finite non-zero gain (the zero model has no inverse)");
   CheckFinite(zeros_, "zeros");
   CheckFinite(poles_, "poles");
-  ILC_CHECK_ARGUMENT(zeros_.size() <= poles_.size(), "PlantInverse: ", zeros_.size(),
-                     " zeros and ", poles_.size(),
-                     " poles, expected a proper model (#zeros <= #poles)");
+  ILC_CHECK_ARGUMENT(zeros_.size() <= poles_.size(), "PlantInverse: ", zeros_.size(), " zeros and ",
+                     poles_.size(), " poles, expected a proper model (#zeros <= #poles)");
   relative_degree_ = static_cast<int>(poles_.size() - zeros_.size());
 
   std::vector<Complex> cancelled, uncancelled;
   for (const Complex& z : zeros_) {
     const double radius = std::abs(z);
     if (options_.method == InversionMethod::kStableInversion) {
-      ILC_CHECK_ARGUMENT(std::abs(radius - 1.0) > 1e-9, "PlantInverse (stable inversion): zero ",
-                         z, " lies on the unit circle (|z| = ", radius,
+      ILC_CHECK_ARGUMENT(std::abs(radius - 1.0) > 1e-9, "PlantInverse (stable inversion): zero ", z,
+                         " lies on the unit circle (|z| = ", radius,
                          "); neither direction of time inverts it stably, use ZPETC");
       (radius < 1.0 ? cancelled : uncancelled).push_back(z);
     } else {
@@ -106,8 +105,8 @@ PlantInverse::PlantInverse(const Eigen::Ref<const Eigen::VectorXcd>& zeros,
   uncancelled_zeros_ = FromList(uncancelled);
   if (options_.method == InversionMethod::kExact) {
     ILC_CHECK_ARGUMENT(uncancelled.empty(), "PlantInverse (exact inverse): zero ",
-                       uncancelled.empty() ? Complex() : uncancelled.front(), " has |z| = ",
-                       uncancelled.empty() ? 0.0 : std::abs(uncancelled.front()),
+                       uncancelled.empty() ? Complex() : uncancelled.front(),
+                       " has |z| = ", uncancelled.empty() ? 0.0 : std::abs(uncancelled.front()),
                        " >= cancellable_zero_radius = ", options_.cancellable_zero_radius,
                        " (non-minimum phase); use ZPETC or stable inversion");
   }
@@ -154,7 +153,8 @@ PlantInverse PlantInverse::FromTransferFunction(const TransferFunction& model,
                                                 const PlantInverseOptions& options) {
   std::string why;
   ILC_CHECK_ARGUMENT(IsValid(model, &why), "PlantInverse: invalid transfer function: ", why);
-  ILC_CHECK_ARGUMENT(model.IsDiscrete(), "PlantInverse: the transfer function is continuous; "
+  ILC_CHECK_ARGUMENT(model.IsDiscrete(),
+                     "PlantInverse: the transfer function is continuous; "
                      "discretize it first (sample_time > 0 expected)");
   ILC_CHECK_ARGUMENT(IsProper(model), "PlantInverse: the model is improper (numerator degree ",
                      PolynomialDegree(model.numerator), " > denominator degree ",
@@ -174,11 +174,12 @@ PlantInverse PlantInverse::FromTransferFunction(const TransferFunction& model,
 PlantInverse PlantInverse::FromStateSpace(const StateSpace& model,
                                           const PlantInverseOptions& options) {
   ValidateStateSpace(model, "PlantInverse");
-  ILC_CHECK_ARGUMENT(model.IsDiscrete(), "PlantInverse: the model is continuous; discretize it "
+  ILC_CHECK_ARGUMENT(model.IsDiscrete(),
+                     "PlantInverse: the model is continuous; discretize it "
                      "first (sample_time > 0 expected)");
-  ILC_CHECK_ARGUMENT(model.inputs() == 1 && model.outputs() == 1,
-                     "PlantInverse: the model has ", model.inputs(), " inputs and ",
-                     model.outputs(), " outputs, expected a SISO model (1 and 1)");
+  ILC_CHECK_ARGUMENT(model.inputs() == 1 && model.outputs() == 1, "PlantInverse: the model has ",
+                     model.inputs(), " inputs and ", model.outputs(),
+                     " outputs, expected a SISO model (1 and 1)");
   const int r = RelativeDegree(model);
   const double gain = MarkovParameters(model, r)[static_cast<std::size_t>(r)](0, 0);
   const Eigen::VectorXcd zeros = Zeros(model);
