@@ -512,6 +512,45 @@ ComparisonRun RunNormOptimalRobotIlc(
   return out;
 }
 
+Eigen::Vector2d EstimateResidualMode(const robot::SimulationResult& run, double t0_s, double t1_s) {
+  std::vector<Eigen::Index> rows;
+  for (Eigen::Index k = 0; k < run.time.size(); ++k) {
+    if (run.time(k) >= t0_s && run.time(k) <= t1_s) rows.push_back(k);
+  }
+  ILC_CHECK_ARGUMENT(rows.size() >= 100, "EstimateResidualMode: the window [", t0_s, ", ", t1_s,
+                     "] s holds ", rows.size(), " samples, expected >= 100");
+  const auto m = static_cast<Eigen::Index>(rows.size());
+  Eigen::VectorXd y(m), t(m);
+  for (Eigen::Index i = 0; i < m; ++i) {
+    y(i) = run.tip_x_error(rows[static_cast<std::size_t>(i)]);
+    t(i) = run.time(rows[static_cast<std::size_t>(i)]) - run.time(rows.front());
+  }
+  Eigen::MatrixXd phi(m, 4);
+  double best = std::numeric_limits<double>::infinity();
+  Eigen::Vector2d mode(0.0, 0.0);
+  for (int i = 0; i <= 350; ++i) {
+    const double f = 2.5 + 0.01 * i, w = 2.0 * std::numbers::pi * f;
+    for (int j = 0; j < 30; ++j) {
+      const double z = 0.005 * std::pow(40.0, j / 29.0);
+      const double wd = w * std::sqrt(1.0 - z * z);
+      for (Eigen::Index k = 0; k < m; ++k) {
+        const double decay = std::exp(-z * w * t(k));
+        phi(k, 0) = decay * std::cos(wd * t(k));
+        phi(k, 1) = decay * std::sin(wd * t(k));
+        phi(k, 2) = 1.0;
+        phi(k, 3) = t(k);
+      }
+      const Eigen::Vector4d c = (phi.transpose() * phi).ldlt().solve(phi.transpose() * y);
+      const double cost = (y - phi * c).squaredNorm();
+      if (cost < best) {
+        best = cost;
+        mode = Eigen::Vector2d(f, z);
+      }
+    }
+  }
+  return mode;
+}
+
 robot::Reference ShapeJoint6Reference(const robot::Reference& reference,
                                       const InputShaper& shaper) {
   robot::Reference r = reference;
@@ -565,18 +604,29 @@ ComparisonResult RunComparison(const robot::RobotParameters& plant,
   for (double h : options.heights) prepared.push_back(prepare(h));
   double shaper_f = 0.0, shaper_z = 0.0;
   if (options.run_shaping) {
-    std::size_t index = 0;
+    // Trial 0 at the shaper height: its free vibration in the dwell.
+    robot::SimulationResult first;
+    bool found = false;
     for (std::size_t i = 0; i < options.heights.size(); ++i) {
-      if (std::abs(options.heights[i] - options.shaper_height_m) < 1e-9) index = i + 1;
+      if (std::abs(options.heights[i] - options.shaper_height_m) < 1e-9) {
+        first = prepared[i].first;
+        found = true;
+      }
     }
-    if (index > 0) {
-      shaper_f = prepared[index - 1].model.mode_hz;
-      shaper_z = prepared[index - 1].model.mode_damping;
-    } else {
-      const Prepared p = prepare(options.shaper_height_m);
-      shaper_f = p.model.mode_hz;
-      shaper_z = p.model.mode_damping;
+    if (!found) {
+      robot::TaskOptions task = options.task;
+      task.height_m = options.shaper_height_m;
+      first = robot::Simulate(plant, robot::BuildTaskReference(plant_model, task, rate), sim);
     }
+    const double dwell_start = options.task.still_s + options.task.move_s;
+    const Eigen::Vector2d mode =
+        EstimateResidualMode(first, dwell_start + 0.05, dwell_start + options.task.dwell_s);
+    shaper_f = mode(0);
+    shaper_z = mode(1);
+    result.shaper_mode_hz = shaper_f;
+    result.shaper_damping = shaper_z;
+    say(internal::Concat("shapers tuned at ", options.shaper_height_m,
+                         " m to the dwell vibration: ", shaper_f, " Hz, damping ", shaper_z));
     result.zv = DesignShaper(ShaperKind::kZv, shaper_f, shaper_z);
     result.zvd = DesignShaper(ShaperKind::kZvd, shaper_f, shaper_z);
   }

@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <stdexcept>
 
 #include "ilc/core/config.h"
 #include "ilc/core/robot/parameters_io.h"
@@ -43,6 +44,28 @@ TEST(RobotComparisonModel, StructureHasTheJointClosedLoopsStaticGain) {
       Eigen::Vector2d(1.0 / joints.joint1.drive.n_eq, 1.0 / joints.joint2.drive.n_eq).asDiagonal();
   const Eigen::MatrixXd dc = DcGain(m);
   EXPECT_LT((dc - g * n_inv).cwiseAbs().maxCoeff(), 1e-9 * (g * n_inv).cwiseAbs().maxCoeff());
+}
+
+// A damped 3.2 Hz, 4 % vibration on an offset and a drift, with 20 um of
+// noise: the estimate the shapers are tuned to finds it.
+TEST(RobotComparisonModel, ResidualModeOfADampedSinusoid) {
+  robot::SimulationResult run;
+  const Eigen::Index n = 3000;
+  run.time = Eigen::VectorXd::LinSpaced(n, 0.0, (n - 1) * 1e-3);
+  run.tip_x_error.resize(n);
+  const double w = 2.0 * std::numbers::pi * 3.2, z = 0.04, wd = w * std::sqrt(1.0 - z * z);
+  unsigned state = 1;
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const double t = run.time(k) - 1.0;
+    state = state * 1664525u + 1013904223u;
+    const double noise = 20e-6 * (static_cast<double>(state) / 4294967296.0 - 0.5) * 3.46;
+    run.tip_x_error(k) = (t >= 0.0 ? 2e-3 * std::exp(-z * w * t) * std::cos(wd * t + 0.4) : 0.0) +
+                         1e-4 + 2e-5 * t + noise;
+  }
+  const Eigen::Vector2d mode = EstimateResidualMode(run, 1.0, 2.5);
+  EXPECT_NEAR(mode(0), 3.2, 0.011);
+  EXPECT_NEAR(mode(1), 0.04, 0.004);
+  EXPECT_THROW(EstimateResidualMode(run, 1.0, 1.05), std::invalid_argument);
 }
 
 TEST(RobotComparisonModel, PredictsTheResponseToANewCorrection) {

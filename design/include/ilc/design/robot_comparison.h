@@ -204,6 +204,16 @@ ComparisonRun RunNormOptimalRobotIlc(
 /// reference over the task, m.
 double TipLeverArm(const robot::SimulationResult& run);
 
+/// The free vibration in the tip X error of `run` over [t0_s, t1_s] (e.g.
+/// the dwell after the extension): the least-squares fit of
+/// a e^{-zeta w t} cos(w_d t) + b e^{-zeta w t} sin(w_d t) + c + d t on a
+/// grid of frequency (2.5 .. 6 Hz, 0.01 Hz: the torsional band of spec.
+/// section 7; below 2.5 Hz a ZVD shaper would outlast the task's final
+/// 0.5 s of rest) and damping (0.005 .. 0.2, geometric). Returns (frequency Hz, damping). This is
+/// what the shapers are tuned to: a measurement of trial 0, not the plant's parameters.
+/// @throws std::invalid_argument for a window with fewer than 100 samples.
+Eigen::Vector2d EstimateResidualMode(const robot::SimulationResult& run, double t0_s, double t1_s);
+
 /// The task's reference with the Joint 6 drive angle b6 (q, qd, qdd)
 /// shaped by `shaper` (ApplyShaper).
 robot::Reference ShapeJoint6Reference(const robot::Reference& reference, const InputShaper& shaper);
@@ -216,7 +226,8 @@ struct ComparisonOptions {
   std::vector<double> heights{6.1};
   /// Learning updates per ILC method.
   int iterations = 20;
-  /// The shaper is tuned at this height from the identified model's mode.
+  /// The shapers are tuned at this height to the free vibration of trial 0
+  /// in the dwell (EstimateResidualMode).
   double shaper_height_m = 6.1;
   robot::TaskOptions task;  ///< height is overridden per height
   robot::SimulationOptions simulation;
@@ -242,6 +253,8 @@ struct ComparisonHeight {
 
 struct ComparisonResult {
   std::vector<ComparisonHeight> heights;
+  /// The dwell vibration at shaper_height_m the shapers are tuned to.
+  double shaper_mode_hz = 0.0, shaper_damping = 0.0;
   InputShaper zv, zvd;
   double wall_time_s = 0.0;
 };
