@@ -48,9 +48,14 @@ TEST(Compare, ShortRunWritesTheSummaryAndPlots) {
   }
   // Learning lowers the tip error.
   EXPECT_LT(no[2]["tip_x_rms_mm"].get<double>(), 0.8 * no[0]["tip_x_rms_mm"].get<double>());
-  // The shapers are tuned to the identified mode.
-  EXPECT_NEAR(s["shapers"]["zv"]["frequency_hz"].get<double>(), h["model"]["mode_hz"].get<double>(),
-              1e-12);
+  // The shapers are tuned to the dwell vibration (2.5 .. 6 Hz grid), their
+  // amplitudes sum to 1.
+  const double f = s["shapers"]["zv"]["frequency_hz"].get<double>();
+  EXPECT_GE(f, 2.5);
+  EXPECT_LE(f, 6.0);
+  double sum = 0.0;
+  for (const auto& a : s["shapers"]["zvd"]["amplitudes"]) sum += a.get<double>();
+  EXPECT_NEAR(sum, 1.0, 1e-12);
   EXPECT_EQ(methods["zv"]["iterations"].size(), 1u);
   EXPECT_TRUE(s.contains("targets"));
   EXPECT_TRUE(s["plots"].contains("rms.png"));
