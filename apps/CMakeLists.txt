@@ -20,6 +20,3 @@ target_link_options(ilc BEFORE PRIVATE
   "LINKER:--push-state,--no-as-needed,-lblas,-llapack,--pop-state")
 target_compile_definitions(ilc PRIVATE ILC_VERSION="${PROJECT_VERSION}")
 install(TARGETS ilc RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-# `ilc simulate` reads the shipped robot parameters unless --params is given.
-target_compile_definitions(ilc PRIVATE
-  ILC_ROBOT_PARAMETERS="${PROJECT_SOURCE_DIR}/data/robots/lcd_robot.yaml")

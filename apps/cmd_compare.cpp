@@ -25,17 +25,13 @@
 #include "ilc/core/robot/parameters_io.h"
 #include "ilc/design/robot_comparison.h"
 
-#ifndef ILC_ROBOT_PARAMETERS
-#define ILC_ROBOT_PARAMETERS "data/robots/lcd_robot.yaml"
-#endif
-
 namespace ilc::app {
 namespace {
 namespace fs = std::filesystem;
 
 struct CompareOptions {
   std::string out;
-  std::string params = ILC_ROBOT_PARAMETERS;
+  std::string params = robot::ShippedRobotParametersFile(ExecutablePath()).string();
   std::vector<double> heights{6.1};
   int iterations = 20;
   std::vector<std::string> methods{"paper", "norm-optimal", "constrained", "shaping"};
@@ -47,14 +43,8 @@ struct CompareOptions {
   bool quiet = false;
 };
 
-robot::RobotParameters LoadParameters(const std::string& path) {
-  const ConfigNode root = ConfigNode::LoadFile(path);
-  root.RequireOnlyKeys({"geometry", "inertia", "torsion", "friction", "drives"});
-  return robot::ReadRobotParameters(root);
-}
-
 void RunCompare(const CompareOptions& o) {
-  const robot::RobotParameters parameters = LoadParameters(o.params);
+  const robot::RobotParameters parameters = robot::LoadRobotParameters(o.params);
   const double low = parameters.geometry.base_height;
   const double high = low + 2.0 * parameters.geometry.lift_max;
   std::vector<double> all = o.heights;

@@ -35,17 +35,13 @@
 #include "ilc/core/robot/simulation_log.h"
 #include "ilc/design/robot_study.h"
 
-#ifndef ILC_ROBOT_PARAMETERS
-#define ILC_ROBOT_PARAMETERS "data/robots/lcd_robot.yaml"
-#endif
-
 namespace ilc::app {
 namespace {
 namespace fs = std::filesystem;
 
 struct ReproduceOptions {
   std::string out;
-  std::string params = ILC_ROBOT_PARAMETERS;
+  std::string params = robot::ShippedRobotParametersFile(ExecutablePath()).string();
   int iterations = 20;
   std::vector<double> heights{6.1};
   std::uint64_t seed = 1;
@@ -57,12 +53,6 @@ struct ReproduceOptions {
   double taper_end_s = 0.0;
   bool quiet = false;
 };
-
-robot::RobotParameters LoadParameters(const std::string& path) {
-  const ConfigNode root = ConfigNode::LoadFile(path);
-  root.RequireOnlyKeys({"geometry", "inertia", "torsion", "friction", "drives"});
-  return robot::ReadRobotParameters(root);
-}
 
 bool SameFile(const fs::path& a, const fs::path& b) {
   std::error_code ec;
@@ -143,7 +133,7 @@ HeightRun RunHeight(const robot::RobotParameters& parameters, const ReproduceOpt
 
 void RunReproducePaper(const ReproduceOptions& o) {
   if (o.heights.empty()) throw std::invalid_argument("--heights: give at least one height");
-  const robot::RobotParameters parameters = LoadParameters(o.params);
+  const robot::RobotParameters parameters = robot::LoadRobotParameters(o.params);
   const double low = parameters.geometry.base_height;
   const double high = low + 2.0 * parameters.geometry.lift_max;
   for (double h : o.heights) {

@@ -27,17 +27,13 @@
 #include "ilc/core/robot/simulation_log.h"
 #include "ilc/core/robot/simulator.h"
 
-#ifndef ILC_ROBOT_PARAMETERS
-#define ILC_ROBOT_PARAMETERS "data/robots/lcd_robot.yaml"
-#endif
-
 namespace ilc::app {
 namespace {
 namespace fs = std::filesystem;
 
 struct SimulateOptions {
   std::string out;
-  std::string params = ILC_ROBOT_PARAMETERS;
+  std::string params = robot::ShippedRobotParametersFile(ExecutablePath()).string();
   double height_m = 6.1;
   std::string payload = "on";
   std::string task = "j6";
@@ -59,12 +55,6 @@ bool SameFile(const fs::path& a, const fs::path& b) {
   if (ec) return false;
   const fs::path cb = fs::weakly_canonical(b, ec);
   return !ec && ca == cb;
-}
-
-robot::RobotParameters LoadParameters(const std::string& path) {
-  const ConfigNode root = ConfigNode::LoadFile(path);
-  root.RequireOnlyKeys({"geometry", "inertia", "torsion", "friction", "drives"});
-  return robot::ReadRobotParameters(root);
 }
 
 void CheckHeight(const SimulateOptions& o, const robot::RobotParameters& p) {
@@ -113,7 +103,7 @@ void RunSimulate(SimulateOptions& o) {
                                   "; choose another output directory");
     }
   }
-  const robot::RobotParameters parameters = LoadParameters(o.params);
+  const robot::RobotParameters parameters = robot::LoadRobotParameters(o.params);
   CheckHeight(o, parameters);
 
   robot::SimulationOptions sim;

@@ -11,8 +11,18 @@
 // "ilc <cmd>: error: <message>" and exits with 1 (2 for usage errors).
 
 #include <CLI/CLI.hpp>
+#include <filesystem>
+#include <system_error>
 
 namespace ilc::app {
+
+/// The running `ilc` executable (/proc/self/exe; "" if unknown), so that
+/// installed data is found relative to it.
+inline std::filesystem::path ExecutablePath() {
+  std::error_code ec;
+  std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", ec);
+  return ec ? std::filesystem::path() : self;
+}
 
 void RegisterCompareCommand(CLI::App& app);
 void RegisterFilterCommand(CLI::App& app);

@@ -26,6 +26,12 @@ ilc_core_module(learning_state USES common log config)
 ilc_core_module(trajectory USES common)
 ilc_core_module(plot USES common)
 ilc_core_module(robot USES common log config trajectory plot)
+# The shipped robot parameter file: found in the source tree, or installed
+# beside the `ilc` executable (ShippedRobotParametersFile).
+target_compile_definitions(ilc_core_robot PRIVATE
+  ILC_SOURCE_ROBOT_PARAMETERS="${PROJECT_SOURCE_DIR}/data/robots/lcd_robot.yaml")
+install(FILES ${PROJECT_SOURCE_DIR}/data/robots/lcd_robot.yaml
+  DESTINATION ${CMAKE_INSTALL_DATADIR}/ilc/robots)
 
 add_library(ilc_core INTERFACE)
 add_library(ilc::core ALIAS ilc_core)

@@ -53,8 +53,8 @@ RobotParameters ReadRobotParameters(const ConfigNode& root) {
   }
   {
     const ConfigNode n = root["inertia"];
-    n.RequireOnlyKeys({"gravity_mps2", "carriage_mass_kg", "link2", "link3", "link4",
-                       "upper_arm", "forearm", "hand", "payload"});
+    n.RequireOnlyKeys({"gravity_mps2", "carriage_mass_kg", "link2", "link3", "link4", "upper_arm",
+                       "forearm", "hand", "payload"});
     Inertia& in = p.inertia;
     in.gravity = NonNegative(n, "gravity_mps2");
     in.carriage_mass = n.GetPositive<double>("carriage_mass_kg");
@@ -77,8 +77,8 @@ RobotParameters ReadRobotParameters(const ConfigNode& root) {
   }
   {
     const ConfigNode t = root["torsion"];
-    t.RequireOnlyKeys({"k3_nm_per_rad", "k4_nm_per_rad", "l0_m", "d3_nms_per_rad",
-                       "d4_nms_per_rad"});
+    t.RequireOnlyKeys(
+        {"k3_nm_per_rad", "k4_nm_per_rad", "l0_m", "d3_nms_per_rad", "d4_nms_per_rad"});
     p.torsion.k3 = t.GetPositive<double>("k3_nm_per_rad");
     p.torsion.k4 = t.GetPositive<double>("k4_nm_per_rad");
     p.torsion.l0 = t.GetPositive<double>("l0_m");
@@ -116,6 +116,24 @@ RobotParameters ReadRobotParameters(const ConfigNode& root) {
   std::string why;
   if (!p.IsValid(&why)) throw root.Error("invalid robot parameters: " + why);
   return p;
+}
+
+RobotParameters LoadRobotParameters(const std::filesystem::path& path) {
+  const ConfigNode root = ConfigNode::LoadFile(path);
+  root.RequireOnlyKeys({"geometry", "inertia", "torsion", "friction", "drives"});
+  return ReadRobotParameters(root);
+}
+
+std::filesystem::path ShippedRobotParametersFile(const std::filesystem::path& ilc_binary) {
+  const std::filesystem::path source = ILC_SOURCE_ROBOT_PARAMETERS;
+  std::error_code ec;
+  if (std::filesystem::exists(source, ec)) return source;
+  if (!ilc_binary.empty()) {
+    const std::filesystem::path installed =
+        ilc_binary.parent_path().parent_path() / "share" / "ilc" / "robots" / "lcd_robot.yaml";
+    if (std::filesystem::exists(installed, ec)) return installed;
+  }
+  return source;
 }
 
 }  // namespace ilc::robot

@@ -19,4 +19,15 @@ namespace ilc::robot {
 ///         'drives.joint2.kr2': must be > 0, got -1").
 RobotParameters ReadRobotParameters(const ConfigNode& root);
 
+/// A whole robot parameter file: only the plant sections are allowed at its
+/// top level. @throws ilc::InputError as ReadRobotParameters, or naming the
+/// file when it cannot be read.
+RobotParameters LoadRobotParameters(const std::filesystem::path& path);
+
+/// The shipped parameter file (data/robots/lcd_robot.yaml): in the source
+/// tree this library was built from if it is still there, else installed
+/// under <prefix>/share/ilc/robots/ next to <prefix>/bin/ilc (`ilc_binary`
+/// the running executable's path, "" to skip), else the source-tree path.
+std::filesystem::path ShippedRobotParametersFile(const std::filesystem::path& ilc_binary = {});
+
 }  // namespace ilc::robot
