@@ -11,10 +11,12 @@
 #include <system_error>
 #include <vector>
 
+#include "cli_checks.h"
 #include "commands.h"
 #include "ilc/core/errors.h"
 #include "ilc/core/filter.h"
 #include "ilc/core/log.h"
+#include "ilc/core/paths.h"
 
 namespace ilc::app {
 namespace {
@@ -35,17 +37,6 @@ std::string Join(const std::vector<std::string>& items) {
   std::string out;
   for (std::size_t i = 0; i < items.size(); ++i) out += (i > 0 ? ", " : "") + items[i];
   return out;
-}
-
-// True if a and b name the same file, also through links or "./" detours,
-// whether or not b exists yet.
-bool SameFile(const fs::path& a, const fs::path& b) {
-  std::error_code ec;
-  if (fs::exists(b, ec) && fs::equivalent(a, b, ec)) return true;
-  const fs::path ca = fs::weakly_canonical(a, ec);
-  if (ec) return false;
-  const fs::path cb = fs::weakly_canonical(b, ec);
-  return !ec && ca == cb;
 }
 
 void CheckColumns(const FilterOptions& options, const Log& log) {
@@ -123,22 +114,9 @@ void RunFilter(FilterOptions& options) {
             << " -> " << options.output << "\n";
 }
 
-// "--lowpass: expected a frequency in Hz > 0, got '-3'" (CLI::PositiveNumber
-// would print the range up to DBL_MAX in full).
+// "--lowpass: expected a frequency in Hz > 0, got '-3'".
 CLI::Validator PositiveHz() {
-  return CLI::Validator(
-      [](std::string& text) -> std::string {
-        double value = 0.0;
-        std::size_t used = 0;
-        try {
-          value = std::stod(text, &used);
-        } catch (const std::exception&) {
-          used = 0;
-        }
-        if (used == text.size() && used > 0 && std::isfinite(value) && value > 0.0) return "";
-        return "expected a frequency in Hz > 0, got '" + text + "'";
-      },
-      "HZ>0");
+  return NumberCheck([](double v) { return v > 0.0; }, "a frequency in Hz > 0", "HZ>0");
 }
 
 }  // namespace

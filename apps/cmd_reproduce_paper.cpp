@@ -29,6 +29,7 @@
 #include "ilc/core/errors.h"
 #include "ilc/core/learning_state.h"
 #include "ilc/core/log.h"
+#include "ilc/core/paths.h"
 #include "ilc/core/plot.h"
 #include "ilc/core/progress.h"
 #include "ilc/core/robot/parameters_io.h"
@@ -53,15 +54,6 @@ struct ReproduceOptions {
   double taper_end_s = 0.0;
   bool quiet = false;
 };
-
-bool SameFile(const fs::path& a, const fs::path& b) {
-  std::error_code ec;
-  if (fs::exists(b, ec) && fs::equivalent(a, b, ec)) return true;
-  const fs::path ca = fs::weakly_canonical(a, ec);
-  if (ec) return false;
-  const fs::path cb = fs::weakly_canonical(b, ec);
-  return !ec && ca == cb;
-}
 
 std::string HeightName(double h) {
   std::ostringstream s;

@@ -18,10 +18,12 @@
 #include <string>
 #include <system_error>
 
+#include "cli_checks.h"
 #include "commands.h"
 #include "ilc/core/config.h"
 #include "ilc/core/errors.h"
 #include "ilc/core/log.h"
+#include "ilc/core/paths.h"
 #include "ilc/core/progress.h"
 #include "ilc/core/robot/parameters_io.h"
 #include "ilc/core/robot/simulation_log.h"
@@ -45,17 +47,6 @@ struct SimulateOptions {
   robot::ExcitationOptions excitation;
   bool quiet = false;
 };
-
-// True if a and b name the same file, also through links or "./" detours,
-// whether or not b exists yet.
-bool SameFile(const fs::path& a, const fs::path& b) {
-  std::error_code ec;
-  if (fs::exists(b, ec) && fs::equivalent(a, b, ec)) return true;
-  const fs::path ca = fs::weakly_canonical(a, ec);
-  if (ec) return false;
-  const fs::path cb = fs::weakly_canonical(b, ec);
-  return !ec && ca == cb;
-}
 
 void CheckHeight(const SimulateOptions& o, const robot::RobotParameters& p) {
   const double low = p.geometry.base_height;
@@ -183,51 +174,16 @@ void RunSimulate(SimulateOptions& o) {
 
 // "--duration: expected a number > 0, got '-3'".
 CLI::Validator Positive(const std::string& what) {
-  return CLI::Validator(
-      [what](std::string& text) -> std::string {
-        double value = 0.0;
-        std::size_t used = 0;
-        try {
-          value = std::stod(text, &used);
-        } catch (const std::exception&) {
-          used = 0;
-        }
-        if (used == text.size() && used > 0 && std::isfinite(value) && value > 0.0) return "";
-        return "expected " + what + " > 0, got '" + text + "'";
-      },
-      "X>0");
+  return NumberCheck([](double v) { return v > 0.0; }, what + " > 0", "X>0");
 }
 
 CLI::Validator NonNegative(const std::string& what) {
-  return CLI::Validator(
-      [what](std::string& text) -> std::string {
-        double value = -1.0;
-        std::size_t used = 0;
-        try {
-          value = std::stod(text, &used);
-        } catch (const std::exception&) {
-          used = 0;
-        }
-        if (used == text.size() && used > 0 && std::isfinite(value) && value >= 0.0) return "";
-        return "expected " + what + " >= 0, got '" + text + "'";
-      },
-      "X>=0");
+  return NumberCheck([](double v) { return v >= 0.0; }, what + " >= 0", "X>=0");
 }
 
 CLI::Validator JointNumber() {
-  return CLI::Validator(
-      [](std::string& text) -> std::string {
-        int value = 0;
-        std::size_t used = 0;
-        try {
-          value = std::stoi(text, &used);
-        } catch (const std::exception&) {
-          used = 0;
-        }
-        if (used == text.size() && used > 0 && value >= 1 && value <= 6) return "";
-        return "expected a joint number in 1..6, got '" + text + "'";
-      },
-      "1..6");
+  return NumberCheck([](double v) { return v == std::floor(v) && v >= 1 && v <= 6; },
+                     "a joint number in 1..6", "1..6");
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 #include "design_config.h"
 #include "ilc/core/errors.h"
 #include "ilc/core/lti.h"
+#include "ilc/core/paths.h"
 #include "ilc/core/transfer_function.h"
 #include "ilc/design/learning_filter.h"
 
@@ -91,15 +92,6 @@ QFilter ParseQFilter(const ConfigNode& node, double sample_time) {
 
 double Rms(const Eigen::Ref<const Eigen::VectorXd>& x) {
   return std::sqrt(x.squaredNorm() / static_cast<double>(x.size()));
-}
-
-bool SameFile(const fs::path& a, const fs::path& b) {
-  std::error_code ec;
-  if (fs::exists(a, ec) && fs::exists(b, ec) && fs::equivalent(a, b, ec)) return true;
-  const fs::path ca = fs::weakly_canonical(a, ec);
-  if (ec) return false;
-  const fs::path cb = fs::weakly_canonical(b, ec);
-  return !ec && ca == cb;
 }
 
 }  // namespace
