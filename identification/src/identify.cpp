@@ -105,6 +105,17 @@ OutputErrorOptions ReadOutputError(const ConfigNode& e, int outputs) {
     o.loss = l == "huber" ? RobustLoss::kHuber : l == "cauchy" ? RobustLoss::kCauchy : RobustLoss::kNone;
   }
   o.loss_scale = e.Get<double>("loss_scale", o.loss_scale);
+  if (e.Has("covariance")) {
+    o.covariance_model = e.GetChoice("covariance", {"white", "colored"}) == "colored"
+                             ? CovarianceModel::kColoredNoise
+                             : CovarianceModel::kWhiteNoise;
+  }
+  o.covariance_bandwidth = e.Get<int>("covariance_window", o.covariance_bandwidth);
+  if (o.covariance_bandwidth < 0) {
+    throw e["covariance_window"].Error(
+        Concat("expected a window >= 0 samples (0: chosen from the data), got ",
+               o.covariance_bandwidth));
+  }
   o.max_iterations = e.Get<int>("max_iterations", o.max_iterations);
   o.function_tolerance = e.Get<double>("function_tolerance", o.function_tolerance);
   if (e.Has("global")) {
@@ -269,7 +280,8 @@ IdentifyConfig ReadIdentifyConfig(const ConfigNode& root) {
   if (root.Has("estimator")) {
     const ConfigNode e = root["estimator"];
     e.RequireOnlyKeys({"method", "shooting_interval", "continuity_weight", "substeps",
-                       "input_hold", "output_noise_std", "loss", "loss_scale", "max_iterations",
+                       "input_hold", "output_noise_std", "loss", "loss_scale", "covariance",
+                       "covariance_window", "max_iterations",
                        "function_tolerance", "global", "equation_error"});
     const std::string method =
         e.GetChoice("method", {"output_error", "equation_error", "both"}, "both");
@@ -469,6 +481,8 @@ IdentifyResult RunIdentify(const IdentifyConfig& config, const fs::path& out_dir
                               {"initial_cost", s.ceres.initial_cost},
                               {"final_cost", s.ceres.final_cost},
                               {"variance_factor", s.variance_factor},
+                              {"covariance", s.white_noise_std.size() ? "colored" : "white"},
+                              {"covariance_window_samples", s.covariance_bandwidth_used},
                               {"noise_std_used", s.noise_std_used},
                               {"residual_rms", s.residual_rms},
                               {"solve_time_s", s.solve_time_s},

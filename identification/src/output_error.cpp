@@ -1,12 +1,17 @@
 #include "ilc/identification/output_error.h"
 
 #include <ceres/ceres.h>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/SparseCholesky>
+#include <Eigen/SparseCore>
 #include <nlopt.hpp>
 
 #include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <sstream>
 
@@ -388,6 +393,67 @@ class Problem {
     return internal::DeflectionFactor(model_, p.data());
   }
 
+  /// The residuals of every interval block at the current variables and
+  /// their Jacobian with respect to the scaled variables: columns
+  /// [z (P), the nodes of experiment 0, 1, ... (S each)], rows in the order
+  /// of Build. row_sample[t] = (experiment, sample) of an output row, and
+  /// (experiment, -1) for a continuity row. False if a block could not be
+  /// evaluated.
+  bool Linearize(Eigen::VectorXd* residuals, std::vector<Eigen::Triplet<double>>* jacobian,
+                 std::vector<std::pair<std::size_t, Eigen::Index>>* row_sample) {
+    Eigen::Index rows = 0, node_offset = P;
+    std::vector<double> r, jz, j0, j1;
+    std::vector<double> all_r;
+    for (std::size_t e = 0; e < intervals_.size(); ++e) {
+      const auto& ns = node_samples_[e];
+      for (std::size_t i = 0; i < intervals_[e].size(); ++i) {
+        using F = IntervalCost<Model>;
+        const bool has_next = i + 1 < intervals_[e].size();
+        const int nr = intervals_[e][i].num_residuals();
+        r.assign(static_cast<std::size_t>(nr), 0.0);
+        jz.assign(static_cast<std::size_t>(nr * P), 0.0);
+        j0.assign(static_cast<std::size_t>(nr * S), 0.0);
+        j1.assign(static_cast<std::size_t>(nr * S), 0.0);
+        const double* params[3] = {z_.data(), node(e, i), has_next ? node(e, i + 1) : nullptr};
+        double* jac[3] = {jz.data(), j0.data(), j1.data()};
+        bool ok = false;
+        if (has_next) {
+          ceres::AutoDiffCostFunction<F, ceres::DYNAMIC, P, S, S> f(new F(intervals_[e][i]), nr);
+          ok = f.Evaluate(params, r.data(), jac);
+        } else {
+          ceres::AutoDiffCostFunction<F, ceres::DYNAMIC, P, S> f(new F(intervals_[e][i]), nr);
+          ok = f.Evaluate(params, r.data(), jac);
+        }
+        if (!ok) return false;
+        const Eigen::Index c0 = node_offset + static_cast<Eigen::Index>(i) * S;
+        const Eigen::Index outputs = nr - (has_next ? S : 0);
+        for (int q = 0; q < nr; ++q) {
+          const Eigen::Index row = rows + q;
+          for (int j = 0; j < P; ++j) {
+            const double v = jz[static_cast<std::size_t>(q * P + j)];
+            if (v != 0.0) jacobian->emplace_back(row, j, v);
+          }
+          for (int j = 0; j < S; ++j) {
+            const double a = j0[static_cast<std::size_t>(q * S + j)];
+            if (a != 0.0) jacobian->emplace_back(row, c0 + j, a);
+            const double b = j1[static_cast<std::size_t>(q * S + j)];
+            if (has_next && b != 0.0) jacobian->emplace_back(row, c0 + S + j, b);
+          }
+          row_sample->emplace_back(e, q < outputs ? ns[i] + q / O : Eigen::Index{-1});
+          all_r.push_back(r[static_cast<std::size_t>(q)]);
+        }
+        rows += nr;
+      }
+      node_offset += static_cast<Eigen::Index>(ns.size()) * S;
+    }
+    *residuals = Eigen::Map<const Eigen::VectorXd>(all_r.data(), rows);
+    return true;
+  }
+
+  Eigen::Index num_variables() const {
+    return P + static_cast<Eigen::Index>(num_nodes_total()) * S;
+  }
+
  private:
   Model model_;
   const ParameterSet& set_;
@@ -486,6 +552,198 @@ std::vector<double> NoiseLevels(const std::vector<DriveData>& experiments,
   }
   for (double& v : sum) v = std::sqrt(v / static_cast<double>(experiments.size()));
   return sum;
+}
+
+// An autoregressive model of one residual channel from its sample
+// autocovariance acov[0..]: Levinson-Durbin for the orders 0..max_order,
+// the order by Akaike's criterion n ln(sigma_p^2) + 2 p, and the model's
+// autocovariance gamma(l) (the sample values up to the order, then the AR
+// recursion) out to the lag where |gamma| < 1e-3 gamma(0), at most max_lag.
+// The fitted residuals of a model with free node states and parameters
+// lose some of the noise's slow content, which a windowed sample
+// autocovariance then misses (its long lags turn negative); the AR model's
+// short lags are hardly touched and it extrapolates the slow decay.
+std::vector<double> AutoregressiveAutocovariance(const std::vector<double>& acov, Eigen::Index n,
+                                                 int max_order, int max_lag) {
+  const double g0 = acov.front();
+  if (!(g0 > 0.0)) return {0.0};
+  max_order = std::min<int>(max_order, static_cast<int>(acov.size()) - 1);
+  std::vector<double> phi, best_phi;
+  double err = g0, best_aic = static_cast<double>(n) * std::log(g0);
+  for (int p = 1; p <= max_order; ++p) {
+    double k = acov[static_cast<std::size_t>(p)];
+    for (int i = 1; i < p; ++i) k -= phi[static_cast<std::size_t>(i - 1)] * acov[static_cast<std::size_t>(p - i)];
+    k /= err;
+    std::vector<double> next(static_cast<std::size_t>(p));
+    for (int i = 1; i < p; ++i) {
+      next[static_cast<std::size_t>(i - 1)] =
+          phi[static_cast<std::size_t>(i - 1)] - k * phi[static_cast<std::size_t>(p - i - 1)];
+    }
+    next[static_cast<std::size_t>(p - 1)] = k;
+    phi = next;
+    err *= 1.0 - k * k;
+    if (!(err > 0.0)) break;
+    const double aic = static_cast<double>(n) * std::log(err) + 2.0 * p;
+    if (aic < best_aic) {
+      best_aic = aic;
+      best_phi = phi;
+    }
+  }
+  const auto p = static_cast<int>(best_phi.size());
+  std::vector<double> gamma(acov.begin(), acov.begin() + p + 1);
+  for (int l = p + 1; l <= max_lag; ++l) {
+    double g = 0.0;
+    for (int i = 1; i <= p; ++i) g += best_phi[static_cast<std::size_t>(i - 1)] * gamma[static_cast<std::size_t>(l - i)];
+    if (std::abs(g) < 1e-3 * g0) break;
+    gamma.push_back(g);
+  }
+  return gamma;
+}
+
+// CovarianceModel::kColoredNoise of the file comment: the covariance of
+// the scaled free parameters z (P x P, zero for fixed ones). False if H is
+// singular or a block cannot be evaluated.
+template <typename Model>
+bool ColoredNoiseCovariance(Problem<Model>& problem, const ParameterSet& set,
+                            const std::vector<DriveData>& experiments, int bandwidth,
+                            Eigen::MatrixXd* cov_z, int* bandwidth_used) {
+  constexpr int P = Model::kParameters, O = Model::kOutputs;
+  Eigen::VectorXd r;
+  std::vector<Eigen::Triplet<double>> triplets;
+  std::vector<std::pair<std::size_t, Eigen::Index>> row_sample;
+  if (!problem.Linearize(&r, &triplets, &row_sample)) return false;
+  // Columns: the free parameters, then the node states.
+  const std::vector<int> free = set.FreeIndices();
+  const auto pf = static_cast<Eigen::Index>(free.size());
+  std::vector<Eigen::Index> column(P, -1);
+  for (Eigen::Index i = 0; i < pf; ++i) column[static_cast<std::size_t>(free[static_cast<std::size_t>(i)])] = i;
+  std::vector<Eigen::Triplet<double>> kept;
+  kept.reserve(triplets.size() + static_cast<std::size_t>(P));
+  for (const auto& t : triplets) {
+    const Eigen::Index c = t.col() < P ? column[static_cast<std::size_t>(t.col())] : t.col() - P + pf;
+    if (c >= 0) kept.emplace_back(t.row(), c, t.value());
+  }
+  // Gaussian priors: one row each, as the prior residual of the solve.
+  const Eigen::VectorXd z_scale = problem.Scales();
+  Eigen::Index rows = r.size();
+  for (int j : set.PriorIndices()) {
+    if (set.at(j).fixed) continue;
+    kept.emplace_back(rows++, column[static_cast<std::size_t>(j)], z_scale[j] / set.at(j).prior->std);
+  }
+  const Eigen::Index cols = problem.num_variables() - P + pf;
+  Eigen::SparseMatrix<double> J(rows, cols);
+  J.setFromTriplets(kept.begin(), kept.end());
+  const Eigen::SparseMatrix<double> H = Eigen::SparseMatrix<double>(J.transpose()) * J;
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(H);
+  if (ldlt.info() != Eigen::Success) return false;
+  const Eigen::MatrixXd X = ldlt.solve(Eigen::MatrixXd::Identity(cols, pf));  // H^-1 E_z
+  if (ldlt.info() != Eigen::Success || !X.allFinite()) return false;
+  const Eigen::MatrixXd M = J * X;  // d z / d (residual row), rows x pf
+
+  // Per experiment: influence rows (sample-major, O per sample) and output
+  // residuals (samples x O). Continuity and prior rows carry no noise.
+  const std::size_t ne = experiments.size();
+  std::vector<Eigen::MatrixXd> influence(ne), residual(ne);
+  for (std::size_t e = 0; e < ne; ++e) {
+    influence[e] = Eigen::MatrixXd::Zero(experiments[e].samples() * O, pf);
+    residual[e] = Eigen::MatrixXd::Zero(experiments[e].samples(), O);
+  }
+  std::vector<int> channel_of_row(static_cast<std::size_t>(r.size()), 0);
+  {
+    // Output rows of one sample are consecutive, channel 0 first.
+    std::size_t prev_e = ne;
+    Eigen::Index prev_k = -1;
+    int c = 0;
+    for (Eigen::Index t = 0; t < r.size(); ++t) {
+      const auto& [e, k] = row_sample[static_cast<std::size_t>(t)];
+      if (k < 0) continue;
+      c = (e == prev_e && k == prev_k) ? c + 1 : 0;
+      prev_e = e;
+      prev_k = k;
+      influence[e].row(k * O + c) = M.row(t);
+      residual[e](k, c) = r[t];
+    }
+  }
+  // Pooled residual autocovariances: the channels' cross-covariance at lag
+  // 0 and each channel's autoregressive autocovariance beyond (file comment).
+  Eigen::Index n_total = 0, n_min = std::numeric_limits<Eigen::Index>::max();
+  for (const DriveData& d : experiments) {
+    n_total += d.samples();
+    n_min = std::min(n_min, d.samples());
+  }
+  const int max_lag = static_cast<int>(std::max<Eigen::Index>(1, n_min / 4));
+  constexpr int kMaxOrder = 20;
+  auto sample_acov = [&](int l) {
+    Eigen::MatrixXd R = Eigen::MatrixXd::Zero(O, O);
+    for (const Eigen::MatrixXd& E : residual) {
+      const Eigen::Index n = E.rows();
+      if (l < n) R += E.bottomRows(n - l).transpose() * E.topRows(n - l);
+    }
+    return Eigen::MatrixXd(R / static_cast<double>(n_total));
+  };
+  std::vector<Eigen::MatrixXd> acov{sample_acov(0)};
+  std::vector<std::vector<double>> channel(static_cast<std::size_t>(O));
+  for (int l = 1; l <= std::min(kMaxOrder, max_lag); ++l) acov.push_back(sample_acov(l));
+  int L = 0;
+  for (int c = 0; c < O; ++c) {
+    std::vector<double> a;
+    for (const Eigen::MatrixXd& R : acov) a.push_back(R(c, c));
+    channel[static_cast<std::size_t>(c)] =
+        bandwidth > 0 ? a : AutoregressiveAutocovariance(a, n_total, kMaxOrder, max_lag);
+    L = std::max(L, static_cast<int>(channel[static_cast<std::size_t>(c)].size()) - 1);
+  }
+  if (bandwidth > 0) {
+    // A given window: the sample autocovariances themselves.
+    L = std::min(bandwidth, max_lag);
+    for (int l = static_cast<int>(acov.size()); l <= L; ++l) acov.push_back(sample_acov(l));
+    for (int c = 0; c < O; ++c) {
+      channel[static_cast<std::size_t>(c)].clear();
+      for (int l = 0; l <= L; ++l) channel[static_cast<std::size_t>(c)].push_back(acov[static_cast<std::size_t>(l)](c, c));
+    }
+  }
+  auto R_at = [&](int l, int c, int d) {
+    if (l == 0) return acov.front()(c, d);
+    if (c != d) return 0.0;
+    const auto& g = channel[static_cast<std::size_t>(c)];
+    return l < static_cast<int>(g.size()) ? g[static_cast<std::size_t>(l)] : 0.0;
+  };
+  // Omega = sum_e sum_k sum_{|l| <= L} M_k^T R(l) M_{k-l}, rectangular window.
+  Eigen::MatrixXd omega = Eigen::MatrixXd::Zero(pf, pf);
+  for (const Eigen::MatrixXd& I : influence) {
+    const Eigen::Index n = I.rows() / O;
+    std::vector<Eigen::MatrixXd> by_channel(static_cast<std::size_t>(O), Eigen::MatrixXd(n, pf));
+    for (Eigen::Index k = 0; k < n; ++k) {
+      for (int c = 0; c < O; ++c) by_channel[static_cast<std::size_t>(c)].row(k) = I.row(k * O + c);
+    }
+    for (int l = 0; l <= L && l < n; ++l) {
+      Eigen::MatrixXd S = Eigen::MatrixXd::Zero(pf, pf);
+      for (int c = 0; c < O; ++c) {
+        for (int d = 0; d < O; ++d) {
+          const double R = R_at(l, c, d);  // E[r_{k,c} r_{k-l,d}]
+          if (R == 0.0) continue;
+          S += R * by_channel[static_cast<std::size_t>(c)].bottomRows(n - l).transpose() *
+               by_channel[static_cast<std::size_t>(d)].topRows(n - l);
+        }
+      }
+      omega += l == 0 ? S : Eigen::MatrixXd(S + S.transpose());
+    }
+  }
+  // Prior rows: unit variance, independent of the data.
+  for (Eigen::Index t = r.size(); t < rows; ++t) omega += M.row(t).transpose() * M.row(t);
+  // The rectangular window can leave a slightly indefinite estimate; keep
+  // the positive part.
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(omega);
+  if (eig.info() != Eigen::Success) return false;
+  omega = eig.eigenvectors() * eig.eigenvalues().cwiseMax(0.0).asDiagonal() *
+          eig.eigenvectors().transpose();
+  cov_z->setZero(P, P);
+  for (Eigen::Index i = 0; i < pf; ++i) {
+    for (Eigen::Index j = 0; j < pf; ++j) {
+      (*cov_z)(free[static_cast<std::size_t>(i)], free[static_cast<std::size_t>(j)]) = omega(i, j);
+    }
+  }
+  *bandwidth_used = L;
+  return cov_z->allFinite();
 }
 
 // NLopt global stage: updates p0 in place.
@@ -683,6 +941,22 @@ OutputErrorSummary Estimate(const Model& model, const DriveModelOptions& model_o
     }
     summary.covariance_time_s = Seconds(tc);
   }
+  if (r.covariance_ok && options.covariance_model == CovarianceModel::kColoredNoise) {
+    const auto tc = Clock::now();
+    summary.white_noise_std = r.covariance.diagonal().cwiseMax(0.0).cwiseSqrt();
+    Eigen::MatrixXd cz;
+    if (ColoredNoiseCovariance(problem, set, experiments, options.covariance_bandwidth, &cz,
+                               &summary.covariance_bandwidth_used)) {
+      const Eigen::VectorXd s = problem.Scales();
+      r.covariance = s.asDiagonal() * cz * s.asDiagonal();
+    } else {
+      r.covariance_ok = false;
+      summary.ceres.covariance_message =
+          "coloured-noise covariance not computed: the residual Jacobian could not be evaluated "
+          "or J^T J is singular";
+    }
+    summary.covariance_time_s += Seconds(tc);
+  }
   if (r.covariance_ok) {
     r.std = r.covariance.diagonal().cwiseMax(0.0).cwiseSqrt();
     r.correlation = Eigen::MatrixXd::Zero(P, P);
@@ -733,6 +1007,9 @@ bool OutputErrorOptions::IsValid(std::string* why) const {
     return fail(Concat("loss_scale must be finite and > 0, got ", loss_scale));
   }
   if (max_iterations < 0) return fail(Concat("max_iterations must be >= 0, got ", max_iterations));
+  if (covariance_bandwidth < 0) {
+    return fail(Concat("covariance_bandwidth must be >= 0 samples, got ", covariance_bandwidth));
+  }
   if (num_threads < 1) return fail(Concat("num_threads must be >= 1, got ", num_threads));
   if (global.enabled) {
     if (global.max_evaluations < 1) {

@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <iostream>
+#include <limits>
 #include <random>
 
 #include "eigen_compare.h"
@@ -113,6 +114,84 @@ TEST(RigidDrive, NoisyTrueValuesWithinThreeSigma) {
   }
 }
 
+// Output noise v_k = a v_{k-1} + sqrt(1 - a^2) sigma w_k over 40
+// realizations: the spread of the estimates (Monte Carlo) against the mean
+// standard deviations of the coloured-noise covariance and of the
+// Gauss-Newton one.
+struct SpreadCheck {
+  Eigen::Vector4d monte_carlo, colored, white;
+  int min_window = 0, max_window = 0;
+};
+
+SpreadCheck MonteCarloSpread(double a) {
+  const DriveData clean = LoadRigid();
+  constexpr double sigma = 2e-4;
+  constexpr int runs = 40;
+  Eigen::MatrixXd estimates(runs, 4), colored(runs, 4), white(runs, 4);
+  SpreadCheck out;
+  out.min_window = std::numeric_limits<int>::max();
+  for (int run = 0; run < runs; ++run) {
+    DriveData data = clean;
+    std::mt19937 rng(100u + static_cast<unsigned>(run));
+    std::normal_distribution<double> w(0.0, 1.0);
+    double v = sigma * w(rng);
+    for (Eigen::Index k = 0; k < data.outputs.rows(); ++k) {
+      data.outputs(k, 0) += v;
+      v = a * v + std::sqrt(1.0 - a * a) * sigma * w(rng);
+    }
+    OutputErrorOptions o;
+    o.shooting_interval = 200;
+    o.substeps = 2;
+    o.covariance_model = CovarianceModel::kColoredNoise;
+    const OutputErrorSummary s = EstimateOutputError(RigidModel(), RigidStart(), {data}, o);
+    EXPECT_EQ(s.termination, Termination::kConverged) << s.FullReport();
+    EXPECT_TRUE(s.result.covariance_ok) << s.FullReport();
+    EXPECT_EQ(s.result.std[4], 0.0);  // the fixed gain
+    estimates.row(run) = s.result.estimates.head(4).transpose();
+    colored.row(run) = s.result.std.head(4).transpose();
+    white.row(run) = s.white_noise_std.head(4).transpose();
+    out.min_window = std::min(out.min_window, s.covariance_bandwidth_used);
+    out.max_window = std::max(out.max_window, s.covariance_bandwidth_used);
+  }
+  for (int i = 0; i < 4; ++i) {
+    const Eigen::VectorXd x = estimates.col(i);
+    out.monte_carlo[i] = std::sqrt((x.array() - x.mean()).square().sum() / (runs - 1));
+    out.colored[i] = colored.col(i).mean();
+    out.white[i] = white.col(i).mean();
+    std::cout << "a = " << a << ", " << RigidStart().at(i).name << ": Monte Carlo std "
+              << out.monte_carlo[i] << ", coloured " << out.colored[i] << ", white "
+              << out.white[i] << "\n";
+  }
+  std::cout << "window " << out.min_window << " .. " << out.max_window << " samples\n";
+  return out;
+}
+
+// AR(1), a = 0.9: the white-noise standard deviations are too small by
+// about sqrt((1 + a) / (1 - a)) = 4.4; the coloured-noise ones match the
+// spread within the Monte Carlo's own uncertainty (~11 % for 40 runs).
+TEST(RigidDrive, ColoredNoiseCovarianceMatchesTheMonteCarloSpread) {
+  const SpreadCheck c = MonteCarloSpread(0.9);
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_GT(c.colored[i], 0.75 * c.monte_carlo[i]) << i;
+    EXPECT_LT(c.colored[i], 1.33 * c.monte_carlo[i]) << i;
+    EXPECT_LT(c.white[i], 0.5 * c.monte_carlo[i]) << i;
+  }
+  // The AR(1) autocovariance a^l falls below 1e-3 at l = 66.
+  EXPECT_GT(c.max_window, 50);
+  EXPECT_LT(c.max_window, 200);
+}
+
+// White noise: the coloured-noise covariance matches the spread as well
+// (the Gauss-Newton one counts the continuity rows as noisy: tau_0 +68 %)
+// and keeps a short window.
+TEST(RigidDrive, ColoredNoiseCovarianceOfWhiteNoiseMatchesTheMonteCarloSpread) {
+  const SpreadCheck c = MonteCarloSpread(0.0);
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_GT(c.colored[i], 0.75 * c.monte_carlo[i]) << i;
+    EXPECT_LT(c.colored[i], 1.33 * c.monte_carlo[i]) << i;
+  }
+  EXPECT_LT(c.max_window, 40);
+}
 
 // --- Two-mass drive -----------------------------------------------------------
 

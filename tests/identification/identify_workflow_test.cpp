@@ -99,6 +99,35 @@ TEST(IdentifyWorkflow, RigidDriveWritesParametersWithStdAndUnits) {
   EXPECT_EQ(fit.NumSamples(), 4000);
 }
 
+// covariance: colored (noise-free reference data: residuals are the
+// integrator's, correlated over the whole log) reports its window, and the
+// standard deviations it writes are the coloured ones, not the white ones.
+TEST(IdentifyWorkflow, ColoredCovarianceIsReportedAndBadChoicesNamed) {
+  const fs::path out = TempDir("rigid_colored");
+  const IdentifyConfig c = ReadIdentifyConfig(
+      Parse(RigidConfig("", "  covariance: colored\n  covariance_window: 25\n")));
+  EXPECT_EQ(c.output_error.covariance_model, CovarianceModel::kColoredNoise);
+  EXPECT_EQ(c.output_error.covariance_bandwidth, 25);
+  const IdentifyResult r = RunIdentify(c, out);
+  const nlohmann::json j = nlohmann::json::parse(ReadTextFile(out / "parameters.json"));
+  EXPECT_EQ(j["solver"]["output_error"]["covariance"].get<std::string>(), "colored");
+  EXPECT_EQ(j["solver"]["output_error"]["covariance_window_samples"].get<int>(), 25);
+  const OutputErrorSummary& s = r.output_error;
+  ASSERT_EQ(s.white_noise_std.size(), 5);
+  EXPECT_DOUBLE_EQ(j["parameters"]["J"]["std"].get<double>(), s.result.std[0]);
+  EXPECT_NE(s.result.std[0], s.white_noise_std[0]);
+
+  EXPECT_THAT(InputErrorOf([&] {
+                ReadIdentifyConfig(Parse(RigidConfig("", "  covariance: pink\n")));
+              }),
+              HasSubstr("field 'estimator.covariance'"));
+  EXPECT_THAT(InputErrorOf([&] {
+                ReadIdentifyConfig(Parse(RigidConfig("", "  covariance_window: -3\n")));
+              }),
+              HasSubstr("field 'estimator.covariance_window': expected a window >= 0 samples (0: "
+                        "chosen from the data), got -3"));
+}
+
 TEST(IdentifyWorkflow, LowerAboveUpperNamesFileLineAndField) {
   const std::string text = RigidConfig();
   const std::string bad = std::string(text).replace(text.find("J: {value: 0.08, lower: 0.0}"), 28,

@@ -25,7 +25,31 @@
 // (J^T J)^-1 over all free parameters and node states (ceres::Covariance),
 // marginalised to the parameters and multiplied by the variance factor
 // s^2 = (sum of squared whitened output residuals) / (outputs - unknowns)
-// when the noise levels were estimated rather than given.
+// when the noise levels were estimated rather than given
+// (CovarianceModel::kWhiteNoise). That describes white, independent
+// residuals. When they are correlated in time (a coloured disturbance, or
+// the misfit of a model structure that does not contain the system, which
+// repeats along the excitation) it is too small, by about
+// sqrt((1 + a) / (1 - a)) for AR(1) residuals of lag-one correlation a.
+// CovarianceModel::kColoredNoise then propagates the residuals' measured
+// autocovariance through the linearised estimator: with x = (z, node
+// states), J the Jacobian of all residual rows, H = J^T J and m_t =
+// [H^-1 J^T]_{z,t} the influence of output row t on the scaled parameters,
+//   Cov(z) = sum_e sum_{k, k'} m_{k}^T R(k - k') m_{k'},   |k - k'| <= L,
+// R(l) the output residuals' autocovariance (channels x channels, pooled
+// over the experiments, whitened units), k, k' samples of one experiment;
+// continuity rows carry no noise (they vanish at the true state) and prior
+// rows unit variance. R(l) beyond lag 0 is each channel's autoregressive
+// model's autocovariance (Levinson-Durbin, order <= 20 by Akaike's
+// criterion), out to the lag where it falls below 1e-3 of R(0) (that lag
+// is the window L); channels are correlated at lag 0 only. The AR model
+// because the fitted residuals of a model with free node states lose some
+// of the noise's slow content, which a windowed sample autocovariance
+// would miss (its long lags turn negative). A given window L uses the
+// sample autocovariances up to L instead. For white residuals this is the
+// Gauss-Newton value without the continuity rows' share. Checked against
+// Monte Carlo spreads (drive_output_error_test): AR(1) noise with a = 0.9,
+// 0.78-1.04 of the spread (white-noise covariance 0.21-0.38).
 
 #include <functional>
 #include <string>
@@ -71,6 +95,12 @@ struct GlobalStartOptions {
   int shooting_interval = 0;
 };
 
+/// How the parameter covariance treats the output residuals (file comment).
+enum class CovarianceModel {
+  kWhiteNoise,    ///< (J^T J)^-1, times the variance factor for estimated noise
+  kColoredNoise,  ///< Newey-West sandwich over the residuals' time correlation
+};
+
 /// Options of EstimateOutputError.
 struct OutputErrorOptions {
   /// Shooting interval K, samples (>= 2). Roughly: long enough to span a
@@ -107,6 +137,11 @@ struct OutputErrorOptions {
 
   /// Compute the covariance, standard deviations and correlations.
   bool compute_covariance = true;
+  CovarianceModel covariance_model = CovarianceModel::kWhiteNoise;
+  /// Largest lag L of the residual autocovariance of kColoredNoise,
+  /// samples (>= 0); 0 chooses it from an autoregressive model of the
+  /// residuals (file comment).
+  int covariance_bandwidth = 0;
 
   /// Global stage.
   GlobalStartOptions global;
@@ -184,6 +219,11 @@ struct OutputErrorSummary {
   std::vector<double> residual_rms;
   /// s^2 (see the file comment); 1 when the noise levels were given.
   double variance_factor = 1.0;
+  /// With CovarianceModel::kColoredNoise: the window L used (samples), and
+  /// the white-noise standard deviations (size P) for comparison with
+  /// result.std; else 0 and empty.
+  int covariance_bandwidth_used = 0;
+  Eigen::VectorXd white_noise_std;
 
   std::vector<ExperimentFit> fit;
 
