@@ -6,8 +6,15 @@ target_compile_options(ilc_warnings INTERFACE
 
 add_library(ilc_sanitizers INTERFACE)
 if(ILC_SANITIZE)
+  # Under ASan, Eigen stops assuming that malloc is 16-byte aligned and
+  # allocates with its own offset scheme, while the system's libceres.so was
+  # built without ASan and frees with std::free. Hidden visibility keeps our
+  # instances of Eigen's inline functions out of the executables' dynamic
+  # symbol tables, so that libceres.so binds to its own (ASan: "attempting
+  # free on address which was not malloc()-ed" in ceres::Covariance).
   target_compile_options(ilc_sanitizers INTERFACE
-    -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+    -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
+    -fvisibility=hidden -fvisibility-inlines-hidden)
   target_link_options(ilc_sanitizers INTERFACE -fsanitize=address,undefined)
 endif()
 
