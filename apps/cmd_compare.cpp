@@ -1,6 +1,7 @@
 // `ilc compare --out DIR [--heights 6.1,4.6,...] [--iterations N]
 //   [--params FILE] [--methods paper,norm-optimal,constrained,shaping]
-//   [--s-weight S] [--backend riccati|cholmod] [--seed N]
+//   [--s-weight S] [--r-weight R] [--error-filter HZ] [--trust-factor F]
+//   [--backend riccati|cholmod] [--seed N]
 //   [--tracker-noise M] [--quiet]`
 // The comparison of issue 6 on the full robot simulation
 // (design/robot_comparison.h): the paper's serial ILC, norm-optimal and
@@ -36,6 +37,9 @@ struct CompareOptions {
   int iterations = 20;
   std::vector<std::string> methods{"paper", "norm-optimal", "constrained", "shaping"};
   double s_weight = design::NormOptimalRobotOptions{}.s_weight;
+  double r_weight = design::NormOptimalRobotOptions{}.r_weight;
+  double error_filter_hz = design::NormOptimalRobotOptions{}.error_filter_hz;
+  double trust_factor = design::ComparisonOptions{}.constrained_trust_factor;
   std::string backend = "riccati";
   std::uint64_t seed = 1;
   double tracker_noise_m = 20e-6;
@@ -63,6 +67,9 @@ void RunCompare(const CompareOptions& o) {
   c.simulation.sensors.seed = o.seed;
   c.simulation.sensors.tracker_noise_m = o.tracker_noise_m;
   c.norm_optimal.s_weight = o.s_weight;
+  c.norm_optimal.r_weight = o.r_weight;
+  c.norm_optimal.error_filter_hz = o.error_filter_hz;
+  c.constrained_trust_factor = o.trust_factor;
   c.norm_optimal.solver.backend = o.backend == "cholmod" ? design::NormOptimalBackend::kCholmod
                                                          : design::NormOptimalBackend::kRiccati;
   auto has = [&](const std::string& m) {
@@ -138,6 +145,19 @@ void RegisterCompareCommand(CLI::App& app) {
   cmd->add_option("--s-weight", o->s_weight,
                   "Norm-optimal weight S on the correction change, 1/rad^2")
       ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--r-weight", o->r_weight,
+                  "Norm-optimal weight R on the correction itself, 1/rad^2")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd->add_option("--error-filter", o->error_filter_hz,
+                  "Zero-phase low-pass of the learned error, Hz (0: none)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd->add_option("--trust-factor", o->trust_factor,
+                  "Constrained law: factor on S after a trial that fell short of the model's "
+                  "prediction (1: no trust region)")
+      ->check(CLI::Range(1.0, 1e6))
       ->capture_default_str();
   cmd->add_option("--backend", o->backend, "Unconstrained norm-optimal solver")
       ->check(CLI::IsMember({"riccati", "cholmod"}))

@@ -215,6 +215,20 @@ bool NormOptimalRobotOptions::IsValid(std::string* why) const {
     return fail("start_hold_s must be >= 0 and start_hold_factor >= 1");
   }
   if (iterations < 0) return fail("iterations must be >= 0");
+  if (!(trust_factor >= 1.0 && std::isfinite(trust_factor) &&
+        trust_reject_below <= trust_shrink_below && trust_shrink_below <= trust_expand_above)) {
+    return fail(internal::Concat(
+        "trust region: expected trust_factor >= 1 and trust_reject_below <= trust_shrink_below <= "
+        "trust_expand_above, got ", trust_factor, ", ", trust_reject_below, ", ",
+        trust_shrink_below, ", ", trust_expand_above));
+  }
+  if (!(trust_filter_hz >= 0.0) || !(error_filter_hz >= 0.0)) {
+    return fail(internal::Concat("error_filter_hz and trust_filter_hz must be >= 0 Hz, got ",
+                                 error_filter_hz, ", ", trust_filter_hz));
+  }
+  if (trust_factor > 1.0 && !(s_weight > 0.0)) {
+    return fail("the trust region (trust_factor > 1) scales S: s_weight must be > 0");
+  }
   if (!constraints.empty() && solver.backend != NormOptimalBackend::kIpopt) {
     return fail("constraints need solver.backend = kIpopt");
   }
@@ -228,6 +242,10 @@ bool ComparisonOptions::IsValid(std::string* why) const {
   };
   if (heights.empty()) return fail("heights must not be empty");
   if (iterations < 1) return fail("iterations must be >= 1");
+  if (!(constrained_trust_factor >= 1.0 && std::isfinite(constrained_trust_factor))) {
+    return fail(internal::Concat("constrained_trust_factor must be >= 1, got ",
+                                 constrained_trust_factor));
+  }
   if (!(bound_fraction > 0.0 && rate_bound_fraction > 0.0)) {
     return fail("bound_fraction, rate_bound_fraction must be > 0");
   }
@@ -306,14 +324,20 @@ StateSpace RobotModelStructure(const RobotJointDesign& joints, double mode_hz, d
   return Series(t, m);
 }
 
-Eigen::VectorXd RobotErrorSupervector(const robot::SimulationResult& run) {
-  const Eigen::Index n = run.delta_prime.size();
+namespace {
+Eigen::VectorXd Interleave(const Eigen::VectorXd& delta_prime, const Eigen::VectorXd& phi_e) {
+  const Eigen::Index n = delta_prime.size();
   Eigen::VectorXd e(2 * n);
   for (Eigen::Index k = 0; k < n; ++k) {
-    e(2 * k) = -run.delta_prime(k);
-    e(2 * k + 1) = -run.phi_e(k);
+    e(2 * k) = -delta_prime(k);
+    e(2 * k + 1) = -phi_e(k);
   }
   return e;
+}
+}  // namespace
+
+Eigen::VectorXd RobotErrorSupervector(const robot::SimulationResult& run) {
+  return Interleave(run.delta_prime, run.phi_e);
 }
 
 IdentifiedRobotModel IdentifyRobotModel(const robot::RobotParameters& plant,
@@ -428,6 +452,11 @@ ComparisonIteration MeasureTrial(int iteration, const robot::SimulationResult& r
   it.tip_x_max_mm = 1e3 * e.maxCoeff();
   it.tip_x_peak_to_peak_mm = it.tip_x_max_mm - it.tip_x_min_mm;
   it.error_norm_mm = ErrorNormMm(RobotErrorSupervector(run), rho);
+  if (run.tip_x_error_true.size() == e.size()) {
+    const Eigen::VectorXd& t = run.tip_x_error_true;
+    it.true_tip_x_rms_mm = 1e3 * std::sqrt(t.squaredNorm() / static_cast<double>(t.size()));
+    it.true_error_norm_mm = ErrorNormMm(Interleave(run.delta_prime_true, run.phi_e_true), rho);
+  }
   return it;
 }
 
@@ -450,17 +479,27 @@ ComparisonRun RunNormOptimalRobotIlc(
   lifting.zero_tolerance = 1e-14;
   const LiftedSystem lifted(model.model, n, lifting);
 
-  NormOptimalWeights w;
-  w.Q = Weight::Diagonal(Eigen::Vector2d(1.0, rho * rho));
-  Eigen::MatrixXd s = Eigen::MatrixXd::Constant(2, n, options.s_weight);
   const auto hold =
       static_cast<Eigen::Index>(std::round(options.start_hold_s / reference.sample_time));
-  s.leftCols(std::min(hold, n)) *= options.start_hold_factor;
-  w.S = Weight::DiagonalPerSample(s);
-  if (options.r_weight > 0.0) w.R = Weight::Diagonal(Eigen::Vector2d::Constant(options.r_weight));
-
+  auto weights = [&](double s_weight) {
+    NormOptimalWeights w;
+    w.Q = Weight::Diagonal(Eigen::Vector2d(1.0, rho * rho));
+    Eigen::MatrixXd s = Eigen::MatrixXd::Constant(2, n, s_weight);
+    s.leftCols(std::min(hold, n)) *= options.start_hold_factor;
+    w.S = Weight::DiagonalPerSample(s);
+    if (options.r_weight > 0.0) w.R = Weight::Diagonal(Eigen::Vector2d::Constant(options.r_weight));
+    return w;
+  };
+  double s_weight = options.s_weight;
   NormOptimalIlc ilc(options.solver);
-  const NormOptimalSetupSummary setup = ilc.Setup(lifted, w, options.constraints);
+  const NormOptimalSetupSummary setup = ilc.Setup(lifted, weights(s_weight), options.constraints);
+  const bool trust = options.trust_factor > 1.0;
+  // |e|_Q^2 of a supervector.
+  auto cost = [rho](const Eigen::VectorXd& e) {
+    double sum = 0.0;
+    for (Eigen::Index k = 0; k + 1 < e.size(); k += 2) sum += e(k) * e(k) + rho * rho * e(k + 1) * e(k + 1);
+    return sum;
+  };
 
   ComparisonRun out;
   out.method = options.constraints.empty() ? "norm_optimal" : "constrained";
@@ -471,38 +510,72 @@ ComparisonRun RunNormOptimalRobotIlc(
   out.iterations.push_back(it0);
   if (on_trial) on_trial(it0);
 
+  // Zero-phase 4th-order Butterworth low-pass of a supervector (none for 0 Hz).
+  auto lowpass = [&](double hz) {
+    std::shared_ptr<SosFilter> f;
+    if (hz > 0.0) f = std::make_shared<SosFilter>(ButterworthLowPass(4, hz, 1.0 / reference.sample_time));
+    return [f, n](const Eigen::VectorXd& e) {
+      if (!f) return e;
+      Eigen::MatrixXd m(n, 2);
+      for (Eigen::Index k = 0; k < n; ++k) m.row(k) = e.segment<2>(2 * k).transpose();
+      const Eigen::MatrixXd filtered = f->FiltFilt(m);
+      Eigen::VectorXd out(e.size());
+      for (Eigen::Index k = 0; k < n; ++k) out.segment<2>(2 * k) = filtered.row(k).transpose();
+      return out;
+    };
+  };
+  const auto learn_filter = lowpass(options.error_filter_hz);
+  const auto trust_filter = lowpass(options.trust_filter_hz);
+  auto learned = [&](const robot::SimulationResult& r) { return learn_filter(RobotErrorSupervector(r)); };
+
+  // (u, e, e_learn) of the accepted trial the next update starts from.
   Eigen::VectorXd u = Eigen::VectorXd::Zero(2 * n), u_next, du_effect;
+  Eigen::VectorXd e = RobotErrorSupervector(first), e_learn = learned(first);
+  Eigen::VectorXd e_trust = trust_filter(e);
   robot::SimulationResult run = first;
-  std::unique_ptr<SosFilter> lowpass;
-  if (options.error_filter_hz > 0.0) {
-    lowpass = std::make_unique<SosFilter>(
-        ButterworthLowPass(4, options.error_filter_hz, 1.0 / reference.sample_time));
-  }
-  Eigen::MatrixXd e_matrix(n, 2);
   for (int j = 0; j < options.iterations; ++j) {
-    const Eigen::VectorXd e = RobotErrorSupervector(run);
-    Eigen::VectorXd e_learn = e;
-    if (lowpass) {
-      for (Eigen::Index k = 0; k < n; ++k) e_matrix.row(k) = e.segment<2>(2 * k).transpose();
-      const Eigen::MatrixXd filtered = lowpass->FiltFilt(e_matrix);
-      for (Eigen::Index k = 0; k < n; ++k) e_learn.segment<2>(2 * k) = filtered.row(k).transpose();
-    }
     const NormOptimalSummary summary = ilc.Update(u, e_learn, &u_next);
     lifted.Apply(u_next - u, &du_effect);
     const double predicted = ErrorNormMm(e - du_effect, rho);
-    u = u_next;
+    const double predicted_decrease = cost(e_trust) - cost(e_trust - trust_filter(du_effect));
     robot::SimulationOptions o = simulation;
     o.progress = {};
     o.sensors.seed = simulation.sensors.seed + static_cast<std::uint64_t>(j + 1);
-    run = robot::Simulate(plant, reference, o, InputsFromSupervector(u));
+    run = robot::Simulate(plant, reference, o, InputsFromSupervector(u_next));
     ComparisonIteration it = MeasureTrial(j + 1, run, rho);
     it.predicted_error_norm_mm = predicted;
     it.solve_time_s = summary.time_s;
     it.solver_status = ToString(summary.termination);
-    CheckBounds(u, options.constraints, &it.constraint_violation, &it.active_bounds);
+    it.s_weight = s_weight;
+    CheckBounds(u_next, options.constraints, &it.constraint_violation, &it.active_bounds);
     for (Eigen::Index k = 0; k < n; ++k) {
-      it.correction1_max_abs = std::max(it.correction1_max_abs, std::abs(u(2 * k)));
-      it.correction2_max_abs = std::max(it.correction2_max_abs, std::abs(u(2 * k + 1)));
+      it.correction1_max_abs = std::max(it.correction1_max_abs, std::abs(u_next(2 * k)));
+      it.correction2_max_abs = std::max(it.correction2_max_abs, std::abs(u_next(2 * k + 1)));
+    }
+    const Eigen::VectorXd e_next = RobotErrorSupervector(run), e_trust_next = trust_filter(e_next);
+    it.trust_ratio = predicted_decrease > 0.0
+                         ? (cost(e_trust) - cost(e_trust_next)) / predicted_decrease
+                         : std::numeric_limits<double>::quiet_NaN();
+    // NaN (no decrease predicted) counts as a failed step.
+    const bool failed = !(it.trust_ratio >= options.trust_reject_below);
+    it.rejected = trust && failed;
+    if (!it.rejected) {
+      u = u_next;
+      e = e_next;
+      e_trust = e_trust_next;
+      e_learn = learn_filter(e_next);
+    }
+    if (trust && j + 1 < options.iterations) {
+      double next = s_weight;
+      if (failed || it.trust_ratio < options.trust_shrink_below) {
+        next = s_weight * options.trust_factor;
+      } else if (it.trust_ratio > options.trust_expand_above) {
+        next = std::max(options.s_weight, s_weight / options.trust_factor);
+      }
+      if (next != s_weight) {
+        s_weight = next;
+        ilc.Setup(lifted, weights(s_weight), options.constraints);
+      }
     }
     out.iterations.push_back(it);
     if (on_trial) on_trial(it);
@@ -689,6 +762,7 @@ ComparisonResult RunComparison(const robot::RobotParameters& plant,
       co.iterations = options.iterations;
       co.solver.backend = NormOptimalBackend::kIpopt;
       co.solver.ipopt_numeric_options.emplace("bound_relax_factor", 0.0);
+      co.trust_factor = options.constrained_trust_factor;
       Eigen::Vector2d umax = Eigen::Vector2d::Zero(), rmax = Eigen::Vector2d::Zero();
       for (const ComparisonIteration& it : unconstrained.iterations) {
         umax(0) = std::max(umax(0), it.correction1_max_abs);
@@ -752,6 +826,7 @@ nlohmann::json ComparisonSummaryJson(const ComparisonResult& result,
                   {"r_weight", options.norm_optimal.r_weight},
                   {"backend", ToString(options.norm_optimal.solver.backend)},
                   {"bound_fraction", options.bound_fraction},
+                  {"constrained_trust_factor", options.constrained_trust_factor},
                   {"rate_bound_fraction", options.rate_bound_fraction}};
   auto shaper_json = [](const InputShaper& s) {
     return nlohmann::json{
@@ -806,11 +881,16 @@ nlohmann::json ComparisonSummaryJson(const ComparisonResult& result,
                        {"tip_x_max_mm", it.tip_x_max_mm},
                        {"tip_x_peak_to_peak_mm", it.tip_x_peak_to_peak_mm},
                        {"error_norm_mm", it.error_norm_mm},
+                       {"true_tip_x_rms_mm", it.true_tip_x_rms_mm},
+                       {"true_error_norm_mm", it.true_error_norm_mm},
                        {"predicted_error_norm_mm", Finite(it.predicted_error_norm_mm)},
                        {"constraint_violation", it.constraint_violation},
                        {"active_bounds", it.active_bounds},
                        {"solve_time_s", it.solve_time_s},
                        {"solver_status", it.solver_status},
+                       {"s_weight", Finite(it.s_weight)},
+                       {"trust_ratio", Finite(it.trust_ratio)},
+                       {"rejected", it.rejected},
                        {"correction1_max_abs", it.correction1_max_abs},
                        {"correction2_max_abs", it.correction2_max_abs}});
       }
@@ -820,12 +900,12 @@ nlohmann::json ComparisonSummaryJson(const ComparisonResult& result,
     heights.push_back(hj);
 
     // Issue 6's targets at this height.
-    auto max_rise = [](const ComparisonRun& r, bool tip) {
+    // Largest rise of a trial's number over the previous trial's, %.
+    auto max_rise = [](const ComparisonRun& r, double ComparisonIteration::*value) {
       double worst = 0.0;
       for (std::size_t k = 1; k < r.iterations.size(); ++k) {
-        const double a = tip ? r.iterations[k - 1].tip_x_rms_mm : r.iterations[k - 1].error_norm_mm;
-        const double b = tip ? r.iterations[k].tip_x_rms_mm : r.iterations[k].error_norm_mm;
-        worst = std::max(worst, 100.0 * (b / a - 1.0));
+        const double a = r.iterations[k - 1].*value, b = r.iterations[k].*value;
+        if (a > 0.0) worst = std::max(worst, 100.0 * (b / a - 1.0));
       }
       return worst;
     };
@@ -862,13 +942,21 @@ nlohmann::json ComparisonSummaryJson(const ComparisonResult& result,
     }
     for (const ComparisonRun* r : {no, cno}) {
       if (!r) continue;
-      const double tip = max_rise(*r, true), norm = max_rise(*r, false);
+      const double tip = max_rise(*r, &ComparisonIteration::tip_x_rms_mm);
+      const double norm = max_rise(*r, &ComparisonIteration::error_norm_mm);
+      const double true_tip = max_rise(*r, &ComparisonIteration::true_tip_x_rms_mm);
+      const double true_norm = max_rise(*r, &ComparisonIteration::true_error_norm_mm);
       targets.push_back(
           {{"height_m", h.height_m},
            {"target", r->method + ": no iteration raises the error norm by more than 2 %"},
+           {"max_rise_true_tip_rms_percent", true_tip},
+           {"max_rise_true_learned_norm_percent", true_norm},
            {"max_rise_tip_rms_percent", tip},
            {"max_rise_learned_norm_percent", norm},
-           {"met", tip <= 2.0 && norm <= 2.0}});
+           {"judged_on", "the noise-free errors (true_*): the measured ones add each trial's fresh "
+                         "tracker noise, whose RMS alone differs by ~1.4 % (1 sigma) between "
+                         "two trials at the noise floor"},
+           {"met", true_tip <= 2.0 && true_norm <= 2.0}});
     }
   }
   j["heights"] = heights;
@@ -883,20 +971,23 @@ std::string ComparisonReport(const ComparisonResult& result) {
   for (const ComparisonHeight& h : result.heights) {
     s << "height " << h.height_m << " m (mode " << h.model.mode_hz << " Hz, damping "
       << h.model.mode_damping << ", validation NRMSE " << h.model.validation_nrmse(0) << " / "
-      << h.model.validation_nrmse(1) << "): tip X RMS, mm\n";
+      << h.model.validation_nrmse(1)
+      << "): tip X RMS measured (noise-free), mm; * a trial the trust region rejected\n";
     std::size_t rows = 0;
     for (const ComparisonRun& r : h.runs) rows = std::max(rows, r.iterations.size());
     s << "  iter";
-    for (const ComparisonRun& r : h.runs) s << std::setw(14) << r.method;
+    for (const ComparisonRun& r : h.runs) s << std::setw(17) << r.method;
     s << "\n";
     for (std::size_t k = 0; k < rows; ++k) {
       s << "  " << std::setw(4) << k;
       for (const ComparisonRun& r : h.runs) {
+        std::ostringstream cell;
+        cell << std::fixed << std::setprecision(3);
         if (k < r.iterations.size()) {
-          s << std::setw(14) << r.iterations[k].tip_x_rms_mm;
-        } else {
-          s << std::setw(14) << "";
+          const ComparisonIteration& it = r.iterations[k];
+          cell << it.tip_x_rms_mm << " (" << it.true_tip_x_rms_mm << ")" << (it.rejected ? "*" : " ");
         }
+        s << std::setw(17) << cell.str();
       }
       s << "\n";
     }

@@ -45,6 +45,11 @@ TEST(Compare, ShortRunWritesTheSummaryAndPlots) {
     EXPECT_NEAR(it["tip_x_peak_to_peak_mm"].get<double>(),
                 it["tip_x_max_mm"].get<double>() - it["tip_x_min_mm"].get<double>(), 1e-9);
     EXPECT_EQ(it["constraint_violation"].get<double>(), 0.0);
+    // The noise-free error: the 2.1e-5 m tracker noise adds in quadrature.
+    const double measured = it["tip_x_rms_mm"].get<double>(),
+                 truth = it["true_tip_x_rms_mm"].get<double>();
+    EXPECT_NEAR(measured * measured, truth * truth + 0.02 * 0.02, 0.15 * 0.02 * 0.02 + 0.02 * measured);
+    EXPECT_FALSE(it["rejected"].get<bool>());
   }
   // Learning lowers the tip error.
   EXPECT_LT(no[2]["tip_x_rms_mm"].get<double>(), 0.8 * no[0]["tip_x_rms_mm"].get<double>());
@@ -59,6 +64,14 @@ TEST(Compare, ShortRunWritesTheSummaryAndPlots) {
   EXPECT_EQ(methods["zv"]["iterations"].size(), 1u);
   EXPECT_TRUE(s.contains("targets"));
   EXPECT_TRUE(s["plots"].contains("rms.png"));
+}
+
+TEST(Compare, RefusesATrustFactorBelowOne) {
+  const fs::path dir = FreshTempDir("compare_trust");
+  const auto r = RunIlc({"compare", "--trust-factor", "0.5", "--out", (dir / "out").string()}, dir);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("--trust-factor"));
+  EXPECT_FALSE(fs::exists(dir / "out"));
 }
 
 TEST(Compare, RefusesAHeightOutsideTheRange) {

@@ -46,6 +46,25 @@ TEST(RobotTask, TopPositionMatchesCalibrationTargets) {
   EXPECT_GT(Correlation(r.phi_e, twist), 0.98);
 }
 
+// The ground-truth errors differ from the measured ones by the tracker's
+// noise alone: tip X by N(0, sigma^2) per sample; without noise they are
+// the same numbers.
+TEST(RobotTask, TrueErrorsDifferFromTheMeasuredOnesByTheTrackerNoise) {
+  const double sigma = 20e-6;
+  const SimulationResult noisy = RunTask(6.1, 10, sigma);
+  const Eigen::VectorXd d = noisy.tip_x_error - noisy.tip_x_error_true;
+  const auto n = static_cast<double>(d.size());
+  EXPECT_NEAR(d.mean(), 0.0, 4.0 * sigma / std::sqrt(n));
+  EXPECT_NEAR(Rms(d), sigma, 4.0 * sigma / std::sqrt(2.0 * n));  // std of a sample RMS
+  EXPECT_LT(Rms(noisy.phi_e - noisy.phi_e_true), 2.0 * sigma / 2.2);
+  const SimulationResult clean = RunTask(6.1, 10, 0.0);
+  EXPECT_EQ(clean.tip_x_error, clean.tip_x_error_true);
+  EXPECT_EQ(clean.phi_e, clean.phi_e_true);
+  EXPECT_EQ(clean.delta_prime, clean.delta_prime_true);
+  // The plant's motion does not depend on the tracker noise.
+  EXPECT_EQ(clean.tip_x_error_true, noisy.tip_x_error_true);
+}
+
 TEST(RobotTask, TorsionalResonanceWithJointSixExtendedBetweenThreeAndFourHz) {
   const RobotModel model(Shipped(), true);
   TaskOptions task;

@@ -100,5 +100,51 @@ TEST(RobotComparisonIlc, ConstrainedLawKeepsItsActiveBounds) {
   EXPECT_GT(run.iterations.back().error_norm_mm, one.iterations.back().error_norm_mm);
 }
 
+// The constrained law against its bounds with the identified model's
+// errors: without the trust region its noise-free error creeps up once the
+// bounds bind (it exploits the model where it is wrong); with it, what it
+// reaches is kept, every rejected trial is followed by a trial with S
+// trust_factor times larger, and accepted trials never rise by 2 %.
+TEST(RobotComparisonIlc, TrustRegionStopsTheConstrainedLawsCreep) {
+  const LowHeightRun& s = LowHeight();
+  NormOptimalRobotOptions o;
+  o.iterations = 8;
+  o.solver.backend = NormOptimalBackend::kIpopt;
+  o.solver.ipopt_numeric_options.emplace("bound_relax_factor", 0.0);
+  // 0.7 of what the unconstrained law reaches at this height (ilc compare).
+  o.constraints.u_max = Eigen::Vector2d(0.00551, 0.1163);
+  o.constraints.u_min = -o.constraints.u_max;
+  o.constraints.rate_max = Eigen::Vector2d(0.00031, 0.0014);
+  o.constraints.rate_min = -o.constraints.rate_max;
+  auto best_and_last = [](const ComparisonRun& r) {
+    double best = r.iterations.front().true_tip_x_rms_mm;
+    for (const ComparisonIteration& it : r.iterations) best = std::min(best, it.true_tip_x_rms_mm);
+    return std::pair(best, r.iterations.back().true_tip_x_rms_mm);
+  };
+  const ComparisonRun plain = RunNormOptimalRobotIlc(s.plant, s.ref, s.sim, s.model, s.first, o);
+  const auto [plain_best, plain_last] = best_and_last(plain);
+  EXPECT_GT(plain_last, 1.04 * plain_best);
+
+  o.trust_factor = ComparisonOptions{}.constrained_trust_factor;
+  const ComparisonRun guarded = RunNormOptimalRobotIlc(s.plant, s.ref, s.sim, s.model, s.first, o);
+  const auto [best, last] = best_and_last(guarded);
+  EXPECT_LT(last, 1.025 * best);
+  EXPECT_LT(last, plain_last);
+  double accepted = guarded.iterations.front().true_tip_x_rms_mm;
+  for (std::size_t j = 1; j < guarded.iterations.size(); ++j) {
+    const ComparisonIteration& it = guarded.iterations[j];
+    EXPECT_LE(it.constraint_violation, o.solver.ipopt_tolerance) << j;
+    EXPECT_EQ(it.rejected, !(it.trust_ratio >= o.trust_reject_below)) << j;
+    if (j + 1 < guarded.iterations.size() && it.rejected) {
+      EXPECT_DOUBLE_EQ(guarded.iterations[j + 1].s_weight, o.trust_factor * it.s_weight) << j;
+    }
+    if (!it.rejected) {
+      EXPECT_LT(it.true_tip_x_rms_mm, 1.02 * accepted) << j;
+      accepted = it.true_tip_x_rms_mm;
+    }
+  }
+  EXPECT_DOUBLE_EQ(guarded.iterations[1].s_weight, o.s_weight);
+}
+
 }  // namespace
 }  // namespace ilc::design

@@ -401,6 +401,7 @@ SimulationResult Simulate(const RobotParameters& parameters, const Reference& re
   std::mt19937_64 rng(options.sensors.seed);
   std::normal_distribution<double> noise(0.0, 1.0);
   const double sigma = options.sensors.tracker_noise_m;
+  Eigen::MatrixXd tip_true(n, 2), base_true(n, 2);
   PlantWorkspace w;
   const double h = T / options.integration.substeps;
   Vector6 u;
@@ -413,6 +414,8 @@ SimulationResult Simulate(const RobotParameters& parameters, const Reference& re
     r.base_reference.row(k) = PointPosition(plant, base_point, qref).transpose();
     Eigen::Vector2d tip = PointPosition(plant, tip_point, q),
                     base = PointPosition(plant, base_point, q);
+    tip_true.row(k) = tip.transpose();
+    base_true.row(k) = base.transpose();
     if (sigma > 0) {
       for (int i = 0; i < 2; ++i) tip(i) += sigma * noise(rng);
       for (int i = 0; i < 2; ++i) base(i) += sigma * noise(rng);
@@ -440,6 +443,9 @@ SimulationResult Simulate(const RobotParameters& parameters, const Reference& re
   o_j2.col(0) = ref.q.col(kX1);
   r.delta_prime = OffsetError(r.tip, r.tip_reference, r.phi_e, o_j2);
   r.tip_x_error = r.tip_reference.col(0) - r.tip.col(0);
+  r.phi_e_true = AngleError(r.tip_reference, r.base_reference, tip_true, base_true);
+  r.delta_prime_true = OffsetError(tip_true, r.tip_reference, r.phi_e_true, o_j2);
+  r.tip_x_error_true = r.tip_reference.col(0) - tip_true.col(0);
   r.wall_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   r.real_time_factor = r.wall_time_s > 0 ? r.time(n - 1) / r.wall_time_s : 0.0;

@@ -154,6 +154,29 @@ struct NormOptimalRobotOptions {
   /// there within 3 to 4 trials (S = 2e-4 at 3.1 m: tip RMS 1.34, 0.36,
   /// 0.22, 1.32, 9.2 mm).
   double error_filter_hz = 4.0;
+  /// Trust region over trials (the Levenberg-Marquardt rule applied to
+  /// experiments): after each trial the ratio of the measured decrease of
+  /// |F_t e|_Q^2 to the decrease the model predicted for the update
+  /// decides (F_t a zero-phase 4th-order Butterworth low-pass at
+  /// trust_filter_hz, above the learning filter so that the error the
+  /// corrections excite beyond it counts, below the tracker noise's band so
+  /// that the ratio is not noise; 0 Hz: unfiltered): ratio < trust_reject_below: the
+  /// trial is rejected (the next update starts again from the previous
+  /// corrections and their error) and S is multiplied by trust_factor;
+  /// ratio < trust_shrink_below: accepted, S multiplied by trust_factor;
+  /// ratio > trust_expand_above: accepted, S divided by trust_factor, not
+  /// below s_weight. Guards the iteration against the model's errors,
+  /// which bounds make it exploit: without it the constrained law's tip
+  /// RMS creeps from 0.147 to 0.227 mm over 20 noise-free trials at 3.1 m
+  /// (its corrections excite error above the learning filter, where the
+  /// model does not hold); with it (trust_factor 10) it stays at 0.150 mm.
+  /// Off when trust_factor is 1 (the default; RunComparison turns it on for
+  /// the constrained law, ComparisonOptions::constrained_trust_factor).
+  double trust_reject_below = 0.0;
+  double trust_shrink_below = 0.75;
+  double trust_expand_above = 0.9;
+  double trust_factor = 1.0;
+  double trust_filter_hz = 10.0;
   /// Bounds on the corrections and their per-sample change (kIpopt only).
   NormOptimalConstraints constraints;
   /// Learning updates (trials 0..iterations), >= 0.
@@ -168,6 +191,10 @@ struct ComparisonIteration {
   /// |e_j|_Q of the learned errors, mm (tip-equivalent RMS: sqrt(mean of
   /// delta'^2 + rho^2 phi_e^2)); 0 where not applicable.
   double error_norm_mm = 0.0;
+  /// The same RMS and norm of the noise-free errors (SimulationResult::
+  /// tip_x_error_true, phi_e_true, delta_prime_true): what the law changed,
+  /// without the tracker noise of this trial.
+  double true_tip_x_rms_mm = 0.0, true_error_norm_mm = 0.0;
   /// For the norm-optimal laws: the model's prediction of this trial's
   /// error norm made at the previous update, mm (NaN for trial 0).
   double predicted_error_norm_mm = std::numeric_limits<double>::quiet_NaN();
@@ -179,6 +206,12 @@ struct ComparisonIteration {
   Eigen::Index active_bounds = 0;
   /// Time of the update that produced this trial's corrections, s.
   double solve_time_s = 0.0;
+  /// The weight s of the update that produced this trial, its ratio of
+  /// measured to predicted decrease, and whether the trial was rejected by
+  /// the trust region (NaN / false where not applicable).
+  double s_weight = std::numeric_limits<double>::quiet_NaN();
+  double trust_ratio = std::numeric_limits<double>::quiet_NaN();
+  bool rejected = false;
   std::string solver_status;
   double correction1_max_abs = 0.0, correction2_max_abs = 0.0;  ///< motor rad
 };
@@ -238,6 +271,8 @@ struct ComparisonOptions {
   /// height, so that some of them are active.
   double bound_fraction = 0.7;
   double rate_bound_fraction = 0.7;
+  /// NormOptimalRobotOptions::trust_factor of the constrained law.
+  double constrained_trust_factor = 10.0;
   bool run_paper = true, run_norm_optimal = true, run_constrained = true, run_shaping = true;
   std::function<void(const std::string& message)> progress;
   bool IsValid(std::string* why) const;

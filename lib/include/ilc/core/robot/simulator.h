@@ -135,6 +135,10 @@ struct SimulationResult {
   /// Tip X error, reference minus measurement (the sign of the paper's
   /// e = q_ld - q_l, eq. 23), m.
   Eigen::VectorXd tip_x_error;
+  /// The same three errors from the noise-free target positions (the
+  /// simulation's ground truth, what a perfect tracker would report): what
+  /// a law changes, without the fresh sensor noise of each trial.
+  Eigen::VectorXd phi_e_true, delta_prime_true, tip_x_error_true;
   int tracked_hand = 6;
   double wall_time_s = 0.0;
   /// Simulated time over wall-clock time.
