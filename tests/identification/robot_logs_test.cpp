@@ -131,8 +131,26 @@ robot::ExcitationOptions Joint1Excitation() {
   return e;
 }
 
+// The carriage position x1 as the laser tracker sees it (no link-side
+// encoder): every rotation axis below the hand (Joints 2, 3, 4) lies on the
+// world line Y = 0 at th2 = 0, so a point (X, Y) of the hand moves by
+// dx1 - Y dpsi in X to first order in the yaw psi; the hand's line through
+// the base and tip targets, extrapolated to Y = 0, moves by dx1 alone:
+//   x1 = X_b - Y_b (X_t - X_b) / (Y_t - Y_b) - X_0,
+// X_0 the same expression for the reference points minus the reference x1.
+Eigen::VectorXd CarriageFromTracker(const robot::SimulationResult& r) {
+  auto at_axis = [](const Eigen::MatrixXd& tip, const Eigen::MatrixXd& base) {
+    return Eigen::VectorXd(base.col(0).array() - base.col(1).array() *
+                                                     (tip.col(0) - base.col(0)).array() /
+                                                     (tip.col(1) - base.col(1)).array());
+  };
+  const Eigen::VectorXd ref = at_axis(r.tip_reference, r.base_reference);
+  return at_axis(r.tip, r.base).array() - (ref(0) - r.load_reference(0, robot::kX1));
+}
+
 OutputErrorSummary EstimateJoint1(const DriveRun& run) {
-  const DriveData d = DriveLog(run.result, 1, false);
+  DriveData d = DriveLog(run.result, 1, false);
+  d.outputs.col(1) = CarriageFromTracker(run.result);
   DriveModelOptions m;
   m.kind = DriveKind::kTwoMass;
   m.load_motion = LoadMotion::kLinear;
@@ -140,6 +158,7 @@ OutputErrorSummary EstimateJoint1(const DriveRun& run) {
   OutputErrorOptions o;
   o.shooting_interval = 100;
   o.max_iterations = 20;
+  o.covariance_model = CovarianceModel::kColoredNoise;
   return EstimateOutputError(m, DriveStart(m, run, 1.1), {d}, o);
 }
 
@@ -160,30 +179,43 @@ TEST(RobotLogs, Joint1EquivalentStiffnessAndDampingOfEq4NoiseFree) {
   EXPECT_LT(s.fit.front().prediction.front().nrmse, 0.01);
 }
 
-// Default sensors (encoder quantisation 2^20 counts per revolution, tracker
-// 20 um): k_r -0.13 % +- 0.004 %, d_r +0.32 % +- 0.03 % (measured). The
-// standard deviations describe the noise only; the structural bias above
-// is 10-30 of them, so the plant's values are not inside 3 sigma: the
-// 3-sigma check is against the noise-free run's estimate (the value this
-// model converges to on this plant), and the plant's values within 2 %.
-TEST(RobotLogs, Joint1WithQuantisedEncodersWithinThreeSigmaOfTheNoiseFreeFit) {
-  const OutputErrorSummary clean = EstimateJoint1(RunDrive(1, Joint1Excitation(), false));
+// Default sensors: tracker noise 20 um per axis on the load position (the
+// carriage from the two tracker points, CarriageFromTracker) and motor
+// encoders of 2^20 counts per revolution, whose quantisation also enters
+// the feedback. Measured: k_r +0.007 % +- 0.007 % (1.0 sigma from eq. 4),
+// d_r +0.68 % +- 0.08 % (8.6 sigma), with the coloured-noise covariance
+// (the white one gives 0.010 % and 0.10 %). k_r meets the 3-sigma target;
+// d_r does not: what the two-mass structure cannot hold of this plant (the
+// yaw of the upper assembly and its twist damping ride on the carriage)
+// biases it by more than the noise's error bar, and the quantised feedback
+// moves it by a further +0.36 % from the noise-free run (3.6 sigma). Both
+// stay within the 2 % of the noise-free target.
+TEST(RobotLogs, Joint1AtDefaultSensorNoiseAgainstEq4) {
   const DriveRun run = RunDrive(1, Joint1Excitation(), true);
   const OutputErrorSummary s = EstimateJoint1(run);
   ASSERT_NE(s.termination, Termination::kFailure) << s.FullReport();
   ASSERT_TRUE(s.result.covariance_ok) << s.FullReport();
   const Eigen::VectorXd& e = s.result.estimates;
-  Report("joint 1 k_r", e[TwoMassDrive::kKr], s.result.std[TwoMassDrive::kKr], run.eq.k_req);
-  Report("joint 1 d_r", e[TwoMassDrive::kDr], s.result.std[TwoMassDrive::kDr], run.eq.d_req);
-  EXPECT_NEAR(e[TwoMassDrive::kKr], run.eq.k_req, 0.02 * run.eq.k_req) << s.FullReport();
-  EXPECT_NEAR(e[TwoMassDrive::kDr], run.eq.d_req, 0.02 * run.eq.d_req) << s.FullReport();
+  const Eigen::VectorXd& sd = s.result.std;
+  Report("joint 1 k_r", e[TwoMassDrive::kKr], sd[TwoMassDrive::kKr], run.eq.k_req);
+  Report("joint 1 d_r", e[TwoMassDrive::kDr], sd[TwoMassDrive::kDr], run.eq.d_req);
+  EXPECT_LT(std::abs(e[TwoMassDrive::kKr] - run.eq.k_req), 3.0 * sd[TwoMassDrive::kKr]);
+  EXPECT_NEAR(e[TwoMassDrive::kDr], run.eq.d_req, 0.01 * run.eq.d_req) << s.FullReport();
+  EXPECT_NEAR(e[TwoMassDrive::kJm], run.eq.j_eq, 0.02 * run.eq.j_eq);
+  EXPECT_NEAR(e[TwoMassDrive::kJl], run.load_inertia, 0.02 * run.load_inertia);
   for (int i : {TwoMassDrive::kKr, TwoMassDrive::kDr, TwoMassDrive::kJm, TwoMassDrive::kJl}) {
-    const auto& p = s.result.parameters[static_cast<std::size_t>(i)];
-    EXPECT_GT(p.std, 0.0) << p.name;
-    EXPECT_LT(std::abs(p.estimate - clean.result.estimates[i]), 3.0 * p.std)
-        << p.name << " = " << p.estimate << " +- " << p.std << ", noise-free "
-        << clean.result.estimates[i];
+    EXPECT_GT(sd[i], 0.0) << i;
+    // Error bars of the noise level: 0.005 .. 1 % (k_r 0.007 %, d_r 0.08 %).
+    EXPECT_LT(sd[i], 0.01 * std::abs(e[i])) << i;
   }
+  // The residual of the carriage channel is the tracker's noise through
+  // CarriageFromTracker: sigma sqrt((1 + c)^2 + c^2), c = Y_b / (Y_t - Y_b),
+  // less what the node states absorb (60 nodes x 4 states of 6000 samples).
+  const double yb = run.result.base_reference(0, 1), yt = run.result.tip_reference(0, 1);
+  const double c = yb / (yt - yb);
+  const double sigma_x1 = 20e-6 * std::sqrt((1 + c) * (1 + c) + c * c);
+  std::cout << "carriage noise " << sigma_x1 << " m, residual " << s.residual_rms[1] << " m\n";
+  EXPECT_NEAR(s.residual_rms[1], sigma_x1, 0.1 * sigma_x1);
 }
 
 // Joint 2 turns everything above it through the twist springs of Joints 3
