@@ -70,7 +70,7 @@ Signals Differentiate(const DriveData& d, const EquationErrorOptions& o, InputHo
 
 // Rows of Phi theta = 0 for one experiment (P columns).
 Eigen::MatrixXd Regressor(const DriveModelOptions& model, const Eigen::VectorXd& p,
-                          const Signals& s, Eigen::Index a, Eigen::Index b) {
+                          const Signals& s, Eigen::Index a, Eigen::Index b, bool motor_only) {
   const double vs = model.friction_velocity_scale;
   const Eigen::Index n = b - a;
   if (model.kind == DriveKind::kRigid) {
@@ -89,13 +89,14 @@ Eigen::MatrixXd Regressor(const DriveModelOptions& model, const Eigen::VectorXd&
   using M = TwoMassDrive;
   const double N = p[M::kN];
   const double c = model.motor_output_on_load_side ? N : 1.0;  // th_m = c y0
-  Eigen::MatrixXd Phi = Eigen::MatrixXd::Zero(2 * n, M::kParameters);
+  const Eigen::Index per_sample = motor_only ? 1 : 2;
+  Eigen::MatrixXd Phi = Eigen::MatrixXd::Zero(per_sample * n, M::kParameters);
   for (Eigen::Index i = 0; i < n; ++i) {
     const Eigen::Index k = a + i;
     const double thm = c * s.q(k, 0), wm = c * s.qd(k, 0), am = c * s.qdd(k, 0);
     const double thl = s.q(k, 1) - p[M::kEl], wl = s.qd(k, 1), al = s.qdd(k, 1);
     const double delta = thm / N - thl, deltad = wm / N - wl;
-    const Eigen::Index r = 2 * i, l = 2 * i + 1;
+    const Eigen::Index r = per_sample * i, l = r + 1;
     Phi(r, M::kJm) = N * am;
     Phi(r, M::kDm) = N * wm;
     Phi(r, M::kFmc) = N * std::tanh(wm / (N * vs));
@@ -103,6 +104,7 @@ Eigen::MatrixXd Regressor(const DriveModelOptions& model, const Eigen::VectorXd&
     Phi(r, M::kKr) = delta;
     Phi(r, M::kDr) = deltad;
     Phi(r, M::kGain) = -N * s.u[k];
+    if (motor_only) continue;
     Phi(l, M::kJl) = al;
     Phi(l, M::kDl) = wl;
     Phi(l, M::kFlc) = std::tanh(wl / vs);
@@ -136,13 +138,13 @@ std::string EquationErrorSummary::BriefReport() const {
 }
 
 EquationErrorSummary EstimateEquationError(const DriveModelOptions& model,
-                                           const ParameterSet& parameters,
+                                           const ParameterSet& given,
                                            const std::vector<DriveData>& experiments,
                                            const EquationErrorOptions& options) {
   std::string why;
   ILC_CHECK_ARGUMENT(options.IsValid(&why), "equation-error options: ", why);
   ILC_CHECK_ARGUMENT(model.IsValid(&why), "drive model: ", why);
-  ILC_CHECK_ARGUMENT(parameters.IsValid(&why), why);
+  ILC_CHECK_ARGUMENT(given.IsValid(&why), why);
   ILC_CHECK_ARGUMENT(model.kind != DriveKind::kTwoStage,
                      "equation error is not available for the two-stage drive (its intermediate "
                      "stage is not measured); use the output-error estimator");
@@ -150,16 +152,24 @@ EquationErrorSummary EstimateEquationError(const DriveModelOptions& model,
                      "equation error is not available for the torsion models; use the "
                      "output-error estimator");
   const int P = NumParameters(model.kind);
-  ILC_CHECK_ARGUMENT(parameters.size() == P, "the model has ", P, " parameters, the parameter set ",
-                     parameters.size());
+  ILC_CHECK_ARGUMENT(given.size() == P, "the model has ", P, " parameters, the parameter set ",
+                     given.size());
   if (model.kind == DriveKind::kTwoMass) {
-    ILC_CHECK_ARGUMENT(parameters.at(TwoMassDrive::kN).fixed,
+    ILC_CHECK_ARGUMENT(given.at(TwoMassDrive::kN).fixed,
                        "equation error needs the gear ratio 'N' fixed");
-    ILC_CHECK_ARGUMENT(parameters.at(TwoMassDrive::kEl).fixed,
+    ILC_CHECK_ARGUMENT(given.at(TwoMassDrive::kEl).fixed,
                        "equation error needs the encoder offset 'e_l' fixed");
   }
   ILC_CHECK_ARGUMENT(!experiments.empty(), "no experiment given");
+  ILC_CHECK_ARGUMENT(!options.motor_equation_only || model.kind == DriveKind::kTwoMass,
+                     "motor_equation_only applies to the two_mass model");
   const auto t0 = std::chrono::steady_clock::now();
+  // The motor equation alone does not see the load's parameters: held.
+  ParameterSet parameters = given;
+  if (options.motor_equation_only) {
+    for (int j : {TwoMassDrive::kJl, TwoMassDrive::kDl, TwoMassDrive::kFlc, TwoMassDrive::kTaul})
+      parameters.at(j).fixed = true;
+  }
 
   const Eigen::VectorXd p0 = parameters.InitialValues();
   const Eigen::VectorXd scale = parameters.Scales();
@@ -169,7 +179,7 @@ EquationErrorSummary EstimateEquationError(const DriveModelOptions& model,
     ValidateDriveData(d, NumOutputs(model.kind), 2 * options.trim_samples + 10);
     const Signals s = Differentiate(d, options, InputHold::kZeroOrder);
     blocks.push_back(Regressor(model, p0, s, options.trim_samples,
-                               d.samples() - options.trim_samples));
+                               d.samples() - options.trim_samples, options.motor_equation_only));
     rows += blocks.back().rows();
   }
   Eigen::MatrixXd Phi(rows, P);

@@ -291,7 +291,11 @@ IdentifyConfig ReadIdentifyConfig(const ConfigNode& root) {
     c.output_error = ReadOutputError(e, outputs);
     if (e.Has("equation_error")) {
       const ConfigNode q = e["equation_error"];
-      q.RequireOnlyKeys({"lowpass_hz", "lowpass_order", "trim_samples"});
+      q.RequireOnlyKeys({"lowpass_hz", "lowpass_order", "trim_samples", "motor_equation_only"});
+      c.equation_error.motor_equation_only = q.Get<bool>("motor_equation_only", false);
+      if (c.equation_error.motor_equation_only && c.model.kind != DriveKind::kTwoMass) {
+        throw q["motor_equation_only"].Error("applies to the two_mass model only");
+      }
       c.equation_error.lowpass_cutoff_hz = q.Get<double>("lowpass_hz", 0.0);
       c.equation_error.lowpass_order = q.Get<int>("lowpass_order", c.equation_error.lowpass_order);
       c.equation_error.trim_samples = q.Get<int>("trim_samples", c.equation_error.trim_samples);

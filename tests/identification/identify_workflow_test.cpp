@@ -126,6 +126,12 @@ TEST(IdentifyWorkflow, ColoredCovarianceIsReportedAndBadChoicesNamed) {
               }),
               HasSubstr("field 'estimator.covariance_window': expected a window >= 0 samples (0: "
                         "chosen from the data), got -3"));
+  EXPECT_THAT(InputErrorOf([&] {
+                ReadIdentifyConfig(Parse(RigidConfig(
+                    "", "  equation_error: {motor_equation_only: true}\n")));
+              }),
+              HasSubstr("field 'estimator.equation_error.motor_equation_only': applies to the "
+                        "two_mass model only"));
 }
 
 TEST(IdentifyWorkflow, LowerAboveUpperNamesFileLineAndField) {

@@ -12,6 +12,7 @@
 #include "ilc/core/robot/parameters_io.h"
 #include "ilc/core/robot/simulation_log.h"
 #include "ilc/core/robot/simulator.h"
+#include "ilc/identification/equation_error.h"
 #include "ilc/identification/output_error.h"
 #include "ilc/identification/torsion_model.h"
 
@@ -266,6 +267,79 @@ TEST(RobotLogs, Joint2WithTheTwistOnItsLoad) {
   EXPECT_NEAR(x[M::kKr], run.eq.k_req, 0.10 * run.eq.k_req) << s.FullReport();
   EXPECT_NEAR(x[M::kI], run.torsion.inertia, 0.07 * run.torsion.inertia) << s.FullReport();
   EXPECT_LT(s.fit.front().prediction[2].nrmse, 0.05);
+}
+
+// Joint 2 from its motor equation (5) alone (equation error,
+// motor_equation_only): motor torque, motor encoder and the link-side
+// position of Joint 2 hold the drive's spring and damper whatever turns
+// on its load, here the upper assembly on the twist springs. Same 3-20 Hz
+// chirp as above, noise-free.
+TEST(RobotLogs, Joint2EquivalentStiffnessAndDampingFromTheMotorEquation) {
+  robot::ExcitationOptions e;
+  e.joint = 2;
+  e.amplitude = 3e-3;
+  e.f_min_hz = 3.0;
+  e.f_max_hz = 20.0;
+  e.duration_s = 6.0;
+  e.height_m = 1.6;
+  e.extension_m = 1.8;
+  const DriveRun run = RunDrive(2, e, false);
+  const DriveData d = DriveLog(run.result, 2, false);
+  DriveModelOptions m;
+  m.kind = DriveKind::kTwoMass;
+  m.friction_velocity_scale = 0.5 / run.eq.n_eq;
+  ParameterSet p = DriveStart(m, run, 1.1);
+  p.at("N").fixed = true;
+  p.at("e_l").fixed = true;
+  EquationErrorOptions o;
+  o.motor_equation_only = true;
+  const EquationErrorSummary s = EstimateEquationError(m, p, {d}, o);
+  ASSERT_EQ(s.termination, Termination::kConverged) << s.BriefReport();
+  const Eigen::VectorXd& x = s.result.estimates;
+  Report("joint 2 k_r", x[TwoMassDrive::kKr], s.result.std[TwoMassDrive::kKr], run.eq.k_req);
+  Report("joint 2 d_r", x[TwoMassDrive::kDr], s.result.std[TwoMassDrive::kDr], run.eq.d_req);
+  Report("joint 2 J_m", x[TwoMassDrive::kJm], s.result.std[TwoMassDrive::kJm], run.eq.j_eq);
+  EXPECT_NEAR(x[TwoMassDrive::kKr], run.eq.k_req, 0.02 * run.eq.k_req);
+  EXPECT_NEAR(x[TwoMassDrive::kDr], run.eq.d_req, 0.02 * run.eq.d_req);
+  EXPECT_NEAR(x[TwoMassDrive::kJm], run.eq.j_eq, 0.02 * run.eq.j_eq);
+  // The load's parameters are held at their starting values.
+  EXPECT_TRUE(s.result.parameters[TwoMassDrive::kJl].fixed);
+  EXPECT_EQ(x[TwoMassDrive::kJl], p.at("J_l").initial);
+}
+
+// The same with the default sensors: the motor encoder quantised to 2^20
+// counts per revolution (in the feedback too), so the derivatives are taken
+// of 30 Hz zero-phase low-passed positions. Measured: k_r -0.011 % +- 0.005 %
+// (2.3 sigma), d_r +1.29 % +- 0.10 % (13 sigma: the filter's and the
+// differences' errors in the regressors bias the damping, as equation
+// error does; the output-error estimator has no motor-equation form yet).
+TEST(RobotLogs, Joint2MotorEquationWithQuantisedEncoders) {
+  robot::ExcitationOptions e;
+  e.joint = 2;
+  e.amplitude = 3e-3;
+  e.f_min_hz = 3.0;
+  e.f_max_hz = 20.0;
+  e.duration_s = 6.0;
+  e.height_m = 1.6;
+  e.extension_m = 1.8;
+  const DriveRun run = RunDrive(2, e, true);
+  DriveModelOptions m;
+  m.kind = DriveKind::kTwoMass;
+  m.friction_velocity_scale = 0.5 / run.eq.n_eq;
+  ParameterSet p = DriveStart(m, run, 1.1);
+  p.at("N").fixed = true;
+  p.at("e_l").fixed = true;
+  EquationErrorOptions o;
+  o.motor_equation_only = true;
+  o.lowpass_cutoff_hz = 30.0;
+  const EquationErrorSummary s = EstimateEquationError(m, p, {DriveLog(run.result, 2, false)}, o);
+  ASSERT_EQ(s.termination, Termination::kConverged) << s.BriefReport();
+  const Eigen::VectorXd& x = s.result.estimates;
+  const Eigen::VectorXd& sd = s.result.std;
+  Report("joint 2 k_r", x[TwoMassDrive::kKr], sd[TwoMassDrive::kKr], run.eq.k_req);
+  Report("joint 2 d_r", x[TwoMassDrive::kDr], sd[TwoMassDrive::kDr], run.eq.d_req);
+  EXPECT_LT(std::abs(x[TwoMassDrive::kKr] - run.eq.k_req), 3.0 * sd[TwoMassDrive::kKr]);
+  EXPECT_NEAR(x[TwoMassDrive::kDr], run.eq.d_req, 0.02 * run.eq.d_req);
 }
 
 // The torsional link mode at the top (z_h = 6.1 m, k_t 4.70e5 N m/rad in

@@ -13,6 +13,7 @@
 //             (6), stacked, with delta = th_m/N - th_l (th_l = y_1 - e_l):
 //     N (J_m th_m'' + d_m th_m' + f_mc S(th_m'/N) + tau_m) + k_r delta + d_r delta' = N gain u
 //     J_l th_l'' + d_l th_l' + f_lc S(th_l') + tau_l - k_r delta - d_r delta' = 0
+//   (EquationErrorOptions::motor_equation_only: the first row alone.)
 //   two-stage: not available (the intermediate stage is not measured).
 // Bounds and priors are honoured (the linear problem is solved by Ceres with
 // the same parameter wiring as the output-error estimator). The standard
@@ -43,6 +44,14 @@ struct EquationErrorOptions {
   /// Samples dropped at each end after differentiation (filter and
   /// differencing end effects), >= 0.
   int trim_samples = 10;
+
+  /// Two-mass drive: regress the motor equation (5) alone. It holds the
+  /// drive's stiffness and damping between the measured motor and load
+  /// positions whatever the load is (e.g. Joint 2 of the LCD robot, whose
+  /// load turns the upper assembly through the twist springs, which the
+  /// load equation (6) cannot describe). The load's parameters (J_l, d_l,
+  /// f_lc, tau_l) then do not enter and are held at their starting values.
+  bool motor_equation_only = false;
 
   /// Compute standard deviations and correlations.
   bool compute_covariance = true;
