@@ -175,6 +175,8 @@ ComparisonIteration FromStudy(const RobotStudyIteration& s, double rho) {
   it.tip_x_max_mm = s.summary.tip_x_max_mm;
   it.tip_x_peak_to_peak_mm = s.tip_x_peak_to_peak_mm;
   it.error_norm_mm = std::hypot(s.delta_prime_rms_mm, rho * s.phi_e_rms_mrad);
+  it.true_tip_x_rms_mm = s.true_tip_x_rms_mm;
+  it.true_error_norm_mm = std::hypot(s.true_delta_prime_rms_mm, rho * s.true_phi_e_rms_mrad);
   it.correction1_max_abs = s.correction1_max_abs;
   it.correction2_max_abs = s.correction2_max_abs;
   it.solver_status = "serial";

@@ -354,6 +354,9 @@ RobotStudyResult RunRobotStudy(const robot::RobotParameters& plant,
     it.base_x_max_mm = base_error.maxCoeff();
     it.delta_prime_rms_mm = Rms(run.delta_prime) * 1e3;
     it.phi_e_rms_mrad = Rms(run.phi_e) * 1e3;
+    it.true_tip_x_rms_mm = Rms(run.tip_x_error_true) * 1e3;
+    it.true_delta_prime_rms_mm = Rms(run.delta_prime_true) * 1e3;
+    it.true_phi_e_rms_mrad = Rms(run.phi_e_true) * 1e3;
     if (inputs.joint1_correction.size() > 0) {
       it.correction1_max_abs = inputs.joint1_correction.cwiseAbs().maxCoeff();
       it.correction2_max_abs = inputs.joint2_correction.cwiseAbs().maxCoeff();

@@ -170,6 +170,8 @@ struct RobotStudyIteration {
   double base_x_min_mm = 0.0, base_x_max_mm = 0.0;
   double delta_prime_rms_mm = 0.0;  ///< of the learned errors
   double phi_e_rms_mrad = 0.0;
+  /// The same of the noise-free errors (SimulationResult::*_true).
+  double true_tip_x_rms_mm = 0.0, true_delta_prime_rms_mm = 0.0, true_phi_e_rms_mrad = 0.0;
   /// max |r_j| per channel (motor rad) of the corrections applied.
   double correction1_max_abs = 0.0, correction2_max_abs = 0.0;
   double wall_time_s = 0.0;  ///< simulation and update
