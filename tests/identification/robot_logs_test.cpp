@@ -219,6 +219,34 @@ TEST(RobotLogs, Joint1AtDefaultSensorNoiseAgainstEq4) {
   EXPECT_NEAR(s.residual_rms[1], sigma_x1, 0.1 * sigma_x1);
 }
 
+// Joint 2: chirp 3-20 Hz of 3 mrad at the bottom, Joint 6 extended, 6 s.
+robot::ExcitationOptions Joint2Excitation() {
+  robot::ExcitationOptions e;
+  e.joint = 2;
+  e.amplitude = 3e-3;
+  e.f_min_hz = 3.0;
+  e.f_max_hz = 20.0;
+  e.duration_s = 6.0;
+  e.height_m = 1.6;
+  e.extension_m = 1.8;
+  return e;
+}
+
+// Equation error on the motor equation alone, derivatives of positions
+// low-passed at lowpass_hz (0: raw differences).
+EquationErrorSummary EstimateJoint2MotorEquation(const DriveRun& run, double lowpass_hz) {
+  DriveModelOptions m;
+  m.kind = DriveKind::kTwoMass;
+  m.friction_velocity_scale = 0.5 / run.eq.n_eq;
+  ParameterSet p = DriveStart(m, run, 1.1);
+  p.at("N").fixed = true;
+  p.at("e_l").fixed = true;
+  EquationErrorOptions o;
+  o.motor_equation_only = true;
+  o.lowpass_cutoff_hz = lowpass_hz;
+  return EstimateEquationError(m, p, {DriveLog(run.result, 2, false)}, o);
+}
+
 // Joint 2 turns everything above it through the twist springs of Joints 3
 // and 4, whose mode (7 Hz at the bottom with Joint 6 extended) sits next to
 // Joint 2's own (9-10 Hz): a two-mass drive cannot describe that load (at
@@ -230,17 +258,10 @@ TEST(RobotLogs, Joint1AtDefaultSensorNoiseAgainstEq4) {
 // k_r -8.5 %, d_r -15 %, I -5.3 %, k_t +2.4 %, d_t +40 % against eq. (4)
 // and LumpedTorsionMode, with prediction NRMSE 2-3 %: Link 3 between the
 // two springs, the carriage and the arms' drives, coupled through the mass
-// matrix, are not in the model. The 2 % target is not reached for Joint 2.
+// matrix, are not in the model: this model does not reach 2 % on k_r; the
+// motor equation alone (below) does.
 TEST(RobotLogs, Joint2WithTheTwistOnItsLoad) {
-  robot::ExcitationOptions e;
-  e.joint = 2;
-  e.amplitude = 3e-3;
-  e.f_min_hz = 3.0;
-  e.f_max_hz = 20.0;
-  e.duration_s = 6.0;
-  e.height_m = 1.6;
-  e.extension_m = 1.8;
-  const DriveRun run = RunDrive(2, e, false);
+  const DriveRun run = RunDrive(2, Joint2Excitation(), false);
   const DriveData d = DriveLog(run.result, 2, true);
   DriveModelOptions m;
   m.kind = DriveKind::kTwoMassTorsion;
@@ -275,25 +296,8 @@ TEST(RobotLogs, Joint2WithTheTwistOnItsLoad) {
 // on its load, here the upper assembly on the twist springs. Same 3-20 Hz
 // chirp as above, noise-free.
 TEST(RobotLogs, Joint2EquivalentStiffnessAndDampingFromTheMotorEquation) {
-  robot::ExcitationOptions e;
-  e.joint = 2;
-  e.amplitude = 3e-3;
-  e.f_min_hz = 3.0;
-  e.f_max_hz = 20.0;
-  e.duration_s = 6.0;
-  e.height_m = 1.6;
-  e.extension_m = 1.8;
-  const DriveRun run = RunDrive(2, e, false);
-  const DriveData d = DriveLog(run.result, 2, false);
-  DriveModelOptions m;
-  m.kind = DriveKind::kTwoMass;
-  m.friction_velocity_scale = 0.5 / run.eq.n_eq;
-  ParameterSet p = DriveStart(m, run, 1.1);
-  p.at("N").fixed = true;
-  p.at("e_l").fixed = true;
-  EquationErrorOptions o;
-  o.motor_equation_only = true;
-  const EquationErrorSummary s = EstimateEquationError(m, p, {d}, o);
+  const DriveRun run = RunDrive(2, Joint2Excitation(), false);
+  const EquationErrorSummary s = EstimateJoint2MotorEquation(run, 0.0);
   ASSERT_EQ(s.termination, Termination::kConverged) << s.BriefReport();
   const Eigen::VectorXd& x = s.result.estimates;
   Report("joint 2 k_r", x[TwoMassDrive::kKr], s.result.std[TwoMassDrive::kKr], run.eq.k_req);
@@ -304,7 +308,7 @@ TEST(RobotLogs, Joint2EquivalentStiffnessAndDampingFromTheMotorEquation) {
   EXPECT_NEAR(x[TwoMassDrive::kJm], run.eq.j_eq, 0.02 * run.eq.j_eq);
   // The load's parameters are held at their starting values.
   EXPECT_TRUE(s.result.parameters[TwoMassDrive::kJl].fixed);
-  EXPECT_EQ(x[TwoMassDrive::kJl], p.at("J_l").initial);
+  EXPECT_EQ(x[TwoMassDrive::kJl], run.load_inertia / 1.1);
 }
 
 // The same with the default sensors: the motor encoder quantised to 2^20
@@ -314,25 +318,8 @@ TEST(RobotLogs, Joint2EquivalentStiffnessAndDampingFromTheMotorEquation) {
 // differences' errors in the regressors bias the damping, as equation
 // error does; the output-error estimator has no motor-equation form yet).
 TEST(RobotLogs, Joint2MotorEquationWithQuantisedEncoders) {
-  robot::ExcitationOptions e;
-  e.joint = 2;
-  e.amplitude = 3e-3;
-  e.f_min_hz = 3.0;
-  e.f_max_hz = 20.0;
-  e.duration_s = 6.0;
-  e.height_m = 1.6;
-  e.extension_m = 1.8;
-  const DriveRun run = RunDrive(2, e, true);
-  DriveModelOptions m;
-  m.kind = DriveKind::kTwoMass;
-  m.friction_velocity_scale = 0.5 / run.eq.n_eq;
-  ParameterSet p = DriveStart(m, run, 1.1);
-  p.at("N").fixed = true;
-  p.at("e_l").fixed = true;
-  EquationErrorOptions o;
-  o.motor_equation_only = true;
-  o.lowpass_cutoff_hz = 30.0;
-  const EquationErrorSummary s = EstimateEquationError(m, p, {DriveLog(run.result, 2, false)}, o);
+  const DriveRun run = RunDrive(2, Joint2Excitation(), true);
+  const EquationErrorSummary s = EstimateJoint2MotorEquation(run, 30.0);
   ASSERT_EQ(s.termination, Termination::kConverged) << s.BriefReport();
   const Eigen::VectorXd& x = s.result.estimates;
   const Eigen::VectorXd& sd = s.result.std;
