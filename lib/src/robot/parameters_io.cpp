@@ -125,15 +125,13 @@ RobotParameters LoadRobotParameters(const std::filesystem::path& path) {
 }
 
 std::filesystem::path ShippedRobotParametersFile(const std::filesystem::path& ilc_binary) {
-  const std::filesystem::path source = ILC_SOURCE_ROBOT_PARAMETERS;
   std::error_code ec;
-  if (std::filesystem::exists(source, ec)) return source;
   if (!ilc_binary.empty()) {
     const std::filesystem::path installed =
         ilc_binary.parent_path().parent_path() / "share" / "ilc" / "robots" / "lcd_robot.yaml";
     if (std::filesystem::exists(installed, ec)) return installed;
   }
-  return source;
+  return ILC_SOURCE_ROBOT_PARAMETERS;
 }
 
 }  // namespace ilc::robot

@@ -24,10 +24,11 @@ RobotParameters ReadRobotParameters(const ConfigNode& root);
 /// file when it cannot be read.
 RobotParameters LoadRobotParameters(const std::filesystem::path& path);
 
-/// The shipped parameter file (data/robots/lcd_robot.yaml): in the source
-/// tree this library was built from if it is still there, else installed
-/// under <prefix>/share/ilc/robots/ next to <prefix>/bin/ilc (`ilc_binary`
-/// the running executable's path, "" to skip), else the source-tree path.
+/// The shipped parameter file (data/robots/lcd_robot.yaml): the installed
+/// copy under <prefix>/share/ilc/robots/ when `ilc_binary` (the running
+/// executable's path, "" to skip) is an installed <prefix>/bin/ilc, else the
+/// one in the source tree this library was built from (also when neither
+/// exists, so that the error names it).
 std::filesystem::path ShippedRobotParametersFile(const std::filesystem::path& ilc_binary = {});
 
 }  // namespace ilc::robot
