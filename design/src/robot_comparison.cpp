@@ -1011,10 +1011,29 @@ Figure ComparisonRmsFigure(const ComparisonResult& result) {
         it(k) = r.iterations[static_cast<std::size_t>(k)].iteration;
         y(k) = r.iterations[static_cast<std::size_t>(k)].tip_x_rms_mm;
       }
+      // One colour per method (colour-blind-safe palette), its noise-free
+      // line in the same colour.
+      const std::string color = r.method == "paper"          ? "#9400d3"
+                                : r.method == "norm_optimal" ? "#009e73"
+                                : r.method == "constrained"  ? "#0072b2"
+                                : r.method == "zv"           ? "#e69f00"
+                                                             : "#d55e00";
       if (n == 1) {
-        p.AddScatter(r.method, it, y).point_size = 1.5;
+        PlotSeries& dot = p.AddScatter(r.method, it, y);
+        dot.point_size = 1.5;
+        dot.color = color;
       } else {
-        p.AddLine(r.method, it, y).style = SeriesStyle::kLinesPoints;
+        PlotSeries& line = p.AddLine(r.method, it, y);
+        line.style = SeriesStyle::kLinesPoints;
+        line.color = color;
+        // What the law left without the tracker noise (the measured RMS of
+        // a converged law is the noise's 20 um).
+        Eigen::VectorXd truth(n);
+        for (Eigen::Index k = 0; k < n; ++k)
+          truth(k) = r.iterations[static_cast<std::size_t>(k)].true_tip_x_rms_mm;
+        PlotSeries& clean = p.AddLine(r.method + ", noise-free", it, truth);
+        clean.line_width = 0.8;
+        clean.color = color;
       }
     }
   }
