@@ -6,15 +6,16 @@ target_compile_options(ilc_warnings INTERFACE
 
 add_library(ilc_sanitizers INTERFACE)
 if(ILC_SANITIZE)
-  # Under ASan, Eigen stops assuming that malloc is 16-byte aligned and
-  # allocates with its own offset scheme, while the system's libceres.so was
-  # built without ASan and frees with std::free. Hidden visibility keeps our
-  # instances of Eigen's inline functions out of the executables' dynamic
-  # symbol tables, so that libceres.so binds to its own (ASan: "attempting
-  # free on address which was not malloc()-ed" in ceres::Covariance).
+  # Under ASan, Eigen stops assuming that malloc is 16-byte aligned (it
+  # tests __SANITIZE_ADDRESS__) and allocates with its own offset scheme,
+  # while the system's static libceres.a was built without ASan and frees
+  # with std::free: linked into one executable, one side's instance of
+  # Eigen's inline allocation functions serves both ("attempting free on
+  # address which was not malloc()-ed" in ceres::Covariance). ASan's malloc
+  # is 16-byte aligned on x86-64 Linux, so keep Eigen's non-ASan choice.
   target_compile_options(ilc_sanitizers INTERFACE
-    -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
-    -fvisibility=hidden -fvisibility-inlines-hidden)
+    -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  target_compile_definitions(ilc_sanitizers INTERFACE EIGEN_MALLOC_ALREADY_ALIGNED=1)
   target_link_options(ilc_sanitizers INTERFACE -fsanitize=address,undefined)
 endif()
 
