@@ -13,8 +13,11 @@ if(ILC_SANITIZE)
   # Eigen's inline allocation functions serves both ("attempting free on
   # address which was not malloc()-ed" in ceres::Covariance). ASan's malloc
   # is 16-byte aligned on x86-64 Linux, so keep Eigen's non-ASan choice.
+  # -Wno-maybe-uninitialized: GCC 12 reports it inside libstdc++'s
+  # std::function/std::regex only when instrumenting (tests/apps/cli_test).
   target_compile_options(ilc_sanitizers INTERFACE
-    -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+    -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
+    $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
   target_compile_definitions(ilc_sanitizers INTERFACE EIGEN_MALLOC_ALREADY_ALIGNED=1)
   target_link_options(ilc_sanitizers INTERFACE -fsanitize=address,undefined)
 endif()
