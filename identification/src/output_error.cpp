@@ -393,65 +393,37 @@ class Problem {
     return internal::DeflectionFactor(model_, p.data());
   }
 
-  /// The residuals of every interval block at the current variables and
-  /// their Jacobian with respect to the scaled variables: columns
-  /// [z (P), the nodes of experiment 0, 1, ... (S each)], rows in the order
-  /// of Build. row_sample[t] = (experiment, sample) of an output row, and
-  /// (experiment, -1) for a continuity row. False if a block could not be
-  /// evaluated.
-  bool Linearize(Eigen::VectorXd* residuals, std::vector<Eigen::Triplet<double>>* jacobian,
-                 std::vector<std::pair<std::size_t, Eigen::Index>>* row_sample) {
-    Eigen::Index rows = 0, node_offset = P;
-    std::vector<double> r, jz, j0, j1;
-    std::vector<double> all_r;
+  /// Where each residual row of the interval blocks comes from, in the
+  /// order of Build: experiment, sample and output channel, or sample -1
+  /// for a continuity row.
+  struct RowOrigin {
+    std::size_t experiment = 0;
+    Eigen::Index sample = -1;
+    int channel = 0;
+  };
+  std::vector<RowOrigin> RowOrigins() const {
+    std::vector<RowOrigin> rows;
     for (std::size_t e = 0; e < intervals_.size(); ++e) {
-      const auto& ns = node_samples_[e];
       for (std::size_t i = 0; i < intervals_[e].size(); ++i) {
-        using F = IntervalCost<Model>;
-        const bool has_next = i + 1 < intervals_[e].size();
         const int nr = intervals_[e][i].num_residuals();
-        r.assign(static_cast<std::size_t>(nr), 0.0);
-        jz.assign(static_cast<std::size_t>(nr * P), 0.0);
-        j0.assign(static_cast<std::size_t>(nr * S), 0.0);
-        j1.assign(static_cast<std::size_t>(nr * S), 0.0);
-        const double* params[3] = {z_.data(), node(e, i), has_next ? node(e, i + 1) : nullptr};
-        double* jac[3] = {jz.data(), j0.data(), j1.data()};
-        bool ok = false;
-        if (has_next) {
-          ceres::AutoDiffCostFunction<F, ceres::DYNAMIC, P, S, S> f(new F(intervals_[e][i]), nr);
-          ok = f.Evaluate(params, r.data(), jac);
-        } else {
-          ceres::AutoDiffCostFunction<F, ceres::DYNAMIC, P, S> f(new F(intervals_[e][i]), nr);
-          ok = f.Evaluate(params, r.data(), jac);
-        }
-        if (!ok) return false;
-        const Eigen::Index c0 = node_offset + static_cast<Eigen::Index>(i) * S;
-        const Eigen::Index outputs = nr - (has_next ? S : 0);
+        const int outputs = nr - (i + 1 < intervals_[e].size() ? S : 0);
         for (int q = 0; q < nr; ++q) {
-          const Eigen::Index row = rows + q;
-          for (int j = 0; j < P; ++j) {
-            const double v = jz[static_cast<std::size_t>(q * P + j)];
-            if (v != 0.0) jacobian->emplace_back(row, j, v);
-          }
-          for (int j = 0; j < S; ++j) {
-            const double a = j0[static_cast<std::size_t>(q * S + j)];
-            if (a != 0.0) jacobian->emplace_back(row, c0 + j, a);
-            const double b = j1[static_cast<std::size_t>(q * S + j)];
-            if (has_next && b != 0.0) jacobian->emplace_back(row, c0 + S + j, b);
-          }
-          row_sample->emplace_back(e, q < outputs ? ns[i] + q / O : Eigen::Index{-1});
-          all_r.push_back(r[static_cast<std::size_t>(q)]);
+          if (q < outputs) rows.push_back({e, node_samples_[e][i] + q / O, q % O});
+          else rows.push_back({e, -1, 0});
         }
-        rows += nr;
       }
-      node_offset += static_cast<Eigen::Index>(ns.size()) * S;
     }
-    *residuals = Eigen::Map<const Eigen::VectorXd>(all_r.data(), rows);
-    return true;
+    return rows;
   }
 
-  Eigen::Index num_variables() const {
-    return P + static_cast<Eigen::Index>(num_nodes_total()) * S;
+  /// The parameter block and every node block, in the order of the
+  /// variables x = (z, nodes of experiment 0, 1, ...).
+  std::vector<double*> VariableBlocks() {
+    std::vector<double*> blocks{z_.data()};
+    for (std::size_t e = 0; e < node_samples_.size(); ++e) {
+      for (std::size_t i = 0; i < node_samples_[e].size(); ++i) blocks.push_back(node(e, i));
+    }
+    return blocks;
   }
 
  private:
@@ -601,38 +573,41 @@ std::vector<double> AutoregressiveAutocovariance(const std::vector<double>& acov
 }
 
 // CovarianceModel::kColoredNoise of the file comment: the covariance of
-// the scaled free parameters z (P x P, zero for fixed ones). False if H is
-// singular or a block cannot be evaluated.
+// the scaled free parameters z (P x P, zero for fixed ones). `ceres_problem`
+// is the one `problem` was built into. False if H is singular or the
+// residuals cannot be evaluated.
 template <typename Model>
-bool ColoredNoiseCovariance(Problem<Model>& problem, const ParameterSet& set,
-                            const std::vector<DriveData>& experiments, int bandwidth,
-                            Eigen::MatrixXd* cov_z, int* bandwidth_used) {
+bool ColoredNoiseCovariance(Problem<Model>& problem, ceres::Problem* ceres_problem,
+                            const ParameterSet& set, const std::vector<DriveData>& experiments,
+                            int bandwidth, Eigen::MatrixXd* cov_z, int* bandwidth_used) {
   constexpr int P = Model::kParameters, O = Model::kOutputs;
-  Eigen::VectorXd r;
-  std::vector<Eigen::Triplet<double>> triplets;
-  std::vector<std::pair<std::size_t, Eigen::Index>> row_sample;
-  if (!problem.Linearize(&r, &triplets, &row_sample)) return false;
-  // Columns: the free parameters, then the node states.
+  // Residuals and Jacobian in Build's row order: the prior rows first (one
+  // per free parameter with a prior), then the interval blocks. The
+  // columns of z are its free parameters (the tangent space of its subset
+  // manifold), then the node states.
+  ceres::Problem::EvaluateOptions eo;
+  eo.parameter_blocks = problem.VariableBlocks();
+  std::vector<double> residuals;
+  ceres::CRSMatrix crs;
+  if (!ceres_problem->Evaluate(eo, nullptr, &residuals, nullptr, &crs)) return false;
   const std::vector<int> free = set.FreeIndices();
   const auto pf = static_cast<Eigen::Index>(free.size());
-  std::vector<Eigen::Index> column(P, -1);
-  for (Eigen::Index i = 0; i < pf; ++i) column[static_cast<std::size_t>(free[static_cast<std::size_t>(i)])] = i;
-  std::vector<Eigen::Triplet<double>> kept;
-  kept.reserve(triplets.size() + static_cast<std::size_t>(P));
-  for (const auto& t : triplets) {
-    const Eigen::Index c = t.col() < P ? column[static_cast<std::size_t>(t.col())] : t.col() - P + pf;
-    if (c >= 0) kept.emplace_back(t.row(), c, t.value());
+  Eigen::Index priors = 0;
+  for (int j : set.PriorIndices()) priors += set.at(j).fixed ? 0 : 1;
+  const auto rows = static_cast<Eigen::Index>(residuals.size());
+  const auto origin = problem.RowOrigins();
+  if (priors + static_cast<Eigen::Index>(origin.size()) != rows || crs.num_cols < pf) return false;
+  std::vector<Eigen::Triplet<double>> triplets;
+  triplets.reserve(crs.values.size());
+  for (int row = 0; row < crs.num_rows; ++row) {
+    for (int q = crs.rows[static_cast<std::size_t>(row)]; q < crs.rows[static_cast<std::size_t>(row) + 1]; ++q) {
+      triplets.emplace_back(row, crs.cols[static_cast<std::size_t>(q)], crs.values[static_cast<std::size_t>(q)]);
+    }
   }
-  // Gaussian priors: one row each, as the prior residual of the solve.
-  const Eigen::VectorXd z_scale = problem.Scales();
-  Eigen::Index rows = r.size();
-  for (int j : set.PriorIndices()) {
-    if (set.at(j).fixed) continue;
-    kept.emplace_back(rows++, column[static_cast<std::size_t>(j)], z_scale[j] / set.at(j).prior->std);
-  }
-  const Eigen::Index cols = problem.num_variables() - P + pf;
+  const Eigen::Index cols = crs.num_cols;
   Eigen::SparseMatrix<double> J(rows, cols);
-  J.setFromTriplets(kept.begin(), kept.end());
+  J.setFromTriplets(triplets.begin(), triplets.end());
+  const Eigen::Map<const Eigen::VectorXd> r(residuals.data(), rows);
   const Eigen::SparseMatrix<double> H = Eigen::SparseMatrix<double>(J.transpose()) * J;
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(H);
   if (ldlt.info() != Eigen::Success) return false;
@@ -640,32 +615,25 @@ bool ColoredNoiseCovariance(Problem<Model>& problem, const ParameterSet& set,
   if (ldlt.info() != Eigen::Success || !X.allFinite()) return false;
   const Eigen::MatrixXd M = J * X;  // d z / d (residual row), rows x pf
 
-  // Per experiment: influence rows (sample-major, O per sample) and output
-  // residuals (samples x O). Continuity and prior rows carry no noise.
+  // Per experiment and output channel: the influence rows (samples x pf)
+  // and the output residuals (samples x O). Continuity and prior rows carry
+  // no noise of the data.
   const std::size_t ne = experiments.size();
-  std::vector<Eigen::MatrixXd> influence(ne), residual(ne);
+  std::vector<std::vector<Eigen::MatrixXd>> influence(ne);
+  std::vector<Eigen::MatrixXd> residual(ne);
   for (std::size_t e = 0; e < ne; ++e) {
-    influence[e] = Eigen::MatrixXd::Zero(experiments[e].samples() * O, pf);
+    influence[e].assign(O, Eigen::MatrixXd::Zero(experiments[e].samples(), pf));
     residual[e] = Eigen::MatrixXd::Zero(experiments[e].samples(), O);
   }
-  std::vector<int> channel_of_row(static_cast<std::size_t>(r.size()), 0);
-  {
-    // Output rows of one sample are consecutive, channel 0 first.
-    std::size_t prev_e = ne;
-    Eigen::Index prev_k = -1;
-    int c = 0;
-    for (Eigen::Index t = 0; t < r.size(); ++t) {
-      const auto& [e, k] = row_sample[static_cast<std::size_t>(t)];
-      if (k < 0) continue;
-      c = (e == prev_e && k == prev_k) ? c + 1 : 0;
-      prev_e = e;
-      prev_k = k;
-      influence[e].row(k * O + c) = M.row(t);
-      residual[e](k, c) = r[t];
-    }
+  for (Eigen::Index t = priors; t < rows; ++t) {
+    const auto& o = origin[static_cast<std::size_t>(t - priors)];
+    if (o.sample < 0) continue;
+    influence[o.experiment][static_cast<std::size_t>(o.channel)].row(o.sample) = M.row(t);
+    residual[o.experiment](o.sample, o.channel) = r[t];
   }
   // Pooled residual autocovariances: the channels' cross-covariance at lag
-  // 0 and each channel's autoregressive autocovariance beyond (file comment).
+  // 0, each channel's autocovariance beyond it (the sample values up to a
+  // given window, else its autoregressive model's; file comment).
   Eigen::Index n_total = 0, n_min = std::numeric_limits<Eigen::Index>::max();
   for (const DriveData& d : experiments) {
     n_total += d.samples();
@@ -673,34 +641,26 @@ bool ColoredNoiseCovariance(Problem<Model>& problem, const ParameterSet& set,
   }
   const int max_lag = static_cast<int>(std::max<Eigen::Index>(1, n_min / 4));
   constexpr int kMaxOrder = 20;
-  auto sample_acov = [&](int l) {
+  const int sample_lags = std::min(bandwidth > 0 ? bandwidth : kMaxOrder, max_lag);
+  std::vector<Eigen::MatrixXd> acov;
+  for (int l = 0; l <= sample_lags; ++l) {
     Eigen::MatrixXd R = Eigen::MatrixXd::Zero(O, O);
     for (const Eigen::MatrixXd& E : residual) {
       const Eigen::Index n = E.rows();
       if (l < n) R += E.bottomRows(n - l).transpose() * E.topRows(n - l);
     }
-    return Eigen::MatrixXd(R / static_cast<double>(n_total));
-  };
-  std::vector<Eigen::MatrixXd> acov{sample_acov(0)};
+    acov.push_back(R / static_cast<double>(n_total));
+  }
   std::vector<std::vector<double>> channel(static_cast<std::size_t>(O));
-  for (int l = 1; l <= std::min(kMaxOrder, max_lag); ++l) acov.push_back(sample_acov(l));
   int L = 0;
   for (int c = 0; c < O; ++c) {
     std::vector<double> a;
     for (const Eigen::MatrixXd& R : acov) a.push_back(R(c, c));
-    channel[static_cast<std::size_t>(c)] =
-        bandwidth > 0 ? a : AutoregressiveAutocovariance(a, n_total, kMaxOrder, max_lag);
-    L = std::max(L, static_cast<int>(channel[static_cast<std::size_t>(c)].size()) - 1);
+    auto& g = channel[static_cast<std::size_t>(c)];
+    g = bandwidth > 0 ? a : AutoregressiveAutocovariance(a, n_total, kMaxOrder, max_lag);
+    L = std::max(L, static_cast<int>(g.size()) - 1);
   }
-  if (bandwidth > 0) {
-    // A given window: the sample autocovariances themselves.
-    L = std::min(bandwidth, max_lag);
-    for (int l = static_cast<int>(acov.size()); l <= L; ++l) acov.push_back(sample_acov(l));
-    for (int c = 0; c < O; ++c) {
-      channel[static_cast<std::size_t>(c)].clear();
-      for (int l = 0; l <= L; ++l) channel[static_cast<std::size_t>(c)].push_back(acov[static_cast<std::size_t>(l)](c, c));
-    }
-  }
+  // E[r_{k,c} r_{k-l,d}].
   auto R_at = [&](int l, int c, int d) {
     if (l == 0) return acov.front()(c, d);
     if (c != d) return 0.0;
@@ -709,27 +669,23 @@ bool ColoredNoiseCovariance(Problem<Model>& problem, const ParameterSet& set,
   };
   // Omega = sum_e sum_k sum_{|l| <= L} M_k^T R(l) M_{k-l}, rectangular window.
   Eigen::MatrixXd omega = Eigen::MatrixXd::Zero(pf, pf);
-  for (const Eigen::MatrixXd& I : influence) {
-    const Eigen::Index n = I.rows() / O;
-    std::vector<Eigen::MatrixXd> by_channel(static_cast<std::size_t>(O), Eigen::MatrixXd(n, pf));
-    for (Eigen::Index k = 0; k < n; ++k) {
-      for (int c = 0; c < O; ++c) by_channel[static_cast<std::size_t>(c)].row(k) = I.row(k * O + c);
-    }
+  for (const std::vector<Eigen::MatrixXd>& I : influence) {
+    const Eigen::Index n = I.front().rows();
     for (int l = 0; l <= L && l < n; ++l) {
       Eigen::MatrixXd S = Eigen::MatrixXd::Zero(pf, pf);
       for (int c = 0; c < O; ++c) {
         for (int d = 0; d < O; ++d) {
-          const double R = R_at(l, c, d);  // E[r_{k,c} r_{k-l,d}]
+          const double R = R_at(l, c, d);
           if (R == 0.0) continue;
-          S += R * by_channel[static_cast<std::size_t>(c)].bottomRows(n - l).transpose() *
-               by_channel[static_cast<std::size_t>(d)].topRows(n - l);
+          S += R * I[static_cast<std::size_t>(c)].bottomRows(n - l).transpose() *
+               I[static_cast<std::size_t>(d)].topRows(n - l);
         }
       }
       omega += l == 0 ? S : Eigen::MatrixXd(S + S.transpose());
     }
   }
   // Prior rows: unit variance, independent of the data.
-  for (Eigen::Index t = r.size(); t < rows; ++t) omega += M.row(t).transpose() * M.row(t);
+  for (Eigen::Index t = 0; t < priors; ++t) omega += M.row(t).transpose() * M.row(t);
   // The rectangular window can leave a slightly indefinite estimate; keep
   // the positive part.
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(omega);
@@ -945,7 +901,7 @@ OutputErrorSummary Estimate(const Model& model, const DriveModelOptions& model_o
     const auto tc = Clock::now();
     summary.white_noise_std = r.covariance.diagonal().cwiseMax(0.0).cwiseSqrt();
     Eigen::MatrixXd cz;
-    if (ColoredNoiseCovariance(problem, set, experiments, options.covariance_bandwidth, &cz,
+    if (ColoredNoiseCovariance(problem, &ceres_problem, set, experiments, options.covariance_bandwidth, &cz,
                                &summary.covariance_bandwidth_used)) {
       const Eigen::VectorXd s = problem.Scales();
       r.covariance = s.asDiagonal() * cz * s.asDiagonal();
