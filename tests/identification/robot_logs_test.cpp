@@ -117,20 +117,23 @@ void Report(const char* what, double estimate, double std, double truth) {
             << " sigma)\n";
 }
 
-// Joint 1 at the bottom with both hands retracted (the carriage's load, the
-// whole robot, is then nearly free of the yaw coupling), chirp 3-20 Hz
-// around the 8 Hz locked-motor mode, 6 s.
-robot::ExcitationOptions Joint1Excitation() {
+// A 6 s chirp of 3-20 Hz on a joint's load reference at the bottom
+// (z_h = 1.6 m), around the drives' locked-motor modes (8-10 Hz).
+robot::ExcitationOptions BottomChirp(int joint, double amplitude, double extension_m) {
   robot::ExcitationOptions e;
-  e.joint = 1;
-  e.amplitude = 1e-3;
+  e.joint = joint;
+  e.amplitude = amplitude;
   e.f_min_hz = 3.0;
   e.f_max_hz = 20.0;
   e.duration_s = 6.0;
   e.height_m = 1.6;
-  e.extension_m = -1.0;
+  e.extension_m = extension_m;
   return e;
 }
+
+// Joint 1 with both hands retracted (the carriage's load, the whole robot,
+// is then nearly free of the yaw coupling), 1 mm.
+robot::ExcitationOptions Joint1Excitation() { return BottomChirp(1, 1e-3, -1.0); }
 
 // The carriage position x1 as the laser tracker sees it (no link-side
 // encoder): every rotation axis below the hand (Joints 2, 3, 4) lies on the
@@ -219,18 +222,8 @@ TEST(RobotLogs, Joint1AtDefaultSensorNoiseAgainstEq4) {
   EXPECT_NEAR(s.residual_rms[1], sigma_x1, 0.1 * sigma_x1);
 }
 
-// Joint 2: chirp 3-20 Hz of 3 mrad at the bottom, Joint 6 extended, 6 s.
-robot::ExcitationOptions Joint2Excitation() {
-  robot::ExcitationOptions e;
-  e.joint = 2;
-  e.amplitude = 3e-3;
-  e.f_min_hz = 3.0;
-  e.f_max_hz = 20.0;
-  e.duration_s = 6.0;
-  e.height_m = 1.6;
-  e.extension_m = 1.8;
-  return e;
-}
+// Joint 2 with Joint 6 extended, 3 mrad.
+robot::ExcitationOptions Joint2Excitation() { return BottomChirp(2, 3e-3, 1.8); }
 
 // Equation error on the motor equation alone, derivatives of positions
 // low-passed at lowpass_hz (0: raw differences).
