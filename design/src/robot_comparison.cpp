@@ -136,14 +136,19 @@ robot::SimulationInputs InputsFromSupervector(const Eigen::VectorXd& u) {
   return in;
 }
 
+// |e|_Q^2 = sum_k delta'_k^2 + rho^2 phi_e,k^2 of a supervector, m^2.
+double ErrorCost(const Eigen::VectorXd& e, double rho) {
+  double sum = 0.0;
+  for (Eigen::Index k = 0; k + 1 < e.size(); k += 2) {
+    sum += e(k) * e(k) + rho * rho * e(k + 1) * e(k + 1);
+  }
+  return sum;
+}
+
 // |e|_Q as a tip-equivalent RMS, mm.
 double ErrorNormMm(const Eigen::VectorXd& e, double rho) {
-  double sum = 0.0;
-  const Eigen::Index n = e.size() / 2;
-  for (Eigen::Index k = 0; k < n; ++k) {
-    sum += e(2 * k) * e(2 * k) + rho * rho * e(2 * k + 1) * e(2 * k + 1);
-  }
-  return 1e3 * std::sqrt(sum / static_cast<double>(std::max<Eigen::Index>(n, 1)));
+  const Eigen::Index n = std::max<Eigen::Index>(e.size() / 2, 1);
+  return 1e3 * std::sqrt(ErrorCost(e, rho) / static_cast<double>(n));
 }
 
 // Largest violation and number of active bounds of u (supervector).
@@ -496,12 +501,7 @@ ComparisonRun RunNormOptimalRobotIlc(
   NormOptimalIlc ilc(options.solver);
   const NormOptimalSetupSummary setup = ilc.Setup(lifted, weights(s_weight), options.constraints);
   const bool trust = options.trust_factor > 1.0;
-  // |e|_Q^2 of a supervector.
-  auto cost = [rho](const Eigen::VectorXd& e) {
-    double sum = 0.0;
-    for (Eigen::Index k = 0; k + 1 < e.size(); k += 2) sum += e(k) * e(k) + rho * rho * e(k + 1) * e(k + 1);
-    return sum;
-  };
+  auto cost = [rho](const Eigen::VectorXd& e) { return ErrorCost(e, rho); };
 
   ComparisonRun out;
   out.method = options.constraints.empty() ? "norm_optimal" : "constrained";
@@ -528,12 +528,10 @@ ComparisonRun RunNormOptimalRobotIlc(
   };
   const auto learn_filter = lowpass(options.error_filter_hz);
   const auto trust_filter = lowpass(options.trust_filter_hz);
-  auto learned = [&](const robot::SimulationResult& r) { return learn_filter(RobotErrorSupervector(r)); };
 
-  // (u, e, e_learn) of the accepted trial the next update starts from.
+  // (u, e, e_learn, e_trust) of the accepted trial the next update starts from.
   Eigen::VectorXd u = Eigen::VectorXd::Zero(2 * n), u_next, du_effect;
-  Eigen::VectorXd e = RobotErrorSupervector(first), e_learn = learned(first);
-  Eigen::VectorXd e_trust = trust_filter(e);
+  Eigen::VectorXd e = RobotErrorSupervector(first), e_learn = learn_filter(e), e_trust = trust_filter(e);
   robot::SimulationResult run = first;
   for (int j = 0; j < options.iterations; ++j) {
     const NormOptimalSummary summary = ilc.Update(u, e_learn, &u_next);
