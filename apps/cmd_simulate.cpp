@@ -6,7 +6,8 @@
 // Runs the closed-loop robot simulator (robot/simulator.h) on the
 // loading/unloading task or on an identification excitation and writes
 // DIR/log.csv (robot/simulation_log.h columns), DIR/summary.json (the
-// SimulationSummary keys, the options used and the files written) and the
+// SimulationSummary keys, the options used, the lumped torsional mode at
+// the starting posture with its base couplings, and the files written) and the
 // paper's fig. 4 as DIR/figure4.png and DIR/figure4.svg. All files are
 // written atomically; none of them may be the parameter file.
 #include <cmath>
@@ -28,6 +29,7 @@
 #include "ilc/core/robot/parameters_io.h"
 #include "ilc/core/robot/simulation_log.h"
 #include "ilc/core/robot/simulator.h"
+#include "ilc/identification/torsion_model.h"
 
 namespace ilc::app {
 namespace {
@@ -56,6 +58,23 @@ void CheckHeight(const SimulateOptions& o, const robot::RobotParameters& p) {
                                                  ", ", high, "] m, the hand height range of ",
                                                  o.params));
   }
+}
+
+// The lumped torsional mode at the first sample's posture
+// (identification/torsion_model.h), with the couplings that
+// CoupledTorsionData needs: the base motion u = sum_j beta_j q_lj.
+nlohmann::json TorsionModeJson(const robot::RobotModel& model, const robot::Reference& reference) {
+  const identification::LumpedTorsion t =
+      identification::LumpedTorsionMode(model, reference.q.row(0).transpose());
+  nlohmann::json coupling;
+  for (int j = 0; j < 6; ++j) coupling["q_l" + std::to_string(j + 1)] = t.joint_coupling[j];
+  return {{"stiffness_nm_per_rad", t.stiffness},
+          {"damping_nms_per_rad", t.damping},
+          {"inertia_kgm2", t.inertia},
+          {"frequency_hz", t.frequency_hz},
+          {"damping_ratio", t.damping_ratio},
+          {"base_coupling", t.base_coupling},
+          {"joint_coupling", coupling}};
 }
 
 nlohmann::json OptionsJson(const SimulateOptions& o) {
@@ -157,6 +176,7 @@ void RunSimulate(SimulateOptions& o) {
 
   nlohmann::json json = robot::SummaryToJson(summary);
   json["options"] = OptionsJson(o);
+  json["torsion_mode"] = TorsionModeJson(model, reference);
   json["files"] = {{"log", log_path.filename().string()},
                    {"figure4_png", png.ok() ? png_path.filename().string() : ""},
                    {"figure4_svg", svg.ok() ? svg_path.filename().string() : ""}};

@@ -30,6 +30,27 @@ Eigen::Vector2d TorsionHeightLaw(double k_t, double z3, double z4, double k4_ove
   return {k3, k4_over_k3 * k3};
 }
 
+DriveData CoupledTorsionData(const LumpedTorsion& mode,
+                             const Eigen::Ref<const Eigen::MatrixXd>& joint_positions,
+                             const Eigen::Ref<const Eigen::VectorXd>& hand_yaw, double sample_time,
+                             const std::string& name) {
+  ILC_CHECK_ARGUMENT(joint_positions.cols() == 6, "CoupledTorsionData: expected 6 columns of joint "
+                     "positions (q_l1 .. q_l6), got ", joint_positions.cols());
+  ILC_CHECK_ARGUMENT(joint_positions.rows() == hand_yaw.size(), "CoupledTorsionData: ",
+                     joint_positions.rows(), " samples of joint positions but ", hand_yaw.size(),
+                     " of the hand yaw");
+  ILC_CHECK_ARGUMENT(hand_yaw.size() >= 2, "CoupledTorsionData: need at least 2 samples, got ",
+                     hand_yaw.size());
+  ILC_CHECK_ARGUMENT(sample_time > 0.0, "CoupledTorsionData: sample time must be > 0, got ",
+                     sample_time);
+  DriveData d;
+  d.name = name;
+  d.sample_time = sample_time;
+  d.input = joint_positions * mode.joint_coupling;
+  d.outputs = (hand_yaw - joint_positions.col(1) + d.input).eval();
+  return d;
+}
+
 LumpedTorsion LumpedTorsionMode(const robot::RobotModel& model, const robot::Vector8& q) {
   const robot::Torsion& t = model.parameters().torsion;
   const Eigen::Vector2d k = robot::TorsionStiffness(model, q);
@@ -43,6 +64,11 @@ LumpedTorsion LumpedTorsionMode(const robot::RobotModel& model, const robot::Vec
   const Eigen::Vector2d Mp2(data.M(kPh3, kTh2), data.M(kPh4, kTh2));
   r.inertia = r.split.dot(Mpp * r.split);
   r.base_coupling = r.split.dot(Mp2) / r.inertia;
+  for (std::size_t j = 0; j < robot::kJointCoordinate.size(); ++j) {
+    const int q_j = robot::kJointCoordinate[j];
+    r.joint_coupling[static_cast<Eigen::Index>(j)] =
+        (r.split(0) * data.M(kPh3, q_j) + r.split(1) * data.M(kPh4, q_j)) / r.inertia;
+  }
   r.damping = r.split(0) * r.split(0) * t.d3 + r.split(1) * r.split(1) * t.d4;
   r.frequency_hz = std::sqrt(r.stiffness / r.inertia) / (2.0 * std::numbers::pi);
   r.damping_ratio = r.damping / (2.0 * std::sqrt(r.stiffness * r.inertia));

@@ -174,7 +174,26 @@ TEST(IdentifyCommand, TorsionExampleRecoversTheColumnStiffness) {
   const double k = j["parameters"]["k_t"]["estimate"].get<double>();
   std::cout << "k_t " << k << " +- " << j["parameters"]["k_t"]["std"] << " N m/rad, plant " << truth
             << " (" << 100.0 * (k / truth - 1.0) << " %)\n";
-  EXPECT_NEAR(k, truth, 0.03 * truth);
+  // With the coupled base motion: -0.025 % +- 0.093 % (measured).
+  EXPECT_NEAR(k, truth, 0.005 * truth);
   EXPECT_EQ(j["model"]["kind"].get<std::string>(), "torsion");
+  // The simulate run's torsion_mode holds the plant's series stiffness and
+  // the couplings that examples/identify/torsion.yaml writes out.
+  const auto sim = RunIlc({"simulate", "--excite", "2", "--height", "6.1", "--extension", "1.8",
+                           "--duration", "1", "--quiet", "--out", (dir / "sim").string()},
+                          dir);
+  ASSERT_EQ(sim.exit_code, 0) << sim.err;
+  const nlohmann::json t =
+      nlohmann::json::parse(ilc::ReadTextFile(dir / "sim/summary.json"))["torsion_mode"];
+  EXPECT_NEAR(t["stiffness_nm_per_rad"].get<double>(), truth, 1e-9 * truth);
+  EXPECT_NEAR(t["inertia_kgm2"].get<double>(), 783.58, 0.01);
+  const nlohmann::json& c = t["joint_coupling"];
+  EXPECT_NEAR(c["q_l1"].get<double>(), -0.260343, 1e-6);
+  EXPECT_NEAR(c["q_l2"].get<double>(), 0.996513, 1e-6);
+  EXPECT_EQ(c["q_l3"].get<double>(), 0.0);
+  EXPECT_EQ(c["q_l4"].get<double>(), 0.0);
+  EXPECT_NEAR(c["q_l5"].get<double>(), -0.0602619, 1e-7);
+  EXPECT_NEAR(c["q_l6"].get<double>(), 0.10345, 1e-6);
+  EXPECT_EQ(c["q_l2"].get<double>(), t["base_coupling"].get<double>());
   fs::remove_all(dir);
 }

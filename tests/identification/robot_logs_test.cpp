@@ -5,8 +5,11 @@
 // link mode against the plant's column stiffnesses (spec. section 3).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <iostream>
+#include <vector>
 
 #include "ilc/core/robot/drives.h"
 #include "ilc/core/robot/parameters_io.h"
@@ -323,16 +326,18 @@ TEST(RobotLogs, Joint2MotorEquationWithQuantisedEncoders) {
 }
 
 // The torsional link mode at the top (z_h = 6.1 m, k_t 4.70e5 N m/rad in
-// series, 3.9 Hz with Link 2 held), Joint 6 extended: Joint 2 is moved by a
-// chirp of 0.05 motor rad, 1.5-8 Hz, on its motor reference (eq. 13) with
-// the load reference still, so phi_e (eq. 11) is the hand yaw; input the
-// Joint 2 rotation q_l2, I fixed at LumpedTorsionMode's 784 kg m^2.
+// series, 3.9 Hz with Link 2 held): Joint 2 is moved by a chirp of 0.05
+// motor rad, 1.5-8 Hz, on its motor reference (eq. 13) with the load
+// reference still, so phi_e (eq. 11) is the hand yaw; I fixed at
+// LumpedTorsionMode's inertia (784 kg m^2 with Joint 6 extended).
 struct TorsionRun {
-  DriveData data;
+  DriveData base_only;  // input q_l2, output phi_e
+  DriveData coupled;    // CoupledTorsionData: all six joints' motion
   LumpedTorsion truth;
+  double coupled_noise = 0.0;  // tracker noise on phi_e, rad
 };
 
-TorsionRun RunTorsion(bool noisy) {
+TorsionRun RunTorsion(bool noisy, double extension_m = 1.8, std::uint64_t seed = 1) {
   const robot::RobotParameters plant = Plant();
   const robot::RobotModel model(plant, true);
   robot::ExcitationOptions e;
@@ -340,86 +345,153 @@ TorsionRun RunTorsion(bool noisy) {
   e.amplitude = 0.0;
   e.duration_s = 8.0;
   e.height_m = 6.1;
-  e.extension_m = 1.8;
+  e.extension_m = extension_m;
   const robot::Reference ref = robot::BuildExcitationReference(model, e);
   robot::SimulationInputs in;
   in.joint2_correction = ChirpCorrection(ref.samples(), 1.5, 8.0, 0.05);
-  const robot::SimulationResult r = robot::Simulate(plant, ref, Sensors(noisy), in);
+  robot::SimulationOptions so = Sensors(noisy);
+  so.sensors.seed = seed;
+  const robot::SimulationResult r = robot::Simulate(plant, ref, so, in);
   const Log log = robot::SimulationLog(r);
   TorsionRun run;
-  run.data.name = "torsion";
-  run.data.sample_time = log.SampleTime();
-  run.data.input = log.Column("q_l2");
-  run.data.outputs = log.Gather({"phi_e"});
   run.truth = LumpedTorsionMode(model, ref.q.row(0).transpose());
+  run.base_only.name = "torsion";
+  run.base_only.sample_time = log.SampleTime();
+  run.base_only.input = log.Column("q_l2");
+  run.base_only.outputs = log.Gather({"phi_e"});
+  // The link-side positions of the six joints as logged (q_l1 .. q_l6).
+  // (The carriage from the tracker, CarriageFromTracker, puts its noise
+  // into the input: the estimates then scatter 1.8 times their error bars
+  // over seeds, as output error does with noisy inputs.)
+  const Eigen::MatrixXd q = log.Gather({"q_l1", "q_l2", "q_l3", "q_l4", "q_l5", "q_l6"});
+  run.coupled = CoupledTorsionData(run.truth, q, log.Column("phi_e"), log.SampleTime());
+  // phi_e = (X_b - X_t) / L from the two tracker points L = 2.2 m apart.
+  const double L = r.tip_reference(0, 1) - r.base_reference(0, 1);
+  run.coupled_noise = std::sqrt(2.0) * so.sensors.tracker_noise_m / L;
   return run;
 }
 
-OutputErrorSummary EstimateTorsion(const TorsionRun& run, double noise) {
+// noise: the output's sigma, rad (0: estimated from the data).
+OutputErrorSummary EstimateTorsion(const DriveData& data, const LumpedTorsion& truth,
+                                   double noise) {
   DriveModelOptions m;
   m.kind = DriveKind::kTorsion;
   ParameterSet p = DefaultParameters(m);
-  p.at("I").initial = run.truth.inertia;
-  p.at("k_t").initial = 0.85 * run.truth.stiffness;
-  p.at("d_t").initial = 1.3 * run.truth.damping;
+  p.at("I").initial = truth.inertia;
+  p.at("k_t").initial = 0.85 * truth.stiffness;
+  p.at("d_t").initial = 1.3 * truth.damping;
   p.at("psi_0").fixed = false;
   p.at("psi_0").scale = 1e-5;
   OutputErrorOptions o;
   o.shooting_interval = 200;
   o.input_hold = InputHold::kLinear;
   o.max_iterations = 20;
-  o.output_noise_std = {noise};
-  return EstimateOutputError(m, p, {run.data}, o);
+  if (noise > 0.0) o.output_noise_std = {noise};
+  return EstimateOutputError(m, p, {data}, o);
 }
 
-// Noise-free: k_t -1.5 % (measured); d_t +57 %, prediction NRMSE 0.016:
-// the yaw of the upper assembly also works the carriage and the arms'
-// drives, whose losses the lumped column damping c^T D c does not hold, and
-// b / I = 0.9965 instead of 1 (LumpedTorsion::base_coupling). (With the
-// correction feedforward of eq. 20 the chirp on r_q2 moves Joint 2 closer
-// to its reference; before it, d_t was +40 % and the NRMSE below 0.01.)
-TEST(RobotLogs, TorsionalStiffnessWithinThreePercentNoiseFree) {
+// Noise-free, the twist driven by the motion of all six joints
+// (CoupledTorsionData): k_t +0.06 %, d_t -0.05 % of the plant's (measured),
+// prediction NRMSE 6e-4. With the Joint 2 rotation alone as the base
+// motion the same log gives k_t -1.5 %, d_t +57 % and NRMSE 0.016: the
+// yaw of the upper assembly about the offset column axes also works the
+// carriage and the arms' drives (b / I = 0.9965 instead of 1), which that
+// model cannot hold.
+TEST(RobotLogs, TorsionalStiffnessAndDampingNoiseFree) {
   const TorsionRun run = RunTorsion(false);
-  const OutputErrorSummary s = EstimateTorsion(run, 1e-6);
-  ASSERT_EQ(s.termination, Termination::kConverged) << s.FullReport();
   using T = TorsionalLinkMode;
+  const OutputErrorSummary s = EstimateTorsion(run.coupled, run.truth, 1e-6);
+  ASSERT_EQ(s.termination, Termination::kConverged) << s.FullReport();
   const Eigen::VectorXd& e = s.result.estimates;
   Report("k_t", e[T::kKt], s.result.std[T::kKt], run.truth.stiffness);
   Report("d_t", e[T::kDt], s.result.std[T::kDt], run.truth.damping);
-  EXPECT_NEAR(e[T::kKt], run.truth.stiffness, 0.03 * run.truth.stiffness) << s.FullReport();
-  EXPECT_NEAR(e[T::kDt], run.truth.damping, 0.75 * run.truth.damping) << s.FullReport();
+  EXPECT_NEAR(e[T::kKt], run.truth.stiffness, 0.003 * run.truth.stiffness) << s.FullReport();
+  EXPECT_NEAR(e[T::kDt], run.truth.damping, 0.02 * run.truth.damping) << s.FullReport();
+  EXPECT_LT(s.fit.front().prediction.front().nrmse, 0.002);
   // The height law's k3, k4 with k4 / k3 from the plant file.
   const robot::RobotParameters plant = Plant();
   const Eigen::Vector2d k = TorsionHeightLaw(e[T::kKt], 2.25, 2.25,
                                              plant.torsion.k4 / plant.torsion.k3, plant.torsion.l0);
-  EXPECT_NEAR(k[0], plant.torsion.k3, 0.03 * plant.torsion.k3);
-  EXPECT_NEAR(k[1], plant.torsion.k4, 0.03 * plant.torsion.k4);
-  EXPECT_LT(s.fit.front().prediction.front().nrmse, 0.02);
+  EXPECT_NEAR(k[0], plant.torsion.k3, 0.003 * plant.torsion.k3);
+  EXPECT_NEAR(k[1], plant.torsion.k4, 0.003 * plant.torsion.k4);
+
+  // Joint 2 alone: within the 3 % still, with its bias.
+  const OutputErrorSummary b = EstimateTorsion(run.base_only, run.truth, 1e-6);
+  ASSERT_EQ(b.termination, Termination::kConverged) << b.FullReport();
+  Report("k_t (joint 2 alone)", b.result.estimates[T::kKt], b.result.std[T::kKt],
+         run.truth.stiffness);
+  EXPECT_NEAR(b.result.estimates[T::kKt], run.truth.stiffness, 0.03 * run.truth.stiffness);
+  EXPECT_GT(std::abs(b.result.estimates[T::kKt] / run.truth.stiffness - 1.0), 0.005);
+  EXPECT_GT(b.fit.front().prediction.front().nrmse, 5 * s.fit.front().prediction.front().nrmse);
+}
+
+// Both hands retracted (b / I = 0.974, 6.8 Hz): Joint 2 alone puts k_t 8 %
+// low and d_t 128 % high; the coupled base motion 0.02 % and -0.44 %.
+TEST(RobotLogs, TorsionWithTheHandsRetractedNeedsTheCoupledBaseMotion) {
+  const TorsionRun run = RunTorsion(false, -1.0);
+  using T = TorsionalLinkMode;
+  const OutputErrorSummary s = EstimateTorsion(run.coupled, run.truth, 1e-6);
+  ASSERT_EQ(s.termination, Termination::kConverged) << s.FullReport();
+  const Eigen::VectorXd& e = s.result.estimates;
+  Report("k_t", e[T::kKt], s.result.std[T::kKt], run.truth.stiffness);
+  Report("d_t", e[T::kDt], s.result.std[T::kDt], run.truth.damping);
+  EXPECT_NEAR(e[T::kKt], run.truth.stiffness, 0.003 * run.truth.stiffness);
+  EXPECT_NEAR(e[T::kDt], run.truth.damping, 0.02 * run.truth.damping);
+  const OutputErrorSummary b = EstimateTorsion(run.base_only, run.truth, 1e-6);
+  EXPECT_LT(b.result.estimates[T::kKt], 0.95 * run.truth.stiffness);
 }
 
 // Default tracker noise (20 um per axis, so sigma(phi_e) = sqrt(2) 20 um /
-// 2.2 m = 1.3e-5 rad) and quantised encoders: k_t -1.18 % +- 0.05 %,
-// d_t +39.6 % +- 0.7 % (measured). Against the noise-free run's estimate
-// (the value this model converges to on this plant) both lie within
-// 3 sigma; the plant's values lie the structural bias above away.
-TEST(RobotLogs, TorsionWithTrackerNoiseWithinThreeSigmaOfTheNoiseFreeFit) {
-  const OutputErrorSummary clean = EstimateTorsion(RunTorsion(false), 1e-6);
+// 2.2 m = 1.3e-5 rad) and quantised encoders, the noise level estimated
+// from the data (output_noise_std empty, covariance scaled by the variance
+// factor). Seed 1: k_t +0.051 % +- 0.049 % (1.05 sigma), d_t -0.01 % +-
+// 0.50 % (-0.03 sigma) of the plant's values (measured).
+TEST(RobotLogs, TorsionWithTrackerNoiseWithinThreeSigmaOfThePlant) {
   const TorsionRun run = RunTorsion(true);
-  const OutputErrorSummary s = EstimateTorsion(run, std::sqrt(2.0) * 20e-6 / 2.2);
+  const OutputErrorSummary s = EstimateTorsion(run.coupled, run.truth, 0.0);
   ASSERT_EQ(s.termination, Termination::kConverged) << s.FullReport();
   ASSERT_TRUE(s.result.covariance_ok) << s.FullReport();
   using T = TorsionalLinkMode;
+  const Eigen::VectorXd& e = s.result.estimates;
+  const Eigen::VectorXd& sd = s.result.std;
+  Report("k_t", e[T::kKt], sd[T::kKt], run.truth.stiffness);
+  Report("d_t", e[T::kDt], sd[T::kDt], run.truth.damping);
   for (int i : {T::kKt, T::kDt}) {
-    const auto& p = s.result.parameters[static_cast<std::size_t>(i)];
-    EXPECT_GT(p.std, 0.0) << p.name;
-    EXPECT_LT(std::abs(p.estimate - clean.result.estimates[i]), 3.0 * p.std)
-        << p.name << " = " << p.estimate << " +- " << p.std << ", noise-free "
-        << clean.result.estimates[i];
+    EXPECT_GT(sd[i], 0.0) << i;
+    EXPECT_LT(sd[i], 0.02 * e[i]) << i;
   }
-  Report("k_t", s.result.estimates[T::kKt], s.result.std[T::kKt], run.truth.stiffness);
-  EXPECT_NEAR(s.result.estimates[T::kKt], run.truth.stiffness, 0.03 * run.truth.stiffness);
+  EXPECT_LT(std::abs(e[T::kKt] - run.truth.stiffness), 3.0 * sd[T::kKt]);
+  EXPECT_LT(std::abs(e[T::kDt] - run.truth.damping), 3.0 * sd[T::kDt]);
   // The residual RMS is the tracker's noise on phi_e.
-  EXPECT_NEAR(s.residual_rms.front(), std::sqrt(2.0) * 20e-6 / 2.2, 0.2 * 1.3e-5);
+  EXPECT_NEAR(s.residual_rms.front(), run.coupled_noise, 0.1 * run.coupled_noise);
+}
+
+// The error bars over 20 noise seeds: (estimate - plant) / std has mean
+// 0.93 and spread 0.96 for k_t (the noise-free bias is 1.2 sigma), -0.39
+// and 0.73 for d_t; 19 and 20 of 20 within 3 sigma (measured).
+TEST(RobotLogs, TorsionErrorBarsOverNoiseSeeds) {
+  using T = TorsionalLinkMode;
+  std::vector<double> zk, zd;
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+    const TorsionRun run = RunTorsion(true, 1.8, seed);
+    const OutputErrorSummary s = EstimateTorsion(run.coupled, run.truth, 0.0);
+    ASSERT_TRUE(s.result.covariance_ok) << seed;
+    const Eigen::VectorXd& e = s.result.estimates;
+    zk.push_back((e[T::kKt] - run.truth.stiffness) / s.result.std[T::kKt]);
+    zd.push_back((e[T::kDt] - run.truth.damping) / s.result.std[T::kDt]);
+  }
+  for (const auto* z : {&zk, &zd}) {
+    const Eigen::Map<const Eigen::VectorXd> v(z->data(), static_cast<Eigen::Index>(z->size()));
+    const double mean = v.mean();
+    const double spread = std::sqrt((v.array() - mean).square().sum() / (v.size() - 1));
+    const auto inside = std::count_if(z->begin(), z->end(), [](double x) { return std::abs(x) < 3; });
+    std::cout << (z == &zk ? "k_t" : "d_t") << ": mean " << mean << ", spread " << spread << ", "
+              << inside << " of 20 within 3 sigma\n";
+    EXPECT_LT(std::abs(mean), 1.5);
+    EXPECT_GT(spread, 0.6);
+    EXPECT_LT(spread, 1.4);
+    EXPECT_GE(inside, 18);
+  }
 }
 
 }  // namespace

@@ -1,8 +1,9 @@
 // The torsional link mode (TorsionalLinkMode, torsion_model.h): its
 // frequency response against the closed form, the output-error Jacobians
 // (also of TwoMassTorsionDrive) against central differences,
-// identification on its own simulation, and the lumped reduction of the
-// robot's two twist springs.
+// identification on its own simulation, the lumped reduction of the
+// robot's two twist springs, and the coupled base motion (CoupledTorsionData)
+// against a direct integration of the coupled equation.
 #include "ilc/identification/torsion_model.h"
 
 #include <gtest/gtest.h>
@@ -245,6 +246,7 @@ TEST(TorsionModel, LumpedModeOfTheRobotBoundsTheTwoSpringMode) {
     const Eigen::Vector2d k = robot::TorsionStiffness(model, q);
     EXPECT_NEAR(lt.stiffness, 1.0 / (1.0 / k(0) + 1.0 / k(1)), 1e-9 * lt.stiffness);
     EXPECT_NEAR(lt.split.sum(), 1.0, 1e-12);
+    EXPECT_EQ(lt.joint_coupling[1], lt.base_coupling);
     // The two-spring mode with Link 2 held: M_pp x'' + diag(k) x = 0.
     robot::RobotData data;
     robot::ComputeMassMatrix(model, q, data);
@@ -264,6 +266,83 @@ TEST(TorsionModel, LumpedModeOfTheRobotBoundsTheTwoSpringMode) {
               << " Hz (two springs " << f_exact << " Hz), zeta " << lt.damping_ratio << ", b/I "
               << lt.base_coupling << "\n";
   }
+}
+
+// The twist driven by two base coordinates through inertial couplings,
+//   I phi'' + b_2 th2'' + b_1 x1'' + d phi' + k phi = 0,
+// integrated directly (RK4 with the analytic accelerations of th2 and x1,
+// 10 steps per sample); CoupledTorsionData turns (q_l, psi = th2 + phi)
+// into TorsionalLinkMode's input and output, from which output error
+// recovers k and d.
+TEST(CoupledTorsionData, IdentifiesTheCoupledTwistExactly) {
+  constexpr double b2 = 0.97 * kI, b1 = -180.0;  // kg m^2, kg m
+  const double Ts = 1e-3;
+  const Eigen::Index n = 6000;
+  // th2 = A sin(w_a t) + A/2 sin(w_b t), x1 = B sin(w_c t + 0.3).
+  const double A = 3e-4, B = 2e-4, wa = 2 * kPi * 2.1, wb = 2 * kPi * 4.7, wc = 2 * kPi * 3.3;
+  auto th2 = [&](double t, int der) {
+    const double ra = std::pow(wa, der), rb = std::pow(wb, der);
+    const double pa = wa * t + der * kPi / 2, pb = wb * t + der * kPi / 2;
+    return A * ra * std::sin(pa) + 0.5 * A * rb * std::sin(pb);
+  };
+  auto x1 = [&](double t, int der) {
+    return B * std::pow(wc, der) * std::sin(wc * t + 0.3 + der * kPi / 2);
+  };
+  auto accel = [&](double t, double phi, double phid) {
+    return -(b2 * th2(t, 2) + b1 * x1(t, 2) + kDt * phid + kKt * phi) / kI;
+  };
+  Eigen::MatrixXd q = Eigen::MatrixXd::Zero(n, 6);
+  Eigen::VectorXd psi(n);
+  double phi = 0.0, phid = 0.0;
+  const int sub = 10;
+  const double h = Ts / sub;
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const double t = Ts * static_cast<double>(k);
+    q(k, 0) = x1(t, 0);
+    q(k, 1) = th2(t, 0);
+    psi[k] = q(k, 1) + phi;
+    for (int s = 0; s < sub; ++s) {
+      const double ts = t + s * h;
+      const double k1p = phid, k1v = accel(ts, phi, phid);
+      const double k2p = phid + 0.5 * h * k1v, k2v = accel(ts + 0.5 * h, phi + 0.5 * h * k1p, k2p);
+      const double k3p = phid + 0.5 * h * k2v, k3v = accel(ts + 0.5 * h, phi + 0.5 * h * k2p, k3p);
+      const double k4p = phid + h * k3v, k4v = accel(ts + h, phi + h * k3p, k4p);
+      phi += h / 6 * (k1p + 2 * k2p + 2 * k3p + k4p);
+      phid += h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v);
+    }
+  }
+  LumpedTorsion mode;
+  mode.inertia = kI;
+  mode.joint_coupling << b1 / kI, b2 / kI, 0, 0, 0, 0;
+  const DriveData d = CoupledTorsionData(mode, q, psi, Ts);
+  ASSERT_EQ(d.samples(), n);
+  // w = phi + u exactly.
+  EXPECT_NEAR(d.outputs(n - 1, 0) - d.input[n - 1], psi[n - 1] - q(n - 1, 1), 1e-18);
+
+  ParameterSet p = DefaultParameters(TorsionModel());
+  p.at("I").initial = kI;
+  p.at("k_t").initial = 0.8 * kKt;
+  p.at("d_t").initial = 1.5 * kDt;
+  OutputErrorOptions o;
+  o.shooting_interval = 200;
+  o.input_hold = InputHold::kLinear;
+  o.output_noise_std = {1e-7};
+  const OutputErrorSummary s = EstimateOutputError(TorsionModel(), p, {d}, o);
+  ASSERT_EQ(s.termination, Termination::kConverged) << s.FullReport();
+  const Eigen::VectorXd& e = s.result.estimates;
+  EXPECT_NEAR(e[TorsionalLinkMode::kKt], kKt, 1e-4 * kKt);
+  EXPECT_NEAR(e[TorsionalLinkMode::kDt], kDt, 1e-3 * kDt);
+
+  // th2 alone as the base motion (b_1 = 0, b_2 = I) misses the couplings.
+  LumpedTorsion alone = mode;
+  alone.joint_coupling << 0, 1, 0, 0, 0, 0;
+  const OutputErrorSummary b =
+      EstimateOutputError(TorsionModel(), p, {CoupledTorsionData(alone, q, psi, Ts)}, o);
+  EXPECT_GT(std::abs(b.result.estimates[TorsionalLinkMode::kKt] / kKt - 1.0), 0.01);
+
+  EXPECT_THROW((void)CoupledTorsionData(mode, q.leftCols(5), psi, Ts), std::invalid_argument);
+  EXPECT_THROW((void)CoupledTorsionData(mode, q, psi.head(n - 1), Ts), std::invalid_argument);
+  EXPECT_THROW((void)CoupledTorsionData(mode, q, psi, 0.0), std::invalid_argument);
 }
 
 }  // namespace

@@ -17,10 +17,29 @@
 // base coupling b = c^T M_p,th2 is the inertia through which Joint 2's
 // acceleration drives the twist; the model assumes b = I (the assembly
 // turns about one axis), and LumpedTorsion::base_coupling reports b / I.
+//
+// Coupled base motion. The columns' axes are offset from Joint 2's (the
+// geometry's c3, c4), and the twist swings the carriage and the arms
+// through the mass matrix: the twist's row of paper eq. (7), linearised
+// at a posture at rest (the velocity terms are second order),
+//   I phi'' + sum_j b_j q_lj'' + d_t phi' + k_t phi = 0,
+//   b_j = c^T M_p,j (j over the six joints' load coordinates),
+// with every q_lj measured (link-side encoders, or the tracker for the
+// carriage), is TorsionalLinkMode exactly in w = phi + u, u = sum_j beta_j
+// q_lj, beta_j = b_j / I:
+//   I w'' = -k_t (w - u) - d_t (w' - u'),
+// input u and output w = psi - q_l2 + u (psi = q_l2 + phi the hand yaw).
+// With th2 alone as input (b_j = 0 for j != 2, b_2 = I) k_t comes out
+// 1.5 % low and d_t 57 % high at the top with Joint 6 extended, and 8 %
+// low with both hands retracted (b/I = 0.974); with all six couplings
+// 0.06 % and 0.05 % (tests/identification/robot_logs_test.cpp).
+// CoupledTorsionData forms u and w from a log.
 
 #include <Eigen/Core>
+#include <string>
 
 #include "ilc/core/robot/model.h"
+#include "ilc/identification/drive_data.h"
 
 namespace ilc::identification {
 
@@ -33,10 +52,26 @@ struct LumpedTorsion {
   double frequency_hz = 0.0;                        ///< sqrt(k_t / I) / (2 pi), Hz
   double damping_ratio = 0.0;                       ///< d_t / (2 sqrt(k_t I)), 1
   Eigen::Vector2d split = Eigen::Vector2d::Zero();  ///< c3, c4
+  /// beta_j = c^T M_p,j / I of the six joints' load coordinates (x1, th2,
+  /// z3, z4, b5, b6; units rad/m for x1, z3, z4 and 1 otherwise);
+  /// joint_coupling[1] = base_coupling.
+  Eigen::Matrix<double, 6, 1> joint_coupling = Eigen::Matrix<double, 6, 1>::Zero();
 };
 
 /// The lumped mode of `model` at load posture q (8, ph3 = ph4 = 0).
 LumpedTorsion LumpedTorsionMode(const robot::RobotModel& model, const robot::Vector8& q);
+
+/// The identification data of TorsionalLinkMode with the coupled base
+/// motion (file comment): input u = sum_j beta_j q_lj, output
+/// w = hand_yaw - q_l2 + u, rad.
+/// @param joint_positions n x 6 load-side positions q_l1 .. q_l6 (m or rad).
+/// @param hand_yaw n samples of the hand yaw psi, rad.
+/// @param sample_time s, > 0.
+/// @throws std::invalid_argument on mismatched sizes, n < 2 or Ts <= 0.
+DriveData CoupledTorsionData(const LumpedTorsion& mode,
+                             const Eigen::Ref<const Eigen::MatrixXd>& joint_positions,
+                             const Eigen::Ref<const Eigen::VectorXd>& hand_yaw, double sample_time,
+                             const std::string& name = "torsion");
 
 /// Series stiffness k_t of the columns at lifts z3, z4 (m) for k3, k4
 /// (N m/rad) and l0 (m), spec. section 3.
