@@ -118,6 +118,7 @@ OutputErrorOptions ReadOutputError(const ConfigNode& e, int outputs) {
   }
   o.max_iterations = e.Get<int>("max_iterations", o.max_iterations);
   o.function_tolerance = e.Get<double>("function_tolerance", o.function_tolerance);
+  o.motor_equation_only = e.Get<bool>("motor_equation_only", false);
   if (e.Has("global")) {
     const ConfigNode g = e["global"];
     g.RequireOnlyKeys({"parameters", "algorithm", "max_evaluations", "shooting_interval"});
@@ -281,18 +282,26 @@ IdentifyConfig ReadIdentifyConfig(const ConfigNode& root) {
     const ConfigNode e = root["estimator"];
     e.RequireOnlyKeys({"method", "shooting_interval", "continuity_weight", "substeps",
                        "input_hold", "output_noise_std", "loss", "loss_scale", "covariance",
-                       "covariance_window", "max_iterations",
-                       "function_tolerance", "global", "equation_error"});
+                       "covariance_window", "max_iterations", "function_tolerance",
+                       "motor_equation_only", "global", "equation_error"});
     const std::string method =
         e.GetChoice("method", {"output_error", "equation_error", "both"}, "both");
     c.method = method == "output_error"     ? IdentifyMethod::kOutputError
                : method == "equation_error" ? IdentifyMethod::kEquationError
                                             : IdentifyMethod::kBoth;
     c.output_error = ReadOutputError(e, outputs);
+    if (c.output_error.motor_equation_only) {
+      if (c.model.kind != DriveKind::kTwoMass) {
+        throw e["motor_equation_only"].Error("applies to the two_mass model only");
+      }
+      // The equation-error start of method `both` fits the same equation.
+      c.equation_error.motor_equation_only = true;
+    }
     if (e.Has("equation_error")) {
       const ConfigNode q = e["equation_error"];
       q.RequireOnlyKeys({"lowpass_hz", "lowpass_order", "trim_samples", "motor_equation_only"});
-      c.equation_error.motor_equation_only = q.Get<bool>("motor_equation_only", false);
+      c.equation_error.motor_equation_only =
+          q.Get<bool>("motor_equation_only", c.equation_error.motor_equation_only);
       if (c.equation_error.motor_equation_only && c.model.kind != DriveKind::kTwoMass) {
         throw q["motor_equation_only"].Error("applies to the two_mass model only");
       }
@@ -445,13 +454,16 @@ IdentifyResult RunIdentify(const IdentifyConfig& config, const fs::path& out_dir
   j["model"] = {{"kind", KindName(config.model.kind)},
                 {"load_motion", config.model.load_motion == LoadMotion::kLinear ? "linear" : "rotary"},
                 {"friction_velocity_scale", config.model.friction_velocity_scale},
-                {"motor_output_on_load_side", config.model.motor_output_on_load_side}};
+                {"motor_output_on_load_side", config.model.motor_output_on_load_side},
+                {"motor_equation_only", config.output_error.motor_equation_only}};
   j["parameters"] = ParametersJson(result.result);
   j["parameter_order"] = json::array();
   for (const auto& p : result.result.parameters) j["parameter_order"].push_back(p.name);
   j["correlation"] = MatrixOrNull(result.result.correlation);
   j["covariance"] = MatrixOrNull(result.result.covariance);
-  const std::vector<std::string> names = OutputNames(config.model.kind);
+  // The fitted outputs: the motor position alone for motor_equation_only.
+  std::vector<std::string> names = OutputNames(config.model.kind);
+  if (config.output_error.motor_equation_only) names.resize(1);
   json fit = {{"estimation", json::array()}, {"validation", json::array()}};
   if (result.ran_output_error) {
     for (const ExperimentFit& f : result.output_error.fit) {
@@ -512,8 +524,9 @@ IdentifyResult RunIdentify(const IdentifyConfig& config, const fs::path& out_dir
     std::vector<std::pair<const DriveData*, const ExperimentFit*>> shown;
     shown.emplace_back(&estimation.front(), &result.output_error.fit.front());
     if (!validation.empty()) shown.emplace_back(&validation.front(), &result.validation.front());
-    const bool no_deflection =
-        config.model.kind == DriveKind::kRigid || config.model.kind == DriveKind::kTorsion;
+    const bool no_deflection = config.model.kind == DriveKind::kRigid ||
+                               config.model.kind == DriveKind::kTorsion ||
+                               config.output_error.motor_equation_only;
     const double f = no_deflection ? 0.0
                      : config.model.motor_output_on_load_side
                          ? 1.0

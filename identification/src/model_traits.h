@@ -4,9 +4,35 @@
 #include <algorithm>
 #include <cmath>
 
+#include "ilc/identification/drive_data.h"
 #include "ilc/identification/drive_models.h"
 
 namespace ilc::identification::internal {
+
+/// The model's input at sample k of the data: the measured input, and for
+/// TwoMassMotorEquation the load position (the second output column) too.
+template <typename Model>
+typename Model::Input InputAt(const Model&, const DriveData& d, Eigen::Index k) {
+  return d.input[k];
+}
+// The cubic through the load positions k-1 .. k+2 over [t_k, t_k+1), the
+// positions beyond the ends extrapolated linearly.
+inline TorqueAndLoadPosition InputAt(const TwoMassMotorEquation&, const DriveData& d,
+                                     Eigen::Index k) {
+  const Eigen::Index n = d.samples();
+  auto y = [&](Eigen::Index i) {
+    if (i < 0) return 2.0 * d.outputs(0, 1) - d.outputs(1, 1);
+    if (i >= n) return 2.0 * d.outputs(n - 1, 1) - d.outputs(n - 2, 1);
+    return d.outputs(i, 1);
+  };
+  const double ym = y(k - 1), y0 = y(k), y1 = y(k + 1), y2 = y(k + 2);
+  TorqueAndLoadPosition u;
+  u.torque = d.input[k];
+  u.sample_time = d.sample_time;
+  u.load = {y0, -ym / 3.0 - y0 / 2.0 + y1 - y2 / 6.0, (ym + y1) / 2.0 - y0,
+            (y2 - ym) / 6.0 + (y0 - y1) / 2.0};
+  return u;
+}
 
 /// State from outputs y (NumOutputs) and their time derivatives ydot, with
 /// the transmissions assumed undeflected where a state is not measured.
@@ -59,6 +85,13 @@ inline void StateFromOutputs(const TwoMassTorsionDrive& m, const double* p, cons
   x[5] = ydot[2];
 }
 
+inline void StateFromOutputs(const TwoMassMotorEquation& m, const double* p, const double* y,
+                             const double* ydot, double* x) {
+  const double c = m.motor_output_on_load_side ? p[TwoMassDrive::kN] : 1.0;
+  x[0] = c * y[0];
+  x[1] = c * ydot[0];
+}
+
 /// Noise-equivalent scale of every state: the output noise sigma (per
 /// output) mapped to the state's unit, divided by Ts for velocities.
 inline void StateNoise(const RigidDrive&, const double*, const double* sigma, double Ts,
@@ -88,6 +121,13 @@ inline void StateNoise(const TwoStageDrive& m, const double* p, const double* si
   xs[5] = sigma[1] / Ts;
 }
 
+inline void StateNoise(const TwoMassMotorEquation& m, const double* p, const double* sigma,
+                       double Ts, double* xs) {
+  const double c = m.motor_output_on_load_side ? std::abs(p[TwoMassDrive::kN]) : 1.0;
+  xs[0] = c * sigma[0];
+  xs[1] = xs[0] / Ts;
+}
+
 inline void StateNoise(const TorsionalLinkMode&, const double*, const double* sigma, double Ts,
                        double* xs) {
   xs[0] = sigma[0];
@@ -109,6 +149,7 @@ inline void StateNoise(const TwoMassTorsionDrive& m, const double* p, const doub
 /// side is y[0] f - y[1]; 0 for a rigid model (no deflection).
 inline double DeflectionFactor(const RigidDrive&, const double*) { return 0.0; }
 inline double DeflectionFactor(const TorsionalLinkMode&, const double*) { return 0.0; }
+inline double DeflectionFactor(const TwoMassMotorEquation&, const double*) { return 0.0; }
 inline double DeflectionFactor(const TwoMassTorsionDrive& m, const double* p) {
   return m.motor_output_on_load_side ? 1.0 : 1.0 / p[TwoMassTorsionDrive::kN];
 }

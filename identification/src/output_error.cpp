@@ -84,7 +84,9 @@ class IntervalCost {
       : model_(model), w_(w), count_(count), has_next_(has_next) {
     const Eigen::Index steps = count + (has_next ? 1 : 0);
     u_.resize(static_cast<std::size_t>(steps));
-    for (Eigen::Index i = 0; i < steps; ++i) u_[static_cast<std::size_t>(i)] = data.input[begin + i];
+    for (Eigen::Index i = 0; i < steps; ++i) {
+      u_[static_cast<std::size_t>(i)] = internal::InputAt(model, data, begin + i);
+    }
     y_.resize(static_cast<std::size_t>(count * O));
     for (Eigen::Index i = 0; i < count; ++i) {
       for (int c = 0; c < O; ++c) y_[static_cast<std::size_t>(i * O + c)] = data.outputs(begin + i, c);
@@ -151,7 +153,7 @@ class IntervalCost {
   const Weights<Model>* w_;
   Eigen::Index count_;
   bool has_next_;
-  std::vector<double> u_;
+  std::vector<typename Model::Input> u_;
   std::vector<double> y_;
 };
 
@@ -248,13 +250,12 @@ class Problem {
     const auto nodes = ShootingNodes(d.samples(), K_);
     const Eigen::MatrixXd v = SmoothedDerivative(d.outputs, d.sample_time);
     Eigen::MatrixXd out(static_cast<Eigen::Index>(nodes.size()), S);
-    std::array<double, O> y{}, yd{};
+    // Every data column (TwoMassMotorEquation reads the load position too).
+    Eigen::VectorXd y(d.outputs.cols()), yd(d.outputs.cols());
     StateVec x;
     for (std::size_t i = 0; i < nodes.size(); ++i) {
-      for (int c = 0; c < O; ++c) {
-        y[static_cast<std::size_t>(c)] = d.outputs(nodes[i], c);
-        yd[static_cast<std::size_t>(c)] = v(nodes[i], c);
-      }
+      y = d.outputs.row(nodes[i]).transpose();
+      yd = v.row(nodes[i]).transpose();
       internal::StateFromOutputs(model_, p.data(), y.data(), yd.data(), x.data());
       out.row(static_cast<Eigen::Index>(i)) = x.transpose();
     }
@@ -347,8 +348,9 @@ class Problem {
       model_.Output(p.data(), x.data(), yk.data());
       for (int c = 0; c < O; ++c) y(k, c) = yk[static_cast<std::size_t>(c)];
       if (k + 1 < d.samples()) {
-        IntegrateSample(model_, p.data(), d.input[k], d.input[k + 1], d.sample_time,
-                        options_.substeps, options_.input_hold, &x);
+        IntegrateSample(model_, p.data(), internal::InputAt(model_, d, k),
+                        internal::InputAt(model_, d, k + 1), d.sample_time, options_.substeps,
+                        options_.input_hold, &x);
         if (!x.allFinite()) {
           y.bottomRows(d.samples() - k - 1).setConstant(std::numeric_limits<double>::quiet_NaN());
           break;
@@ -474,7 +476,7 @@ Termination FromCeres(ceres::TerminationType t) {
   }
 }
 
-std::vector<ChannelFit> FitWithDeflection(const Eigen::MatrixXd& measured,
+std::vector<ChannelFit> FitWithDeflection(const Eigen::Ref<const Eigen::MatrixXd>& measured,
                                           const Eigen::MatrixXd& model_out,
                                           const std::vector<std::string>& names, double f) {
   std::vector<ChannelFit> fit = ComputeFit(measured, model_out, names);
@@ -487,6 +489,29 @@ std::vector<ChannelFit> FitWithDeflection(const Eigen::MatrixXd& measured,
   return fit;
 }
 
+// The model the options select: TwoMassMotorEquation for
+// motor_equation_only (on two_mass), else the drive model itself.
+template <typename F>
+decltype(auto) VisitOutputErrorModel(const DriveModelOptions& model,
+                                     const OutputErrorOptions& options, F&& f) {
+  if (options.motor_equation_only) {
+    TwoMassMotorEquation m;
+    m.velocity_scale = model.friction_velocity_scale;
+    m.motor_output_on_load_side = model.motor_output_on_load_side;
+    return f(m);
+  }
+  return internal::VisitDriveModel(model, std::forward<F>(f));
+}
+
+// Names of the outputs the estimator fits (the motor position alone for
+// motor_equation_only).
+std::vector<std::string> FittedOutputNames(const DriveModelOptions& model,
+                                           const OutputErrorOptions& options) {
+  std::vector<std::string> names = OutputNames(model.kind);
+  if (options.motor_equation_only) names.resize(1);
+  return names;
+}
+
 void CheckInputs(const DriveModelOptions& model, const ParameterSet& parameters,
                  const std::vector<DriveData>& experiments, const OutputErrorOptions& options) {
   std::string why;
@@ -497,11 +522,14 @@ void CheckInputs(const DriveModelOptions& model, const ParameterSet& parameters,
                      NumParameters(model.kind), " parameters, the parameter set ",
                      parameters.size());
   ILC_CHECK_ARGUMENT(!experiments.empty(), "no experiment given");
-  ILC_CHECK_ARGUMENT(options.output_noise_std.empty() ||
-                         static_cast<int>(options.output_noise_std.size()) ==
-                             NumOutputs(model.kind),
-                     "output_noise_std has ", options.output_noise_std.size(),
-                     " entries, the model has ", NumOutputs(model.kind), " outputs");
+  ILC_CHECK_ARGUMENT(!options.motor_equation_only || model.kind == DriveKind::kTwoMass,
+                     "motor_equation_only applies to the two_mass model");
+  const auto fitted = static_cast<int>(FittedOutputNames(model, options).size());
+  const auto noise_entries = static_cast<int>(options.output_noise_std.size());
+  ILC_CHECK_ARGUMENT(noise_entries == 0 || noise_entries == NumOutputs(model.kind) ||
+                         noise_entries == fitted,
+                     "output_noise_std has ", noise_entries, " entries, the model has ", fitted,
+                     " fitted outputs");
   const int min_samples = std::max(2 * options.shooting_interval, 10);
   for (const DriveData& d : experiments) {
     ValidateDriveData(d, NumOutputs(model.kind), min_samples);
@@ -840,7 +868,7 @@ OutputErrorSummary Estimate(const Model& model, const DriveModelOptions& model_o
   summary.ceres.num_parameters = cs.num_parameters;
 
   const Eigen::VectorXd p = problem.Parameters();
-  const std::vector<std::string> names = OutputNames(model_options.kind);
+  const std::vector<std::string> names = FittedOutputNames(model_options, options);
 
   // Output residuals, fits, variance factor.
   double ssq = 0.0;
@@ -853,8 +881,9 @@ OutputErrorSummary Estimate(const Model& model, const DriveModelOptions& model_o
     fit.predicted = problem.Predict(e);
     fit.simulated = problem.Simulate(e);
     const double f = problem.deflection_factor();
-    fit.prediction = FitWithDeflection(experiments[e].outputs, fit.predicted, names, f);
-    fit.simulation = FitWithDeflection(experiments[e].outputs, fit.simulated, names, f);
+    const auto measured = experiments[e].outputs.leftCols(O);
+    fit.prediction = FitWithDeflection(measured, fit.predicted, names, f);
+    fit.simulation = FitWithDeflection(measured, fit.simulated, names, f);
     for (int c = 0; c < O; ++c) {
       const double s = (fit.predicted.col(c) - experiments[e].outputs.col(c)).squaredNorm();
       chan_ssq[static_cast<std::size_t>(c)] += s;
@@ -1041,11 +1070,17 @@ std::vector<double> EstimateNoiseStd(const Eigen::Ref<const Eigen::MatrixXd>& ou
 }
 
 OutputErrorSummary EstimateOutputError(const DriveModelOptions& model,
-                                       const ParameterSet& parameters,
+                                       const ParameterSet& given,
                                        const std::vector<DriveData>& experiments,
                                        const OutputErrorOptions& options) {
-  CheckInputs(model, parameters, experiments, options);
-  return internal::VisitDriveModel(model, [&](const auto& m) {
+  CheckInputs(model, given, experiments, options);
+  // The motor equation alone does not see the load's parameters: held.
+  ParameterSet parameters = given;
+  if (options.motor_equation_only) {
+    for (int j : {TwoMassDrive::kJl, TwoMassDrive::kDl, TwoMassDrive::kFlc, TwoMassDrive::kTaul})
+      parameters.at(j).fixed = true;
+  }
+  return VisitOutputErrorModel(model, options, [&](const auto& m) {
     return Estimate(m, model, parameters, experiments, options);
   });
 }
@@ -1054,7 +1089,7 @@ ExperimentFit ValidateOutputError(const DriveModelOptions& model, const Paramete
                                   const DriveData& experiment, const OutputErrorOptions& options) {
   const std::vector<DriveData> experiments{experiment};
   CheckInputs(model, parameters, experiments, options);
-  return internal::VisitDriveModel(model, [&](const auto& m) {
+  return VisitOutputErrorModel(model, options, [&](const auto& m) {
     using Model = std::remove_cvref_t<decltype(m)>;
     bool estimated = false;
     const std::vector<double> sigma = NoiseLevels(experiments, options, &estimated);
@@ -1068,11 +1103,10 @@ ExperimentFit ValidateOutputError(const DriveModelOptions& model, const Paramete
     fit.name = experiment.name;
     fit.predicted = problem.Predict(0);
     fit.simulated = problem.Simulate(0);
-    const std::vector<std::string> names = OutputNames(model.kind);
-    fit.prediction = FitWithDeflection(experiment.outputs, fit.predicted, names,
-                                       problem.deflection_factor());
-    fit.simulation = FitWithDeflection(experiment.outputs, fit.simulated, names,
-                                       problem.deflection_factor());
+    const std::vector<std::string> names = FittedOutputNames(model, options);
+    const auto measured = experiment.outputs.leftCols(Model::kOutputs);
+    fit.prediction = FitWithDeflection(measured, fit.predicted, names, problem.deflection_factor());
+    fit.simulation = FitWithDeflection(measured, fit.simulated, names, problem.deflection_factor());
     return fit;
   });
 }
@@ -1082,16 +1116,22 @@ Eigen::MatrixXd InitialNodeStates(const DriveModelOptions& model,
                                   const DriveData& experiment, int shooting_interval) {
   OutputErrorOptions options;
   options.shooting_interval = shooting_interval;
+  return InitialNodeStates(model, parameters, experiment, options);
+}
+
+Eigen::MatrixXd InitialNodeStates(const DriveModelOptions& model,
+                                  const Eigen::Ref<const Eigen::VectorXd>& parameters,
+                                  const DriveData& experiment, const OutputErrorOptions& options) {
   ParameterSet set = DefaultParameters(model);
   ILC_CHECK_ARGUMENT(parameters.size() == set.size(), "expected ", set.size(),
                      " parameters, got ", parameters.size());
   const std::vector<DriveData> experiments{experiment};
   ValidateDriveData(experiment, NumOutputs(model.kind), 3);
-  return internal::VisitDriveModel(model, [&](const auto& m) {
+  return VisitOutputErrorModel(model, options, [&](const auto& m) {
     using Model = std::remove_cvref_t<decltype(m)>;
     const std::vector<double> sigma(Model::kOutputs, 1.0);
     const Eigen::VectorXd p = parameters;
-    Problem<Model> problem(m, set, experiments, options, sigma, p, shooting_interval);
+    Problem<Model> problem(m, set, experiments, options, sigma, p, options.shooting_interval);
     return problem.InitialNodeStates(p, experiment);
   });
 }
@@ -1106,11 +1146,12 @@ Eigen::VectorXd OutputErrorResiduals(const DriveModelOptions& model,
   const ParameterSet set = DefaultParameters(model);
   ILC_CHECK_ARGUMENT(parameters.size() == set.size(), "expected ", set.size(),
                      " parameters, got ", parameters.size());
-  ILC_CHECK_ARGUMENT(static_cast<int>(noise_std.size()) == NumOutputs(model.kind), "expected ",
-                     NumOutputs(model.kind), " noise levels, got ", noise_std.size());
+  const auto fitted = FittedOutputNames(model, options).size();
+  ILC_CHECK_ARGUMENT(noise_std.size() == fitted, "expected ", fitted, " noise levels, got ",
+                     noise_std.size());
   const std::vector<DriveData> experiments{experiment};
   ValidateDriveData(experiment, NumOutputs(model.kind), 3);
-  return internal::VisitDriveModel(model, [&](const auto& m) {
+  return VisitOutputErrorModel(model, options, [&](const auto& m) {
     using Model = std::remove_cvref_t<decltype(m)>;
     constexpr int P = Model::kParameters, S = Model::kStates;
     // Scales from the given point so that z = 1 there (any scale would do).

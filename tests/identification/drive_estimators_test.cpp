@@ -138,7 +138,7 @@ TEST(Log, UnknownColumnNamesTheColumn) {
 // with step h relative to each variable: agreement to ~sqrt(h)-ish relative
 // to the largest entry of each column (truncation O(h^2), roundoff eps/h).
 void CheckJacobian(DriveKind kind, const std::string& file, const std::vector<std::string>& outs,
-                   const Eigen::VectorXd& p, RobustLoss loss) {
+                   const Eigen::VectorXd& p, RobustLoss loss, bool motor_equation_only = false) {
   DriveModelOptions model = Model(kind);
   DriveData d = Load(file, outs);
   d.input = d.input.head(300).eval();
@@ -148,9 +148,11 @@ void CheckJacobian(DriveKind kind, const std::string& file, const std::vector<st
   o.substeps = 2;
   o.loss = loss;
   o.loss_scale = 1.0;
-  const std::vector<double> sigma(static_cast<std::size_t>(NumOutputs(kind)), 1e-4);
+  o.motor_equation_only = motor_equation_only;
+  const std::vector<double> sigma(motor_equation_only ? 1u : static_cast<std::size_t>(NumOutputs(kind)),
+                                  1e-4);
   // Nodes off the data so that residuals (and the robust branches) are not zero.
-  Eigen::MatrixXd nodes = InitialNodeStates(model, p, d, o.shooting_interval);
+  Eigen::MatrixXd nodes = InitialNodeStates(model, p, d, o);
   nodes.array() *= 1.01;
   Eigen::MatrixXd J;
   const Eigen::VectorXd r0 = OutputErrorResiduals(model, p, nodes, d, sigma, o, &J);
@@ -198,6 +200,15 @@ TEST(OutputErrorJacobian, TwoMassMatchesCentralDifferences) {
                 RobustLoss::kNone);
   CheckJacobian(DriveKind::kTwoMass, "two_mass_drive.csv", {"theta_m", "theta_l"}, p,
                 RobustLoss::kCauchy);
+}
+
+// The motor equation alone (TwoMassMotorEquation), the load encoder an input.
+TEST(OutputErrorJacobian, TwoMassMotorEquationMatchesCentralDifferences) {
+  Eigen::VectorXd p(13);
+  p << 4e-3, 1e-3, 0.02, 0.01, 2.0, 0.5, 1.0, 0.5, 5000.0, 10.0, 10.0, 1.0, 1e-3;
+  for (RobustLoss loss : {RobustLoss::kNone, RobustLoss::kHuber}) {
+    CheckJacobian(DriveKind::kTwoMass, "two_mass_drive.csv", {"theta_m", "theta_l"}, p, loss, true);
+  }
 }
 
 // --- Equation error -----------------------------------------------------------

@@ -343,5 +343,91 @@ TEST(TwoMassDrive, NoisyTrueValuesWithinThreeSigma) {
   }
 }
 
+// --- The motor equation alone (OutputErrorOptions::motor_equation_only) ------
+
+// The same scipy log, the load encoder as the model's input: the drive's
+// motor-side parameters and its spring and damper, with the load's
+// parameters held wherever they start (here 50 % off).
+ParameterSet MotorEquationStart() {
+  ParameterSet p = TwoMassStart();
+  p.at("J_l").initial = 0.5 * kJl;
+  p.at("f_lc").initial = 0.0;
+  return p;
+}
+
+TEST(TwoMassMotorEquation, NoiseFreeStiffnessAndDampingRecovered) {
+  const DriveData data = LoadTwoMass();
+  OutputErrorOptions o;
+  o.shooting_interval = 100;
+  o.motor_equation_only = true;
+  const OutputErrorSummary s =
+      EstimateOutputError(TwoMassModel(), MotorEquationStart(), {data}, o);
+  ASSERT_EQ(s.termination, Termination::kConverged) << s.FullReport();
+  const Eigen::VectorXd truth = TwoMassTruth();
+  EXPECT_NEAR(s.result.estimates[TwoMassDrive::kKr], kKr, 1e-3 * kKr) << s.FullReport();
+  EXPECT_NEAR(s.result.estimates[TwoMassDrive::kDr], kDr, 1e-2 * kDr) << s.FullReport();
+  EXPECT_NEAR(s.result.estimates[TwoMassDrive::kJm], kJm, 1e-3 * kJm) << s.FullReport();
+  EXPECT_NEAR(s.result.estimates[TwoMassDrive::kFmc], kFmc, 1e-2 * kFmc) << s.FullReport();
+  for (int i : {TwoMassDrive::kJl, TwoMassDrive::kDl, TwoMassDrive::kFlc, TwoMassDrive::kTaul}) {
+    EXPECT_TRUE(s.result.parameters[static_cast<std::size_t>(i)].fixed) << i;
+  }
+  EXPECT_EQ(s.result.estimates[TwoMassDrive::kJl], 0.5 * kJl);
+  // One fitted channel, the motor position; its states are th_m and
+  // th_m' - (d_r / (N J_m)) th_l.
+  ASSERT_EQ(s.fit.front().prediction.size(), 1u);
+  EXPECT_EQ(s.fit.front().prediction.front().channel, "motor_position");
+  EXPECT_LT(s.fit.front().prediction.front().nrmse, 1e-4);
+  EXPECT_EQ(s.nodes.front().cols(), 2);
+}
+
+// Noisy encoders, two seeds.
+TEST(TwoMassMotorEquation, NoisyTrueValuesWithinThreeSigma) {
+  const DriveData clean = LoadTwoMass();
+  // rad: motor encoder, and a fine load encoder (2^23 counts per turn):
+  // its noise is an input of this model (errors in variables). With 2e-6
+  // (as in the two-mass test above) J_m and k_r come out 5-6 sigma off
+  // (+0.03 %, -0.006 %; measured), the residual 10 % above the motor's noise.
+  const double sigma[2] = {2e-5, 2e-7};  // rad: motor and load encoders
+  for (unsigned seed : {11u, 12u}) {
+    DriveData data = clean;
+    std::mt19937 rng(seed);
+    for (int c = 0; c < 2; ++c) {
+      std::normal_distribution<double> noise(0.0, sigma[c]);
+      for (Eigen::Index k = 0; k < data.outputs.rows(); ++k) data.outputs(k, c) += noise(rng);
+    }
+    OutputErrorOptions o;
+    o.shooting_interval = 200;
+    o.motor_equation_only = true;
+    const OutputErrorSummary s =
+        EstimateOutputError(TwoMassModel(), MotorEquationStart(), {data}, o);
+    ASSERT_EQ(s.termination, Termination::kConverged) << s.FullReport();
+    ASSERT_TRUE(s.result.covariance_ok) << s.FullReport();
+    const Eigen::VectorXd truth = TwoMassTruth();
+    for (int i : {TwoMassDrive::kJm, TwoMassDrive::kFmc, TwoMassDrive::kKr, TwoMassDrive::kDr}) {
+      const auto& p = s.result.parameters[static_cast<std::size_t>(i)];
+      EXPECT_GT(p.std, 0.0) << p.name;
+      EXPECT_LT(std::abs(p.estimate - truth[i]), 3.0 * p.std)
+          << "seed " << seed << " " << p.name << " = " << p.estimate << " +- " << p.std
+          << ", true " << truth[i];
+    }
+    EXPECT_NEAR(s.residual_rms[0], sigma[0], 0.1 * sigma[0]);
+  }
+}
+
+TEST(TwoMassMotorEquation, OnlyForTheTwoMassModel) {
+  DriveData data = LoadRigid();
+  OutputErrorOptions o;
+  o.motor_equation_only = true;
+  ParameterSet p = RigidStart();
+  try {
+    (void)EstimateOutputError(RigidModel(), p, {data}, o);
+    FAIL() << "expected std::invalid_argument";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("motor_equation_only applies to the two_mass model"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace ilc::identification

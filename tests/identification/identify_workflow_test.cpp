@@ -132,6 +132,63 @@ TEST(IdentifyWorkflow, ColoredCovarianceIsReportedAndBadChoicesNamed) {
               }),
               HasSubstr("field 'estimator.equation_error.motor_equation_only': applies to the "
                         "two_mass model only"));
+  EXPECT_THAT(InputErrorOf([&] {
+                ReadIdentifyConfig(Parse(RigidConfig("", "  motor_equation_only: true\n")));
+              }),
+              HasSubstr("field 'estimator.motor_equation_only': applies to the two_mass model "
+                        "only"));
+}
+
+// estimator: {motor_equation_only: true} on the two-mass reference log:
+// equation error and output error on the motor equation alone, one fitted
+// channel (the motor position) in parameters.json and the fit table, the
+// load's parameters held at their configured values.
+TEST(IdentifyWorkflow, MotorEquationOnlyFitsTheMotorPosition) {
+  const fs::path out = TempDir("motor_equation");
+  const std::string config =
+      "logs:\n"
+      "  estimation: " + std::string(ILC_TEST_DATA_DIR) + "/two_mass_drive.csv\n"
+      "columns:\n"
+      "  input: {name: u, unit: N m}\n"
+      "  outputs:\n"
+      "    - {name: theta_m, unit: rad}\n"
+      "    - {name: theta_l, unit: rad}\n"
+      "model:\n"
+      "  kind: two_mass\n"
+      "  friction_velocity_scale: 0.01\n"
+      "parameters:\n"
+      "  N: {value: 10, fixed: true}\n"
+      "  J_m: 5.0e-3\n"
+      "  d_m: {value: 2.0e-3, scale: 1.0e-3}\n"
+      "  f_mc: 0.01\n"
+      "  tau_m: {value: 0.0, scale: 0.01}\n"
+      "  J_l: 1.0\n"
+      "  k_r: 4000\n"
+      "  d_r: 5\n"
+      "estimator:\n"
+      "  method: both\n"
+      "  shooting_interval: 100\n"
+      "  motor_equation_only: true\n";
+  const IdentifyConfig c = ReadIdentifyConfig(Parse(config));
+  EXPECT_TRUE(c.output_error.motor_equation_only);
+  EXPECT_TRUE(c.equation_error.motor_equation_only);
+  const IdentifyResult r = RunIdentify(c, out, [](const std::string&) {});
+  ASSERT_TRUE(r.ran_equation_error);
+  ASSERT_TRUE(r.ran_output_error);
+  const nlohmann::json j = nlohmann::json::parse(ReadTextFile(out / "parameters.json"));
+  EXPECT_TRUE(j["model"]["motor_equation_only"].get<bool>());
+  EXPECT_NEAR(j["parameters"]["k_r"]["estimate"].get<double>(), 5000.0, 5.0);
+  EXPECT_NEAR(j["parameters"]["d_r"]["estimate"].get<double>(), 10.0, 0.1);
+  EXPECT_NEAR(j["parameters"]["J_m"]["estimate"].get<double>(), 4e-3, 4e-6);
+  EXPECT_EQ(j["parameters"]["J_l"]["estimate"].get<double>(), 1.0);
+  EXPECT_TRUE(j["parameters"]["J_l"]["fixed"].get<bool>());
+  ASSERT_EQ(j["fit"]["estimation"][0]["prediction"].size(), 1u);
+  EXPECT_EQ(j["fit"]["estimation"][0]["prediction"][0]["channel"].get<std::string>(),
+            "motor_position");
+  const Log fit = ReadLog(out / "fit_two_mass_drive.csv");
+  EXPECT_TRUE(fit.Has("predicted_motor_position"));
+  EXPECT_FALSE(fit.Has("predicted_load_position"));
+  fs::remove_all(out);
 }
 
 TEST(IdentifyWorkflow, LowerAboveUpperNamesFileLineAndField) {

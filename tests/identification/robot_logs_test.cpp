@@ -60,12 +60,15 @@ struct DriveRun {
   LumpedTorsion torsion;
 };
 
-DriveRun RunDrive(int joint, const robot::ExcitationOptions& e, bool noisy) {
+DriveRun RunDrive(int joint, const robot::ExcitationOptions& e, bool noisy,
+                  std::uint64_t seed = 1) {
   const robot::RobotParameters plant = Plant();
   const robot::RobotModel model(plant, true);
   const robot::Reference ref = robot::BuildExcitationReference(model, e);
   DriveRun run;
-  run.result = robot::Simulate(plant, ref, Sensors(noisy));
+  robot::SimulationOptions so = Sensors(noisy);
+  so.sensors.seed = seed;
+  run.result = robot::Simulate(plant, ref, so);
   run.eq = robot::MakeEquivalentDrive(plant.drives[static_cast<std::size_t>(joint - 1)]);
   robot::RobotData data;
   const robot::Vector8 q0 = ref.q.row(0).transpose();
@@ -196,7 +199,8 @@ TEST(RobotLogs, Joint1EquivalentStiffnessAndDampingOfEq4NoiseFree) {
 // yaw of the upper assembly and its twist damping ride on the carriage)
 // biases it by more than the noise's error bar, and the quantised feedback
 // moves it by a further +0.36 % from the noise-free run (3.6 sigma). Both
-// stay within the 2 % of the noise-free target.
+// stay within the 2 % of the noise-free target. The motor equation alone
+// (Joint1MotorEquationOutputErrorWithinThreeSigmaOfEq4 below) meets it.
 TEST(RobotLogs, Joint1AtDefaultSensorNoiseAgainstEq4) {
   const DriveRun run = RunDrive(1, Joint1Excitation(), true);
   const OutputErrorSummary s = EstimateJoint1(run);
@@ -312,7 +316,7 @@ TEST(RobotLogs, Joint2EquivalentStiffnessAndDampingFromTheMotorEquation) {
 // of 30 Hz zero-phase low-passed positions. Measured: k_r -0.011 % +- 0.005 %
 // (2.3 sigma), d_r +1.29 % +- 0.10 % (13 sigma: the filter's and the
 // differences' errors in the regressors bias the damping, as equation
-// error does; the output-error estimator has no motor-equation form yet).
+// error does; output error on the same equation meets 3 sigma, below).
 TEST(RobotLogs, Joint2MotorEquationWithQuantisedEncoders) {
   const DriveRun run = RunDrive(2, Joint2Excitation(), true);
   const EquationErrorSummary s = EstimateJoint2MotorEquation(run, 30.0);
@@ -323,6 +327,108 @@ TEST(RobotLogs, Joint2MotorEquationWithQuantisedEncoders) {
   Report("joint 2 d_r", x[TwoMassDrive::kDr], sd[TwoMassDrive::kDr], run.eq.d_req);
   EXPECT_LT(std::abs(x[TwoMassDrive::kKr] - run.eq.k_req), 3.0 * sd[TwoMassDrive::kKr]);
   EXPECT_NEAR(x[TwoMassDrive::kDr], run.eq.d_req, 0.02 * run.eq.d_req);
+}
+
+// Output error on the motor equation alone (OutputErrorOptions::
+// motor_equation_only): the load-side position drives the model, so the
+// load need not be modelled, and no derivative filter enters. Joint 2's
+// load position from its link-side encoder; Joint 1's carriage from the
+// tracker (CarriageFromTracker), whose noise is then an input of the model:
+// the coloured-noise covariance carries what it leaves in the residuals.
+OutputErrorSummary EstimateMotorEquation(const DriveRun& run, int joint, bool carriage_from_tracker) {
+  DriveData d = DriveLog(run.result, joint, false);
+  if (carriage_from_tracker) d.outputs.col(1) = CarriageFromTracker(run.result);
+  DriveModelOptions m;
+  m.kind = DriveKind::kTwoMass;
+  m.load_motion = joint == 1 ? LoadMotion::kLinear : LoadMotion::kRotary;
+  m.friction_velocity_scale = 0.5 / run.eq.n_eq;
+  ParameterSet p = DriveStart(m, run, 1.1);
+  p.at("N").fixed = true;
+  p.at("e_l").fixed = true;
+  OutputErrorOptions o;
+  o.motor_equation_only = true;
+  o.shooting_interval = 100;
+  o.max_iterations = 30;
+  o.covariance_model = CovarianceModel::kColoredNoise;
+  return EstimateOutputError(m, p, {d}, o);
+}
+
+void ExpectWithinThreeSigmaOfEq4(const OutputErrorSummary& s, const DriveRun& run,
+                                 const char* joint) {
+  ASSERT_EQ(s.termination, Termination::kConverged) << s.FullReport();
+  ASSERT_TRUE(s.result.covariance_ok) << s.FullReport();
+  const Eigen::VectorXd& x = s.result.estimates;
+  const Eigen::VectorXd& sd = s.result.std;
+  Report((std::string(joint) + " k_r").c_str(), x[TwoMassDrive::kKr], sd[TwoMassDrive::kKr], run.eq.k_req);
+  Report((std::string(joint) + " d_r").c_str(), x[TwoMassDrive::kDr], sd[TwoMassDrive::kDr], run.eq.d_req);
+  Report((std::string(joint) + " J_m").c_str(), x[TwoMassDrive::kJm], sd[TwoMassDrive::kJm], run.eq.j_eq);
+  EXPECT_LT(std::abs(x[TwoMassDrive::kKr] - run.eq.k_req), 3.0 * sd[TwoMassDrive::kKr]);
+  EXPECT_LT(std::abs(x[TwoMassDrive::kDr] - run.eq.d_req), 3.0 * sd[TwoMassDrive::kDr]);
+  EXPECT_LT(std::abs(x[TwoMassDrive::kJm] - run.eq.j_eq), 3.0 * sd[TwoMassDrive::kJm]);
+  for (int i : {TwoMassDrive::kKr, TwoMassDrive::kDr, TwoMassDrive::kJm}) {
+    EXPECT_GT(sd[i], 0.0) << i;
+    EXPECT_LT(sd[i], 0.01 * x[i]) << i;
+  }
+}
+
+// Noise-free (measured): Joint 2 k_r -0.0025 %, d_r +0.004 %, J_m -0.004 %;
+// Joint 1 (its carriage position as logged) k_r +0.0006 %, d_r +0.025 %.
+TEST(RobotLogs, MotorEquationOutputErrorNoiseFree) {
+  for (int joint : {1, 2}) {
+    const DriveRun run =
+        RunDrive(joint, joint == 1 ? Joint1Excitation() : Joint2Excitation(), false);
+    const OutputErrorSummary s = EstimateMotorEquation(run, joint, false);
+    ASSERT_EQ(s.termination, Termination::kConverged) << s.FullReport();
+    const Eigen::VectorXd& x = s.result.estimates;
+    EXPECT_NEAR(x[TwoMassDrive::kKr], run.eq.k_req, 5e-4 * run.eq.k_req) << joint;
+    EXPECT_NEAR(x[TwoMassDrive::kDr], run.eq.d_req, 5e-4 * run.eq.d_req) << joint;
+    EXPECT_NEAR(x[TwoMassDrive::kJm], run.eq.j_eq, 5e-4 * run.eq.j_eq) << joint;
+    EXPECT_LT(s.fit.front().prediction.front().nrmse, 1e-3) << joint;
+  }
+}
+
+// Default sensors (measured): Joint 2 k_r -0.0025 % +- 0.0017 % (1.5
+// sigma), d_r +0.004 % +- 0.031 % (0.1 sigma), J_m -0.004 % +- 0.0015 %
+// (2.5 sigma) of eq. (4), against 13 sigma for d_r by equation error.
+TEST(RobotLogs, Joint2MotorEquationOutputErrorWithinThreeSigmaOfEq4) {
+  const DriveRun run = RunDrive(2, Joint2Excitation(), true);
+  ExpectWithinThreeSigmaOfEq4(EstimateMotorEquation(run, 2, false), run, "joint 2");
+}
+
+// Default sensors, the carriage from the tracker (measured): k_r +0.033 %
+// +- 0.037 % (0.9 sigma), d_r -0.32 % +- 0.52 % (0.6 sigma), J_m +0.22 %
+// +- 0.16 % (1.3 sigma) of eq. (4), against 8.6 sigma for d_r by the
+// two-mass model (the twist of the upper assembly rides on its load).
+TEST(RobotLogs, Joint1MotorEquationOutputErrorWithinThreeSigmaOfEq4) {
+  const DriveRun run = RunDrive(1, Joint1Excitation(), true);
+  ExpectWithinThreeSigmaOfEq4(EstimateMotorEquation(run, 1, true), run, "joint 1");
+}
+
+// The error bars of Joint 1 over 10 tracker-noise seeds (the tracker's
+// noise is an input here, as errors in variables): (estimate - eq. 4) /
+// std has mean -0.51 and spread 0.93 for k_r, -0.91 and 0.73 for d_r, 10
+// of 10 within 3 sigma (measured).
+TEST(RobotLogs, Joint1MotorEquationErrorBarsOverNoiseSeeds) {
+  std::vector<double> zk, zd;
+  for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+    const DriveRun run = RunDrive(1, Joint1Excitation(), true, seed);
+    const OutputErrorSummary s = EstimateMotorEquation(run, 1, true);
+    ASSERT_TRUE(s.result.covariance_ok) << seed;
+    const Eigen::VectorXd& x = s.result.estimates;
+    zk.push_back((x[TwoMassDrive::kKr] - run.eq.k_req) / s.result.std[TwoMassDrive::kKr]);
+    zd.push_back((x[TwoMassDrive::kDr] - run.eq.d_req) / s.result.std[TwoMassDrive::kDr]);
+  }
+  for (const auto* z : {&zk, &zd}) {
+    const Eigen::Map<const Eigen::VectorXd> v(z->data(), static_cast<Eigen::Index>(z->size()));
+    const double mean = v.mean();
+    const double spread = std::sqrt((v.array() - mean).square().sum() / (v.size() - 1));
+    const auto inside = std::count_if(z->begin(), z->end(), [](double x) { return std::abs(x) < 3; });
+    std::cout << (z == &zk ? "k_r" : "d_r") << ": mean " << mean << ", spread " << spread << ", "
+              << inside << " of 10 within 3 sigma\n";
+    EXPECT_LT(std::abs(mean), 1.5);
+    EXPECT_LT(spread, 1.5);
+    EXPECT_GE(inside, 9);
+  }
 }
 
 // The torsional link mode at the top (z_h = 6.1 m, k_t 4.70e5 N m/rad in

@@ -22,6 +22,7 @@
 // units of every parameter.
 
 #include <Eigen/Core>
+#include <array>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -41,6 +42,7 @@ T SmoothSign(const T& v, double scale) {
 /// States x = [q, q'] (load side), output y = [q].
 /// Parameters (kParameters, in this order): J, d, f_c, tau_0, gain.
 struct RigidDrive {
+  using Input = double;  ///< the drive torque (TorsionalLinkMode: th2)
   static constexpr int kStates = 2;
   static constexpr int kOutputs = 1;
   static constexpr int kParameters = 5;
@@ -74,6 +76,7 @@ struct RigidDrive {
 /// are free).
 /// Parameters: J_m, d_m, f_mc, tau_m, J_l, d_l, f_lc, tau_l, k_r, d_r, N, gain, e_l.
 struct TwoMassDrive {
+  using Input = double;  ///< the drive torque (TorsionalLinkMode: th2)
   static constexpr int kStates = 4;
   static constexpr int kOutputs = 2;
   static constexpr int kParameters = 13;
@@ -113,6 +116,7 @@ struct TwoMassDrive {
 /// Parameters: J_m, d_m, f_mc, tau_m, N1, k_r1, d_r1, J_i, d_i, f_ic, N2,
 /// k_r2, d_r2, J_l, d_l, f_lc, tau_l, gain, e_l.
 struct TwoStageDrive {
+  using Input = double;  ///< the drive torque (TorsionalLinkMode: th2)
   static constexpr int kStates = 6;
   static constexpr int kOutputs = 2;
   static constexpr int kParameters = 19;
@@ -174,6 +178,7 @@ struct TwoStageDrive {
 /// at the inertia of the mass model (LumpedTorsionMode) or give it a prior.
 /// Feed th2 with InputHold::kLinear (it is a sampled continuous motion).
 struct TorsionalLinkMode {
+  using Input = double;  ///< the drive torque (TorsionalLinkMode: th2)
   static constexpr int kStates = 2;
   static constexpr int kOutputs = 1;
   static constexpr int kParameters = 4;
@@ -204,6 +209,7 @@ struct TorsionalLinkMode {
 /// motor torque measured, I is identifiable.
 /// Parameters: the 13 of TwoMassDrive, then I, k_t, d_t, psi_0.
 struct TwoMassTorsionDrive {
+  using Input = double;  ///< the drive torque (TorsionalLinkMode: th2)
   static constexpr int kStates = 6;
   static constexpr int kOutputs = 3;
   static constexpr int kParameters = 17;
@@ -239,20 +245,89 @@ struct TwoMassTorsionDrive {
   }
 };
 
+/// Input of TwoMassMotorEquation at fraction s of the sample period
+/// [t_k, t_k+1): the drive torque, and the measured load position as the
+/// cubic through th_l[k-1 .. k+2] (Lagrange, error O(Ts^4); its velocity is
+/// the cubic's slope, whose integral over the period is exactly
+/// th_l[k+1] - th_l[k]).
+struct TorqueAndLoadPosition {
+  double torque = 0.0;                    ///< N m (or the scaled controller output)
+  std::array<double, 4> load{};           ///< c0 + c1 s + c2 s^2 + c3 s^3, rad or m
+  double sample_time = 1.0;               ///< Ts, s
+  double s = 0.0;                         ///< where in the period, [0, 1]
+
+  double LoadPosition() const { return load[0] + s * (load[1] + s * (load[2] + s * load[3])); }
+  double LoadVelocity() const {
+    return (load[1] + s * (2.0 * load[2] + 3.0 * s * load[3])) / sample_time;
+  }
+};
+
+/// The motor equation (5) of TwoMassDrive alone, the measured load position
+/// th_l (the data's second output column, minus e_l) an input instead of a
+/// state: whatever turns on the load (here the twist of the upper
+/// assembly), the drive's spring and damper act between the two measured
+/// positions.
+///   J_m th_m'' + d_m th_m' = gain u - f_mc S(th_m' / N) - tau_m
+///                            - (1/N) [k_r (th_m/N - th_l) + d_r (th_m'/N - th_l')]
+/// States x = [th_m, th_m'], output y = [c th_m] (c as in TwoMassDrive).
+/// Parameters: those of TwoMassDrive in its order; J_l, d_l, f_lc, tau_l
+/// do not enter and are held by the estimator. The torque follows
+/// InputHold; the load position is interpolated by a cubic
+/// (TorqueAndLoadPosition), its slope th_l'.
+struct TwoMassMotorEquation {
+  using Input = TorqueAndLoadPosition;
+  static constexpr int kStates = 2;
+  static constexpr int kOutputs = 1;
+  static constexpr int kParameters = TwoMassDrive::kParameters;
+
+  double velocity_scale = 1e-3;
+  bool motor_output_on_load_side = false;
+
+  template <typename T>
+  void Derivative(const T* p, const T* x, const Input& u, T* dx) const {
+    using M = TwoMassDrive;
+    const T& N = p[M::kN];
+    const T tau_s = p[M::kKr] * (x[0] / N - (u.LoadPosition() - p[M::kEl])) +
+                    p[M::kDr] * (x[1] / N - u.LoadVelocity());
+    dx[0] = x[1];
+    dx[1] = (p[M::kGain] * u.torque - p[M::kDm] * x[1] -
+             p[M::kFmc] * SmoothSign(x[1] / N, velocity_scale) - p[M::kTaum] - tau_s / N) /
+            p[M::kJm];
+  }
+  template <typename T>
+  void Output(const T* p, const T* x, T* y) const {
+    y[0] = motor_output_on_load_side ? T(x[0] / p[TwoMassDrive::kN]) : x[0];
+  }
+};
+
 /// How the input behaves between samples k and k+1.
 enum class InputHold {
   kZeroOrder,  ///< u(t) = u[k] (a drive fed by a digital controller)
   kLinear,     ///< linear from u[k] to u[k+1] (a sampled continuous signal)
 };
 
-/// One classical RK4 step of length h from x, input u(t) = u0 + (u1 - u0) s
-/// for s in [0, 1] over the step. No allocation for any T.
+/// The input at fraction s in [0, 1] of the sample period from u0 to u1.
+inline double HeldInput(double u0, double u1, double s, InputHold hold) {
+  return hold == InputHold::kLinear ? u0 + (u1 - u0) * s : u0;
+}
+/// The torque as `hold` says, the load position on u0's cubic.
+inline TorqueAndLoadPosition HeldInput(const TorqueAndLoadPosition& u0,
+                                       const TorqueAndLoadPosition& u1, double s,
+                                       InputHold hold) {
+  TorqueAndLoadPosition u = u0;
+  u.torque = HeldInput(u0.torque, u1.torque, s, hold);
+  u.s = s;
+  return u;
+}
+
+/// One classical RK4 step of length h from x with the inputs u0, um, u1 at
+/// its start, middle and end. No allocation for any T.
 template <typename Model, typename T>
-void Rk4Step(const Model& model, const T* p, double u0, double u1, double h,
+void Rk4Step(const Model& model, const T* p, const typename Model::Input& u0,
+             const typename Model::Input& um, const typename Model::Input& u1, double h,
              Eigen::Matrix<T, Model::kStates, 1>* x) {
   using Vec = Eigen::Matrix<T, Model::kStates, 1>;
   Vec k1, k2, k3, k4, tmp;
-  const double um = 0.5 * (u0 + u1);
   model.Derivative(p, x->data(), u0, k1.data());
   tmp = *x + (0.5 * h) * k1;
   model.Derivative(p, tmp.data(), um, k2.data());
@@ -264,18 +339,16 @@ void Rk4Step(const Model& model, const T* p, double u0, double u1, double h,
 }
 
 /// Advances x over one sample period Ts with `substeps` RK4 steps, from
-/// input sample u_k to u_k1 (ignored for kZeroOrder).
+/// input sample u_k to u_k1 (held as HeldInput says).
 template <typename Model, typename T>
-void IntegrateSample(const Model& model, const T* p, double u_k, double u_k1, double Ts,
-                     int substeps, InputHold hold, Eigen::Matrix<T, Model::kStates, 1>* x) {
+void IntegrateSample(const Model& model, const T* p, const typename Model::Input& u_k,
+                     const typename Model::Input& u_k1, double Ts, int substeps, InputHold hold,
+                     Eigen::Matrix<T, Model::kStates, 1>* x) {
   const double h = Ts / substeps;
   for (int s = 0; s < substeps; ++s) {
-    double a = u_k, b = u_k;
-    if (hold == InputHold::kLinear) {
-      a = u_k + (u_k1 - u_k) * (static_cast<double>(s) / substeps);
-      b = u_k + (u_k1 - u_k) * (static_cast<double>(s + 1) / substeps);
-    }
-    Rk4Step(model, p, a, b, h, x);
+    const double a = static_cast<double>(s) / substeps, b = static_cast<double>(s + 1) / substeps;
+    Rk4Step(model, p, HeldInput(u_k, u_k1, a, hold), HeldInput(u_k, u_k1, 0.5 * (a + b), hold),
+            HeldInput(u_k, u_k1, b, hold), h, x);
   }
 }
 

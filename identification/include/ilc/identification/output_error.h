@@ -118,6 +118,18 @@ struct OutputErrorOptions {
   /// Input between samples.
   InputHold input_hold = InputHold::kZeroOrder;
 
+  /// two_mass only: fit the motor equation (5) alone, the data's second
+  /// output column (the load-side encoder) an input of the model
+  /// (TwoMassMotorEquation in drive_models.h) and only the motor position
+  /// fitted; J_l, d_l, f_lc, tau_l are held. The output-error counterpart
+  /// of EquationErrorOptions::motor_equation_only, without its derivative
+  /// filters: for a drive whose load is not a rigid body. The load encoder
+  /// is then an input: its noise drives the model (errors in variables), so
+  /// it must be small against the motor encoder's reflected through the
+  /// spring (tests/identification/drive_output_error_test.cpp: 2e-7 rad
+  /// against 2e-5 is unbiased; 2e-6 biases J_m and k_r by 5-6 sigma).
+  bool motor_equation_only = false;
+
   /// Output noise standard deviations sigma_c (one per output channel, in
   /// the output's unit, > 0). Empty: estimated from each channel's second
   /// differences (white-noise estimate, floored at 1e-9 of the channel's
@@ -274,6 +286,11 @@ std::vector<Eigen::Index> ShootingNodes(Eigen::Index samples, int shooting_inter
 Eigen::MatrixXd InitialNodeStates(const DriveModelOptions& model,
                                   const Eigen::Ref<const Eigen::VectorXd>& parameters,
                                   const DriveData& experiment, int shooting_interval);
+/// The same for the model `options` select (TwoMassMotorEquation's two
+/// states with motor_equation_only), every options.shooting_interval samples.
+Eigen::MatrixXd InitialNodeStates(const DriveModelOptions& model,
+                                  const Eigen::Ref<const Eigen::VectorXd>& parameters,
+                                  const DriveData& experiment, const OutputErrorOptions& options);
 
 /// The unweighted-by-loss residual vector of one experiment (outputs of
 /// interval 0, its continuity, outputs of interval 1, ...; whitened by
