@@ -314,16 +314,23 @@ TEST(TwoStageDrive, EquivalentStiffnessAndDampingOfEq4Recovered) {
 }
 
 
+// The log with Gaussian noise of sigma[0], sigma[1] rad on the motor and
+// load encoders.
+DriveData WithEncoderNoise(const DriveData& clean, const double sigma[2], unsigned seed) {
+  DriveData data = clean;
+  std::mt19937 rng(seed);
+  for (int c = 0; c < 2; ++c) {
+    std::normal_distribution<double> noise(0.0, sigma[c]);
+    for (Eigen::Index k = 0; k < data.outputs.rows(); ++k) data.outputs(k, c) += noise(rng);
+  }
+  return data;
+}
+
 TEST(TwoMassDrive, NoisyTrueValuesWithinThreeSigma) {
   const DriveData clean = LoadTwoMass();
   const double sigma[2] = {2e-5, 2e-6};  // rad: motor and load encoders
   for (unsigned seed : {11u, 12u}) {
-    DriveData data = clean;
-    std::mt19937 rng(seed);
-    for (int c = 0; c < 2; ++c) {
-      std::normal_distribution<double> noise(0.0, sigma[c]);
-      for (Eigen::Index k = 0; k < data.outputs.rows(); ++k) data.outputs(k, c) += noise(rng);
-    }
+    const DriveData data = WithEncoderNoise(clean, sigma, seed);
     OutputErrorOptions o;
     o.shooting_interval = 200;
     o.substeps = 2;
@@ -389,12 +396,7 @@ TEST(TwoMassMotorEquation, NoisyTrueValuesWithinThreeSigma) {
   // (+0.03 %, -0.006 %; measured), the residual 10 % above the motor's noise.
   const double sigma[2] = {2e-5, 2e-7};  // rad: motor and load encoders
   for (unsigned seed : {11u, 12u}) {
-    DriveData data = clean;
-    std::mt19937 rng(seed);
-    for (int c = 0; c < 2; ++c) {
-      std::normal_distribution<double> noise(0.0, sigma[c]);
-      for (Eigen::Index k = 0; k < data.outputs.rows(); ++k) data.outputs(k, c) += noise(rng);
-    }
+    const DriveData data = WithEncoderNoise(clean, sigma, seed);
     OutputErrorOptions o;
     o.shooting_interval = 200;
     o.motor_equation_only = true;

@@ -329,6 +329,23 @@ TEST(RobotLogs, Joint2MotorEquationWithQuantisedEncoders) {
   EXPECT_NEAR(x[TwoMassDrive::kDr], run.eq.d_req, 0.02 * run.eq.d_req);
 }
 
+// Normalised errors z = (estimate - truth) / std over noise seeds: mean
+// within 1.5 (a bias below 1.5 sigma), sample spread in [lo, hi] (error bars
+// that match the scatter), at least `inside` of them within 3 sigma.
+void ExpectCalibratedErrorBars(const char* name, const std::vector<double>& z, double lo,
+                               double hi, long inside) {
+  const Eigen::Map<const Eigen::VectorXd> v(z.data(), static_cast<Eigen::Index>(z.size()));
+  const double mean = v.mean();
+  const double spread = std::sqrt((v.array() - mean).square().sum() / (v.size() - 1));
+  const long within = std::count_if(z.begin(), z.end(), [](double x) { return std::abs(x) < 3; });
+  std::cout << name << ": mean " << mean << ", spread " << spread << ", " << within << " of "
+            << z.size() << " within 3 sigma\n";
+  EXPECT_LT(std::abs(mean), 1.5) << name;
+  EXPECT_GT(spread, lo) << name;
+  EXPECT_LT(spread, hi) << name;
+  EXPECT_GE(within, inside) << name;
+}
+
 // Output error on the motor equation alone (OutputErrorOptions::
 // motor_equation_only): the load-side position drives the model, so the
 // load need not be modelled, and no derivative filter enters. Joint 2's
@@ -418,17 +435,8 @@ TEST(RobotLogs, Joint1MotorEquationErrorBarsOverNoiseSeeds) {
     zk.push_back((x[TwoMassDrive::kKr] - run.eq.k_req) / s.result.std[TwoMassDrive::kKr]);
     zd.push_back((x[TwoMassDrive::kDr] - run.eq.d_req) / s.result.std[TwoMassDrive::kDr]);
   }
-  for (const auto* z : {&zk, &zd}) {
-    const Eigen::Map<const Eigen::VectorXd> v(z->data(), static_cast<Eigen::Index>(z->size()));
-    const double mean = v.mean();
-    const double spread = std::sqrt((v.array() - mean).square().sum() / (v.size() - 1));
-    const auto inside = std::count_if(z->begin(), z->end(), [](double x) { return std::abs(x) < 3; });
-    std::cout << (z == &zk ? "k_r" : "d_r") << ": mean " << mean << ", spread " << spread << ", "
-              << inside << " of 10 within 3 sigma\n";
-    EXPECT_LT(std::abs(mean), 1.5);
-    EXPECT_LT(spread, 1.5);
-    EXPECT_GE(inside, 9);
-  }
+  ExpectCalibratedErrorBars("k_r", zk, 0.4, 1.5, 9);
+  ExpectCalibratedErrorBars("d_r", zd, 0.4, 1.5, 9);
 }
 
 // The torsional link mode at the top (z_h = 6.1 m, k_t 4.70e5 N m/rad in
@@ -586,18 +594,8 @@ TEST(RobotLogs, TorsionErrorBarsOverNoiseSeeds) {
     zk.push_back((e[T::kKt] - run.truth.stiffness) / s.result.std[T::kKt]);
     zd.push_back((e[T::kDt] - run.truth.damping) / s.result.std[T::kDt]);
   }
-  for (const auto* z : {&zk, &zd}) {
-    const Eigen::Map<const Eigen::VectorXd> v(z->data(), static_cast<Eigen::Index>(z->size()));
-    const double mean = v.mean();
-    const double spread = std::sqrt((v.array() - mean).square().sum() / (v.size() - 1));
-    const auto inside = std::count_if(z->begin(), z->end(), [](double x) { return std::abs(x) < 3; });
-    std::cout << (z == &zk ? "k_t" : "d_t") << ": mean " << mean << ", spread " << spread << ", "
-              << inside << " of 20 within 3 sigma\n";
-    EXPECT_LT(std::abs(mean), 1.5);
-    EXPECT_GT(spread, 0.6);
-    EXPECT_LT(spread, 1.4);
-    EXPECT_GE(inside, 18);
-  }
+  ExpectCalibratedErrorBars("k_t", zk, 0.6, 1.4, 18);
+  ExpectCalibratedErrorBars("d_t", zd, 0.6, 1.4, 18);
 }
 
 }  // namespace
