@@ -65,6 +65,40 @@ TEST(RobotTask, TrueErrorsDifferFromTheMeasuredOnesByTheTrackerNoise) {
   EXPECT_EQ(clean.tip_x_error_true, noisy.tip_x_error_true);
 }
 
+// Load-side encoders: off by default (the true load positions), quantised
+// to their steps when given (2^23 counts per turn, 0.5 um scales): within
+// half a step of the truth, on the step grid, and the plant unchanged.
+TEST(RobotTask, LinkEncodersQuantiseTheLoadPositions) {
+  const RobotParameters p = Shipped();
+  const RobotModel model(p, true);
+  TaskOptions task;
+  const Reference ref = BuildTaskReference(model, task);
+  SimulationOptions options;
+  const SimulationResult ideal = Simulate(p, ref, options);
+  options.sensors.link_encoder_counts_per_rev = 8388608.0;
+  options.sensors.link_scale_resolution_m = 0.5e-6;
+  const SimulationResult fine = Simulate(p, ref, options);
+  EXPECT_EQ(fine.q, ideal.q);
+  for (int j = 0; j < kNumJoints; ++j) {
+    const int c = kJointCoordinate[static_cast<std::size_t>(j)];
+    EXPECT_EQ(ideal.link_encoder.col(j), ideal.q.col(c)) << j;
+    const bool prismatic = c == kX1 || c == kZ3 || c == kZ4;
+    const double step = prismatic ? 0.5e-6 : 2 * M_PI / 8388608.0;
+    const Eigen::VectorXd e = fine.link_encoder.col(j) - fine.q.col(c);
+    EXPECT_LE(e.cwiseAbs().maxCoeff(), 0.5 * step * (1 + 1e-9)) << j;
+    const Eigen::ArrayXd counts = fine.link_encoder.col(j).array() / step;
+    EXPECT_LT((counts - counts.round()).abs().maxCoeff(), 1e-6) << j;
+    if (j == 5) {
+      EXPECT_GT(e.cwiseAbs().maxCoeff(), 0.1 * step);  // Joint 6 moves
+    }
+  }
+  SensorOptions bad;
+  bad.link_scale_resolution_m = -1.0;
+  std::string why;
+  EXPECT_FALSE(bad.IsValid(&why));
+  EXPECT_NE(why.find("sensors.link_scale_resolution_m"), std::string::npos) << why;
+}
+
 TEST(RobotTask, TorsionalResonanceWithJointSixExtendedBetweenThreeAndFourHz) {
   const RobotModel model(Shipped(), true);
   TaskOptions task;

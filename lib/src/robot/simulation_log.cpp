@@ -54,6 +54,8 @@ void CheckResult(const SimulationResult& r) {
   ILC_CHECK_ARGUMENT(n >= 2, "SimulationLog: the result has ", n, " samples, need at least 2");
   CheckRows("q", r.q.rows(), r.q.cols(), n, kNumCoordinates);
   CheckRows("encoder", r.encoder.rows(), r.encoder.cols(), n, kNumJoints);
+  if (r.link_encoder.size() > 0)
+    CheckRows("link_encoder", r.link_encoder.rows(), r.link_encoder.cols(), n, kNumJoints);
   CheckRows("motor_torque", r.motor_torque.rows(), r.motor_torque.cols(), n, kNumJoints);
   CheckRows("motor_reference", r.motor_reference.rows(), r.motor_reference.cols(), n, kNumJoints);
   CheckRows("load_reference", r.load_reference.rows(), r.load_reference.cols(), n, kNumCoordinates);
@@ -95,7 +97,10 @@ Log SimulationLog(const SimulationResult& r) {
   Eigen::Index c = 0;
   data.col(c++) = r.time;
   for (int j = 0; j < kNumJoints; ++j) data.col(c++) = r.encoder.col(j);
-  for (int j = 0; j < kNumJoints; ++j) data.col(c++) = r.q.col(kJointCoordinate[j]);
+  for (int j = 0; j < kNumJoints; ++j) {
+    data.col(c++) = r.link_encoder.size() > 0 ? Eigen::VectorXd(r.link_encoder.col(j))
+                                              : Eigen::VectorXd(r.q.col(kJointCoordinate[j]));
+  }
   data.col(c++) = r.q.col(kPh3);
   data.col(c++) = r.q.col(kPh4);
   for (int j = 0; j < kNumJoints; ++j) data.col(c++) = r.motor_torque.col(j);

@@ -92,6 +92,12 @@ bool SensorOptions::IsValid(std::string* why) const {
   if (!(std::isfinite(encoder_counts_per_rev) && encoder_counts_per_rev >= 0))
     return Fail(why, internal::Concat("sensors.encoder_counts_per_rev must be >= 0, got ",
                                       encoder_counts_per_rev));
+  if (!(std::isfinite(link_encoder_counts_per_rev) && link_encoder_counts_per_rev >= 0))
+    return Fail(why, internal::Concat("sensors.link_encoder_counts_per_rev must be >= 0, got ",
+                                      link_encoder_counts_per_rev));
+  if (!(std::isfinite(link_scale_resolution_m) && link_scale_resolution_m >= 0))
+    return Fail(why, internal::Concat("sensors.link_scale_resolution_m must be >= 0, got ",
+                                      link_scale_resolution_m));
   if (!(std::isfinite(tracker_noise_m) && tracker_noise_m >= 0))
     return Fail(why,
                 internal::Concat("sensors.tracker_noise_m must be >= 0, got ", tracker_noise_m));
@@ -376,7 +382,12 @@ SimulationResult Simulate(const RobotParameters& parameters, const Reference& re
   const double res = options.sensors.encoder_counts_per_rev > 0
                          ? 2 * M_PI / options.sensors.encoder_counts_per_rev
                          : 0.0;
-  auto encode = [res](double angle) { return res > 0 ? std::round(angle / res) * res : angle; };
+  auto quantise = [](double v, double step) { return step > 0 ? std::round(v / step) * step : v; };
+  auto encode = [&](double angle) { return quantise(angle, res); };
+  const double link_rotary = options.sensors.link_encoder_counts_per_rev > 0
+                                 ? 2 * M_PI / options.sensors.link_encoder_counts_per_rev
+                                 : 0.0;
+  const double link_linear = options.sensors.link_scale_resolution_m;
   std::array<double, kNumJoints> integ{}, prev{};
   for (int j = 0; j < kNumJoints; ++j) {
     integ[j] = (u_hold(j) - tau_ff(0, j)) / (kv[j] * wi[j]);
@@ -389,6 +400,7 @@ SimulationResult Simulate(const RobotParameters& parameters, const Reference& re
   r.q.resize(n, 8);
   r.motor_position.resize(n, 6);
   r.encoder.resize(n, 6);
+  r.link_encoder.resize(n, 6);
   r.motor_torque.resize(n, 6);
   r.motor_reference = q_mr;
   r.load_reference = ref.q;
@@ -408,6 +420,11 @@ SimulationResult Simulate(const RobotParameters& parameters, const Reference& re
   for (Eigen::Index k = 0; k < n; ++k) {
     const Vector8 q = LoadPosition(x);
     r.q.row(k) = q.transpose();
+    for (int j = 0; j < kNumJoints; ++j) {
+      const int c = kJointCoordinate[static_cast<std::size_t>(j)];
+      const bool prismatic = c == kX1 || c == kZ3 || c == kZ4;
+      r.link_encoder(k, j) = quantise(q(c), prismatic ? link_linear : link_rotary);
+    }
     r.motor_position.row(k) = MotorPosition(x).transpose();
     const Vector8 qref = ref.q.row(k).transpose();
     r.tip_reference.row(k) = PointPosition(plant, tip_point, qref).transpose();

@@ -5,8 +5,9 @@
 // Log columns, in this order (name [unit]), one row per control sample:
 //   t [s]                      time from the start of the run
 //   q_m1 .. q_m6 [rad]         motor encoders (motor side, quantised)
-//   q_l1 .. q_l6 [m or rad]    true load positions of Joints 1-6: x1 [m],
-//                              th2 [rad], z3 [m], z4 [m], b5 [rad], b6 [rad]
+//   q_l1 .. q_l6 [m or rad]    load-side encoders of Joints 1-6 (true load
+//                              positions unless SensorOptions quantises them):
+//                              x1 [m], th2 [rad], z3 [m], z4 [m], b5 [rad], b6 [rad]
 //   ph3, ph4 [rad]             twists of the cylindrical Joints 3 and 4
 //   tau_1 .. tau_6 [N m]       applied motor torques (held over the period)
 //   q_mr1 .. q_mr6 [rad]       motor references q_mr = q_md + r_q (eq. 13, 19)

@@ -66,10 +66,17 @@ struct ControllerOptions {
   bool IsValid(std::string* why) const;
 };
 
-/// Motor encoders and the laser tracker (spec. section 6).
+/// Motor encoders and the laser tracker (spec. section 6), and optional
+/// load-side encoders.
 struct SensorOptions {
   /// Encoder resolution, counts per motor revolution (0: ideal).
   double encoder_counts_per_rev = 1048576.0;
+  /// Load-side encoders of the rotary Joints 2, 5, 6, counts per
+  /// revolution, and linear scales of the prismatic Joints 1, 3, 4,
+  /// resolution in m (0: SimulationResult::link_encoder holds the true load
+  /// positions). Not used by the controller.
+  double link_encoder_counts_per_rev = 0.0;
+  double link_scale_resolution_m = 0.0;
   /// Tracker noise, standard deviation per axis, m (0: noise-free).
   double tracker_noise_m = 20e-6;
   /// Seed of the tracker noise (std::mt19937_64).
@@ -125,6 +132,10 @@ struct SimulationResult {
   Eigen::MatrixXd q;                ///< N x 8 load coordinates (true)
   Eigen::MatrixXd motor_position;   ///< N x 6 true motor angles, rad
   Eigen::MatrixXd encoder;          ///< N x 6 measured motor angles, rad
+  /// N x 6 measured load-side positions of the joints (SensorOptions'
+  /// link_encoder_counts_per_rev, link_scale_resolution_m), rad or m; the
+  /// log's q_l columns (empty: the log takes them from q).
+  Eigen::MatrixXd link_encoder;
   Eigen::MatrixXd motor_torque;     ///< N x 6 applied torque u (held over the period), N m
   Eigen::MatrixXd motor_reference;  ///< N x 6 q_mr = q_md + r_q, rad
   Eigen::MatrixXd load_reference;   ///< N x 8 q_ld
