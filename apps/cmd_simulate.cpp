@@ -1,5 +1,6 @@
 // `ilc simulate --out DIR [--height M] [--payload on|off] [--task j6|j5]
-//   [--params FILE] [--seed N] [--tracker-noise M] [--quiet]`
+//   [--params FILE] [--seed N] [--tracker-noise M] [--link-counts N]
+//   [--link-resolution M] [--quiet]`
 // `ilc simulate --out DIR --excite JOINT [--signal chirp|multisine]
 //   [--amplitude A] [--f-min HZ] [--f-max HZ] [--duration S] [--ramp S]
 //   [--components K] [--extension M] [--height M] ...`
@@ -43,6 +44,8 @@ struct SimulateOptions {
   std::string task = "j6";
   std::uint64_t seed = 1;
   double tracker_noise_m = 20e-6;
+  double link_counts_per_rev = 0.0;
+  double link_resolution_m = 0.0;
   // Excitation (used when excite_joint > 0).
   int excite_joint = 0;
   std::string signal = "chirp";
@@ -85,6 +88,8 @@ nlohmann::json OptionsJson(const SimulateOptions& o) {
   j["payload"] = o.payload;
   j["seed"] = o.seed;
   j["tracker_noise_m"] = o.tracker_noise_m;
+  j["link_encoder_counts_per_rev"] = o.link_counts_per_rev;
+  j["link_scale_resolution_m"] = o.link_resolution_m;
   if (o.excite_joint > 0) {
     const robot::ExcitationOptions& e = o.excitation;
     j["excitation"] = {{"joint", e.joint},
@@ -120,6 +125,8 @@ void RunSimulate(SimulateOptions& o) {
   sim.payload = o.payload == "on";
   sim.sensors.seed = o.seed;
   sim.sensors.tracker_noise_m = o.tracker_noise_m;
+  sim.sensors.link_encoder_counts_per_rev = o.link_counts_per_rev;
+  sim.sensors.link_scale_resolution_m = o.link_resolution_m;
   const robot::RobotModel model(parameters, sim.payload);
   robot::Reference reference;
   std::string what;
@@ -229,6 +236,16 @@ void RegisterSimulateCommand(CLI::App& app) {
                   "Laser tracker noise, standard deviation per axis, m")
       ->capture_default_str()
       ->check(NonNegative("a noise level in m"));
+  cmd->add_option("--link-counts", o->link_counts_per_rev,
+                  "Load-side encoders of the rotary Joints 2, 5, 6 in the log's q_l columns, "
+                  "counts per turn (0: the true load positions)")
+      ->capture_default_str()
+      ->check(NonNegative("counts per turn"));
+  cmd->add_option("--link-resolution", o->link_resolution_m,
+                  "Linear scales of the prismatic Joints 1, 3, 4 in the log's q_l columns, m "
+                  "(0: the true load positions)")
+      ->capture_default_str()
+      ->check(NonNegative("a resolution in m"));
   CLI::Option* excite =
       cmd->add_option("--excite", o->excite_joint,
                       "Excite this joint (1..6) at a fixed posture instead of running the task")

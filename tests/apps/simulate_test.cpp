@@ -174,6 +174,31 @@ TEST(Simulate, ExcitationRunFollowsTheMultisineOnItsJoint) {
   fs::remove_all(dir);
 }
 
+// --link-counts / --link-resolution quantise the log's q_l columns.
+TEST(Simulate, LinkEncodersQuantiseTheLoadColumns) {
+  const fs::path dir = FreshTempDir("simulate_link");
+  const auto r = RunIlc({"simulate", "--excite", "2", "--duration", "1", "--link-counts",
+                         "8388608", "--link-resolution", "5e-7", "--quiet", "--out",
+                         (dir / "out").string()},
+                        dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json s = ReadJson(dir / "out" / "summary.json");
+  EXPECT_EQ(s["options"]["link_encoder_counts_per_rev"].get<double>(), 8388608.0);
+  EXPECT_EQ(s["options"]["link_scale_resolution_m"].get<double>(), 5e-7);
+  const ilc::Log log = ilc::ReadLog(dir / "out" / "log.csv");
+  for (const char* c : {"q_l1", "q_l2", "q_l6"}) {
+    const double step = std::string(c) == "q_l1" ? 5e-7 : 2 * M_PI / 8388608.0;
+    const Eigen::ArrayXd counts = log.Column(c).array() / step;
+    EXPECT_LT((counts - counts.round()).abs().maxCoeff(), 1e-4) << c;
+  }
+  const auto bad = RunIlc({"simulate", "--excite", "2", "--link-counts", "-1", "--out",
+                           (dir / "bad").string()},
+                          dir);
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_THAT(bad.err, HasSubstr("--link-counts"));
+  fs::remove_all(dir);
+}
+
 TEST(Simulate, TheSeedSelectsTheTrackerNoise) {
   const fs::path dir = FreshTempDir("simulate_seed");
   const std::vector<std::string> base = {"simulate", "--excite", "1",       "--duration", "0.5",
