@@ -42,7 +42,7 @@ T SmoothSign(const T& v, double scale) {
 /// States x = [q, q'] (load side), output y = [q].
 /// Parameters (kParameters, in this order): J, d, f_c, tau_0, gain.
 struct RigidDrive {
-  using Input = double;  ///< the drive torque (TorsionalLinkMode: th2)
+  using Input = double;  ///< the measured input u (drive torque)
   static constexpr int kStates = 2;
   static constexpr int kOutputs = 1;
   static constexpr int kParameters = 5;
@@ -76,7 +76,7 @@ struct RigidDrive {
 /// are free).
 /// Parameters: J_m, d_m, f_mc, tau_m, J_l, d_l, f_lc, tau_l, k_r, d_r, N, gain, e_l.
 struct TwoMassDrive {
-  using Input = double;  ///< the drive torque (TorsionalLinkMode: th2)
+  using Input = double;  ///< the measured input u (drive torque)
   static constexpr int kStates = 4;
   static constexpr int kOutputs = 2;
   static constexpr int kParameters = 13;
@@ -116,7 +116,7 @@ struct TwoMassDrive {
 /// Parameters: J_m, d_m, f_mc, tau_m, N1, k_r1, d_r1, J_i, d_i, f_ic, N2,
 /// k_r2, d_r2, J_l, d_l, f_lc, tau_l, gain, e_l.
 struct TwoStageDrive {
-  using Input = double;  ///< the drive torque (TorsionalLinkMode: th2)
+  using Input = double;  ///< the measured input u (drive torque)
   static constexpr int kStates = 6;
   static constexpr int kOutputs = 2;
   static constexpr int kParameters = 19;
@@ -178,7 +178,7 @@ struct TwoStageDrive {
 /// at the inertia of the mass model (LumpedTorsionMode) or give it a prior.
 /// Feed th2 with InputHold::kLinear (it is a sampled continuous motion).
 struct TorsionalLinkMode {
-  using Input = double;  ///< the drive torque (TorsionalLinkMode: th2)
+  using Input = double;  ///< th2, the base rotation, rad
   static constexpr int kStates = 2;
   static constexpr int kOutputs = 1;
   static constexpr int kParameters = 4;
@@ -209,7 +209,7 @@ struct TorsionalLinkMode {
 /// motor torque measured, I is identifiable.
 /// Parameters: the 13 of TwoMassDrive, then I, k_t, d_t, psi_0.
 struct TwoMassTorsionDrive {
-  using Input = double;  ///< the drive torque (TorsionalLinkMode: th2)
+  using Input = double;  ///< the measured input u (drive torque)
   static constexpr int kStates = 6;
   static constexpr int kOutputs = 3;
   static constexpr int kParameters = 17;
