@@ -72,6 +72,7 @@ Signals Differentiate(const DriveData& d, const EquationErrorOptions& o, InputHo
 Eigen::MatrixXd Regressor(const DriveModelOptions& model, const Eigen::VectorXd& p,
                           const Signals& s, Eigen::Index a, Eigen::Index b, bool motor_only) {
   const double vs = model.friction_velocity_scale;
+  auto sgn = [&](double v) { return SmoothSign(v, vs, model.friction_law); };
   const Eigen::Index n = b - a;
   if (model.kind == DriveKind::kRigid) {
     using M = RigidDrive;
@@ -80,7 +81,7 @@ Eigen::MatrixXd Regressor(const DriveModelOptions& model, const Eigen::VectorXd&
       const Eigen::Index k = a + i;
       Phi(i, M::kJ) = s.qdd(k, 0);
       Phi(i, M::kD) = s.qd(k, 0);
-      Phi(i, M::kFc) = std::tanh(s.qd(k, 0) / vs);
+      Phi(i, M::kFc) = sgn(s.qd(k, 0));
       Phi(i, M::kTau0) = 1.0;
       Phi(i, M::kGain) = -s.u[k];
     }
@@ -99,7 +100,7 @@ Eigen::MatrixXd Regressor(const DriveModelOptions& model, const Eigen::VectorXd&
     const Eigen::Index r = per_sample * i, l = r + 1;
     Phi(r, M::kJm) = N * am;
     Phi(r, M::kDm) = N * wm;
-    Phi(r, M::kFmc) = N * std::tanh(wm / (N * vs));
+    Phi(r, M::kFmc) = N * sgn(wm / N);
     Phi(r, M::kTaum) = N;
     Phi(r, M::kKr) = delta;
     Phi(r, M::kDr) = deltad;
@@ -107,7 +108,7 @@ Eigen::MatrixXd Regressor(const DriveModelOptions& model, const Eigen::VectorXd&
     if (motor_only) continue;
     Phi(l, M::kJl) = al;
     Phi(l, M::kDl) = wl;
-    Phi(l, M::kFlc) = std::tanh(wl / vs);
+    Phi(l, M::kFlc) = sgn(wl);
     Phi(l, M::kTaul) = 1.0;
     Phi(l, M::kKr) = -delta;
     Phi(l, M::kDr) = -deltad;

@@ -232,7 +232,7 @@ IdentifyConfig ReadIdentifyConfig(const ConfigNode& root) {
   if (logs.Has("validation")) c.validation_logs = ReadPaths(logs["validation"]);
 
   const ConfigNode model = root["model"];
-  model.RequireOnlyKeys({"kind", "load_motion", "friction_velocity_scale",
+  model.RequireOnlyKeys({"kind", "load_motion", "friction_velocity_scale", "friction_law",
                          "motor_output_on_load_side"});
   const std::string kind =
       model.GetChoice("kind", {"rigid", "two_mass", "two_stage", "torsion", "two_mass_torsion"});
@@ -247,6 +247,9 @@ IdentifyConfig ReadIdentifyConfig(const ConfigNode& root) {
   if (model.Has("friction_velocity_scale")) {
     c.model.friction_velocity_scale = model.GetPositive<double>("friction_velocity_scale");
   }
+  c.model.friction_law = model.GetChoice("friction_law", {"tanh", "algebraic"}, "tanh") == "algebraic"
+                             ? FrictionLaw::kAlgebraic
+                             : FrictionLaw::kTanh;
   c.model.motor_output_on_load_side = model.Get<bool>("motor_output_on_load_side", false);
   std::string why;
   if (!c.model.IsValid(&why)) throw model.Error(why);
@@ -454,6 +457,8 @@ IdentifyResult RunIdentify(const IdentifyConfig& config, const fs::path& out_dir
   j["model"] = {{"kind", KindName(config.model.kind)},
                 {"load_motion", config.model.load_motion == LoadMotion::kLinear ? "linear" : "rotary"},
                 {"friction_velocity_scale", config.model.friction_velocity_scale},
+                {"friction_law",
+                 config.model.friction_law == FrictionLaw::kAlgebraic ? "algebraic" : "tanh"},
                 {"motor_output_on_load_side", config.model.motor_output_on_load_side},
                 {"motor_equation_only", config.output_error.motor_equation_only}};
   j["parameters"] = ParametersJson(result.result);

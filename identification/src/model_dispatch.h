@@ -14,23 +14,27 @@ decltype(auto) VisitDriveModel(const DriveModelOptions& options, F&& f) {
     case DriveKind::kRigid: {
       RigidDrive m;
       m.velocity_scale = options.friction_velocity_scale;
+      m.friction_law = options.friction_law;
       return f(m);
     }
     case DriveKind::kTwoMass: {
       TwoMassDrive m;
       m.velocity_scale = options.friction_velocity_scale;
+      m.friction_law = options.friction_law;
       m.motor_output_on_load_side = options.motor_output_on_load_side;
       return f(m);
     }
     case DriveKind::kTwoStage: {
       TwoStageDrive m;
       m.velocity_scale = options.friction_velocity_scale;
+      m.friction_law = options.friction_law;
       m.motor_output_on_load_side = options.motor_output_on_load_side;
       return f(m);
     }
     case DriveKind::kTwoMassTorsion: {
       TwoMassTorsionDrive m;
       m.velocity_scale = options.friction_velocity_scale;
+      m.friction_law = options.friction_law;
       m.motor_output_on_load_side = options.motor_output_on_load_side;
       return f(m);
     }

@@ -497,6 +497,7 @@ decltype(auto) VisitOutputErrorModel(const DriveModelOptions& model,
   if (options.motor_equation_only) {
     TwoMassMotorEquation m;
     m.velocity_scale = model.friction_velocity_scale;
+    m.friction_law = model.friction_law;
     m.motor_output_on_load_side = model.motor_output_on_load_side;
     return f(m);
   }

@@ -160,5 +160,39 @@ TEST(EquivalentTwoMass, AgreesWithTheRobotModule) {
   EXPECT_DOUBLE_EQ(m[M::kDl], e.dl);
 }
 
+// The two friction laws: closed-form values of S(v), and a rigid drive under
+// a constant torque settling at the velocity where u - tau_0 = d v + f_c S(v)
+// (the root found here by bisection).
+TEST(FrictionLaw, SmoothSignsAndTheRigidDriveSteadyState) {
+  const double vs = 0.02;
+  EXPECT_NEAR(SmoothSign(vs, vs, FrictionLaw::kTanh), std::tanh(1.0), 1e-15);
+  EXPECT_NEAR(SmoothSign(vs, vs, FrictionLaw::kAlgebraic), 1.0 / std::sqrt(2.0), 1e-15);
+  EXPECT_NEAR(SmoothSign(-3 * vs, vs, FrictionLaw::kAlgebraic), -3.0 / std::sqrt(10.0), 1e-15);
+  EXPECT_NEAR(1.0 - SmoothSign(100 * vs, vs, FrictionLaw::kAlgebraic), 0.5e-4, 1e-7);
+  // J, d, f_c, tau_0, gain; u = 0.35 N m: (u - tau_0) / f_c = 0.5 of the
+  // Coulomb level, so the friction acts in its smooth part.
+  Eigen::VectorXd p(RigidDrive::kParameters);
+  p << 0.05, 0.5, 0.5, 0.1, 1.0;
+  const double u = 0.35;
+  for (FrictionLaw law : {FrictionLaw::kTanh, FrictionLaw::kAlgebraic}) {
+    RigidDrive model;
+    model.velocity_scale = vs;
+    model.friction_law = law;
+    Eigen::Vector2d x(0.0, 0.0);
+    for (int k = 0; k < 5000; ++k) IntegrateSample(model, p.data(), u, u, 1e-3, 1, InputHold::kZeroOrder, &x);
+    double lo = 0.0, hi = 1.0;
+    for (int i = 0; i < 200; ++i) {
+      const double v = 0.5 * (lo + hi);
+      (u - p[3] - p[1] * v - p[2] * SmoothSign(v, vs, law) > 0 ? lo : hi) = v;
+    }
+    EXPECT_NEAR(x[1], lo, 1e-9) << static_cast<int>(law);
+  }
+  // The laws differ there by far more than that.
+  RigidDrive a, b;
+  a.velocity_scale = b.velocity_scale = vs;
+  b.friction_law = FrictionLaw::kAlgebraic;
+  EXPECT_GT(std::abs(a.Sgn(vs) - b.Sgn(vs)), 0.05);
+}
+
 }  // namespace
 }  // namespace ilc::identification

@@ -132,6 +132,15 @@ TEST(IdentifyWorkflow, ColoredCovarianceIsReportedAndBadChoicesNamed) {
               }),
               HasSubstr("field 'estimator.equation_error.motor_equation_only': applies to the "
                         "two_mass model only"));
+  {
+    std::string text = RigidConfig();
+    const std::string key = "  friction_velocity_scale: 0.01\n";
+    text.replace(text.find(key), key.size(), key + "  friction_law: coulomb\n");
+    EXPECT_THAT(InputErrorOf([&] { ReadIdentifyConfig(Parse(text)); }),
+                HasSubstr("model.friction_law"));
+    text.replace(text.find("coulomb"), 7, "algebraic");
+    EXPECT_EQ(ReadIdentifyConfig(Parse(text)).model.friction_law, FrictionLaw::kAlgebraic);
+  }
   EXPECT_THAT(InputErrorOf([&] {
                 ReadIdentifyConfig(Parse(RigidConfig("", "  motor_equation_only: true\n")));
               }),
@@ -177,6 +186,7 @@ TEST(IdentifyWorkflow, MotorEquationOnlyFitsTheMotorPosition) {
   ASSERT_TRUE(r.ran_output_error);
   const nlohmann::json j = nlohmann::json::parse(ReadTextFile(out / "parameters.json"));
   EXPECT_TRUE(j["model"]["motor_equation_only"].get<bool>());
+  EXPECT_EQ(j["model"]["friction_law"].get<std::string>(), "tanh");
   EXPECT_NEAR(j["parameters"]["k_r"]["estimate"].get<double>(), 5000.0, 5.0);
   EXPECT_NEAR(j["parameters"]["d_r"]["estimate"].get<double>(), 10.0, 0.1);
   EXPECT_NEAR(j["parameters"]["J_m"]["estimate"].get<double>(), 4e-3, 4e-6);

@@ -63,21 +63,22 @@ Eigen::VectorXd ChirpCorrection(Eigen::Index n, double f0, double f1, double amp
 
 struct DriveRun {
   robot::SimulationResult result;
+  robot::DriveParameters drive;  // the plant's two-stage drive
   robot::EquivalentDrive eq;
   double load_inertia = 0.0;  // M_cc at the posture
   LumpedTorsion torsion;
 };
 
 DriveRun RunDrive(int joint, const robot::ExcitationOptions& e, bool noisy,
-                  std::uint64_t seed = 1) {
-  const robot::RobotParameters plant = Plant();
+                  std::uint64_t seed = 1, const robot::RobotParameters& plant = Plant()) {
   const robot::RobotModel model(plant, true);
   const robot::Reference ref = robot::BuildExcitationReference(model, e);
   DriveRun run;
   robot::SimulationOptions so = Sensors(noisy);
   so.sensors.seed = seed;
   run.result = robot::Simulate(plant, ref, so);
-  run.eq = robot::MakeEquivalentDrive(plant.drives[static_cast<std::size_t>(joint - 1)]);
+  run.drive = plant.drives[static_cast<std::size_t>(joint - 1)];
+  run.eq = robot::MakeEquivalentDrive(run.drive);
   robot::RobotData data;
   const robot::Vector8 q0 = ref.q.row(0).transpose();
   robot::ComputeMassMatrix(model, q0, data);
@@ -367,6 +368,7 @@ OutputErrorSummary EstimateMotorEquation(const DriveRun& run, int joint, bool ca
   m.kind = DriveKind::kTwoMass;
   m.load_motion = joint == 1 ? LoadMotion::kLinear : LoadMotion::kRotary;
   m.friction_velocity_scale = 0.5 / run.eq.n_eq;
+  m.friction_law = FrictionLaw::kAlgebraic;  // the plant's (plant.h)
   ParameterSet p = DriveStart(m, run, 1.1);
   p.at("N").fixed = true;
   p.at("e_l").fixed = true;
@@ -378,17 +380,38 @@ OutputErrorSummary EstimateMotorEquation(const DriveRun& run, int joint, bool ca
   return EstimateOutputError(m, p, {d}, o);
 }
 
-void ExpectWithinThreeSigmaOfEq4(const OutputErrorSummary& s, const DriveRun& run,
-                                 const char* joint) {
+// The plant's intermediate is massless with its own viscous loss d_i
+// (plant.h: 0 = tau_1 - tau_2 / N2 - d_i th_i'), which eq. (4) moves onto the
+// motor. With the stages' impedances Z1 = k_r1 + s d_r1 and
+// Z2 = (k_r2 + s d_r2) / N2^2 and Zi = s d_i (intermediate coordinates),
+// the force between motor and load is Z1 Z2 / (Z1 + Z2 + Zi); for
+// proportional stages (d_r1 / k_r1 = d_r2 / k_r2, as in the plant file)
+// this is, to first order in d_i and at every frequency, the series
+// spring of eq. (4) with the damping
+//   d_r = d_req - k_req d_i / (k_r1 + k_r2 / N2^2).
+// (Joint 2: -0.089 % of d_req; Joint 1: -0.030 %.)
+double EquivalentDampingWithIntermediateLoss(const DriveRun& run) {
+  const robot::DriveParameters& d = run.drive;
+  return run.eq.d_req - run.eq.k_req * d.di / (d.kr1 + d.kr2 / (d.n2 * d.n2));
+}
+
+// k_r within 3 sigma of eq. (4), d_r within 3 sigma of the equivalent
+// above and within 1 % of eq. (4)'s.
+void ExpectWithinThreeSigmaOfTheEquivalentDrive(const OutputErrorSummary& s, const DriveRun& run,
+                                                const char* joint) {
   ASSERT_EQ(s.termination, Termination::kConverged) << s.FullReport();
   ASSERT_TRUE(s.result.covariance_ok) << s.FullReport();
   const Eigen::VectorXd& x = s.result.estimates;
   const Eigen::VectorXd& sd = s.result.std;
-  Report((std::string(joint) + " k_r").c_str(), x[TwoMassDrive::kKr], sd[TwoMassDrive::kKr], run.eq.k_req);
-  Report((std::string(joint) + " d_r").c_str(), x[TwoMassDrive::kDr], sd[TwoMassDrive::kDr], run.eq.d_req);
-  Report((std::string(joint) + " J_m").c_str(), x[TwoMassDrive::kJm], sd[TwoMassDrive::kJm], run.eq.j_eq);
+  const double d_r = EquivalentDampingWithIntermediateLoss(run);
+  const std::string j(joint);
+  Report((j + " k_r").c_str(), x[TwoMassDrive::kKr], sd[TwoMassDrive::kKr], run.eq.k_req);
+  Report((j + " d_r (eq. 4)").c_str(), x[TwoMassDrive::kDr], sd[TwoMassDrive::kDr], run.eq.d_req);
+  Report((j + " d_r").c_str(), x[TwoMassDrive::kDr], sd[TwoMassDrive::kDr], d_r);
+  Report((j + " J_m").c_str(), x[TwoMassDrive::kJm], sd[TwoMassDrive::kJm], run.eq.j_eq);
   EXPECT_LT(std::abs(x[TwoMassDrive::kKr] - run.eq.k_req), 3.0 * sd[TwoMassDrive::kKr]);
-  EXPECT_LT(std::abs(x[TwoMassDrive::kDr] - run.eq.d_req), 3.0 * sd[TwoMassDrive::kDr]);
+  EXPECT_LT(std::abs(x[TwoMassDrive::kDr] - d_r), 3.0 * sd[TwoMassDrive::kDr]);
+  EXPECT_NEAR(x[TwoMassDrive::kDr], run.eq.d_req, 0.01 * run.eq.d_req);
   EXPECT_NEAR(x[TwoMassDrive::kJm], run.eq.j_eq, 0.005 * run.eq.j_eq);
   for (int i : {TwoMassDrive::kKr, TwoMassDrive::kDr, TwoMassDrive::kJm}) {
     EXPECT_GT(sd[i], 0.0) << i;
@@ -396,8 +419,8 @@ void ExpectWithinThreeSigmaOfEq4(const OutputErrorSummary& s, const DriveRun& ru
   }
 }
 
-// Noise-free (measured): Joint 2 k_r -0.0025 %, d_r +0.004 %, J_m -0.004 %;
-// Joint 1 (its carriage position as logged) k_r +0.0006 %, d_r +0.025 %.
+// Noise-free, the plant's friction law: k_r and J_m against eq. (4), d_r
+// against EquivalentDampingWithIntermediateLoss, within 0.05 %.
 TEST(RobotLogs, MotorEquationOutputErrorNoiseFree) {
   for (int joint : {1, 2}) {
     const DriveRun run =
@@ -406,34 +429,64 @@ TEST(RobotLogs, MotorEquationOutputErrorNoiseFree) {
     ASSERT_EQ(s.termination, Termination::kConverged) << s.FullReport();
     const Eigen::VectorXd& x = s.result.estimates;
     EXPECT_NEAR(x[TwoMassDrive::kKr], run.eq.k_req, 5e-4 * run.eq.k_req) << joint;
-    EXPECT_NEAR(x[TwoMassDrive::kDr], run.eq.d_req, 5e-4 * run.eq.d_req) << joint;
+    EXPECT_NEAR(x[TwoMassDrive::kDr], EquivalentDampingWithIntermediateLoss(run),
+                5e-4 * run.eq.d_req)
+        << joint;
     EXPECT_NEAR(x[TwoMassDrive::kJm], run.eq.j_eq, 5e-4 * run.eq.j_eq) << joint;
     EXPECT_LT(s.fit.front().prediction.front().nrmse, 1e-3) << joint;
   }
 }
 
-// Default sensors and the 2^23-count load encoder (measured): Joint 2 k_r
-// -0.0026 % +- 0.0017 % (1.6 sigma), d_r -0.0004 % +- 0.030 % (0.01 sigma)
-// of eq. (4), against 13 sigma for d_r by equation error; J_m -0.004 %
-// (2.8 sigma).
+// Default sensors and the 2^23-count load encoder, the plant's friction law
+// (measured): Joint 2 k_r +0.0003 % +- 0.0007 % of eq. (4) (0.5 sigma),
+// J_m -0.0006 % (0.9 sigma), d_r -0.077 % of eq. (4)'s d_req (5.6 sigma)
+// and +0.012 % +- 0.014 % (0.9 sigma) of the equivalent with the
+// intermediate's loss; equation error on the same data: d_r +1.28 % (13
+// sigma). (With the tanh law instead, k_r -0.0026 % (1.6 sigma), J_m
+// 2.8 sigma, and d_r +0.004 % of d_req: the friction shape's error then
+// cancels most of the intermediate's.)
 TEST(RobotLogs, Joint2MotorEquationOutputErrorWithinThreeSigmaOfEq4) {
   const DriveRun run = RunDrive(2, Joint2Excitation(), true);
-  ExpectWithinThreeSigmaOfEq4(EstimateMotorEquation(run, 2, false), run, "joint 2");
+  ExpectWithinThreeSigmaOfTheEquivalentDrive(EstimateMotorEquation(run, 2, false), run, "joint 2");
 }
 
 // Default sensors, the carriage from the tracker (measured): k_r +0.033 %
-// +- 0.037 % (0.9 sigma), d_r -0.32 % +- 0.52 % (0.6 sigma), J_m +0.22 %
-// +- 0.16 % (1.3 sigma) of eq. (4), against 8.6 sigma for d_r by the
-// two-mass model (the twist of the upper assembly rides on its load).
+// +- 0.037 % (0.9 sigma), d_r -0.37 % +- 0.52 % of d_req (0.7 sigma; -0.34 %,
+// 0.7 sigma, of the equivalent with the loss), J_m +0.22 % +- 0.16 % (1.3
+// sigma), against 8.6 sigma for d_r by the two-mass model (the twist of the
+// upper assembly rides on its load).
 TEST(RobotLogs, Joint1MotorEquationOutputErrorWithinThreeSigmaOfEq4) {
   const DriveRun run = RunDrive(1, Joint1Excitation(), true);
-  ExpectWithinThreeSigmaOfEq4(EstimateMotorEquation(run, 1, true), run, "joint 1");
+  ExpectWithinThreeSigmaOfTheEquivalentDrive(EstimateMotorEquation(run, 1, true), run, "joint 1");
+}
+
+// The damping's offset from eq. (4) follows the intermediate's loss: with
+// d_i of Joint 2 x0, x1, x2 the estimate stays within 3 sigma of
+// EquivalentDampingWithIntermediateLoss, whose offset from d_req is 0,
+// -0.089 %, -0.179 % (measured d_r: +0.022 %, -0.077 %, -0.171 % of d_req;
+// 1.8, 0.9, 0.7 sigma from the equivalent with the loss).
+TEST(RobotLogs, Joint2MotorEquationDampingFollowsTheIntermediateLoss) {
+  for (double scale : {0.0, 1.0, 2.0}) {
+    robot::RobotParameters plant = Plant();
+    plant.drives[1].di *= scale;
+    const DriveRun run = RunDrive(2, Joint2Excitation(), true, 1, plant);
+    const OutputErrorSummary s = EstimateMotorEquation(run, 2, false);
+    ASSERT_TRUE(s.result.covariance_ok) << scale;
+    const double d_r = s.result.estimates[TwoMassDrive::kDr], sd = s.result.std[TwoMassDrive::kDr];
+    const double expected = EquivalentDampingWithIntermediateLoss(run);
+    std::cout << "d_i x" << scale << ": d_r " << 100 * (d_r / run.eq.d_req - 1) << " % of d_req, "
+              << (d_r - expected) / sd << " sigma from the equivalent with the loss\n";
+    EXPECT_LT(std::abs(d_r - expected), 3.0 * sd) << scale;
+    if (scale > 0) {
+      EXPECT_GT(std::abs(d_r - run.eq.d_req), 3.0 * sd) << scale;
+    }
+  }
 }
 
 // The error bars of Joint 1 over 10 tracker-noise seeds (the tracker's
-// noise is an input here, as errors in variables): (estimate - eq. 4) /
-// std has mean -0.51 and spread 0.93 for k_r, -0.91 and 0.73 for d_r, 10
-// of 10 within 3 sigma (measured).
+// noise is an input here, as errors in variables): (estimate - truth) /
+// std has mean -0.53 and spread 0.92 for k_r (eq. 4), -0.96 and 0.74 for
+// d_r (with the intermediate's loss), 10 of 10 within 3 sigma (measured).
 TEST(RobotLogs, Joint1MotorEquationErrorBarsOverNoiseSeeds) {
   std::vector<double> zk, zd;
   for (std::uint64_t seed = 1; seed <= 10; ++seed) {
@@ -442,7 +495,8 @@ TEST(RobotLogs, Joint1MotorEquationErrorBarsOverNoiseSeeds) {
     ASSERT_TRUE(s.result.covariance_ok) << seed;
     const Eigen::VectorXd& x = s.result.estimates;
     zk.push_back((x[TwoMassDrive::kKr] - run.eq.k_req) / s.result.std[TwoMassDrive::kKr]);
-    zd.push_back((x[TwoMassDrive::kDr] - run.eq.d_req) / s.result.std[TwoMassDrive::kDr]);
+    zd.push_back((x[TwoMassDrive::kDr] - EquivalentDampingWithIntermediateLoss(run)) /
+                 s.result.std[TwoMassDrive::kDr]);
   }
   ExpectCalibratedErrorBars("k_r", zk, 0.4, 1.5, 9);
   ExpectCalibratedErrorBars("d_r", zd, 0.4, 1.5, 9);

@@ -10,11 +10,13 @@
 // Flexibility". u is the drive (motor) torque, = gain * measured input; a
 // scaled controller output is handled by a free or known `gain`.
 //
-// Coulomb friction uses the smooth sign S(v) = tanh(v / v_s) so that
-// derivatives exist; v_s = DriveModelOptions::friction_velocity_scale is
-// given in load-side velocity units (rad/s or m/s) and is multiplied by the
-// gear ratio on the motor side (the same physical speed). |S(v) - sgn(v)|
-// < 2 exp(-2 |v| / v_s), so below ~1 % of sgn already at |v| > 2.6 v_s.
+// Coulomb friction uses a smooth sign, S(v) = tanh(v / v_s) or
+// v / sqrt(v^2 + v_s^2) (FrictionLaw), so that derivatives exist;
+// v_s = DriveModelOptions::friction_velocity_scale is given in load-side
+// velocity units (rad/s or m/s) and is multiplied by the gear ratio on the
+// motor side (the same physical speed). For tanh |S(v) - sgn(v)| <
+// 2 exp(-2 |v| / v_s), below ~1 % at |v| > 2.6 v_s; the algebraic form
+// approaches sgn as v_s^2 / (2 v^2), 1 % at |v| > 7 v_s.
 //
 // Units: the motor side is rotary (rad, N m, kg m^2). The load side is rotary
 // (rad, N m, kg m^2, stiffness N m/rad) or linear (m, N, kg, N/m, gear ratio
@@ -31,29 +33,48 @@
 
 namespace ilc::identification {
 
-/// S(v) = tanh(v / scale), the smooth sign used for Coulomb friction.
+/// The smooth sign S(v) of Coulomb friction (DriveModelOptions::friction_law).
+enum class FrictionLaw {
+  kTanh,       ///< S(v) = tanh(v / v_s)
+  kAlgebraic,  ///< S(v) = v / sqrt(v^2 + v_s^2) (the robot plant's, plant.h)
+};
+
+/// S(v) with scale v_s = `scale` (> 0).
 template <typename T>
-T SmoothSign(const T& v, double scale) {
+T SmoothSign(const T& v, double scale, FrictionLaw law = FrictionLaw::kTanh) {
+  using std::sqrt;
   using std::tanh;
+  if (law == FrictionLaw::kAlgebraic) return v / sqrt(v * v + scale * scale);
   return tanh(v / scale);
 }
+
+/// The smooth Coulomb friction of a model: v_s (load-side rad/s or m/s,
+/// times the gear ratio where a model applies it on the motor side) and
+/// the shape of S(v).
+struct SmoothFriction {
+  double velocity_scale = 1e-3;
+  FrictionLaw friction_law = FrictionLaw::kTanh;
+  template <typename T>
+  T Sgn(const T& v) const {
+    return SmoothSign(v, velocity_scale, friction_law);
+  }
+};
 
 /// Rigid drive: J q'' = gain u - d q' - f_c S(q') - tau_0.
 /// States x = [q, q'] (load side), output y = [q].
 /// Parameters (kParameters, in this order): J, d, f_c, tau_0, gain.
-struct RigidDrive {
+struct RigidDrive : SmoothFriction {
   using Input = double;  ///< the measured input u (drive torque)
   static constexpr int kStates = 2;
   static constexpr int kOutputs = 1;
   static constexpr int kParameters = 5;
   enum Index : int { kJ = 0, kD, kFc, kTau0, kGain };
 
-  double velocity_scale = 1e-3;  ///< v_s, rad/s or m/s
 
   template <typename T>
   void Derivative(const T* p, const T* x, double u, T* dx) const {
     dx[0] = x[1];
-    dx[1] = (p[kGain] * u - p[kD] * x[1] - p[kFc] * SmoothSign(x[1], velocity_scale) -
+    dx[1] = (p[kGain] * u - p[kD] * x[1] - p[kFc] * Sgn(x[1]) -
              p[kTau0]) /
             p[kJ];
   }
@@ -75,14 +96,13 @@ struct RigidDrive {
 /// constant apparent deflection; not separable from tau_l / k_r when both
 /// are free).
 /// Parameters: J_m, d_m, f_mc, tau_m, J_l, d_l, f_lc, tau_l, k_r, d_r, N, gain, e_l.
-struct TwoMassDrive {
+struct TwoMassDrive : SmoothFriction {
   using Input = double;  ///< the measured input u (drive torque)
   static constexpr int kStates = 4;
   static constexpr int kOutputs = 2;
   static constexpr int kParameters = 13;
   enum Index : int { kJm = 0, kDm, kFmc, kTaum, kJl, kDl, kFlc, kTaul, kKr, kDr, kN, kGain, kEl };
 
-  double velocity_scale = 1e-3;           ///< v_s on the load side
   bool motor_output_on_load_side = false;  ///< y[0] = th_m / N instead of th_m
 
   template <typename T>
@@ -90,11 +110,11 @@ struct TwoMassDrive {
     const T& N = p[kN];
     const T tau_s = p[kKr] * (x[0] / N - x[2]) + p[kDr] * (x[1] / N - x[3]);
     dx[0] = x[1];
-    dx[1] = (p[kGain] * u - p[kDm] * x[1] - p[kFmc] * SmoothSign(x[1] / N, velocity_scale) -
+    dx[1] = (p[kGain] * u - p[kDm] * x[1] - p[kFmc] * Sgn(T(x[1] / N)) -
              p[kTaum] - tau_s / N) /
             p[kJm];
     dx[2] = x[3];
-    dx[3] = (tau_s - p[kDl] * x[3] - p[kFlc] * SmoothSign(x[3], velocity_scale) - p[kTaul]) /
+    dx[3] = (tau_s - p[kDl] * x[3] - p[kFlc] * Sgn(x[3]) - p[kTaul]) /
             p[kJl];
   }
   template <typename T>
@@ -115,7 +135,7 @@ struct TwoMassDrive {
 /// motor_output_on_load_side and e_l the load encoder offset.
 /// Parameters: J_m, d_m, f_mc, tau_m, N1, k_r1, d_r1, J_i, d_i, f_ic, N2,
 /// k_r2, d_r2, J_l, d_l, f_lc, tau_l, gain, e_l.
-struct TwoStageDrive {
+struct TwoStageDrive : SmoothFriction {
   using Input = double;  ///< the measured input u (drive torque)
   static constexpr int kStates = 6;
   static constexpr int kOutputs = 2;
@@ -125,7 +145,6 @@ struct TwoStageDrive {
     kJl, kDl, kFlc, kTaul, kGain, kEl
   };
 
-  double velocity_scale = 1e-3;
   bool motor_output_on_load_side = false;
 
   template <typename T>
@@ -136,13 +155,13 @@ struct TwoStageDrive {
     const T tau2 = p[kKr2] * (x[2] / N2 - x[4]) + p[kDr2] * (x[3] / N2 - x[5]);
     dx[0] = x[1];
     dx[1] = (p[kGain] * u - p[kDm] * x[1] -
-             p[kFmc] * SmoothSign(x[1] / (N1 * N2), velocity_scale) - p[kTaum] - tau1 / N1) /
+             p[kFmc] * Sgn(T(x[1] / (N1 * N2))) - p[kTaum] - tau1 / N1) /
             p[kJm];
     dx[2] = x[3];
-    dx[3] = (tau1 - tau2 / N2 - p[kDi] * x[3] - p[kFic] * SmoothSign(x[3] / N2, velocity_scale)) /
+    dx[3] = (tau1 - tau2 / N2 - p[kDi] * x[3] - p[kFic] * Sgn(T(x[3] / N2))) /
             p[kJi];
     dx[4] = x[5];
-    dx[5] = (tau2 - p[kDl] * x[5] - p[kFlc] * SmoothSign(x[5], velocity_scale) - p[kTaul]) /
+    dx[5] = (tau2 - p[kDl] * x[5] - p[kFlc] * Sgn(x[5]) - p[kTaul]) /
             p[kJl];
   }
   template <typename T>
@@ -208,7 +227,7 @@ struct TorsionalLinkMode {
 /// 2.2 m for small angles, or phi_e plus the reference yaw). With the
 /// motor torque measured, I is identifiable.
 /// Parameters: the 13 of TwoMassDrive, then I, k_t, d_t, psi_0.
-struct TwoMassTorsionDrive {
+struct TwoMassTorsionDrive : SmoothFriction {
   using Input = double;  ///< the measured input u (drive torque)
   static constexpr int kStates = 6;
   static constexpr int kOutputs = 3;
@@ -218,7 +237,6 @@ struct TwoMassTorsionDrive {
     kI, kKt, kDt, kPsi0
   };
 
-  double velocity_scale = 1e-3;
   bool motor_output_on_load_side = false;
 
   template <typename T>
@@ -227,11 +245,11 @@ struct TwoMassTorsionDrive {
     const T tau_s = p[kKr] * (x[0] / N - x[2]) + p[kDr] * (x[1] / N - x[3]);
     const T tau_t = p[kKt] * (x[4] - x[2]) + p[kDt] * (x[5] - x[3]);
     dx[0] = x[1];
-    dx[1] = (p[kGain] * u - p[kDm] * x[1] - p[kFmc] * SmoothSign(x[1] / N, velocity_scale) -
+    dx[1] = (p[kGain] * u - p[kDm] * x[1] - p[kFmc] * Sgn(T(x[1] / N)) -
              p[kTaum] - tau_s / N) /
             p[kJm];
     dx[2] = x[3];
-    dx[3] = (tau_s + tau_t - p[kDl] * x[3] - p[kFlc] * SmoothSign(x[3], velocity_scale) -
+    dx[3] = (tau_s + tau_t - p[kDl] * x[3] - p[kFlc] * Sgn(x[3]) -
              p[kTaul]) /
             p[kJl];
     dx[4] = x[5];
@@ -274,13 +292,12 @@ struct TorqueAndLoadPosition {
 /// do not enter and are held by the estimator. The torque follows
 /// InputHold; the load position is interpolated by a cubic
 /// (TorqueAndLoadPosition), its slope th_l'.
-struct TwoMassMotorEquation {
+struct TwoMassMotorEquation : SmoothFriction {
   using Input = TorqueAndLoadPosition;
   static constexpr int kStates = 2;
   static constexpr int kOutputs = 1;
   static constexpr int kParameters = TwoMassDrive::kParameters;
 
-  double velocity_scale = 1e-3;
   bool motor_output_on_load_side = false;
 
   template <typename T>
@@ -291,7 +308,7 @@ struct TwoMassMotorEquation {
                     p[M::kDr] * (x[1] / N - u.LoadVelocity());
     dx[0] = x[1];
     dx[1] = (p[M::kGain] * u.torque - p[M::kDm] * x[1] -
-             p[M::kFmc] * SmoothSign(x[1] / N, velocity_scale) - p[M::kTaum] - tau_s / N) /
+             p[M::kFmc] * Sgn(T(x[1] / N)) - p[M::kTaum] - tau_s / N) /
             p[M::kJm];
   }
   template <typename T>
@@ -370,7 +387,10 @@ struct DriveModelOptions {
   /// kTorsion is rotary only.
   LoadMotion load_motion = LoadMotion::kRotary;
 
-  /// v_s of the smooth Coulomb friction tanh(v / v_s), load-side rad/s or
+  /// Shape of the smooth Coulomb friction S(v) (FrictionLaw).
+  FrictionLaw friction_law = FrictionLaw::kTanh;
+
+  /// v_s of the smooth Coulomb friction S(v), load-side rad/s or
   /// m/s; > 0.
   double friction_velocity_scale = 1e-3;
 

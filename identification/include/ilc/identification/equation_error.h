@@ -6,7 +6,7 @@
 // starting values, but biased when the derivatives are noisy (errors in the
 // regressors); use it as the starting point of EstimateOutputError.
 //
-// Regression (S(v) = tanh(v / v_s), N and every parameter held fixed moved
+// Regression (S(v) the model's smooth sign, FrictionLaw, N and every parameter held fixed moved
 // to the right-hand side):
 //   rigid:    J q'' + d q' + f_c S(q') + tau_0 = gain u
 //   two-mass: the motor equation (5) multiplied by N and the load equation
