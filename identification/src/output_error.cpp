@@ -494,13 +494,7 @@ std::vector<ChannelFit> FitWithDeflection(const Eigen::Ref<const Eigen::MatrixXd
 template <typename F>
 decltype(auto) VisitOutputErrorModel(const DriveModelOptions& model,
                                      const OutputErrorOptions& options, F&& f) {
-  if (options.motor_equation_only) {
-    TwoMassMotorEquation m;
-    m.velocity_scale = model.friction_velocity_scale;
-    m.friction_law = model.friction_law;
-    m.motor_output_on_load_side = model.motor_output_on_load_side;
-    return f(m);
-  }
+  if (options.motor_equation_only) return f(internal::ConfiguredModel<TwoMassMotorEquation>(model));
   return internal::VisitDriveModel(model, std::forward<F>(f));
 }
 
