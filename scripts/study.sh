@@ -32,7 +32,7 @@ for summary in sorted(pathlib.Path(sys.argv[1]).glob("*/summary.json")):
     print(f"{summary.parent.name:<22}{len(norms):>7}{norms[0]:>18.4g}{norms[-1]:>17.4g}{norms[-1]/norms[0]:>10.2e}")
 PY
 
-echo "== robot: the uncompensated Joint 6 task over the heights (spec. section 7)"
+echo "== robot: the uncompensated Joint 6 task over the heights (docs/robot.md, Calibration)"
 for height in 1.6 2.5 3.5 4.5 5.5 6.1; do
   "$ilc" simulate --height "$height" --out "$out/simulate/h$height" --quiet
 done
@@ -46,7 +46,7 @@ for summary in pathlib.Path(sys.argv[1]).glob("h*/summary.json"):
     rows.append((float(summary.parent.name[1:]), json.loads(summary.read_text())))
 for height, s in sorted(rows):
     print(f"{height:>9.1f}" + "".join(f"{s[k]:>24.3f}" for k in keys))
-print("spec. section 7 at 6.1 m: tip X min -8..-6 mm, max +1..+3 mm, RMS 1.5..2.5 mm,")
+print("targets at 6.1 m (docs/robot.md, Calibration): tip X min -8..-6 mm, max +1..+3 mm, RMS 1.5..2.5 mm,")
 print("peak < 2 Hz, torsional mode 3..4 Hz, corr(phi_e, ph3+ph4) >= 0.98")
 PY
 
