@@ -2,8 +2,12 @@ cmake_minimum_required(VERSION 3.22)
 project(ilc VERSION 0.1.0 LANGUAGES CXX)
 
 # Iterative learning control design toolkit.
-# Targets: ilc::core (lib/), ilc::identification (identification/),
-# ilc::design (design/), the `ilc` command (apps/).
+# Targets, each depending only on those below it:
+#   the `ilc` command (apps/)
+#   ilc::studies (studies/): workflows, figures, output folders
+#   ilc::design (design/), ilc::identification (identification/),
+#   ilc::robot (robot/): never each other
+#   ilc::core, ilc::io, ilc::plot (lib/)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -23,8 +27,10 @@ include(IlcHelpers)
 include(IlcDependencies)
 
 add_subdirectory(lib)
+add_subdirectory(robot)
 add_subdirectory(identification)
 add_subdirectory(design)
+add_subdirectory(studies)
 if(ILC_BUILD_APPS)
   add_subdirectory(apps)
 endif()

@@ -6,7 +6,7 @@ if(NOT app_sources)
   return()
 endif()
 add_executable(ilc ${app_sources})
-target_link_libraries(ilc PRIVATE ilc::design ilc::identification ilc::core
+target_link_libraries(ilc PRIVATE ilc::studies
   CLI11::CLI11 ilc_warnings ilc_sanitizers)
 # `ilc version` asks these libraries for their versions and looks up the
 # loaded BLAS with dlsym.

@@ -3,8 +3,8 @@
 //   [--s-weight S] [--r-weight R] [--error-filter HZ] [--trust-factor F]
 //   [--backend riccati|cholmod] [--seed N]
 //   [--tracker-noise M] [--quiet]`
-// The comparison of issue 6 on the full robot simulation
-// (design/robot_comparison.h): the paper's serial ILC, norm-optimal and
+// The comparison on the full robot simulation
+// (studies/robot_comparison.h): the paper's serial ILC, norm-optimal and
 // constrained norm-optimal ILC on a model identified from simulated
 // experiments, and ZV/ZVD input shaping tuned at one height. Writes
 // DIR/summary.json (ComparisonSummaryJson), DIR/rms.png/.svg (tip X RMS per
@@ -20,11 +20,11 @@
 #include <vector>
 
 #include "commands.h"
-#include "ilc/core/config.h"
+#include "ilc/io/config.h"
 #include "ilc/core/errors.h"
-#include "ilc/core/plot.h"
-#include "ilc/core/robot/parameters_io.h"
-#include "ilc/design/robot_comparison.h"
+#include "ilc/plot/plot.h"
+#include "ilc/robot/parameters_io.h"
+#include "ilc/studies/robot_comparison.h"
 
 namespace ilc::app {
 namespace {
@@ -36,10 +36,10 @@ struct CompareOptions {
   std::vector<double> heights{6.1};
   int iterations = 20;
   std::vector<std::string> methods{"paper", "norm-optimal", "constrained", "shaping"};
-  double s_weight = design::NormOptimalRobotOptions{}.s_weight;
-  double r_weight = design::NormOptimalRobotOptions{}.r_weight;
-  double error_filter_hz = design::NormOptimalRobotOptions{}.error_filter_hz;
-  double trust_factor = design::ComparisonOptions{}.constrained_trust_factor;
+  double s_weight = studies::NormOptimalRobotOptions{}.s_weight;
+  double r_weight = studies::NormOptimalRobotOptions{}.r_weight;
+  double error_filter_hz = studies::NormOptimalRobotOptions{}.error_filter_hz;
+  double trust_factor = studies::ComparisonOptions{}.constrained_trust_factor;
   std::string backend = "riccati";
   std::uint64_t seed = 1;
   double tracker_noise_m = 20e-6;
@@ -60,7 +60,7 @@ void RunCompare(const CompareOptions& o) {
                                                    "] m, the hand height range of ", o.params));
     }
   }
-  design::ComparisonOptions c;
+  studies::ComparisonOptions c;
   c.heights = o.heights;
   c.iterations = o.iterations;
   c.shaper_height_m = o.shaper_height_m;
@@ -88,11 +88,11 @@ void RunCompare(const CompareOptions& o) {
   std::string why;
   if (!c.IsValid(&why)) throw std::invalid_argument(why);
 
-  const design::ComparisonResult result = design::RunComparison(parameters, c);
+  const studies::ComparisonResult result = studies::RunComparison(parameters, c);
 
   const fs::path out(o.out);
   fs::create_directories(out);
-  nlohmann::json summary = design::ComparisonSummaryJson(result, c);
+  nlohmann::json summary = studies::ComparisonSummaryJson(result, c);
   summary["options"]["params"] = fs::path(o.params).lexically_normal().string();
   PlotOptions plot_options;
   plot_options.quiet = o.quiet;
@@ -103,16 +103,16 @@ void RunCompare(const CompareOptions& o) {
       plots[stem + ext] = ToString(p.status);
     }
   };
-  render(design::ComparisonRmsFigure(result), "rms");
-  for (const design::ComparisonHeight& h : result.heights) {
+  render(studies::ComparisonRmsFigure(result), "rms");
+  for (const studies::ComparisonHeight& h : result.heights) {
     std::ostringstream stem;
     stem << "error_" << h.height_m;
-    render(design::ComparisonErrorFigure(h), stem.str());
+    render(studies::ComparisonErrorFigure(h), stem.str());
   }
   summary["plots"] = plots;
   WriteJson(out / "summary.json", summary);
 
-  std::cout << design::ComparisonReport(result);
+  std::cout << studies::ComparisonReport(result);
   for (const auto& t : summary["targets"]) {
     std::cout << (t["met"].get<bool>() ? "met   " : "missed") << "  " << t["height_m"].get<double>()
               << " m: " << t["target"].get<std::string>() << "\n";

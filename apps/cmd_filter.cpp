@@ -15,8 +15,8 @@
 #include "commands.h"
 #include "ilc/core/errors.h"
 #include "ilc/core/filter.h"
-#include "ilc/core/log.h"
-#include "ilc/core/paths.h"
+#include "ilc/io/log.h"
+#include "ilc/io/paths.h"
 
 namespace ilc::app {
 namespace {

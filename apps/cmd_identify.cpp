@@ -7,8 +7,8 @@
 #include <string>
 
 #include "commands.h"
-#include "ilc/core/config.h"
-#include "ilc/identification/identify.h"
+#include "ilc/io/config.h"
+#include "ilc/studies/identify.h"
 
 namespace ilc::app {
 namespace {
@@ -21,11 +21,11 @@ struct IdentifyOptions {
 
 void RunIdentifyCommand(const IdentifyOptions& options) {
   const ConfigNode root = ConfigNode::LoadFile(options.config);
-  const identification::IdentifyConfig config = identification::ReadIdentifyConfig(root);
+  const studies::IdentifyConfig config = studies::ReadIdentifyConfig(root);
   auto progress = [&](const std::string& line) {
     if (!options.quiet) std::cerr << "identify: " << line << "\n";
   };
-  const identification::IdentifyResult r = identification::RunIdentify(config, options.out, progress);
+  const studies::IdentifyResult r = studies::RunIdentify(config, options.out, progress);
   std::cout << (r.ran_output_error ? r.output_error.BriefReport() : r.equation_error.BriefReport())
             << "\n"
             << r.result.Table();

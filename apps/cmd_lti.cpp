@@ -7,8 +7,8 @@
 #include <string>
 
 #include "commands.h"
-#include "ilc/core/progress.h"
-#include "ilc/design/lti_sandbox.h"
+#include "ilc/plot/progress.h"
+#include "ilc/studies/lti_sandbox.h"
 
 namespace ilc::app {
 namespace {
@@ -24,18 +24,18 @@ void RunLti(const LtiOptions& options) {
   if (fs::exists(options.out) && !fs::is_directory(options.out)) {
     throw std::invalid_argument("--out " + options.out + " is a file, expected a directory");
   }
-  const design::LtiSandboxConfig config = design::LoadLtiSandboxConfig(options.config);
+  const studies::LtiSandboxConfig config = studies::LoadLtiSandboxConfig(options.config);
   ProgressOptions progress_options;
   progress_options.unit = "trials";
   progress_options.quiet = options.quiet;
   ProgressReporter progress("lti", config.trials, progress_options);
-  const design::LtiSandboxResult result =
-      design::RunLtiSandbox(config, [&](int trial, const design::LtiSandboxResult& so_far) {
+  const studies::LtiSandboxResult result =
+      studies::RunLtiSandbox(config, [&](int trial, const studies::LtiSandboxResult& so_far) {
         progress.Update(trial + 1, "|e| " + FormatScientific(so_far.summary.error_norms(trial), 2));
       });
   progress.Finish();
-  const design::SandboxOutputs outputs =
-      design::WriteSandboxOutputs(config, result, options.out, options.quiet);
+  const studies::SandboxOutputs outputs =
+      studies::WriteSandboxOutputs(config, result, options.out, options.quiet);
   std::cout << result.summary.BriefReport() << "\n"
             << "wrote " << outputs.summary.string() << ", " << outputs.errors.string() << ", "
             << outputs.corrections.string() << "; " << outputs.plot_report << "\n";

@@ -1,7 +1,7 @@
 // `ilc reproduce-paper --out DIR [--iterations 20] [--heights 6.1,...]
 //   [--params FILE] [--seed N] [--tracker-noise M] [--q-cutoff HZ]
 //   [--q-order N] [--gain G] [--taper-start S] [--taper-end S] [--quiet]`
-// The paper's serial ILC on the simulated robot (design/robot_study.h):
+// The paper's serial ILC on the simulated robot (studies/robot_study.h):
 // the design built from the nominal model, iterations through the `ilc
 // update` code path, and the paper's figs. 8-10. For one height it writes
 // into DIR:
@@ -25,16 +25,16 @@
 #include <vector>
 
 #include "commands.h"
-#include "ilc/core/config.h"
+#include "ilc/io/config.h"
 #include "ilc/core/errors.h"
-#include "ilc/core/learning_state.h"
-#include "ilc/core/log.h"
-#include "ilc/core/paths.h"
-#include "ilc/core/plot.h"
-#include "ilc/core/progress.h"
-#include "ilc/core/robot/parameters_io.h"
-#include "ilc/core/robot/simulation_log.h"
-#include "ilc/design/robot_study.h"
+#include "ilc/io/learning_state.h"
+#include "ilc/io/log.h"
+#include "ilc/io/paths.h"
+#include "ilc/plot/plot.h"
+#include "ilc/plot/progress.h"
+#include "ilc/robot/parameters_io.h"
+#include "ilc/robot/simulation_log.h"
+#include "ilc/studies/robot_study.h"
 
 namespace ilc::app {
 namespace {
@@ -63,13 +63,13 @@ std::string HeightName(double h) {
 
 struct HeightRun {
   double height_m;
-  design::RobotStudyResult result;
+  studies::RobotStudyResult result;
   fs::path dir;
 };
 
 HeightRun RunHeight(const robot::RobotParameters& parameters, const ReproduceOptions& o,
                     double height, const fs::path& dir) {
-  design::RobotStudyOptions study;
+  studies::RobotStudyOptions study;
   study.iterations = o.iterations;
   study.task.height_m = height;
   study.simulation.sensors.seed = o.seed;
@@ -87,11 +87,11 @@ HeightRun RunHeight(const robot::RobotParameters& parameters, const ReproduceOpt
   progress_options.unit = "trials";
   progress_options.min_interval_seconds = 0.0;
   ProgressReporter progress(label.str(), o.iterations + 1, progress_options);
-  study.on_trial = [&progress](const design::RobotStudyIteration& it) {
+  study.on_trial = [&progress](const studies::RobotStudyIteration& it) {
     progress.Update(it.iteration + 1, "trial " + std::to_string(it.iteration) + " tip X RMS " +
                                           FormatScientific(it.summary.tip_x_rms_mm, 2) + " mm");
   };
-  HeightRun run{height, design::RunRobotStudy(parameters, study), dir};
+  HeightRun run{height, studies::RunRobotStudy(parameters, study), dir};
   progress.Finish();
 
   fs::create_directories(dir);
@@ -105,20 +105,20 @@ HeightRun RunHeight(const robot::RobotParameters& parameters, const ReproduceOpt
   const struct {
     const char* name;
     Figure figure;
-  } figures[] = {{"figure8.png", design::Figure8(run.result)},
-                 {"figure9.png", design::Figure9(run.result)},
-                 {"figure10.png", design::Figure10(run.result)}};
+  } figures[] = {{"figure8.png", studies::Figure8(run.result)},
+                 {"figure9.png", studies::Figure9(run.result)},
+                 {"figure10.png", studies::Figure10(run.result)}};
   for (const auto& f : figures) {
     plots[f.name] = ToString(RenderFigure(f.figure, dir / f.name, plot_options).status);
   }
-  nlohmann::json summary = design::RobotStudySummaryJson(run.result, study);
+  nlohmann::json summary = studies::RobotStudySummaryJson(run.result, study);
   summary["params"] = fs::absolute(o.params).lexically_normal().string();
   summary["plots"] = plots;
   WriteJson(dir / "summary.json", summary);
   if (!o.quiet) {
     std::cout << "== height " << height << " m: " << o.iterations << " iterations, design "
               << run.result.design.fingerprint << "\n"
-              << design::RobotStudyReport(run.result) << "wrote " << dir.string() << "\n";
+              << studies::RobotStudyReport(run.result) << "wrote " << dir.string() << "\n";
   }
   return run;
 }

@@ -22,15 +22,16 @@
 
 #include "cli_checks.h"
 #include "commands.h"
-#include "ilc/core/config.h"
+#include "ilc/io/config.h"
 #include "ilc/core/errors.h"
-#include "ilc/core/log.h"
-#include "ilc/core/paths.h"
-#include "ilc/core/progress.h"
-#include "ilc/core/robot/parameters_io.h"
-#include "ilc/core/robot/simulation_log.h"
-#include "ilc/core/robot/simulator.h"
-#include "ilc/identification/torsion_model.h"
+#include "ilc/io/log.h"
+#include "ilc/io/paths.h"
+#include "ilc/plot/progress.h"
+#include "ilc/robot/parameters_io.h"
+#include "ilc/robot/simulation_log.h"
+#include "ilc/robot/simulator.h"
+#include "ilc/robot/torsion_mode.h"
+#include "ilc/studies/robot_figures.h"
 
 namespace ilc::app {
 namespace {
@@ -64,11 +65,11 @@ void CheckHeight(const SimulateOptions& o, const robot::RobotParameters& p) {
 }
 
 // The lumped torsional mode at the first sample's posture
-// (identification/torsion_model.h), with the couplings that
+// (ilc/robot/torsion_mode.h), with the couplings that
 // CoupledTorsionData needs: the base motion u = sum_j beta_j q_lj.
 nlohmann::json TorsionModeJson(const robot::RobotModel& model, const robot::Reference& reference) {
-  const identification::LumpedTorsion t =
-      identification::LumpedTorsionMode(model, reference.q.row(0).transpose());
+  const LumpedTorsion t =
+      robot::LumpedTorsionMode(model, reference.q.row(0).transpose());
   nlohmann::json coupling;
   for (int j = 0; j < 6; ++j) coupling["q_l" + std::to_string(j + 1)] = t.joint_coupling[j];
   return {{"stiffness_nm_per_rad", t.stiffness},
@@ -178,8 +179,8 @@ void RunSimulate(SimulateOptions& o) {
   const robot::SimulationSummary summary = robot::SummarizeSimulation(parameters, result, sim);
   PlotOptions plot_options;
   plot_options.quiet = o.quiet;
-  const PlotSummary png = robot::WriteFigure4(result, png_path, plot_options);
-  const PlotSummary svg = robot::WriteFigure4(result, svg_path, plot_options);
+  const PlotSummary png = studies::WriteFigure4(result, png_path, plot_options);
+  const PlotSummary svg = studies::WriteFigure4(result, svg_path, plot_options);
 
   nlohmann::json json = robot::SummaryToJson(summary);
   json["options"] = OptionsJson(o);

@@ -1,5 +1,5 @@
 // `ilc update --design FILE --log TRIAL_LOG [--state STATE] --out NEXT`:
-// one offline serial-ILC update (design/learning_workflow.h). Reads trial
+// one offline serial-ILC update (studies/learning_workflow.h). Reads trial
 // j's log (CSV or .mat) and learning state j (none, or a missing file, for
 // the first trial: r_0 = 0), writes NEXT/corrections.csv (the reference
 // corrections of trial j+1, for the robot controller) and NEXT/state.json.
@@ -8,7 +8,7 @@
 #include <string>
 
 #include "commands.h"
-#include "ilc/design/learning_workflow.h"
+#include "ilc/studies/learning_workflow.h"
 
 namespace ilc::app {
 namespace {
@@ -19,8 +19,8 @@ struct UpdateOptions {
 };
 
 void RunUpdateCommand(const UpdateOptions& options) {
-  const design::UpdateSummary summary =
-      design::RunUpdate({options.design, options.log, options.state, options.out});
+  const studies::UpdateSummary summary =
+      studies::RunUpdate({options.design, options.log, options.state, options.out});
   if (!options.quiet) {
     std::cout << summary.BriefReport() << "wrote " << options.out << "/corrections.csv and "
               << options.out << "/state.json (iteration " << summary.trial + 1 << ")\n";

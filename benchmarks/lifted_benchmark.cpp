@@ -1,5 +1,5 @@
 // Norm-optimal ILC on lifted systems: setup and per-trial cost of every
-// backend against trial length N, states n and channels m (issue 7).
+// backend against trial length N, states n and channels m.
 //
 // Models are seeded random stable MIMO systems with p = m outputs:
 // A = U diag(rotation blocks) U^T with U orthogonal and eigenvalue radii in
@@ -44,7 +44,7 @@
 #include <vector>
 
 #include "ilc/core/lti.h"
-#include "ilc/core/plot.h"
+#include "ilc/plot/plot.h"
 #include "ilc/design/lifted.h"
 #include "ilc/design/norm_optimal.h"
 #include "memory.h"

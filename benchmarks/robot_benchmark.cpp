@@ -1,4 +1,4 @@
-// Closed-loop simulation of the LCD substrate transfer robot (issue 3):
+// Closed-loop simulation of the LCD substrate transfer robot:
 // the full Simulate of the Joint 6 loading task at the top position
 // (z_h = 6.1 m, 5.2 s, 5201 control samples at 1 kHz, 10 RK4 substeps each)
 // with the shipped parameters, payload on and tracker noise.
@@ -23,9 +23,9 @@
 #include <cstdlib>
 #include <ctime>
 
-#include "ilc/core/config.h"
-#include "ilc/core/robot/parameters_io.h"
-#include "ilc/core/robot/simulator.h"
+#include "ilc/io/config.h"
+#include "ilc/robot/parameters_io.h"
+#include "ilc/robot/simulator.h"
 #include "memory.h"
 
 namespace {

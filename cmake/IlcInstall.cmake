@@ -1,5 +1,6 @@
 # install + export so that another project can find_package(ilc) and link
-# ilc::core, ilc::identification or ilc::design.
+# ilc::core, ilc::io, ilc::plot, ilc::robot, ilc::identification,
+# ilc::design or ilc::studies.
 include(CMakePackageConfigHelpers)
 
 get_property(ilc_targets GLOBAL PROPERTY ILC_INSTALL_TARGETS)
@@ -7,7 +8,7 @@ install(TARGETS ${ilc_targets} ilc_warnings ilc_sanitizers EXPORT ilcTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-foreach(dir lib identification design)
+foreach(dir lib robot identification design studies)
   install(DIRECTORY ${PROJECT_SOURCE_DIR}/${dir}/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 endforeach()
 install(EXPORT ilcTargets NAMESPACE ilc:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ilc)

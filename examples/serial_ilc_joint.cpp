@@ -29,7 +29,7 @@
 int main() {
   const double pi = std::numbers::pi, ts = 1e-3;
 
-  // Nominal model of the joint (design/learning_filter.h, spec eqs. 4-6).
+  // Nominal model of the joint (design/learning_filter.h, paper eqs. 4-6; docs/robot.md, Elastic drives).
   ilc::design::NominalJointModel model;
   model.drive.n_eq = 150.0;                                      // motor rad per load rad
   model.drive.j_eq = 4.04e-3;                                    // kg m^2, motor side

@@ -20,7 +20,7 @@
 #include <string>
 
 #include "ilc/core/filter.h"
-#include "ilc/core/log.h"
+#include "ilc/io/log.h"
 
 namespace {
 double Rms(const Eigen::Ref<const Eigen::VectorXd>& x) {

@@ -7,9 +7,12 @@ target_include_directories(ilc_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR
 target_link_libraries(ilc_test_support INTERFACE Eigen3::Eigen GTest::gtest)
 
 add_subdirectory(core)
+add_subdirectory(robot)
 add_subdirectory(design)
 add_subdirectory(identification)
+add_subdirectory(studies)
 if(ILC_BUILD_APPS)
   add_subdirectory(apps)
 endif()
+add_subdirectory(layering)
 add_subdirectory(consumer)

@@ -2,8 +2,8 @@
 """Derives the drive parameters of data/robots/lcd_robot.yaml.
 
 For each joint the equivalent transmission stiffness k_req is set so that
-the locked-motor load-side mode sqrt(k_req / J_l) hits the specification's
-target (lcd-robot.md section 4), with J_l the diagonal load inertia of the
+the locked-motor load-side mode sqrt(k_req / J_l) hits the
+target of docs/robot.md, Elastic drives, with J_l the diagonal load inertia of the
 multibody model at the middle of the Joint 6 task at the top (z3 = z4 =
 2.25 m, Joint 6 extension e = 0.4 m, Joint 5 retracted; printed by the
 robot tests). The compliance is split equally between the two stages,

@@ -1,15 +1,15 @@
 # LCD substrate transfer robot: plant, nominal model, controller and sensors.
 #
 # Read by ilc::robot::LoadRobotParameters / LoadRobotConfig
-# (lib/include/ilc/core/robot/parameters_io.h). Every key is required
+# (lib/include/ilc/robot/parameters_io.h). Every key is required
 # unless marked optional; unknown keys are errors. Units are SI and are
 # written in the key (m, kg, kgm2 = kg m^2, nm = N m, nms = N m s, hz).
 # "Load units" of a drive: the prismatic Joints 1, 3, 4 move in m, so their
 # n2 is in rad/m and kr2, dr2, dl, flc are in N/m, N s/m, N s/m and N; the
 # rotary Joints 2, 5, 6 use rad, N m/rad, N m s/rad and N m.
-# Specification: shared/design/lcd-robot.md; paper: Tsai et al., sec. II, IV.
+# Described in docs/robot.md; paper: Tsai et al., sec. II, IV.
 
-geometry:                       # top view, spec. section 1
+geometry:                       # top view, docs/robot.md, Geometry
   c3_m: [0.20, 0.0]             # Joint 3 axis from the Joint 2 axis, Link 2 frame
   c4_m: [0.10, 0.0]             # Joint 4 axis from the Joint 3 axis, Link 3 frame
   shoulder5_m: [0.65, 0.0]      # Joint 5 (upper hand) shoulder on Link 4
@@ -22,7 +22,7 @@ geometry:                       # top view, spec. section 1
   upper_hand_height_m: 0.25     # Joint 5 hand above z_h (informative; planar model)
   lift_max_m: 2.25              # z3, z4 in [0, 2.25] m, so z_h in [1.6, 6.1] m
 
-inertia:                        # spec. section 2 (representative values)
+inertia:                        # docs/robot.md, Masses and inertias (representative values)
   gravity_mps2: 9.81
   carriage_mass_kg: 1500        # Link 1, translates only
   link2: {mass_kg: 700, izz_kgm2: 60}      # lower column, CoM on the Joint 2 axis
@@ -37,16 +37,16 @@ inertia:                        # spec. section 2 (representative values)
     com_offset_m: 1.2                      # CoM at wrist + (0, 1.2)
     hand: 6                                # hand that carries it: 5, 6 (0: never)
 
-torsion:                        # spec. section 3: k_t(z) = k l0 / (l0 + z)
-  # CALIBRATED (spec. section 7) with the task's move time (move_s = 1.6 s,
-  # TaskOptions): the specification's starting values 2.8e6 / 1.9e6 with
+torsion:                        # docs/robot.md, Torsion of the vertical links: k_t(z) = k l0 / (l0 + z)
+  # CALIBRATED (docs/robot.md, Calibration) with the task's move time (move_s = 1.6 s,
+  # TaskOptions): the starting values 2.8e6 / 1.9e6 with
   # 1.4 s moves gave a tip X error of [-11.7, +4.2] mm, RMS 3.7 mm at 6.1 m
   # (the Joint 2 servo yields to the twisting torque too, which the 1-DOF
-  # estimate of section 7 leaves out), with the first torsional mode at
+  # estimate of docs/robot.md, Calibration, leaves out), with the first torsional mode at
   # 3.1 Hz. Both stiffnesses x1.35 and 1.6 s moves give [-6.3, +1.9] mm,
   # RMS 2.19 mm, spectral peak 0.56 Hz (97 % of the energy below 2 Hz),
   # torsional mode 3.49 Hz with Joint 6 extended, phi_e / (ph3 + ph4)
-  # correlation 0.994; at 1.6 m RMS 0.94 mm (tests/core/robot_task_test.cpp).
+  # correlation 0.994; at 1.6 m RMS 0.94 mm (tests/robot/task_test.cpp).
   k3_nm_per_rad: 3.78e6         # Link 2 twist (Joint 3); 1.16e6 at the top (z3 = 2.25 m)
   k4_nm_per_rad: 2.565e6        # Link 3 twist (Joint 4); 7.9e5 at the top
   l0_m: 1.0
@@ -64,7 +64,7 @@ friction:
 
 # Two-stage elastic drives (paper eqs. 1-3), derived by
 # derive_drive_parameters.py: k_r1 N2^2 = k_r2 = 2 k_req with k_req giving
-# the locked-motor mode of spec. section 4 at the middle of the task (8, 10,
+# the locked-motor mode of docs/robot.md, Elastic drives, at the middle of the task (8, 10,
 # 15, 15, 25, 25 Hz), dampers for 4 % damping split the same way, Coulomb
 # friction 2 % and viscous 1 % of a rated motor torque (12, 12, 15, 10, 15,
 # 15 N m) on the motor and load sides, a little viscous loss on the

@@ -22,7 +22,7 @@
 #
 # Base excitation determines k_t / I and d_t / I only: I is held at the
 # mass model's lumped inertia (torsion_mode.inertia_kgm2, 783.58 kg m^2
-# here); the plant's k_t is 4.70e5 N m/rad (spec. section 3).
+# here); the plant's k_t is 4.70e5 N m/rad (docs/robot.md, Torsion of the vertical links).
 logs:
   estimation: ../../out/joint2/log.csv
 columns:

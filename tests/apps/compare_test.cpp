@@ -9,7 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "ilc/core/atomic_file.h"
+#include "ilc/io/atomic_file.h"
 #include "run_command.h"
 
 namespace fs = std::filesystem;

@@ -7,7 +7,7 @@
 #include <filesystem>
 
 #include "eigen_compare.h"
-#include "ilc/core/log.h"
+#include "ilc/io/log.h"
 #include "run_command.h"
 
 namespace fs = std::filesystem;

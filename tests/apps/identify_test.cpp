@@ -8,12 +8,12 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "ilc/core/atomic_file.h"
-#include "ilc/core/log.h"
-#include "ilc/core/robot/drives.h"
-#include "ilc/core/robot/parameters_io.h"
-#include "ilc/core/robot/simulation_log.h"
-#include "ilc/core/robot/simulator.h"
+#include "ilc/io/atomic_file.h"
+#include "ilc/io/log.h"
+#include "ilc/robot/drives.h"
+#include "ilc/robot/parameters_io.h"
+#include "ilc/robot/simulation_log.h"
+#include "ilc/robot/simulator.h"
 #include "run_command.h"
 
 namespace fs = std::filesystem;

@@ -9,9 +9,9 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
-#include "ilc/core/atomic_file.h"
-#include "ilc/core/log.h"
-#include "ilc/core/plot.h"
+#include "ilc/io/atomic_file.h"
+#include "ilc/io/log.h"
+#include "ilc/plot/plot.h"
 #include "run_command.h"
 
 namespace fs = std::filesystem;

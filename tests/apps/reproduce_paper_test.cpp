@@ -10,9 +10,9 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "ilc/core/atomic_file.h"
-#include "ilc/core/learning_state.h"
-#include "ilc/core/log.h"
+#include "ilc/io/atomic_file.h"
+#include "ilc/io/learning_state.h"
+#include "ilc/io/log.h"
 #include "run_command.h"
 
 namespace fs = std::filesystem;
@@ -48,7 +48,7 @@ TEST(ReproducePaper, TwoIterationsAtTheTop) {
   const auto rms = [&](int j) {
     return s["iterations"][static_cast<std::size_t>(j)]["tip_x_rms_mm"].get<double>();
   };
-  // Spec. section 7 at 6.1 m: RMS about 2 mm; learning halves it at once.
+  // At 6.1 m (docs/robot.md, Calibration): RMS about 2 mm; learning halves it at once.
   EXPECT_GT(rms(0), 1.5);
   EXPECT_LT(rms(0), 2.5);
   EXPECT_LT(rms(1), 0.5 * rms(0));
@@ -107,7 +107,7 @@ TEST(ReproducePaper, SeveralHeightsGiveATable) {
   ASSERT_EQ(s["heights"].size(), 2u);
   const double low = s["heights"][0]["tip_x_rms_mm_first"].get<double>();
   const double high = s["heights"][1]["tip_x_rms_mm_first"].get<double>();
-  // The vibration grows with height (spec. section 7).
+  // The vibration grows with height (docs/robot.md, Calibration).
   EXPECT_LT(low, high);
   for (const char* sub : {"height_1.6m", "height_6.1m"}) {
     const nlohmann::json h = ReadJson(dir / "out" / sub / "summary.json");

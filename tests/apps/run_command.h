@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "ilc/core/atomic_file.h"
+#include "ilc/io/atomic_file.h"
 
 namespace ilc::testing {
 

@@ -1,5 +1,5 @@
 // `ilc simulate` end to end: the Joint 6 task at the top position against
-// the calibration ranges of the specification (section 7), the log read
+// the calibration ranges of docs/robot.md, Calibration, the log read
 // back and its numbers recomputed, the options recorded, an excitation run,
 // the seed, and every refusal (height, joint, parameter file, overwriting
 // an input, options that need --excite).
@@ -12,12 +12,12 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "ilc/core/atomic_file.h"
-#include "ilc/core/log.h"
-#include "ilc/core/plot.h"
-#include "ilc/core/robot/parameters_io.h"
-#include "ilc/core/robot/simulation_log.h"
-#include "ilc/core/robot/vibration.h"
+#include "ilc/io/atomic_file.h"
+#include "ilc/io/log.h"
+#include "ilc/plot/plot.h"
+#include "ilc/robot/parameters_io.h"
+#include "ilc/robot/simulation_log.h"
+#include "ilc/robot/vibration.h"
 #include "run_command.h"
 
 namespace fs = std::filesystem;

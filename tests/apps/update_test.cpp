@@ -12,9 +12,9 @@
 #include <string>
 
 #include "eigen_compare.h"
-#include "ilc/core/atomic_file.h"
-#include "ilc/core/learning_state.h"
-#include "ilc/core/log.h"
+#include "ilc/io/atomic_file.h"
+#include "ilc/io/learning_state.h"
+#include "ilc/io/log.h"
 #include "ilc/core/lti.h"
 #include "ilc/core/transfer_function.h"
 #include "run_command.h"

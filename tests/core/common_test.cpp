@@ -3,7 +3,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "ilc/core/atomic_file.h"
+#include "ilc/io/atomic_file.h"
 #include "ilc/core/errors.h"
 
 namespace fs = std::filesystem;

@@ -7,7 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "eigen_compare.h"
-#include "ilc/core/config.h"
+#include "ilc/io/config.h"
 
 namespace fs = std::filesystem;
 using ilc::ConfigNode;

@@ -6,8 +6,8 @@
 #include <nlohmann/json.hpp>
 
 #include "eigen_compare.h"
-#include "ilc/core/atomic_file.h"
-#include "ilc/core/config.h"
+#include "ilc/io/atomic_file.h"
+#include "ilc/io/config.h"
 
 namespace fs = std::filesystem;
 using ilc::ConfigNode;

@@ -10,8 +10,8 @@
 #include <random>
 
 #include "eigen_compare.h"
-#include "ilc/core/atomic_file.h"
-#include "ilc/core/log.h"
+#include "ilc/io/atomic_file.h"
+#include "ilc/io/log.h"
 #include "log_test_files.h"
 
 namespace fs = std::filesystem;

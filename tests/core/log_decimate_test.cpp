@@ -10,7 +10,7 @@
 #include <string>
 
 #include "eigen_compare.h"
-#include "ilc/core/log.h"
+#include "ilc/io/log.h"
 #include "log_test_files.h"
 
 using ilc::testing::CompareMatrices;

@@ -8,7 +8,7 @@
 #include <filesystem>
 #include <numbers>
 
-#include "ilc/core/log.h"
+#include "ilc/io/log.h"
 
 namespace fs = std::filesystem;
 

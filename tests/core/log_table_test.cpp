@@ -4,7 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "eigen_compare.h"
-#include "ilc/core/log.h"
+#include "ilc/io/log.h"
 #include "log_test_files.h"
 
 using ilc::testing::CompareMatrices;

@@ -9,7 +9,7 @@
 #include <string>
 
 #include "ilc/core/errors.h"
-#include "ilc/core/log.h"
+#include "ilc/io/log.h"
 
 namespace ilc::testing {
 

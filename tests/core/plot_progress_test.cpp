@@ -8,7 +8,7 @@
 #include <sstream>
 #include <string>
 
-#include "ilc/core/progress.h"
+#include "ilc/plot/progress.h"
 
 namespace {
 

@@ -12,8 +12,8 @@
 #include <numbers>
 #include <string>
 
-#include "ilc/core/atomic_file.h"
-#include "ilc/core/plot.h"
+#include "ilc/io/atomic_file.h"
+#include "ilc/plot/plot.h"
 
 namespace fs = std::filesystem;
 

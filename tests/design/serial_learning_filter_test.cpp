@@ -22,7 +22,7 @@ namespace {
 using ilc::testing::CompareMatrices;
 using ilc::testing::Tolerance;
 
-// The values of data/learning_filter_reference.py (Joint 2 of the spec).
+// The values of data/learning_filter_reference.py (a Joint 2-like drive, docs/robot.md, Elastic drives).
 NominalJointModel Joint2() {
   NominalJointModel m;
   m.drive.n_eq = 150.0;

@@ -11,7 +11,7 @@
 
 #include "eigen_compare.h"
 #include "ilc/core/errors.h"
-#include "ilc/core/learning_state.h"
+#include "ilc/io/learning_state.h"
 
 namespace ilc {
 namespace {

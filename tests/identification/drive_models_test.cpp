@@ -12,7 +12,7 @@
 #include <unsupported/Eigen/MatrixFunctions>
 
 #include "eigen_compare.h"
-#include "ilc/core/robot/drives.h"
+#include "ilc/robot/drives.h"
 #include "ilc/identification/drive_models.h"
 
 namespace ilc::identification {

@@ -10,7 +10,7 @@
 #include <random>
 
 #include "eigen_compare.h"
-#include "ilc/core/log.h"
+#include "ilc/io/log.h"
 #include "ilc/identification/output_error.h"
 
 namespace ilc::identification {

@@ -26,7 +26,7 @@
 #include <filesystem>
 #include <numbers>
 
-#include "ilc/core/log.h"
+#include "ilc/io/log.h"
 #include "ilc/identification/output_error.h"
 
 namespace ilc::identification {

@@ -1,4 +1,4 @@
-#include "ilc/core/config.h"
+#include "ilc/io/config.h"
 
 #include <yaml-cpp/yaml.h>
 
@@ -12,7 +12,7 @@
 #include <system_error>
 #include <unordered_map>
 
-#include "ilc/core/atomic_file.h"
+#include "ilc/io/atomic_file.h"
 
 namespace ilc {
 namespace fs = std::filesystem;

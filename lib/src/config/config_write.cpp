@@ -6,8 +6,8 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
-#include "ilc/core/atomic_file.h"
-#include "ilc/core/config.h"
+#include "ilc/io/atomic_file.h"
+#include "ilc/io/config.h"
 
 namespace ilc {
 namespace {

@@ -1,11 +1,11 @@
-#include "ilc/core/learning_state.h"
+#include "ilc/io/learning_state.h"
 
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
 
-#include "ilc/core/config.h"
+#include "ilc/io/config.h"
 #include "ilc/core/errors.h"
 
 namespace ilc {

@@ -8,7 +8,7 @@
 #include <string_view>
 #include <system_error>
 
-#include "ilc/core/atomic_file.h"
+#include "ilc/io/atomic_file.h"
 #include "ilc/core/errors.h"
 #include "log_internal.h"
 

@@ -4,7 +4,7 @@
 
 #include "ilc/core/errors.h"
 #include "ilc/core/filter.h"
-#include "ilc/core/log.h"
+#include "ilc/io/log.h"
 #include "log_internal.h"
 
 namespace ilc {

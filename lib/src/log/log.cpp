@@ -1,4 +1,4 @@
-#include "ilc/core/log.h"
+#include "ilc/io/log.h"
 
 #include <algorithm>
 #include <cctype>

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "ilc/core/log.h"
+#include "ilc/io/log.h"
 
 namespace ilc::log_internal {
 

@@ -12,7 +12,7 @@
 #include <sstream>
 #include <system_error>
 
-#include "ilc/core/atomic_file.h"
+#include "ilc/io/atomic_file.h"
 #include "ilc/core/errors.h"
 #include "log_internal.h"
 

@@ -1,4 +1,4 @@
-#include "ilc/core/plot.h"
+#include "ilc/plot/plot.h"
 
 #include <fcntl.h>
 #include <signal.h>
@@ -21,7 +21,7 @@
 #include <system_error>
 #include <thread>
 
-#include "ilc/core/atomic_file.h"
+#include "ilc/io/atomic_file.h"
 #include "ilc/core/errors.h"
 
 extern char** environ;

@@ -1,4 +1,4 @@
-#include "ilc/core/progress.h"
+#include "ilc/plot/progress.h"
 
 #include <unistd.h>
 

@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Reference frequency responses for tests/design/serial_learning_filter_test.cpp.
 
-The nominal equivalent drive of one joint (spec eqs. 4-6) with load inertia
+The nominal equivalent drive of one joint (paper eqs. 4-6; docs/robot.md, Elastic drives) with load inertia
 J_l, input motor torque u, outputs the motor angle th_m and the load angle
 th_l, discretized by zero-order hold at Ts with scipy.linalg.expm of the
 augmented matrix [[A, B], [0, 0]] Ts. The discrete responses
@@ -14,7 +14,7 @@ Run: /usr/bin/python3 learning_filter_reference.py  (writes learning_filter_join
 import numpy as np
 from scipy.linalg import expm
 
-# Joint 2 (yaw) of the spec, representative values (see the test).
+# A Joint 2-like drive (gear ratios and motor of docs/robot.md, Elastic drives), other values representative (see the test).
 N_EQ = 150.0  # N1 N2 = 5 * 30
 J_EQ = 4e-3 + 1e-3 / 25.0
 D_EQ = 1e-3

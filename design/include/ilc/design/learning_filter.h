@@ -4,7 +4,7 @@
 //   L(z) = P_eu_hat^-1(z) = P_lu_hat^-1(z) P_mu_hat(z),
 //
 // for one joint modelled as the nominal equivalent single-stage elastic
-// drive (spec eqs. 4-6) with its load,
+// drive (paper eqs. 4-6; docs/robot.md, Elastic drives) with its load,
 //
 //   J_eq th_m'' + d_eq th_m' = u - (1/N_eq) [k_req (th_m/N_eq - th_l) + d_req (th_m'/N_eq - th_l')]
 //   J_l  th_l'' + d_l  th_l' =            k_req (th_m/N_eq - th_l) + d_req (th_m'/N_eq - th_l'),
@@ -36,7 +36,7 @@
 #include <string>
 
 #include "ilc/core/lti.h"
-#include "ilc/core/robot/drives.h"
+#include "ilc/core/mechanics.h"
 #include "ilc/design/zpetc.h"
 
 namespace ilc::design {
@@ -46,7 +46,7 @@ namespace ilc::design {
 /// inertia J_l of the configuration (the diagonal entry of the load-side
 /// mass matrix, kg m^2 or kg).
 struct NominalJointModel {
-  robot::EquivalentDrive drive;
+  EquivalentDrive drive;
   double j_l = 0.0;
 
   /// False naming the field unless n_eq != 0, j_eq, j_l, k_req > 0,

@@ -4,8 +4,8 @@
 // a fixed-step RK4 integrator, so that Ceres differentiates the simulation
 // exactly (ceres::Jet) and the double path allocates nothing per step.
 //
-// Equations follow the LCD robot specification (design/lcd-robot.md, section
-// 4), which cleans up eqs. (1)-(6) of Tsai, Chen, Yun, Tomizuka, "Iterative
+// Equations follow docs/robot.md, Elastic drives, which writes out
+// eqs. (1)-(6) of Tsai, Chen, Yun, Tomizuka, "Iterative
 // Learning Control for Vibration Reduction in Industrial Robots with Link
 // Flexibility". u is the drive (motor) torque, = gain * measured input; a
 // scaled controller output is handled by a free or known `gain`.
@@ -171,7 +171,7 @@ struct TwoStageDrive : SmoothFriction {
   }
 };
 
-/// Torsional link mode of the LCD robot (spec. section 3) as seen by the
+/// Torsional link mode of the LCD robot (docs/robot.md, Torsion of the vertical links) as seen by the
 /// laser tracker: the upper assembly (Link 4 with both arms, hands and
 /// payload, lumped with Link 3) of yaw inertia I on the twist spring of the
 /// cylindrical Joints 3 and 4, whose base, Link 2, is turned by Joint 2:

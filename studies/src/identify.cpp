@@ -1,0 +1,658 @@
+#include "ilc/studies/identify.h"
+
+#include <algorithm>
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "ilc/io/atomic_file.h"
+#include "ilc/core/errors.h"
+#include "ilc/io/log.h"
+#include "ilc/plot/plot.h"
+
+namespace ilc::studies {
+
+using namespace ::ilc::identification;
+
+using ::ilc::internal::Concat;
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+namespace {
+
+std::vector<fs::path> ReadPaths(const ConfigNode& node) {
+  std::vector<fs::path> out;
+  if (node.IsScalar()) {
+    out.push_back(node.AsPath());
+  } else {
+    for (const ConfigNode& e : node.Elements()) out.push_back(e.AsPath());
+  }
+  return out;
+}
+
+ColumnSpec ReadColumn(const ConfigNode& node) {
+  ColumnSpec c;
+  if (node.IsScalar()) {
+    c.name = node.As<std::string>();
+    return c;
+  }
+  node.RequireOnlyKeys({"name", "scale", "unit", "plus"});
+  c.name = node.Get<std::string>("name");
+  c.scale = node.Get<double>("scale", 1.0);
+  if (!std::isfinite(c.scale) || c.scale == 0.0) {
+    throw node["scale"].Error(Concat("must be finite and non-zero, got ", c.scale));
+  }
+  c.unit = node.Get("unit", "");
+  if (node.Has("plus")) {
+    for (const ConfigNode& t : node["plus"].Elements()) {
+      t.RequireOnlyKeys({"name", "scale"});
+      ColumnTerm term{t.Get<std::string>("name"), t.Get<double>("scale", 1.0)};
+      if (!std::isfinite(term.scale) || term.scale == 0.0) {
+        throw t["scale"].Error(Concat("must be finite and non-zero, got ", term.scale));
+      }
+      c.plus.push_back(std::move(term));
+    }
+  }
+  return c;
+}
+
+void ReadParameters(const ConfigNode& node, ParameterSet* set) {
+  for (const std::string& name : node.Keys()) {
+    const ConfigNode p = node[name];
+    const int i = set->IndexOf(name);
+    if (i < 0) {
+      std::string known;
+      for (const auto& s : set->specs()) known += (known.empty() ? "" : ", ") + s.name;
+      throw p.Error("the model has no parameter '" + name + "'; it has: " + known);
+    }
+    ParameterSpec& s = set->at(i);
+    if (p.IsScalar()) {
+      s.initial = p.As<double>();
+    } else {
+      p.RequireOnlyKeys({"value", "fixed", "lower", "upper", "scale", "prior"});
+      s.initial = p.Get<double>("value", s.initial);
+      s.fixed = p.Get<bool>("fixed", s.fixed);
+      s.lower = p.Get<double>("lower", s.lower);
+      s.upper = p.Get<double>("upper", s.upper);
+      s.scale = p.Get<double>("scale", s.scale);
+      if (p.Has("prior")) {
+        const ConfigNode pr = p["prior"];
+        pr.RequireOnlyKeys({"mean", "std"});
+        s.prior = GaussianPrior{pr.Get<double>("mean"), pr.Get<double>("std")};
+      }
+    }
+    std::string why;
+    if (!s.IsValid(&why)) throw p.Error(why);
+  }
+}
+
+OutputErrorOptions ReadOutputError(const ConfigNode& e, int outputs) {
+  OutputErrorOptions o;
+  o.shooting_interval = e.Get<int>("shooting_interval", o.shooting_interval);
+  o.continuity_weight = e.Get<double>("continuity_weight", o.continuity_weight);
+  o.substeps = e.Get<int>("substeps", o.substeps);
+  if (e.Has("input_hold")) {
+    o.input_hold = e.GetChoice("input_hold", {"zero_order", "linear"}) == "linear"
+                       ? InputHold::kLinear
+                       : InputHold::kZeroOrder;
+  }
+  if (e.Has("output_noise_std")) {
+    o.output_noise_std = e.Get<std::vector<double>>("output_noise_std");
+    if (static_cast<int>(o.output_noise_std.size()) != outputs) {
+      throw e["output_noise_std"].Error(Concat("expected ", outputs, " values (one per output), got ",
+                                               o.output_noise_std.size()));
+    }
+  }
+  if (e.Has("loss")) {
+    const std::string l = e.GetChoice("loss", {"none", "huber", "cauchy"});
+    o.loss = l == "huber" ? RobustLoss::kHuber : l == "cauchy" ? RobustLoss::kCauchy : RobustLoss::kNone;
+  }
+  o.loss_scale = e.Get<double>("loss_scale", o.loss_scale);
+  if (e.Has("covariance")) {
+    o.covariance_model = e.GetChoice("covariance", {"white", "colored"}) == "colored"
+                             ? CovarianceModel::kColoredNoise
+                             : CovarianceModel::kWhiteNoise;
+  }
+  o.covariance_bandwidth = e.Get<int>("covariance_window", o.covariance_bandwidth);
+  if (o.covariance_bandwidth < 0) {
+    throw e["covariance_window"].Error(
+        Concat("expected a window >= 0 samples (0: chosen from the data), got ",
+               o.covariance_bandwidth));
+  }
+  o.max_iterations = e.Get<int>("max_iterations", o.max_iterations);
+  o.function_tolerance = e.Get<double>("function_tolerance", o.function_tolerance);
+  o.motor_equation_only = e.Get<bool>("motor_equation_only", false);
+  if (e.Has("global")) {
+    const ConfigNode g = e["global"];
+    g.RequireOnlyKeys({"parameters", "algorithm", "max_evaluations", "shooting_interval"});
+    o.global.enabled = true;
+    o.global.parameters = g.Get<std::vector<std::string>>("parameters", {});
+    o.global.algorithm = g.Get("algorithm", o.global.algorithm.c_str());
+    o.global.max_evaluations = g.Get<int>("max_evaluations", o.global.max_evaluations);
+    o.global.shooting_interval = g.Get<int>("shooting_interval", o.global.shooting_interval);
+  }
+  std::string why;
+  if (!o.IsValid(&why)) throw e.Error(why);
+  return o;
+}
+
+// Samples of `log` with t in [start, end].
+Log Crop(const Log& log, double start, double end) {
+  const auto t = log.Time();
+  Eigen::Index a = 0, b = log.NumSamples();
+  while (a < b && t[a] < start) ++a;
+  while (b > a && t[b - 1] > end) --b;
+  Log out(log.names(), log.units(), log.data().middleRows(a, b - a), log.time_column());
+  out.set_source(log.source());
+  return out;
+}
+
+int MinSamples(const IdentifyConfig& c) {
+  int m = 10;
+  if (c.method != IdentifyMethod::kEquationError) m = std::max(m, 2 * c.output_error.shooting_interval);
+  if (c.method != IdentifyMethod::kOutputError) m = std::max(m, 2 * c.equation_error.trim_samples + 10);
+  return m;
+}
+
+json FitJson(const std::vector<ChannelFit>& fit) {
+  json a = json::array();
+  for (const ChannelFit& c : fit) {
+    a.push_back({{"channel", c.channel},
+                 {"nrmse", c.nrmse},
+                 {"fit_percent", 100.0 * (1.0 - c.nrmse)},
+                 {"relative_error_percent", c.relative_error_percent},
+                 {"rms_error", c.rms_error}});
+  }
+  return a;
+}
+
+json NumberOrNull(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+
+json ParametersJson(const EstimatedParameters& r) {
+  json p = json::object();
+  for (const ParameterEstimate& e : r.parameters) {
+    p[e.name] = {{"estimate", e.estimate},
+                 {"std", NumberOrNull(e.std)},
+                 {"unit", e.unit},
+                 {"fixed", e.fixed},
+                 {"at_bound", e.at_bound}};
+  }
+  return p;
+}
+
+json MatrixOrNull(const Eigen::MatrixXd& m) {
+  if (m.size() == 0 || !m.allFinite()) return nullptr;
+  return MatrixToJson(m);
+}
+
+void WriteFitCsv(const fs::path& path, const DriveData& d, const Eigen::MatrixXd& predicted,
+                 const std::vector<std::string>& names, const std::vector<ColumnSpec>& outputs) {
+  Log log = Log::WithUniformTime(d.samples(), d.sample_time);
+  for (std::size_t c = 0; c < names.size(); ++c) {
+    const Eigen::Index j = static_cast<Eigen::Index>(c);
+    log.AddColumn("measured_" + names[c], outputs[c].unit, d.outputs.col(j));
+    log.AddColumn("predicted_" + names[c], outputs[c].unit, predicted.col(j));
+  }
+  WriteLog(path, log);
+}
+
+const char* KindName(DriveKind kind) {
+  switch (kind) {
+    case DriveKind::kRigid:
+      return "rigid";
+    case DriveKind::kTwoMass:
+      return "two_mass";
+    case DriveKind::kTwoStage:
+      return "two_stage";
+    case DriveKind::kTorsion:
+      return "torsion";
+    case DriveKind::kTwoMassTorsion:
+      return "two_mass_torsion";
+  }
+  return "unknown";
+}
+
+std::string SafeStem(const fs::path& p) {
+  std::string s = p.stem().string();
+  for (char& ch : s) {
+    if (!std::isalnum(static_cast<unsigned char>(ch)) && ch != '_' && ch != '-') ch = '_';
+  }
+  return s;
+}
+
+}  // namespace
+
+IdentifyConfig ReadIdentifyConfig(const ConfigNode& root) {
+  root.RequireOnlyKeys({"logs", "columns", "preprocess", "model", "parameters", "estimator",
+                        "robot_export"});
+  IdentifyConfig c;
+  c.source = root.file();
+
+  const ConfigNode logs = root["logs"];
+  logs.RequireOnlyKeys({"estimation", "validation"});
+  c.estimation_logs = ReadPaths(logs["estimation"]);
+  if (c.estimation_logs.empty()) throw logs["estimation"].Error("needs at least one log");
+  if (logs.Has("validation")) c.validation_logs = ReadPaths(logs["validation"]);
+
+  const ConfigNode model = root["model"];
+  model.RequireOnlyKeys({"kind", "load_motion", "friction_velocity_scale", "friction_law",
+                         "motor_output_on_load_side"});
+  const std::string kind =
+      model.GetChoice("kind", {"rigid", "two_mass", "two_stage", "torsion", "two_mass_torsion"});
+  c.model.kind = kind == "rigid"       ? DriveKind::kRigid
+                 : kind == "two_mass"  ? DriveKind::kTwoMass
+                 : kind == "two_stage" ? DriveKind::kTwoStage
+                 : kind == "torsion"   ? DriveKind::kTorsion
+                                       : DriveKind::kTwoMassTorsion;
+  c.model.load_motion = model.GetChoice("load_motion", {"rotary", "linear"}, "rotary") == "linear"
+                            ? LoadMotion::kLinear
+                            : LoadMotion::kRotary;
+  if (model.Has("friction_velocity_scale")) {
+    c.model.friction_velocity_scale = model.GetPositive<double>("friction_velocity_scale");
+  }
+  c.model.friction_law = model.GetChoice("friction_law", {"tanh", "algebraic"}, "tanh") == "algebraic"
+                             ? FrictionLaw::kAlgebraic
+                             : FrictionLaw::kTanh;
+  c.model.motor_output_on_load_side = model.Get<bool>("motor_output_on_load_side", false);
+  std::string why;
+  if (!c.model.IsValid(&why)) throw model.Error(why);
+  const int outputs = NumOutputs(c.model.kind);
+
+  const ConfigNode columns = root["columns"];
+  columns.RequireOnlyKeys({"time", "input", "outputs"});
+  c.time_column = columns.Get("time", "t");
+  c.input = ReadColumn(columns["input"]);
+  for (const ConfigNode& o : columns["outputs"].Elements()) c.outputs.push_back(ReadColumn(o));
+  if (static_cast<int>(c.outputs.size()) != outputs) {
+    std::string names;
+    for (const std::string& n : OutputNames(c.model.kind)) names += (names.empty() ? "" : ", ") + n;
+    throw columns["outputs"].Error(Concat("the ", kind, " model has ", outputs, " outputs (", names,
+                                          "), got ", c.outputs.size(), " columns"));
+  }
+
+  if (root.Has("preprocess")) {
+    const ConfigNode p = root["preprocess"];
+    p.RequireOnlyKeys({"start_s", "end_s", "decimate"});
+    c.start_s = p.Get<double>("start_s", c.start_s);
+    c.end_s = p.Get<double>("end_s", c.end_s);
+    c.decimate = p.Has("decimate") ? p.GetInRange<int>("decimate", 1, 1000) : 1;
+    if (!(c.start_s < c.end_s)) {
+      throw p.Error(Concat("start_s ", c.start_s, " must be < end_s ", c.end_s));
+    }
+  }
+
+  c.parameters = DefaultParameters(c.model);
+  if (root.Has("parameters")) ReadParameters(root["parameters"], &c.parameters);
+
+  if (root.Has("estimator")) {
+    const ConfigNode e = root["estimator"];
+    e.RequireOnlyKeys({"method", "shooting_interval", "continuity_weight", "substeps",
+                       "input_hold", "output_noise_std", "loss", "loss_scale", "covariance",
+                       "covariance_window", "max_iterations", "function_tolerance",
+                       "motor_equation_only", "global", "equation_error"});
+    const std::string method =
+        e.GetChoice("method", {"output_error", "equation_error", "both"}, "both");
+    c.method = method == "output_error"     ? IdentifyMethod::kOutputError
+               : method == "equation_error" ? IdentifyMethod::kEquationError
+                                            : IdentifyMethod::kBoth;
+    c.output_error = ReadOutputError(e, outputs);
+    if (c.output_error.motor_equation_only) {
+      if (c.model.kind != DriveKind::kTwoMass) {
+        throw e["motor_equation_only"].Error("applies to the two_mass model only");
+      }
+      // The equation-error start of method `both` fits the same equation.
+      c.equation_error.motor_equation_only = true;
+    }
+    if (e.Has("equation_error")) {
+      const ConfigNode q = e["equation_error"];
+      q.RequireOnlyKeys({"lowpass_hz", "lowpass_order", "trim_samples", "motor_equation_only"});
+      c.equation_error.motor_equation_only =
+          q.Get<bool>("motor_equation_only", c.equation_error.motor_equation_only);
+      if (c.equation_error.motor_equation_only && c.model.kind != DriveKind::kTwoMass) {
+        throw q["motor_equation_only"].Error("applies to the two_mass model only");
+      }
+      c.equation_error.lowpass_cutoff_hz = q.Get<double>("lowpass_hz", 0.0);
+      c.equation_error.lowpass_order = q.Get<int>("lowpass_order", c.equation_error.lowpass_order);
+      c.equation_error.trim_samples = q.Get<int>("trim_samples", c.equation_error.trim_samples);
+      if (!c.equation_error.IsValid(&why)) throw q.Error(why);
+    }
+  }
+  if (c.model.kind == DriveKind::kTwoStage && c.method == IdentifyMethod::kEquationError) {
+    throw root["estimator"]["method"].Error(
+        "equation error is not available for the two_stage model (its intermediate stage is not "
+        "measured); use output_error");
+  }
+  if ((c.model.kind == DriveKind::kTorsion || c.model.kind == DriveKind::kTwoMassTorsion) &&
+      c.method == IdentifyMethod::kEquationError) {
+    throw root["estimator"]["method"].Error(
+        Concat("equation error is not available for the ", kind, " model; use output_error"));
+  }
+  if (root.Has("robot_export")) {
+    const ConfigNode r = root["robot_export"];
+    r.RequireOnlyKeys({"joint"});
+    c.robot_export = r.GetChoice("joint", {"joint1", "joint2", "joint3", "joint4", "joint5", "joint6"});
+    if (c.model.kind == DriveKind::kRigid || c.model.kind == DriveKind::kTorsion) {
+      throw r.Error(Concat("the ", kind,
+                           " model has no drive parameters to export; use two_mass or two_stage"));
+    }
+  }
+  return c;
+}
+
+DriveData LoadDriveData(const IdentifyConfig& config, const fs::path& path) {
+  LogReadOptions read;
+  read.time_column = config.time_column;
+  auto want = [&](const std::string& name) {
+    if (std::find(read.columns.begin(), read.columns.end(), name) == read.columns.end()) {
+      read.columns.push_back(name);
+    }
+  };
+  want(config.input.name);
+  for (const ColumnTerm& t : config.input.plus) want(t.name);
+  for (const ColumnSpec& o : config.outputs) {
+    want(o.name);
+    for (const ColumnTerm& t : o.plus) want(t.name);
+  }
+  Log log = ReadLog(path, read);
+  log = Crop(log, config.start_s, config.end_s);
+  const std::string file = path.string();
+  if (log.NumSamples() < 2) {
+    throw InputError({file, 0, ""}, Concat("no samples between start_s ", config.start_s,
+                                           " and end_s ", config.end_s, " s"));
+  }
+  if (config.decimate > 1) {
+    try {
+      log = DecimateLog(log, config.decimate);
+    } catch (const std::invalid_argument& e) {
+      throw InputError({file, 0, ""}, Concat("cannot decimate by ", config.decimate, ": ", e.what()));
+    }
+  }
+  DriveData d;
+  d.name = path.filename().string();
+  d.sample_time = log.SampleTime();
+  auto signal = [&log](const ColumnSpec& c) {
+    Eigen::VectorXd v = log.Column(c.name) * c.scale;
+    for (const ColumnTerm& t : c.plus) v += log.Column(t.name) * t.scale;
+    return v;
+  };
+  d.input = signal(config.input);
+  d.outputs.resize(log.NumSamples(), static_cast<Eigen::Index>(config.outputs.size()));
+  for (std::size_t c = 0; c < config.outputs.size(); ++c) {
+    d.outputs.col(static_cast<Eigen::Index>(c)) = signal(config.outputs[c]);
+  }
+  const int min_samples = MinSamples(config);
+  if (d.samples() < min_samples) {
+    throw InputError({file, 0, ""},
+                     Concat("too short: ", d.samples(), " samples (after cropping and decimation); "
+                            "at least ", min_samples, " are needed (2 x estimator.shooting_interval)"));
+  }
+  if (d.input.maxCoeff() == d.input.minCoeff()) {
+    throw InputError({file, 0, config.input.name},
+                     Concat("the input is constant (", d.input[0], " in all ", d.samples(),
+                            " samples); the experiment must excite the drive"));
+  }
+  try {
+    ValidateDriveData(d, NumOutputs(config.model.kind), min_samples);
+  } catch (const std::invalid_argument& e) {
+    throw InputError({file, 0, ""}, e.what());
+  }
+  return d;
+}
+
+IdentifyResult RunIdentify(const IdentifyConfig& config, const fs::path& out_dir,
+                           const std::function<void(const std::string&)>& progress) {
+  auto say = [&](const std::string& line) {
+    if (progress) progress(line);
+  };
+  IdentifyResult result;
+  std::vector<DriveData> estimation, validation;
+  for (const fs::path& p : config.estimation_logs) {
+    estimation.push_back(LoadDriveData(config, p));
+    say(Concat("read ", p.string(), ": ", estimation.back().samples(), " samples at ",
+               1.0 / estimation.back().sample_time, " Hz"));
+  }
+  for (const fs::path& p : config.validation_logs) validation.push_back(LoadDriveData(config, p));
+
+  ParameterSet start = config.parameters;
+  const bool ee_possible =
+      config.model.kind != DriveKind::kTwoStage && config.model.kind != DriveKind::kTorsion &&
+      config.model.kind != DriveKind::kTwoMassTorsion &&
+      (config.model.kind == DriveKind::kRigid ||
+       (start.at(TwoMassDrive::kN).fixed && start.at(TwoMassDrive::kEl).fixed));
+  if (config.method == IdentifyMethod::kEquationError ||
+      (config.method == IdentifyMethod::kBoth && ee_possible)) {
+    say("equation error");
+    result.equation_error = EstimateEquationError(config.model, start, estimation, config.equation_error);
+    result.ran_equation_error = true;
+    say(result.equation_error.BriefReport());
+    if (config.method == IdentifyMethod::kBoth &&
+        result.equation_error.termination == Termination::kConverged &&
+        result.equation_error.result.estimates.allFinite()) {
+      for (int i : start.FreeIndices()) {
+        ParameterSpec& s = start.at(i);
+        const double v = std::clamp(result.equation_error.result.estimates[i], s.lower, s.upper);
+        // A physical parameter the equation error put on its bound keeps the
+        // configured start (0 would stall a scaled optimisation).
+        if (!(v == 0.0 && s.initial != 0.0)) s.initial = v;
+      }
+    }
+  } else if (config.method == IdentifyMethod::kBoth) {
+    say("equation error skipped (needs a rigid or two_mass model with N and e_l fixed)");
+  }
+  result.result = result.equation_error.result;
+  if (config.method != IdentifyMethod::kEquationError) {
+    say("output error");
+    OutputErrorOptions o = config.output_error;
+    o.progress = progress;
+    result.output_error = EstimateOutputError(config.model, start, estimation, o);
+    result.ran_output_error = true;
+    result.result = result.output_error.result;
+    say(result.output_error.BriefReport());
+    for (const DriveData& v : validation) {
+      result.validation.push_back(
+          ValidateOutputError(config.model, result.result.ToParameterSet(config.parameters), v, o));
+    }
+  }
+
+  // parameters.json
+  json j;
+  j["config"] = config.source.string();
+  j["model"] = {{"kind", KindName(config.model.kind)},
+                {"load_motion", config.model.load_motion == LoadMotion::kLinear ? "linear" : "rotary"},
+                {"friction_velocity_scale", config.model.friction_velocity_scale},
+                {"friction_law",
+                 config.model.friction_law == FrictionLaw::kAlgebraic ? "algebraic" : "tanh"},
+                {"motor_output_on_load_side", config.model.motor_output_on_load_side},
+                {"motor_equation_only", config.output_error.motor_equation_only}};
+  j["parameters"] = ParametersJson(result.result);
+  j["parameter_order"] = json::array();
+  for (const auto& p : result.result.parameters) j["parameter_order"].push_back(p.name);
+  j["correlation"] = MatrixOrNull(result.result.correlation);
+  j["covariance"] = MatrixOrNull(result.result.covariance);
+  // The fitted outputs: the motor position alone for motor_equation_only.
+  std::vector<std::string> names = OutputNames(config.model.kind);
+  if (config.output_error.motor_equation_only) names.resize(1);
+  json fit = {{"estimation", json::array()}, {"validation", json::array()}};
+  if (result.ran_output_error) {
+    for (const ExperimentFit& f : result.output_error.fit) {
+      fit["estimation"].push_back({{"log", f.name},
+                                   {"prediction", FitJson(f.prediction)},
+                                   {"simulation", FitJson(f.simulation)}});
+    }
+    for (const ExperimentFit& f : result.validation) {
+      fit["validation"].push_back({{"log", f.name},
+                                   {"prediction", FitJson(f.prediction)},
+                                   {"simulation", FitJson(f.simulation)}});
+    }
+  }
+  j["fit"] = fit;
+  json solver = json::object();
+  if (result.ran_equation_error) {
+    const EquationErrorSummary& e = result.equation_error;
+    solver["equation_error"] = {{"termination", ToString(e.termination)},
+                                {"message", e.message},
+                                {"iterations", e.iterations},
+                                {"rows", e.rows},
+                                {"residual_rms", e.residual_rms},
+                                {"time_s", e.solve_time_s},
+                                {"parameters", ParametersJson(e.result)}};
+  }
+  if (result.ran_output_error) {
+    const OutputErrorSummary& s = result.output_error;
+    solver["output_error"] = {{"termination", ToString(s.termination)},
+                              {"message", s.message},
+                              {"iterations", s.iterations},
+                              {"initial_cost", s.ceres.initial_cost},
+                              {"final_cost", s.ceres.final_cost},
+                              {"variance_factor", s.variance_factor},
+                              {"covariance", s.white_noise_std.size() ? "colored" : "white"},
+                              {"covariance_window_samples", s.covariance_bandwidth_used},
+                              {"noise_std_used", s.noise_std_used},
+                              {"residual_rms", s.residual_rms},
+                              {"solve_time_s", s.solve_time_s},
+                              {"covariance_time_s", s.covariance_time_s},
+                              {"covariance_message", s.ceres.covariance_message},
+                              {"ceres_brief_report", s.ceres.brief_report}};
+    if (s.global.run) {
+      solver["global"] = {{"algorithm", s.global.algorithm},
+                          {"nlopt_result", s.global.nlopt_result},
+                          {"evaluations", s.global.evaluations},
+                          {"initial_cost", s.global.initial_cost},
+                          {"best_cost", s.global.best_cost},
+                          {"parameters", s.global.parameters},
+                          {"time_s", s.global_time_s}};
+    }
+  }
+  j["solver"] = solver;
+
+  fs::create_directories(out_dir);
+  if (result.ran_output_error) {
+    Figure figure;
+    figure.title = "identification: measured and predicted outputs";
+    std::vector<std::pair<const DriveData*, const ExperimentFit*>> shown;
+    shown.emplace_back(&estimation.front(), &result.output_error.fit.front());
+    if (!validation.empty()) shown.emplace_back(&validation.front(), &result.validation.front());
+    const bool no_deflection = config.model.kind == DriveKind::kRigid ||
+                               config.model.kind == DriveKind::kTorsion ||
+                               config.output_error.motor_equation_only;
+    const double f = no_deflection ? 0.0
+                     : config.model.motor_output_on_load_side
+                         ? 1.0
+                         : 1.0 / (config.model.kind == DriveKind::kTwoMass ||
+                                          config.model.kind == DriveKind::kTwoMassTorsion
+                                      ? result.result.estimates[TwoMassDrive::kN]
+                                      : result.result.estimates[TwoStageDrive::kN1] *
+                                            result.result.estimates[TwoStageDrive::kN2]);
+    int panels_per_log = 0;
+    for (const auto& [data, efit] : shown) {
+      const Eigen::VectorXd t =
+          Eigen::VectorXd::LinSpaced(data->samples(), 0.0, data->sample_time * static_cast<double>(data->samples() - 1));
+      const std::string role = data == &estimation.front() ? "estimation" : "validation";
+      int count = 0;
+      for (std::size_t c = 0; c < names.size(); ++c) {
+        const Eigen::Index jc = static_cast<Eigen::Index>(c);
+        PlotPanel& p = figure.AddPanel(role + " " + data->name + ": " + names[c], PlotAxis::Make("time", "s"),
+                                       PlotAxis::Make(names[c], config.outputs[c].unit));
+        p.AddLine("measured", t, data->outputs.col(jc));
+        p.AddLine("predicted", t, efit->predicted.col(jc));
+        ++count;
+      }
+      if (f != 0.0) {
+        PlotPanel& p = figure.AddPanel(role + " " + data->name + ": deflection", PlotAxis::Make("time", "s"),
+                                       PlotAxis::Make("deflection", config.outputs[1].unit));
+        p.AddLine("measured", t, data->outputs.col(0) * f - data->outputs.col(1));
+        p.AddLine("predicted", t, efit->predicted.col(0) * f - efit->predicted.col(1));
+        ++count;
+      }
+      panels_per_log = count;
+    }
+    figure.columns = panels_per_log;
+    figure.width_px = 450 * panels_per_log;
+    figure.height_px = 350 * static_cast<int>(shown.size());
+    PlotOptions po;
+    po.quiet = true;
+    const PlotSummary ps = RenderFigure(figure, out_dir / "fit.png", po);
+    result.plot_message = ps.BriefReport();
+    j["plot"] = {{"file", "fit.png"}, {"status", ToString(ps.status)}, {"message", ps.message}};
+    for (std::size_t e = 0; e < estimation.size(); ++e) {
+      WriteFitCsv(out_dir / ("fit_" + SafeStem(config.estimation_logs[e]) + ".csv"), estimation[e],
+                  result.output_error.fit[e].predicted, names, config.outputs);
+    }
+    for (std::size_t e = 0; e < validation.size(); ++e) {
+      WriteFitCsv(out_dir / ("fit_" + SafeStem(config.validation_logs[e]) + ".csv"), validation[e],
+                  result.validation[e].predicted, names, config.outputs);
+    }
+  }
+  if (!config.robot_export.empty()) {
+    WriteFileAtomically(out_dir / "robot_drive.yaml",
+                        RobotDriveParameters(config.model, config.robot_export,
+                                             result.result.estimates, result.result.std));
+    j["robot_export"] = "robot_drive.yaml";
+  }
+  WriteJson(out_dir / "parameters.json", j);
+  return result;
+}
+
+std::string RobotDriveParameters(const DriveModelOptions& model, const std::string& joint,
+                                 const Eigen::Ref<const Eigen::VectorXd>& estimates,
+                                 const Eigen::Ref<const Eigen::VectorXd>& std) {
+  ILC_CHECK_ARGUMENT(model.kind != DriveKind::kRigid && model.kind != DriveKind::kTorsion,
+                     "RobotDriveParameters: the ", KindName(model.kind),
+                     " model has no drive parameters");
+  const int P = NumParameters(model.kind);
+  ILC_CHECK_ARGUMENT(estimates.size() == P && std.size() == P, "RobotDriveParameters: expected ",
+                     P, " estimates and standard deviations, got ", estimates.size(), " and ",
+                     std.size());
+  auto section = [&](const Eigen::Ref<const Eigen::VectorXd>& v, bool is_std) {
+    json d = json::object();
+    auto put = [&](const char* key, double value) { d[key] = NumberOrNull(value); };
+    if (model.kind == DriveKind::kTwoStage) {
+      using S = TwoStageDrive;
+      put("n1", v[S::kN1]);
+      put("n2", v[S::kN2]);
+      put("jm_kgm2", v[S::kJm]);
+      put("ji_kgm2", v[S::kJi]);
+      put("kr1_nm_per_rad", v[S::kKr1]);
+      put("dr1_nms_per_rad", v[S::kDr1]);
+      put("kr2", v[S::kKr2]);
+      put("dr2", v[S::kDr2]);
+      put("dm_nms_per_rad", v[S::kDm]);
+      put("di_nms_per_rad", v[S::kDi]);
+      put("dl", v[S::kDl]);
+      // The robot plant lumps the intermediate stage into the motor
+      // (lib/include/ilc/robot/plant.h), so the intermediate Coulomb
+      // friction enters as its motor-side equivalent fic / n1; its standard
+      // deviation is combined as if fmc and fic were uncorrelated.
+      if (is_std) {
+        put("fmc_nm", std::hypot(v[S::kFmc], v[S::kFic] / estimates[S::kN1]));
+      } else {
+        put("fmc_nm", v[S::kFmc] + v[S::kFic] / v[S::kN1]);
+      }
+      put("flc", v[S::kFlc]);
+    } else {
+      using M = TwoMassDrive;
+      put("n_eq", v[M::kN]);
+      put("j_eq_kgm2", v[M::kJm]);
+      put("d_eq_nms_per_rad", v[M::kDm]);
+      put("k_req", v[M::kKr]);
+      put("d_req", v[M::kDr]);
+      put("jl", v[M::kJl]);
+      put("dl", v[M::kDl]);
+      put("fmc_nm", v[M::kFmc]);
+      put("flc", v[M::kFlc]);
+    }
+    return d;
+  };
+  const char* group = model.kind == DriveKind::kTwoStage ? "drives" : "equivalent_drives";
+  json doc;
+  doc[group][joint] = section(estimates, false);
+  doc[group][joint + "_std"] = section(std, true);
+  std::string header =
+      "# Identified drive parameters in the robot parameter file's format\n"
+      "# (data/robots/lcd_robot.yaml): SI units as the key names say; for a\n"
+      "# prismatic joint n2 / n_eq are in rad/m and kr2, dr2, dl, flc, k_req,\n"
+      "# d_req, jl in N/m, N s/m, N s/m, N, N/m, N s/m, kg. The <joint>_std\n"
+      "# entries are one standard deviation (0: held fixed).\n";
+  return header + ToYamlString(doc);
+}
+
+}  // namespace ilc::studies

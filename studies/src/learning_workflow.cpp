@@ -1,0 +1,314 @@
+#include "ilc/studies/learning_workflow.h"
+
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+#include <system_error>
+
+#include "design_config.h"
+#include "ilc/core/errors.h"
+#include "ilc/core/lti.h"
+#include "ilc/io/paths.h"
+#include "ilc/core/transfer_function.h"
+#include "ilc/design/learning_filter.h"
+
+namespace ilc::studies {
+
+using namespace ::ilc::design;
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string Fingerprint(const std::string& text) {
+  std::uint64_t hash = 14695981039346656037ull;  // FNV-1a 64
+  for (unsigned char c : text) {
+    hash ^= c;
+    hash *= 1099511628211ull;
+  }
+  char hex[17];
+  std::snprintf(hex, sizeof(hex), "%016llx", static_cast<unsigned long long>(hash));
+  return hex;
+}
+
+// A channel's entry, falling back to the design's `defaults` map.
+class ChannelNode {
+ public:
+  ChannelNode(ConfigNode channel, ConfigNode defaults)
+      : channel_(std::move(channel)), defaults_(std::move(defaults)) {}
+  bool Has(const std::string& key) const { return channel_.Has(key) || defaults_.Has(key); }
+  ConfigNode operator[](const std::string& key) const {
+    return channel_.Has(key) || !defaults_.Has(key) ? channel_[key] : defaults_[key];
+  }
+  template <class T>
+  T Get(const std::string& key, const T& fallback) const {
+    return Has(key) ? (*this)[key].template As<T>() : fallback;
+  }
+  const ConfigNode& node() const { return channel_; }
+
+ private:
+  ConfigNode channel_, defaults_;
+};
+
+PlantInverse ParseLearningFilter(const ConfigNode& node, double sample_time) {
+  const std::string type = node.GetChoice("type", {"joint", "inverse"});
+  try {
+    if (type == "joint") {
+      node.RequireOnlyKeys({"type", "n_eq", "j_eq", "d_eq", "k_req", "d_req", "d_l", "j_l",
+                            "inversion", "cancellable_zero_radius", "extension"});
+      NominalJointModel model;
+      model.drive.n_eq = node.Get<double>("n_eq");
+      model.drive.j_eq = node.GetPositive<double>("j_eq");
+      model.drive.d_eq = node.GetInRange<double>("d_eq", 0.0, 1e300, 0.0);
+      model.drive.k_req = node.GetPositive<double>("k_req");
+      model.drive.d_req = node.GetInRange<double>("d_req", 0.0, 1e300);
+      model.drive.dl = node.GetInRange<double>("d_l", 0.0, 1e300, 0.0);
+      model.j_l = node.GetPositive<double>("j_l");
+      std::string why;
+      if (!model.IsValid(&why)) throw node.Error(why);
+      return JointLearningFilter(model, sample_time, ParseInversionOptions(node));
+    }
+    node.RequireOnlyKeys({"type", "numerator", "denominator", "domain", "inversion",
+                          "cancellable_zero_radius", "extension"});
+    const std::string domain = node.GetChoice("domain", {"discrete", "continuous"});
+    TransferFunction tf{node.Get<Eigen::VectorXd>("numerator"),
+                        node.Get<Eigen::VectorXd>("denominator"),
+                        domain == "discrete" ? sample_time : 0.0};
+    std::string why;
+    if (!IsValid(tf, &why)) throw node.Error(why);
+    if (!IsProper(tf)) throw node["numerator"].Error("the model P must be proper");
+    const PlantInverseOptions options = ParseInversionOptions(node);
+    if (domain == "discrete") return PlantInverse::FromTransferFunction(tf, options);
+    return PlantInverse::FromStateSpace(Discretize(ToStateSpace(tf), sample_time), options);
+  } catch (const std::invalid_argument& e) {
+    throw node.Error(e.what());
+  }
+}
+
+QFilter ParseQFilter(const ConfigNode& node, double sample_time) {
+  return QFilter(ParseQFilterOptions(node, sample_time, 2.0), sample_time);
+}
+
+double Rms(const Eigen::Ref<const Eigen::VectorXd>& x) {
+  return std::sqrt(x.squaredNorm() / static_cast<double>(x.size()));
+}
+
+}  // namespace
+
+LearningDesignKey LearningDesign::Key() const {
+  LearningDesignKey key;
+  key.name = name;
+  key.fingerprint = fingerprint;
+  key.sample_time = sample_time;
+  key.samples = samples;
+  for (const LearningChannelSpec& c : channels) key.channels.push_back(c.name);
+  return key;
+}
+
+LearningDesign ParseLearningDesign(const ConfigNode& root) {
+  if (!root.IsMap()) throw root.Error("expected a learning design (a map)");
+  root.RequireOnlyKeys({"name", "sample_time_s", "samples", "time_column", "sampling_tolerance",
+                        "defaults", "channels"});
+  LearningDesign design;
+  design.file = root.file();
+  design.fingerprint = Fingerprint(root.ToJson().dump());
+  design.name = root.Get("name", "");
+  design.sample_time = root.GetPositive<double>("sample_time_s");
+  design.samples = root.GetPositive<int>("samples");
+  design.time_column = root.Get("time_column", "t");
+  design.sampling_tolerance = root.GetInRange<double>("sampling_tolerance", 0.0, 1.0, 1e-6);
+  const ConfigNode defaults = root.Has("defaults") ? root["defaults"] : ConfigNode();
+  const std::vector<std::string> inherited = {"error_sign",    "unit",          "learning_filter",
+                                              "q_filter",      "learning_gain", "order",
+                                              "taper_start_s", "taper_end_s"};
+  if (root.Has("defaults")) defaults.RequireOnlyKeys(inherited);
+
+  const std::vector<ConfigNode> entries = root["channels"].Elements();
+  if (entries.empty()) throw root["channels"].Error("must list at least one channel");
+  std::vector<SerialIlcChannel> law;
+  std::set<std::string> names;
+  for (const ConfigNode& entry : entries) {
+    std::vector<std::string> allowed = inherited;
+    allowed.insert(allowed.end(), {"name", "error_column", "corrects"});
+    entry.RequireOnlyKeys(allowed);
+    const ChannelNode channel(entry, defaults);
+    LearningChannelSpec spec;
+    spec.name = entry.Get<std::string>("name");
+    if (spec.name.empty()) throw entry["name"].Error("must not be empty");
+    if (!names.insert(spec.name).second) {
+      throw entry["name"].Error("channel '" + spec.name + "' is defined twice");
+    }
+    spec.error_column = entry.Get<std::string>("error_column");
+    spec.error_sign = channel.Get<double>("error_sign", 1.0);
+    if (spec.error_sign != 1.0 && spec.error_sign != -1.0) {
+      throw channel["error_sign"].Error("must be 1 or -1");
+    }
+    spec.corrects = entry.Get("corrects", spec.name.c_str());
+    spec.unit = channel.Get<std::string>("unit", "");
+
+    SerialIlcOptions options;
+    if (channel.Has("learning_gain")) {
+      options.learning_gain = channel["learning_gain"].AsPositive<double>();
+    }
+    if (channel.Has("order")) {
+      options.order =
+          channel["order"].AsChoice({"filter_before_learning", "filter_after_learning"}) ==
+                  "filter_before_learning"
+              ? LearningOrder::kFilterBeforeLearning
+              : LearningOrder::kFilterAfterLearning;
+    }
+    const double duration = static_cast<double>(design.samples) * design.sample_time;
+    if (channel.Has("taper_start_s")) {
+      options.taper_start_s = channel["taper_start_s"].AsInRange(0.0, duration);
+    }
+    if (channel.Has("taper_end_s")) {
+      options.taper_end_s = channel["taper_end_s"].AsInRange(0.0, duration);
+    }
+    if (options.taper_start_s + options.taper_end_s > duration) {
+      throw entry.Error(internal::Concat(
+          "taper_start_s + taper_end_s = ", options.taper_start_s + options.taper_end_s,
+          " s exceeds the trial's ", duration, " s"));
+    }
+    PlantInverse l = ParseLearningFilter(channel["learning_filter"], design.sample_time);
+    QFilterOptions default_q;
+    QFilter q = channel.Has("q_filter") ? ParseQFilter(channel["q_filter"], design.sample_time)
+                                        : QFilter(default_q, design.sample_time);
+    law.emplace_back(spec.name, std::move(l), std::move(q), options);
+    design.channels.push_back(std::move(spec));
+  }
+  design.law = std::make_shared<const SerialIlc>(std::move(law));
+  return design;
+}
+
+LearningDesign LoadLearningDesign(const fs::path& path) {
+  return ParseLearningDesign(ConfigNode::LoadFile(path));
+}
+
+Eigen::MatrixXd ExtractErrors(const LearningDesign& design, const Log& trial_log) {
+  LogLayout expected;
+  expected.samples = design.samples;
+  expected.sample_time = design.sample_time;
+  for (const LearningChannelSpec& c : design.channels) expected.columns.push_back(c.error_column);
+  LogCompatibilityOptions options;
+  options.sample_time_tolerance = design.sampling_tolerance;
+  options.exact_columns = false;
+  options.check_units = false;
+  if (trial_log.NumSamples() < 2) {
+    throw InputError(
+        {trial_log.source(), 0, ""},
+        internal::Concat(trial_log.NumSamples(), " samples, expected ", design.samples));
+  }
+  CheckCompatible(expected, trial_log, options);
+  Eigen::MatrixXd errors = trial_log.Gather(expected.columns);
+  for (std::size_t i = 0; i < design.channels.size(); ++i) {
+    const auto col = static_cast<Eigen::Index>(i);
+    if (!errors.col(col).allFinite()) {
+      throw InputError({trial_log.source(), 0, design.channels[i].error_column},
+                       "holds NaN or Inf");
+    }
+    errors.col(col) *= design.channels[i].error_sign;
+  }
+  return errors;
+}
+
+std::string UpdateSummary::BriefReport() const {
+  std::ostringstream out;
+  out.precision(4);
+  for (std::size_t i = 0; i < channels.size(); ++i) {
+    const auto k = static_cast<Eigen::Index>(i);
+    out << "trial " << trial << " " << channels[i] << ": error rms " << error_rms(k)
+        << ", peak-to-peak " << error_peak_to_peak(k) << "; next correction max |r| "
+        << correction_max_abs(k) << ", change rms " << correction_change_rms(k) << "\n";
+  }
+  return out.str();
+}
+
+LearningState UpdateLearningState(const LearningDesign& design, const LearningState& previous,
+                                  const Log& trial_log, UpdateSummary* summary) {
+  const std::string mismatch = DescribeMismatch(design.Key(), previous.design);
+  if (!mismatch.empty()) {
+    throw InputError({"learning state", 0, "design"}, "belongs to another design: " + mismatch);
+  }
+  std::string why;
+  if (!previous.IsValid(&why)) throw InputError({"learning state", 0, ""}, why);
+  const Eigen::MatrixXd errors = ExtractErrors(design, trial_log);
+  LearningState next;
+  next.iteration = previous.iteration + 1;
+  next.design = design.Key();
+  next.corrections = design.law->Update(previous.corrections, errors);
+  next.history = previous.history;
+  LearningRecord record;
+  record.iteration = previous.iteration;
+  record.log = trial_log.source();
+  UpdateSummary s;
+  s.trial = previous.iteration;
+  const auto c = static_cast<Eigen::Index>(design.channels.size());
+  s.error_rms.resize(c);
+  s.error_peak_to_peak.resize(c);
+  s.correction_max_abs.resize(c);
+  s.correction_change_rms.resize(c);
+  for (Eigen::Index i = 0; i < c; ++i) {
+    const std::string& name = design.channels[static_cast<std::size_t>(i)].name;
+    s.channels.push_back(name);
+    s.error_rms(i) = Rms(errors.col(i));
+    s.error_peak_to_peak(i) = errors.col(i).maxCoeff() - errors.col(i).minCoeff();
+    s.correction_max_abs(i) = next.corrections.col(i).cwiseAbs().maxCoeff();
+    s.correction_change_rms(i) = Rms(next.corrections.col(i) - previous.corrections.col(i));
+    record.error_rms[name] = s.error_rms(i);
+    record.error_peak_to_peak[name] = s.error_peak_to_peak(i);
+  }
+  next.history.push_back(std::move(record));
+  if (summary != nullptr) *summary = std::move(s);
+  return next;
+}
+
+Log CorrectionsLog(const LearningDesign& design, const LearningState& state) {
+  Log log = Log::WithUniformTime(design.samples, design.sample_time, 0.0, design.time_column);
+  for (std::size_t i = 0; i < design.channels.size(); ++i) {
+    log.AddColumn(design.channels[i].corrects, design.channels[i].unit,
+                  state.corrections.col(static_cast<Eigen::Index>(i)));
+  }
+  return log;
+}
+
+UpdateSummary RunUpdate(const UpdateFiles& files) {
+  std::error_code ec;
+  ILC_CHECK_ARGUMENT(!files.out.empty(), "ilc update: no output directory given");
+  ILC_CHECK_ARGUMENT(!fs::exists(files.out, ec) || fs::is_directory(files.out, ec), "output ",
+                     files.out.string(), " exists and is not a directory");
+  const fs::path corrections_path = files.out / "corrections.csv";
+  const fs::path state_path = files.out / "state.json";
+  for (const fs::path& output : {corrections_path, state_path}) {
+    for (const fs::path& input : {files.design, files.log, files.state}) {
+      if (input.empty()) continue;
+      ILC_CHECK_ARGUMENT(!SameFile(output, input), "output ", output.string(),
+                         " would overwrite the input ", input.string(),
+                         "; choose another --out directory");
+    }
+  }
+  const LearningDesign design = LoadLearningDesign(files.design);
+  LogReadOptions read;
+  read.time_column = design.time_column;
+  const Log trial_log = ReadLog(files.log, read);
+  LearningState previous;
+  if (files.state.empty() || !fs::exists(files.state, ec)) {
+    previous = LearningState::Initial(design.Key());
+  } else {
+    previous = ReadLearningState(files.state);
+    const std::string mismatch = DescribeMismatch(design.Key(), previous.design);
+    if (!mismatch.empty()) {
+      throw InputError({files.state.string(), 0, "design"},
+                       "belongs to another design than " + files.design.string() + ": " + mismatch);
+    }
+  }
+  UpdateSummary summary;
+  const LearningState next = UpdateLearningState(design, previous, trial_log, &summary);
+  WriteLog(corrections_path, CorrectionsLog(design, next));
+  WriteLearningState(state_path, next);
+  return summary;
+}
+
+}  // namespace ilc::studies

@@ -1,0 +1,777 @@
+#include "ilc/studies/lti_sandbox.h"
+
+#include <Eigen/SparseCore>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+#include <vector>
+
+#include "design_config.h"
+#include "ilc/core/errors.h"
+#include "ilc/io/log.h"
+#include "ilc/plot/plot.h"
+#include "ilc/design/convergence.h"
+#include "ilc/design/lifted.h"
+
+namespace ilc::studies {
+
+using namespace ::ilc::design;
+namespace {
+
+namespace fs = std::filesystem;
+
+double Now() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+bool Fail(std::string* why, const std::string& message) {
+  if (why != nullptr) *why = message;
+  return false;
+}
+
+std::string Size(const Eigen::MatrixXd& m) { return internal::Concat(m.rows(), "x", m.cols()); }
+
+// Sample-major supervector [x[0]; x[1]; ...] of an N x c signal.
+Eigen::VectorXd ToSupervector(const Eigen::Ref<const Eigen::MatrixXd>& x) {
+  const Eigen::MatrixXd t = x.transpose();
+  return Eigen::Map<const Eigen::VectorXd>(t.data(), t.size());
+}
+
+Eigen::MatrixXd FromSupervector(const Eigen::Ref<const Eigen::VectorXd>& v, Eigen::Index n,
+                                Eigen::Index c) {
+  return Eigen::Map<const Eigen::MatrixXd>(v.data(), c, n).transpose();
+}
+
+// --- Parsing -----------------------------------------------------------------
+
+StateSpace ParseStateSpace(const ConfigNode& node) {
+  node.RequireOnlyKeys({"A", "B", "C", "D", "Ts", "continuous"});
+  StateSpace sys;
+  sys.A = node.Get<Eigen::MatrixXd>("A");
+  sys.B = node.Get<Eigen::MatrixXd>("B");
+  sys.C = node.Get<Eigen::MatrixXd>("C");
+  const Eigen::Index n = sys.A.rows();
+  if (n == 0 || sys.A.cols() != n) {
+    throw node["A"].Error("A is " + Size(sys.A) + ", expected a square matrix with at least 1 row");
+  }
+  if (sys.B.rows() != n || sys.B.cols() == 0) {
+    throw node["B"].Error(internal::Concat("B is ", Size(sys.B), " but A is ", Size(sys.A),
+                                           ", expected B with ", n, " rows (n x m)"));
+  }
+  if (sys.C.cols() != n || sys.C.rows() == 0) {
+    throw node["C"].Error(internal::Concat("C is ", Size(sys.C), " but A is ", Size(sys.A),
+                                           ", expected C with ", n, " columns (p x n)"));
+  }
+  const Eigen::Index m = sys.B.cols(), p = sys.C.rows();
+  if (node.Has("D")) {
+    sys.D = node.Get<Eigen::MatrixXd>("D");
+    if (sys.D.rows() != p || sys.D.cols() != m) {
+      throw node["D"].Error(internal::Concat("D is ", Size(sys.D), ", expected ", p, "x", m,
+                                             " (outputs of C x inputs of B)"));
+    }
+  } else {
+    sys.D = Eigen::MatrixXd::Zero(p, m);
+  }
+  const double ts = node.GetPositive<double>("Ts");
+  if (!std::isfinite(ts)) throw node["Ts"].Error("must be finite");
+  if (node.Get("continuous", false)) {
+    sys.sample_time = 0.0;
+    sys = Discretize(sys, ts);
+  } else {
+    sys.sample_time = ts;
+  }
+  return sys;
+}
+
+// A c x c (or rows x cols) weight: a number (times the identity, square
+// only), a list (the diagonal, square only) or a matrix.
+Eigen::MatrixXd ParseGainMatrix(const ConfigNode& node, Eigen::Index rows, Eigen::Index cols,
+                                const std::string& what) {
+  if (node.IsScalar()) {
+    const double value = node.As<double>();
+    if (rows != cols) {
+      throw node.Error(internal::Concat("a number means a multiple of the identity, but ", what,
+                                        " is ", rows, "x", cols, "; give a matrix"));
+    }
+    return value * Eigen::MatrixXd::Identity(rows, cols);
+  }
+  if (node.IsSequence() && node.size() > 0 && node.Element(0).IsScalar()) {
+    const Eigen::VectorXd d = node.As<Eigen::VectorXd>();
+    if (rows != cols || d.size() != rows) {
+      throw node.Error(internal::Concat("a list is the diagonal of ", what, " (", rows, "x", cols,
+                                        "), expected ", rows, " entries, got ", d.size()));
+    }
+    return d.asDiagonal();
+  }
+  const Eigen::MatrixXd matrix = node.As<Eigen::MatrixXd>();
+  if (matrix.rows() != rows || matrix.cols() != cols) {
+    throw node.Error(
+        internal::Concat("is ", Size(matrix), ", expected ", rows, "x", cols, " (", what, ")"));
+  }
+  if (!matrix.allFinite()) throw node.Error("must be finite");
+  return matrix;
+}
+
+Eigen::MatrixXd ParseWeight(const ConfigNode& node, Eigen::Index size, const std::string& what) {
+  const Eigen::MatrixXd w = ParseGainMatrix(node, size, size, what);
+  std::string why;
+  if (!Weight::Block(w).IsValid(size, 1, &why)) throw node.Error(why);
+  return w;
+}
+
+// A bound: a number for every channel or one entry per channel.
+Eigen::VectorXd ParseBound(const ConfigNode& node, Eigen::Index channels, const std::string& what) {
+  if (node.IsScalar()) return Eigen::VectorXd::Constant(channels, node.As<double>());
+  const Eigen::VectorXd v = node.As<Eigen::VectorXd>();
+  if (v.size() != channels) {
+    throw node.Error(internal::Concat("has ", v.size(), " entries, expected ", channels, " (", what,
+                                      ") or one number for all"));
+  }
+  return v;
+}
+
+std::vector<Eigen::Index> ParseIndices(const ConfigNode& node, Eigen::Index inputs) {
+  std::vector<Eigen::Index> out;
+  const std::vector<ConfigNode> elements = node.Elements();
+  for (std::size_t i = 0; i < elements.size(); ++i) {
+    const int index = elements[i].As<int>();
+    if (index < 0 || index >= inputs) {
+      throw elements[i].Error(internal::Concat("input index ", index,
+                                               " is out of range: the plant has ", inputs,
+                                               " inputs, expected 0..", inputs - 1));
+    }
+    if (std::find(out.begin(), out.end(), index) != out.end()) {
+      throw elements[i].Error(internal::Concat("input index ", index, " is given twice"));
+    }
+    out.push_back(index);
+  }
+  return out;
+}
+
+SandboxLaw ParseLaw(const ConfigNode& node, const StateSpace& model,
+                    const std::vector<Eigen::Index>& correction_inputs) {
+  SandboxLaw law;
+  const std::string type = node.GetChoice(
+      "type", {"norm-optimal", "constrained-norm-optimal", "plant-inverse", "gradient", "pd"});
+  const Eigen::Index p = model.outputs();
+  const Eigen::Index c = static_cast<Eigen::Index>(correction_inputs.size());
+  if (type == "norm-optimal" || type == "constrained-norm-optimal") {
+    const bool constrained = type == "constrained-norm-optimal";
+    law.kind = constrained ? SandboxLawKind::kConstrainedNormOptimal : SandboxLawKind::kNormOptimal;
+    if (constrained) {
+      node.RequireOnlyKeys(
+          {"type", "Q", "R", "S", "u_min", "u_max", "rate_min", "rate_max", "y_min", "y_max"});
+      law.backend = NormOptimalBackend::kIpopt;
+      auto& b = law.constraints;
+      if (node.Has("u_min")) b.u_min = ParseBound(node["u_min"], c, "one per correction input");
+      if (node.Has("u_max")) b.u_max = ParseBound(node["u_max"], c, "one per correction input");
+      if (node.Has("rate_min")) {
+        b.rate_min = ParseBound(node["rate_min"], c, "one per correction input");
+      }
+      if (node.Has("rate_max")) {
+        b.rate_max = ParseBound(node["rate_max"], c, "one per correction input");
+      }
+      if (node.Has("y_min")) b.y_min = ParseBound(node["y_min"], p, "one per output");
+      if (node.Has("y_max")) b.y_max = ParseBound(node["y_max"], p, "one per output");
+      std::string why;
+      if (!b.IsValid(c, p, &why)) throw node.Error(why);
+      if (b.empty()) {
+        throw node.Error(
+            "no bounds given; use u_min/u_max, rate_min/rate_max or y_min/y_max "
+            "(or type norm-optimal)");
+      }
+    } else {
+      node.RequireOnlyKeys({"type", "Q", "R", "S", "backend"});
+      const std::string backend =
+          node.GetChoice("backend", {"riccati", "cholmod", "dense", "ipopt"}, "riccati");
+      law.backend = backend == "riccati"   ? NormOptimalBackend::kRiccati
+                    : backend == "cholmod" ? NormOptimalBackend::kCholmod
+                    : backend == "dense"   ? NormOptimalBackend::kDenseReference
+                                           : NormOptimalBackend::kIpopt;
+    }
+    law.Q = ParseWeight(node["Q"], p, "Q is p x p, one row per output");
+    if (law.Q.isZero(0.0)) throw node["Q"].Error("must not be zero");
+    law.R = node.Has("R") ? ParseWeight(node["R"], c, "R is c x c, one row per correction input")
+                          : Eigen::MatrixXd::Zero(c, c);
+    law.S = node.Has("S") ? ParseWeight(node["S"], c, "S is c x c, one row per correction input")
+                          : Eigen::MatrixXd::Zero(c, c);
+  } else if (type == "plant-inverse") {
+    law.kind = SandboxLawKind::kPlantInverse;
+    node.RequireOnlyKeys(
+        {"type", "gain", "inversion", "cancellable_zero_radius", "extension", "q_filter", "order"});
+    if (c != 1 || p != 1) {
+      throw node["type"].Error(internal::Concat(
+          "plant-inverse needs one correction input and one output (SISO), got ", c,
+          " correction inputs and ", p, " outputs; use norm-optimal or gradient"));
+    }
+    law.gain = node.GetPositive<double>("gain", 1.0);
+    law.inversion = ParseInversionOptions(node);
+    if (node.Has("q_filter"))
+      law.q_filter = ParseQFilterOptions(node["q_filter"], model.sample_time, std::nullopt);
+    const std::string order = node.GetChoice(
+        "order", {"filter_before_learning", "filter_after_learning"}, "filter_before_learning");
+    law.order = order == "filter_before_learning" ? LearningOrder::kFilterBeforeLearning
+                                                  : LearningOrder::kFilterAfterLearning;
+    try {
+      PlantInverse::FromStateSpace(CorrectionModel(model, correction_inputs), law.inversion);
+    } catch (const std::invalid_argument& e) {
+      throw node.Error(std::string("cannot invert the design model: ") + e.what());
+    }
+  } else if (type == "gradient") {
+    law.kind = SandboxLawKind::kGradient;
+    node.RequireOnlyKeys({"type", "step"});
+    law.step = node.GetPositive<double>("step");
+  } else {
+    law.kind = SandboxLawKind::kPd;
+    node.RequireOnlyKeys({"type", "kp", "kd", "preview"});
+    law.kp = ParseGainMatrix(node["kp"], c, p, "kp is c x p: correction inputs x outputs");
+    law.kd = node.Has("kd")
+                 ? ParseGainMatrix(node["kd"], c, p, "kd is c x p: correction inputs x outputs")
+                 : Eigen::MatrixXd::Zero(c, p);
+    law.preview = node.GetInRange<int>("preview", 1, 1000000, 1);
+  }
+  return law;
+}
+
+Eigen::MatrixXd ReadReference(const ConfigNode& node, double sample_time, Eigen::Index outputs,
+                              fs::path* file) {
+  *file = node.AsPath();
+  LogReadOptions options;
+  options.time_column = "t";
+  options.sample_time = sample_time;
+  const Log log = ReadLog(*file, options);
+  std::vector<std::string> columns;
+  for (const std::string& name : log.names()) {
+    if (name != log.time_column()) columns.push_back(name);
+  }
+  if (static_cast<Eigen::Index>(columns.size()) != outputs) {
+    std::string list;
+    for (const auto& name : columns) list += (list.empty() ? "" : ", ") + name;
+    throw node.Error(internal::Concat("the reference ", file->string(), " has ", columns.size(),
+                                      " columns besides the time column (", list, "), expected ",
+                                      outputs, ": one per plant output"));
+  }
+  const double h = log.SampleTime();
+  if (std::abs(h - sample_time) > 1e-6 * sample_time) {
+    throw node.Error(internal::Concat("the reference ", file->string(), " is sampled every ", h,
+                                      " s, expected the plant's Ts = ", sample_time, " s"));
+  }
+  return log.Gather(columns);
+}
+
+// --- Running -----------------------------------------------------------------
+
+// The PD update of the file comment, in place: two matrix products per
+// trial instead of a loop over samples with row temporaries.
+void PdUpdate(const SandboxLaw& law, const Eigen::MatrixXd& e, Eigen::MatrixXd* u) {
+  const Eigen::Index n = e.rows(), d = law.preview;
+  if (d >= n) return;
+  const Eigen::Index rows = n - d;
+  u->topRows(rows).noalias() += e.middleRows(d, rows) * law.kp.transpose();
+  u->topRows(rows).noalias() +=
+      (e.middleRows(d, rows) - e.middleRows(d - 1, rows)) * law.kd.transpose();
+}
+
+// L of the PD law as a sparse (N c) x (N p) matrix on supervectors.
+Eigen::SparseMatrix<double> PdMatrix(const SandboxLaw& law, Eigen::Index n) {
+  const Eigen::Index c = law.kp.rows(), p = law.kp.cols(), d = law.preview;
+  std::vector<Eigen::Triplet<double>> entries;
+  for (Eigen::Index k = 0; k + d < n; ++k) {
+    for (Eigen::Index l = 0; l < c; ++l) {
+      for (Eigen::Index q = 0; q < p; ++q) {
+        entries.emplace_back(k * c + l, (k + d) * p + q, law.kp(l, q) + law.kd(l, q));
+        entries.emplace_back(k * c + l, (k + d - 1) * p + q, -law.kd(l, q));
+      }
+    }
+  }
+  Eigen::SparseMatrix<double> m(n * c, n * p);
+  m.setFromTriplets(entries.begin(), entries.end());
+  return m;
+}
+
+// sigma_max of I - L G_plant restricted to the inputs that change the error.
+double LiftedFactor(const LtiSandboxConfig& config, const StateSpace& model_c) {
+  const Eigen::Index n = config.samples(), c = config.corrections();
+  const LiftedSystem plant(CorrectionModel(config.plant, config.correction_inputs), n);
+  LinearOperator l;
+  Eigen::Index frozen = plant.shift();
+  if (config.law.kind == SandboxLawKind::kGradient) {
+    l = Scale(config.law.step, Transpose(LinearOperator::FromLifted(LiftedSystem(model_c, n))));
+  } else {
+    l = LinearOperator::FromSparse(PdMatrix(config.law, n));
+    frozen = std::max<Eigen::Index>(frozen, config.law.preview);
+  }
+  if (frozen >= n) return std::numeric_limits<double>::quiet_NaN();
+  const LiftedConvergenceReport report =
+      LiftedConvergence(LinearOperator{}, l, {LinearOperator::FromLifted(plant)}, frozen * c);
+  return report.estimates.front().IsConverged() ? report.worst
+                                                : std::numeric_limits<double>::quiet_NaN();
+}
+
+}  // namespace
+
+const char* ToString(SandboxLawKind kind) {
+  switch (kind) {
+    case SandboxLawKind::kNormOptimal:
+      return "norm-optimal";
+    case SandboxLawKind::kConstrainedNormOptimal:
+      return "constrained-norm-optimal";
+    case SandboxLawKind::kPlantInverse:
+      return "plant-inverse";
+    case SandboxLawKind::kGradient:
+      return "gradient";
+    case SandboxLawKind::kPd:
+      return "pd";
+  }
+  return "?";
+}
+
+const char* ToString(LtiSandboxSummary::Termination termination) {
+  switch (termination) {
+    case LtiSandboxSummary::Termination::kNotRun:
+      return "not run";
+    case LtiSandboxSummary::Termination::kCompleted:
+      return "completed";
+    case LtiSandboxSummary::Termination::kLawFailed:
+      return "law failed";
+    case LtiSandboxSummary::Termination::kDiverged:
+      return "diverged";
+  }
+  return "?";
+}
+
+StateSpace CorrectionModel(const StateSpace& model, const std::vector<Eigen::Index>& inputs) {
+  StateSpace out = model;
+  out.B.resize(model.states(), static_cast<Eigen::Index>(inputs.size()));
+  out.D.resize(model.outputs(), static_cast<Eigen::Index>(inputs.size()));
+  for (std::size_t l = 0; l < inputs.size(); ++l) {
+    const Eigen::Index i = inputs[l];
+    ILC_CHECK_ARGUMENT(i >= 0 && i < model.inputs(), "CorrectionModel: input index ", i,
+                       " out of range [0, ", model.inputs(), ")");
+    out.B.col(static_cast<Eigen::Index>(l)) = model.B.col(i);
+    out.D.col(static_cast<Eigen::Index>(l)) = model.D.col(i);
+  }
+  return out;
+}
+
+bool LtiSandboxConfig::IsValid(std::string* why) const {
+  std::string reason;
+  if (!ilc::IsValid(plant, &reason)) return Fail(why, "plant: " + reason);
+  if (!ilc::IsValid(model, &reason)) return Fail(why, "model: " + reason);
+  if (!plant.IsDiscrete() || !model.IsDiscrete()) {
+    return Fail(why, "plant and model must be discrete (discretize continuous ones first)");
+  }
+  if (std::abs(plant.sample_time - model.sample_time) > 1e-12 * plant.sample_time) {
+    return Fail(why, internal::Concat("model Ts = ", model.sample_time,
+                                      " s differs from plant Ts = ", plant.sample_time, " s"));
+  }
+  if (model.inputs() != plant.inputs() || model.outputs() != plant.outputs()) {
+    return Fail(why,
+                internal::Concat("model has ", model.inputs(), " inputs and ", model.outputs(),
+                                 " outputs, the plant ", plant.inputs(), " and ", plant.outputs()));
+  }
+  const Eigen::Index p = plant.outputs(), m = plant.inputs(), c = corrections();
+  if (reference.rows() < 2 || reference.cols() != p || !reference.allFinite()) {
+    return Fail(why, internal::Concat("reference is ", Size(reference), ", expected N x ", p,
+                                      " (N >= 2, finite)"));
+  }
+  if (!reference_inputs.empty() && static_cast<Eigen::Index>(reference_inputs.size()) != p) {
+    return Fail(why, internal::Concat("reference_inputs has ", reference_inputs.size(),
+                                      " entries, expected ", p, " (one per output) or none"));
+  }
+  if (c < 1) return Fail(why, "correction_inputs is empty");
+  for (const auto* list : {&reference_inputs, &correction_inputs}) {
+    std::set<Eigen::Index> seen;
+    for (const Eigen::Index i : *list) {
+      if (i < 0 || i >= m) {
+        return Fail(why, internal::Concat("input index ", i, " out of range [0, ", m, ")"));
+      }
+      if (!seen.insert(i).second)
+        return Fail(why, internal::Concat("input index ", i, " repeated"));
+    }
+  }
+  if (trials < 1) return Fail(why, internal::Concat("trials = ", trials, " must be >= 1"));
+  switch (law.kind) {
+    case SandboxLawKind::kNormOptimal:
+    case SandboxLawKind::kConstrainedNormOptimal: {
+      if (law.Q.rows() != p || law.Q.cols() != p) {
+        return Fail(why, internal::Concat("law.Q is ", Size(law.Q), ", expected ", p, "x", p));
+      }
+      for (const auto* w : {&law.R, &law.S}) {
+        if (w->size() != 0 && (w->rows() != c || w->cols() != c)) {
+          return Fail(why, internal::Concat("law.R/S is ", Size(*w), ", expected ", c, "x", c));
+        }
+      }
+      if (law.kind == SandboxLawKind::kConstrainedNormOptimal &&
+          !law.constraints.IsValid(c, p, &reason)) {
+        return Fail(why, "law constraints: " + reason);
+      }
+      break;
+    }
+    case SandboxLawKind::kPlantInverse:
+      if (c != 1 || p != 1) return Fail(why, "plant-inverse needs c = p = 1 (SISO)");
+      if (!(law.gain > 0.0) || !std::isfinite(law.gain)) return Fail(why, "law.gain must be > 0");
+      if (!law.inversion.IsValid(&reason)) return Fail(why, "law.inversion: " + reason);
+      if (!law.q_filter.IsValid(&reason)) return Fail(why, "law.q_filter: " + reason);
+      break;
+    case SandboxLawKind::kGradient:
+      if (!(law.step > 0.0) || !std::isfinite(law.step)) return Fail(why, "law.step must be > 0");
+      break;
+    case SandboxLawKind::kPd:
+      if (law.kp.rows() != c || law.kp.cols() != p || law.kd.rows() != c || law.kd.cols() != p) {
+        return Fail(why, internal::Concat("law.kp is ", Size(law.kp), " and law.kd ", Size(law.kd),
+                                          ", expected ", c, "x", p));
+      }
+      if (law.preview < 1) return Fail(why, "law.preview must be >= 1");
+      break;
+  }
+  return true;
+}
+
+LtiSandboxConfig ParseLtiSandboxConfig(const ConfigNode& root) {
+  root.RequireOnlyKeys({"name", "plant", "model", "reference", "reference_inputs",
+                        "correction_inputs", "law", "trials"});
+  LtiSandboxConfig config;
+  config.file = root.file();
+  config.name = root.Get("name", "");
+  config.plant = ParseStateSpace(root["plant"]);
+  if (root.Has("model")) {
+    config.model = ParseStateSpace(root["model"]);
+    const ConfigNode node = root["model"];
+    if (config.model.inputs() != config.plant.inputs() ||
+        config.model.outputs() != config.plant.outputs()) {
+      throw node.Error(internal::Concat(
+          "the model has ", config.model.inputs(), " inputs and ", config.model.outputs(),
+          " outputs, expected those of the plant: ", config.plant.inputs(), " and ",
+          config.plant.outputs()));
+    }
+    if (std::abs(config.model.sample_time - config.plant.sample_time) >
+        1e-12 * config.plant.sample_time) {
+      throw node["Ts"].Error(internal::Concat("the model's Ts = ", config.model.sample_time,
+                                              " s differs from the plant's ",
+                                              config.plant.sample_time, " s"));
+    }
+  } else {
+    config.model = config.plant;
+  }
+  const Eigen::Index m = config.plant.inputs(), p = config.plant.outputs();
+  config.reference =
+      ReadReference(root["reference"], config.plant.sample_time, p, &config.reference_file);
+  config.reference_inputs = ParseIndices(root["reference_inputs"], m);
+  if (!config.reference_inputs.empty() &&
+      static_cast<Eigen::Index>(config.reference_inputs.size()) != p) {
+    throw root["reference_inputs"].Error(
+        internal::Concat("has ", config.reference_inputs.size(), " entries, expected ", p,
+                         " (one plant input per reference column) or [] (the reference drives "
+                         "no input)"));
+  }
+  config.correction_inputs = ParseIndices(root["correction_inputs"], m);
+  if (config.correction_inputs.empty()) {
+    throw root["correction_inputs"].Error("must name at least one plant input");
+  }
+  config.trials = root.GetInRange<int>("trials", 1, 1000000);
+  config.law = ParseLaw(root["law"], config.model, config.correction_inputs);
+  std::string why;
+  if (!config.IsValid(&why)) throw InputError({config.file, 0, ""}, why);
+  return config;
+}
+
+LtiSandboxConfig LoadLtiSandboxConfig(const std::filesystem::path& path) {
+  return ParseLtiSandboxConfig(ConfigNode::LoadFile(path));
+}
+
+std::string LtiSandboxSummary::BriefReport() const {
+  std::ostringstream os;
+  os << ToString(law) << ": " << trials_run << " trials";
+  if (error_norms.size() > 0) {
+    os.precision(2);
+    os << std::scientific << ", |e| " << error_norms(0) << " -> "
+       << error_norms(error_norms.size() - 1);
+    os << std::defaultfloat;
+  }
+  os << " (" << ToString(termination) << (message.empty() ? "" : ": " + message) << ")";
+  os.precision(3);
+  os << ", " << total_time_s << " s";
+  return os.str();
+}
+
+LtiSandboxResult RunLtiSandbox(const LtiSandboxConfig& config,
+                               const SandboxTrialCallback& on_trial) {
+  std::string why;
+  ILC_CHECK_ARGUMENT(config.IsValid(&why), "RunLtiSandbox: invalid configuration: ", why);
+  const double start = Now();
+  const Eigen::Index n = config.samples(), p = config.outputs(), c = config.corrections();
+  const SandboxLaw& law = config.law;
+  LtiSandboxResult result;
+  LtiSandboxSummary& summary = result.summary;
+  summary.law = law.kind;
+
+  const StateSpace model_c = CorrectionModel(config.model, config.correction_inputs);
+  Eigen::MatrixXd w_reference = Eigen::MatrixXd::Zero(n, config.plant.inputs());
+  for (std::size_t i = 0; i < config.reference_inputs.size(); ++i) {
+    w_reference.col(config.reference_inputs[i]) +=
+        config.reference.col(static_cast<Eigen::Index>(i));
+  }
+
+  // The law, built once.
+  NormOptimalIlc norm_optimal([&] {
+    NormOptimalOptions options;
+    options.backend = law.backend;
+    return options;
+  }());
+  std::unique_ptr<SerialIlcChannel> serial;
+  std::unique_ptr<LiftedSystem> lifted;
+  switch (law.kind) {
+    case SandboxLawKind::kNormOptimal:
+    case SandboxLawKind::kConstrainedNormOptimal: {
+      NormOptimalWeights weights;
+      weights.Q = Weight::Block(law.Q);
+      if (law.R.size() > 0 && !law.R.isZero(0.0)) weights.R = Weight::Block(law.R);
+      if (law.S.size() > 0 && !law.S.isZero(0.0)) weights.S = Weight::Block(law.S);
+      summary.setup = norm_optimal.Setup(model_c, n, weights, law.constraints);
+      break;
+    }
+    case SandboxLawKind::kPlantInverse: {
+      serial = std::make_unique<SerialIlcChannel>(
+          "sandbox", PlantInverse::FromStateSpace(model_c, law.inversion),
+          QFilter(law.q_filter, config.sample_time()),
+          SerialIlcOptions{law.order, law.gain, 0.0, 0.0});
+      const StateSpace plant_c = CorrectionModel(config.plant, config.correction_inputs);
+      const Eigen::VectorXd f = Eigen::VectorXd::LinSpaced(1024, 0.0, 0.5 / config.sample_time());
+      summary.frequency_factor = ConvergenceFactor(*serial, plant_c, f).max_factor;
+      break;
+    }
+    case SandboxLawKind::kGradient:
+      lifted = std::make_unique<LiftedSystem>(model_c, n);
+      summary.lifted_factor = LiftedFactor(config, model_c);
+      break;
+    case SandboxLawKind::kPd:
+      summary.lifted_factor = LiftedFactor(config, model_c);
+      break;
+  }
+  summary.setup_time_s = Now() - start;
+
+  summary.error_norms.resize(config.trials);
+  summary.error_rms.resize(config.trials);
+  summary.correction_norms.resize(config.trials);
+  Eigen::MatrixXd u = Eigen::MatrixXd::Zero(n, c);
+  Eigen::MatrixXd w(n, config.plant.inputs());
+  Eigen::VectorXd u_next, gradient;
+  summary.termination = LtiSandboxSummary::Termination::kCompleted;
+  for (int j = 0; j < config.trials; ++j) {
+    w = w_reference;
+    for (Eigen::Index l = 0; l < c; ++l) {
+      w.col(config.correction_inputs[static_cast<std::size_t>(l)]) += u.col(l);
+    }
+    const Eigen::MatrixXd y = Simulate(config.plant, w);
+    const Eigen::MatrixXd e = config.reference - y;
+    const double norm = e.norm();
+    summary.error_norms(j) = norm;
+    summary.error_rms(j) = norm / std::sqrt(static_cast<double>(n * p));
+    summary.correction_norms(j) = u.norm();
+    summary.trials_run = j + 1;
+    result.errors.push_back(e);
+    result.corrections.push_back(u);
+    if (on_trial) on_trial(j, result);
+    if (!std::isfinite(norm) || norm > 1e12 * std::max(summary.error_norms(0), 1e-300)) {
+      summary.termination = LtiSandboxSummary::Termination::kDiverged;
+      summary.message = internal::Concat("trial ", j, ": error norm ", norm);
+      break;
+    }
+    if (j + 1 == config.trials) break;
+
+    switch (law.kind) {
+      case SandboxLawKind::kNormOptimal:
+      case SandboxLawKind::kConstrainedNormOptimal: {
+        const Eigen::VectorXd us = ToSupervector(u), es = ToSupervector(e);
+        const NormOptimalSummary update =
+            law.constraints.HasOutputBounds()
+                ? norm_optimal.Update(us, es, ToSupervector(y), &u_next)
+                : norm_optimal.Update(us, es, &u_next);
+        summary.updates.push_back(update);
+        u = FromSupervector(u_next, n, c);
+        using T = NormOptimalSummary::Termination;
+        if (update.termination == T::kFailed || update.termination == T::kInfeasible) {
+          summary.termination = LtiSandboxSummary::Termination::kLawFailed;
+          summary.message = internal::Concat("update after trial ", j, ": ", update.BriefReport());
+        }
+        break;
+      }
+      case SandboxLawKind::kPlantInverse:
+        u.col(0) = serial->Update(u.col(0), e.col(0));
+        break;
+      case SandboxLawKind::kGradient:
+        lifted->ApplyTranspose(ToSupervector(e), &gradient);
+        u += law.step * FromSupervector(gradient, n, c);
+        break;
+      case SandboxLawKind::kPd:
+        PdUpdate(law, e, &u);
+        break;
+    }
+    if (summary.termination != LtiSandboxSummary::Termination::kCompleted) break;
+  }
+  summary.error_norms.conservativeResize(summary.trials_run);
+  summary.error_rms.conservativeResize(summary.trials_run);
+  summary.correction_norms.conservativeResize(summary.trials_run);
+  summary.total_time_s = Now() - start;
+  return result;
+}
+
+nlohmann::json SandboxSummaryJson(const LtiSandboxConfig& config, const LtiSandboxResult& result) {
+  const LtiSandboxSummary& s = result.summary;
+  const SandboxLaw& law = config.law;
+  nlohmann::json j;
+  j["name"] = config.name;
+  j["config"] = config.file;
+  j["reference"] = config.reference_file.string();
+  j["samples"] = config.samples();
+  j["sample_time_s"] = config.sample_time();
+  j["outputs"] = config.outputs();
+  j["correction_inputs"] = config.correction_inputs;
+  j["reference_inputs"] = config.reference_inputs;
+  j["trials"] = config.trials;
+  j["trials_run"] = s.trials_run;
+  nlohmann::json l;
+  l["type"] = ToString(law.kind);
+  switch (law.kind) {
+    case SandboxLawKind::kNormOptimal:
+    case SandboxLawKind::kConstrainedNormOptimal:
+      l["Q"] = MatrixToJson(law.Q);
+      l["R"] = MatrixToJson(law.R);
+      l["S"] = MatrixToJson(law.S);
+      l["backend"] = ToString(law.backend);
+      if (!law.constraints.empty()) {
+        nlohmann::json bounds;
+        const auto put = [&](const char* key, const Eigen::VectorXd& v) {
+          if (v.size() > 0) bounds[key] = VectorToJson(v);
+        };
+        put("u_min", law.constraints.u_min);
+        put("u_max", law.constraints.u_max);
+        put("rate_min", law.constraints.rate_min);
+        put("rate_max", law.constraints.rate_max);
+        put("y_min", law.constraints.y_min);
+        put("y_max", law.constraints.y_max);
+        l["constraints"] = bounds;
+      }
+      break;
+    case SandboxLawKind::kPlantInverse:
+      l["gain"] = law.gain;
+      l["inversion"] = law.inversion.method == InversionMethod::kExact   ? "exact"
+                       : law.inversion.method == InversionMethod::kZpetc ? "zpetc"
+                                                                         : "stable_inversion";
+      l["q_filter"] = law.q_filter.kind == QFilterKind::kNone          ? "none"
+                      : law.q_filter.kind == QFilterKind::kButterworth ? "butterworth"
+                                                                       : "continuous";
+      if (law.q_filter.kind == QFilterKind::kButterworth) {
+        l["q_order"] = law.q_filter.order;
+        l["q_cutoff_hz"] = law.q_filter.cutoff_hz;
+      }
+      l["q_zero_phase"] = law.q_filter.zero_phase;
+      l["frequency_factor"] = s.frequency_factor;
+      break;
+    case SandboxLawKind::kGradient:
+      l["step"] = law.step;
+      l["lifted_factor"] = s.lifted_factor;
+      break;
+    case SandboxLawKind::kPd:
+      l["kp"] = MatrixToJson(law.kp);
+      l["kd"] = MatrixToJson(law.kd);
+      l["preview"] = law.preview;
+      l["lifted_factor"] = s.lifted_factor;
+      break;
+  }
+  j["law"] = l;
+  j["error_norms"] = VectorToJson(s.error_norms);
+  j["error_rms"] = VectorToJson(s.error_rms);
+  j["correction_norms"] = VectorToJson(s.correction_norms);
+  j["termination"] = ToString(s.termination);
+  j["message"] = s.message;
+  j["setup_time_s"] = s.setup_time_s;
+  j["total_time_s"] = s.total_time_s;
+  j["report"] = s.BriefReport();
+  if (law.kind == SandboxLawKind::kNormOptimal ||
+      law.kind == SandboxLawKind::kConstrainedNormOptimal) {
+    nlohmann::json solver;
+    solver["setup"] = s.setup.BriefReport();
+    solver["setup_time_s"] = s.setup.time_s;
+    nlohmann::json updates = nlohmann::json::array();
+    for (const NormOptimalSummary& u : s.updates) {
+      nlohmann::json x;
+      x["termination"] = ToString(u.termination);
+      x["message"] = u.message;
+      x["iterations"] = u.iterations;
+      x["residual"] = u.residual;
+      x["time_s"] = u.time_s;
+      x["report"] = u.BriefReport();
+      if (u.backend == NormOptimalBackend::kIpopt) x["ipopt_status"] = u.ipopt.status_name;
+      updates.push_back(x);
+    }
+    solver["updates"] = updates;
+    j["solver"] = solver;
+  }
+  return j;
+}
+
+SandboxOutputs WriteSandboxOutputs(const LtiSandboxConfig& config, const LtiSandboxResult& result,
+                                   const std::filesystem::path& dir, bool quiet_plot) {
+  ILC_CHECK_ARGUMENT(!result.errors.empty(), "WriteSandboxOutputs: no trial was run");
+  SandboxOutputs out;
+  out.summary = dir / "summary.json";
+  out.errors = dir / "errors.csv";
+  out.corrections = dir / "corrections.csv";
+  out.plot = dir / "errors.png";
+  const Eigen::Index n = config.samples(), p = config.outputs();
+  const double ts = config.sample_time();
+
+  Log errors = Log::WithUniformTime(n, ts);
+  for (Eigen::Index i = 0; i < p; ++i) {
+    errors.AddColumn(internal::Concat("e_first_", i), "", result.errors.front().col(i));
+    errors.AddColumn(internal::Concat("e_last_", i), "", result.errors.back().col(i));
+  }
+  WriteLog(out.errors, errors);
+  Log corrections = Log::WithUniformTime(n, ts);
+  for (Eigen::Index l = 0; l < config.corrections(); ++l) {
+    corrections.AddColumn(
+        internal::Concat("u_", config.correction_inputs[static_cast<std::size_t>(l)]), "",
+        result.corrections.back().col(l));
+  }
+  WriteLog(out.corrections, corrections);
+
+  Figure figure;
+  figure.title = config.name.empty() ? "LTI sandbox" : "LTI sandbox: " + config.name;
+  figure.columns = 1;
+  const LtiSandboxSummary& s = result.summary;
+  PlotPanel& norms =
+      figure.AddPanel(std::string("error norm per trial (") + ToString(s.law) + ")",
+                      PlotAxis::Make("trial"), PlotAxis::Make("|e|_2", "", /*log_scale=*/true));
+  norms
+      .AddLine("|e_j|_2",
+               Eigen::VectorXd::LinSpaced(s.trials_run, 0.0, static_cast<double>(s.trials_run - 1)),
+               s.error_norms)
+      .style = SeriesStyle::kLinesPoints;
+  PlotPanel& signals =
+      figure.AddPanel("first and last error", PlotAxis::Make("time", "s"), PlotAxis::Make("error"));
+  const Eigen::VectorXd t = errors.Time();
+  for (Eigen::Index i = 0; i < p; ++i) {
+    signals.AddLine(internal::Concat("trial 0, output ", i), t, result.errors.front().col(i));
+    signals.AddLine(internal::Concat("trial ", s.trials_run - 1, ", output ", i), t,
+                    result.errors.back().col(i));
+  }
+  PlotOptions plot_options;
+  plot_options.quiet = quiet_plot;
+  const PlotSummary plot = RenderFigure(figure, out.plot, plot_options);
+  out.plot_report = plot.BriefReport();
+
+  nlohmann::json summary = SandboxSummaryJson(config, result);
+  summary["plot"] = {{"file", out.plot.filename().string()},
+                     {"status", ToString(plot.status)},
+                     {"message", plot.message}};
+  WriteJson(out.summary, summary);
+  return out;
+}
+
+}  // namespace ilc::studies
