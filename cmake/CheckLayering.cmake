@@ -1,5 +1,5 @@
 # Checks the direction of dependency between the toolkit's folders by the
-# headers each one includes (docs/architecture.md):
+# headers each one includes (the layout table of README.md):
 #   lib/ ilc::core   includes only ilc/core/
 #   lib/ ilc::io     includes ilc/core/ and ilc/io/
 #   lib/ ilc::plot   includes ilc/core/, ilc/io/ and ilc/plot/

@@ -12,7 +12,7 @@
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 out=${1:-$root/out/study}
-build_dir=$(bash "$root/scripts/build.sh" | tail -1)
+build_dir=$(bash "$root/scripts/build.sh" --target ilc | tail -1)
 ilc="$build_dir/apps/ilc"
 export OPENBLAS_NUM_THREADS=1
 mkdir -p "$out"

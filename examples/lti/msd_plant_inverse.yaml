@@ -21,7 +21,7 @@ correction_inputs: [0]      # the learned force F
 trials: 15
 law:
   type: plant-inverse
-  gain: 1.0
+  learning_gain: 1.0
   inversion: zpetc
   cancellable_zero_radius: 0.9  # keep the sampling zero near z = -1 out of the inverse
   q_filter: {type: butterworth, order: 4, cutoff_hz: 10, zero_phase: true}

@@ -89,7 +89,7 @@ PlantInverse ParseLearningFilter(const ConfigNode& node, double sample_time) {
 }
 
 QFilter ParseQFilter(const ConfigNode& node, double sample_time) {
-  return QFilter(ParseQFilterOptions(node, sample_time, 2.0), sample_time);
+  return QFilter(ParseQFilterOptions(node, sample_time), sample_time);
 }
 
 double Rms(const Eigen::Ref<const Eigen::VectorXd>& x) {
@@ -153,13 +153,7 @@ LearningDesign ParseLearningDesign(const ConfigNode& root) {
     if (channel.Has("learning_gain")) {
       options.learning_gain = channel["learning_gain"].AsPositive<double>();
     }
-    if (channel.Has("order")) {
-      options.order =
-          channel["order"].AsChoice({"filter_before_learning", "filter_after_learning"}) ==
-                  "filter_before_learning"
-              ? LearningOrder::kFilterBeforeLearning
-              : LearningOrder::kFilterAfterLearning;
-    }
+    if (channel.Has("order")) options.order = channel["order"].AsEnum(kLearningOrderNames);
     const double duration = static_cast<double>(design.samples) * design.sample_time;
     if (channel.Has("taper_start_s")) {
       options.taper_start_s = channel["taper_start_s"].AsInRange(0.0, duration);
@@ -181,6 +175,10 @@ LearningDesign ParseLearningDesign(const ConfigNode& root) {
   }
   design.law = std::make_shared<const SerialIlc>(std::move(law));
   return design;
+}
+
+std::string LearningDesignFingerprint(const nlohmann::json& design) {
+  return Fingerprint(design.dump());
 }
 
 LearningDesign LoadLearningDesign(const fs::path& path) {

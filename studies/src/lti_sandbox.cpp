@@ -202,20 +202,17 @@ SandboxLaw ParseLaw(const ConfigNode& node, const StateSpace& model,
   } else if (type == "plant-inverse") {
     law.kind = SandboxLawKind::kPlantInverse;
     node.RequireOnlyKeys(
-        {"type", "gain", "inversion", "cancellable_zero_radius", "extension", "q_filter", "order"});
+        {"type", "learning_gain", "inversion", "cancellable_zero_radius", "extension", "q_filter",
+         "order"});
     if (c != 1 || p != 1) {
       throw node["type"].Error(internal::Concat(
           "plant-inverse needs one correction input and one output (SISO), got ", c,
           " correction inputs and ", p, " outputs; use norm-optimal or gradient"));
     }
-    law.gain = node.GetPositive<double>("gain", 1.0);
+    law.gain = node.GetPositive<double>("learning_gain", design::SerialIlcOptions{}.learning_gain);
     law.inversion = ParseInversionOptions(node);
-    if (node.Has("q_filter"))
-      law.q_filter = ParseQFilterOptions(node["q_filter"], model.sample_time, std::nullopt);
-    const std::string order = node.GetChoice(
-        "order", {"filter_before_learning", "filter_after_learning"}, "filter_before_learning");
-    law.order = order == "filter_before_learning" ? LearningOrder::kFilterBeforeLearning
-                                                  : LearningOrder::kFilterAfterLearning;
+    if (node.Has("q_filter")) law.q_filter = ParseQFilterOptions(node["q_filter"], model.sample_time);
+    law.order = node.GetEnum("order", kLearningOrderNames, design::SerialIlcOptions{}.order);
     try {
       PlantInverse::FromStateSpace(CorrectionModel(model, correction_inputs), law.inversion);
     } catch (const std::invalid_argument& e) {
@@ -660,12 +657,8 @@ nlohmann::json SandboxSummaryJson(const LtiSandboxConfig& config, const LtiSandb
       break;
     case SandboxLawKind::kPlantInverse:
       l["gain"] = law.gain;
-      l["inversion"] = law.inversion.method == InversionMethod::kExact   ? "exact"
-                       : law.inversion.method == InversionMethod::kZpetc ? "zpetc"
-                                                                         : "stable_inversion";
-      l["q_filter"] = law.q_filter.kind == QFilterKind::kNone          ? "none"
-                      : law.q_filter.kind == QFilterKind::kButterworth ? "butterworth"
-                                                                       : "continuous";
+      l["inversion"] = NameOf(kInversionMethodNames, law.inversion.method);
+      l["q_filter"] = NameOf(kQFilterKindNames, law.q_filter.kind);
       if (law.q_filter.kind == QFilterKind::kButterworth) {
         l["q_order"] = law.q_filter.order;
         l["q_cutoff_hz"] = law.q_filter.cutoff_hz;

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <sstream>
 
+#include "design_config.h"
 #include "ilc/io/config.h"
 #include "ilc/core/errors.h"
 #include "ilc/robot/drives.h"
@@ -37,66 +38,6 @@ std::string Fixed(double value, int digits) {
   return text;
 }
 
-const char* InversionName(InversionMethod method) {
-  switch (method) {
-    case InversionMethod::kZpetc:
-      return "zpetc";
-    case InversionMethod::kStableInversion:
-      return "stable_inversion";
-    case InversionMethod::kExact:
-      return "exact";
-  }
-  return "zpetc";
-}
-
-const char* ExtensionName(EndExtension extension) {
-  switch (extension) {
-    case EndExtension::kOddReflection:
-      return "odd_reflection";
-    case EndExtension::kHold:
-      return "hold";
-    case EndExtension::kZero:
-      return "zero";
-  }
-  return "odd_reflection";
-}
-
-const char* PadName(PadType pad) {
-  switch (pad) {
-    case PadType::kConstant:
-      return "constant";
-    case PadType::kOdd:
-      return "odd";
-    case PadType::kEven:
-      return "even";
-    case PadType::kNone:
-      return "none";
-  }
-  return "constant";
-}
-
-nlohmann::json QFilterJson(const QFilterOptions& q) {
-  nlohmann::json j = nlohmann::json::object();
-  switch (q.kind) {
-    case QFilterKind::kNone:
-      j["type"] = "none";
-      return j;
-    case QFilterKind::kButterworth:
-      j["type"] = "butterworth";
-      j["order"] = q.order;
-      j["cutoff_hz"] = q.cutoff_hz;
-      break;
-    case QFilterKind::kContinuous:
-      j["type"] = "continuous";
-      j["numerator"] = VectorToJson(q.numerator);
-      j["denominator"] = VectorToJson(q.denominator);
-      break;
-  }
-  j["zero_phase"] = q.zero_phase;
-  j["pad"] = PadName(q.pad_type);
-  return j;
-}
-
 nlohmann::json JointFilterJson(const NominalJointModel& m, const RobotLearningOptions& o) {
   nlohmann::json j = nlohmann::json::object();
   j["type"] = "joint";
@@ -107,8 +48,8 @@ nlohmann::json JointFilterJson(const NominalJointModel& m, const RobotLearningOp
   j["d_req"] = m.drive.d_req;
   j["d_l"] = m.drive.dl;
   j["j_l"] = m.j_l;
-  j["inversion"] = InversionName(o.inversion);
-  j["extension"] = ExtensionName(o.extension);
+  j["inversion"] = NameOf(kInversionMethodNames, o.inversion);
+  j["extension"] = NameOf(kEndExtensionNames, o.extension);
   return j;
 }
 
@@ -243,10 +184,8 @@ nlohmann::json RobotLearningDesignJson(const RobotJointDesign& joints,
   design["samples"] = static_cast<long long>(joints.samples);
   design["time_column"] = "t";
   nlohmann::json defaults = nlohmann::json::object();
-  defaults["q_filter"] = QFilterJson(options.q_filter);
-  defaults["order"] = options.order == LearningOrder::kFilterBeforeLearning
-                          ? "filter_before_learning"
-                          : "filter_after_learning";
+  defaults["q_filter"] = QFilterOptionsJson(options.q_filter);
+  defaults["order"] = NameOf(kLearningOrderNames, options.order);
   // The error Jacobian is the identity (checked by BuildRobotJointDesign):
   // the conversion from the task-space errors to the joints' load units is 1.
   defaults["learning_gain"] = options.learning_gain;
@@ -269,6 +208,38 @@ nlohmann::json RobotLearningDesignJson(const RobotJointDesign& joints,
   joint2["learning_filter"] = JointFilterJson(joints.joint2, options);
   channels.push_back(joint2);
   design["channels"] = channels;
+  return design;
+}
+
+LearningDesign BuildRobotLearningDesign(const RobotJointDesign& joints,
+                                        const RobotLearningOptions& options) {
+  const nlohmann::json file = RobotLearningDesignJson(joints, options);
+  LearningDesign design;
+  design.name = options.name;
+  design.fingerprint = LearningDesignFingerprint(file);
+  design.sample_time = joints.sample_time;
+  design.samples = joints.samples;
+  design.time_column = "t";
+  // The channels of RobotLearningDesignJson: e = -delta' (eq. 17) corrects
+  // r_q1, e = -phi_e (eq. 18) corrects r_q2.
+  design.channels = {{"joint1", "delta_prime", -1.0, "r_q1", "rad"},
+                     {"joint2", "phi_e", -1.0, "r_q2", "rad"}};
+  PlantInverseOptions inversion;
+  inversion.method = options.inversion;
+  inversion.extension = options.extension;
+  SerialIlcOptions law;
+  law.order = options.order;
+  law.learning_gain = options.learning_gain;
+  law.taper_start_s = options.taper_start_s;
+  law.taper_end_s = options.taper_end_s;
+  std::vector<SerialIlcChannel> channels;
+  const NominalJointModel* models[2] = {&joints.joint1, &joints.joint2};
+  for (int j = 0; j < 2; ++j) {
+    channels.emplace_back(design.channels[static_cast<std::size_t>(j)].name,
+                          JointLearningFilter(*models[j], joints.sample_time, inversion),
+                          QFilter(options.q_filter, joints.sample_time), law);
+  }
+  design.law = std::make_shared<const SerialIlc>(std::move(channels));
   return design;
 }
 
@@ -307,7 +278,7 @@ RobotStudyResult RunRobotStudy(const robot::RobotParameters& plant,
   RobotStudyResult result;
   result.joints = BuildRobotJointDesign(plant, reference, options.simulation, options.learning);
   result.design_json = RobotLearningDesignJson(result.joints, options.learning);
-  result.design = ParseRobotLearningDesign(result.design_json);
+  result.design = BuildRobotLearningDesign(result.joints, options.learning);
 
   // The design on its own nominal model.
   // From 0.05 Hz: P_mu integrates (a pole at z = 1).

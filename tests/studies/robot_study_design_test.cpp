@@ -166,6 +166,47 @@ TEST(RobotStudyDesign, GainsAreTheSimulatorCascadeInPidForm) {
   EXPECT_NEAR(f.joints.gains1.ki, kv * wi * kp, 1e-12 * kv * wi * kp);
 }
 
+// A run builds its design from the typed options; `ilc update` parses the
+// file written from the same options. Both must be the same design: the
+// fingerprint, the channels and bit-identical updates.
+TEST(RobotStudyDesign, TypedDesignEqualsTheParsedFile) {
+  const Fixture f;
+  RobotLearningOptions options;
+  options.q_filter.cutoff_hz = 2.5;
+  options.learning_gain = 0.8;
+  options.taper_start_s = 0.3;
+  options.order = LearningOrder::kFilterAfterLearning;
+  const LearningDesign typed = BuildRobotLearningDesign(f.joints, options);
+  const LearningDesign parsed =
+      ParseRobotLearningDesign(RobotLearningDesignJson(f.joints, options));
+  EXPECT_EQ(typed.fingerprint, parsed.fingerprint);
+  EXPECT_EQ(typed.name, parsed.name);
+  EXPECT_EQ(typed.samples, parsed.samples);
+  EXPECT_EQ(typed.sample_time, parsed.sample_time);
+  EXPECT_EQ(typed.time_column, parsed.time_column);
+  ASSERT_EQ(typed.channels.size(), parsed.channels.size());
+  for (std::size_t i = 0; i < typed.channels.size(); ++i) {
+    EXPECT_EQ(typed.channels[i].name, parsed.channels[i].name);
+    EXPECT_EQ(typed.channels[i].error_column, parsed.channels[i].error_column);
+    EXPECT_EQ(typed.channels[i].error_sign, parsed.channels[i].error_sign);
+    EXPECT_EQ(typed.channels[i].corrects, parsed.channels[i].corrects);
+    EXPECT_EQ(typed.channels[i].unit, parsed.channels[i].unit);
+  }
+  const Eigen::Index n = typed.samples;
+  Eigen::MatrixXd errors(n, 2), previous(n, 2);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const double t = 1e-3 * static_cast<double>(k);
+    errors(k, 0) = 1e-4 * std::sin(2.0 * std::numbers::pi * 0.7 * t);
+    errors(k, 1) = -2e-4 * std::cos(2.0 * std::numbers::pi * 0.3 * t);
+    previous(k, 0) = 1e-5 * t;
+    previous(k, 1) = -1e-5 * t * t;
+  }
+  const Eigen::MatrixXd a = typed.law->Update(previous, errors);
+  const Eigen::MatrixXd b = parsed.law->Update(previous, errors);
+  EXPECT_EQ((a - b).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_GT(a.cwiseAbs().maxCoeff(), 1e-6);
+}
+
 TEST(RobotStudyDesign, DesignFileRoundTripKeepsTheFingerprint) {
   const Fixture f;
   const nlohmann::json json = RobotLearningDesignJson(f.joints);

@@ -463,7 +463,10 @@ fs::path ConfigNode::AsPath() const {
 }
 
 std::string ConfigNode::AsChoice(std::initializer_list<std::string_view> allowed) const {
-  const std::vector<std::string_view> names(allowed.begin(), allowed.end());
+  return AsChoice(std::vector<std::string_view>(allowed.begin(), allowed.end()));
+}
+
+std::string ConfigNode::AsChoice(const std::vector<std::string_view>& names) const {
   if (!IsScalar()) ThrowExpected("one of: " + JoinList(names));
   const std::string& value = Scalar();
   if (std::find(names.begin(), names.end(), value) == names.end()) {

@@ -59,6 +59,12 @@ enum class QFilterKind {
   kContinuous,   ///< Q(s) = numerator / denominator, discretized by ZOH
 };
 
+/// The names of QFilterKind in configuration files and summaries.
+inline constexpr EnumNames<QFilterKind, 3> kQFilterKindNames{
+    {{QFilterKind::kButterworth, "butterworth"},
+     {QFilterKind::kContinuous, "continuous"},
+     {QFilterKind::kNone, "none"}}};
+
 struct QFilterOptions {
   /// Which filter.
   QFilterKind kind = QFilterKind::kButterworth;
@@ -130,6 +136,11 @@ enum class LearningOrder {
   kFilterAfterLearning,   ///< eq. (12): r_{j+1} = Q [r_j + g L e_j]
   kFilterBeforeLearning,  ///< r_{j+1} = Q r_j + g L Q e_j (default; see the file comment)
 };
+
+/// The names of LearningOrder in configuration files and summaries.
+inline constexpr EnumNames<LearningOrder, 2> kLearningOrderNames{
+    {{LearningOrder::kFilterBeforeLearning, "filter_before_learning"},
+     {LearningOrder::kFilterAfterLearning, "filter_after_learning"}}};
 
 struct SerialIlcOptions {
   /// Where Q acts; see LearningOrder.

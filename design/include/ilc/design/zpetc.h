@@ -54,6 +54,12 @@ enum class InversionMethod {
   kStableInversion,  ///< exact bounded inverse, anti-causal part run backward
 };
 
+/// The names of InversionMethod in configuration files and summaries.
+inline constexpr EnumNames<InversionMethod, 3> kInversionMethodNames{
+    {{InversionMethod::kZpetc, "zpetc"},
+     {InversionMethod::kStableInversion, "stable_inversion"},
+     {InversionMethod::kExact, "exact"}}};
+
 /// How a trial is continued beyond its first and last sample before the
 /// non-causal filter runs over it (the trial is y[0..N-1]).
 enum class EndExtension {
@@ -67,6 +73,12 @@ enum class EndExtension {
   /// y = 0 outside the trial.
   kZero,
 };
+
+/// The names of EndExtension in configuration files and summaries.
+inline constexpr EnumNames<EndExtension, 3> kEndExtensionNames{
+    {{EndExtension::kOddReflection, "odd_reflection"},
+     {EndExtension::kHold, "hold"},
+     {EndExtension::kZero, "zero"}}};
 
 struct PlantInverseOptions {
   /// Which inverse; see the file comment.

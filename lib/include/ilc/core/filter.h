@@ -31,6 +31,8 @@
 #include <Eigen/Core>
 #include <string>
 
+#include "ilc/core/enum_names.h"
+
 namespace ilc {
 
 /// Extension of the signal at both ends before forward-backward filtering
@@ -41,6 +43,12 @@ enum class PadType {
   kConstant,  ///< the end sample repeated
   kNone,      ///< no extension (the pad length is ignored)
 };
+
+/// The names of PadType in configuration files and summaries.
+inline constexpr EnumNames<PadType, 4> kPadTypeNames{{{PadType::kConstant, "constant"},
+                                                      {PadType::kOdd, "odd"},
+                                                      {PadType::kEven, "even"},
+                                                      {PadType::kNone, "none"}}};
 
 /// Options of forward-backward (zero-phase) filtering.
 struct FiltFiltOptions {

@@ -39,6 +39,7 @@
 #include <type_traits>
 #include <vector>
 
+#include "ilc/core/enum_names.h"
 #include "ilc/core/errors.h"
 
 namespace ilc {
@@ -148,6 +149,16 @@ class ConfigNode {
   /// A string that must be one of `allowed`.
   /// @throws InputError "expected one of: causal, zero_phase; got 'zerophase'".
   std::string AsChoice(std::initializer_list<std::string_view> allowed) const;
+  std::string AsChoice(const std::vector<std::string_view>& allowed) const;
+
+  /// The value of `table` (ilc/core/enum_names.h) this string names.
+  /// @throws InputError as AsChoice, listing the table's names.
+  template <class Enum, std::size_t N>
+  Enum AsEnum(const EnumNames<Enum, N>& table) const {
+    std::vector<std::string_view> names;
+    for (const auto& entry : table) names.push_back(entry.second);
+    return *FromName(table, AsChoice(names));
+  }
 
   /// A number (int or double) in the closed interval [lo, hi].
   /// @throws InputError "must be in [lo, hi], got <value as written>".
@@ -214,6 +225,15 @@ class ConfigNode {
   std::string GetChoice(const std::string& key, std::initializer_list<std::string_view> allowed,
                         const std::string& fallback) const {
     return Has(key) ? (*this)[key].AsChoice(allowed) : fallback;
+  }
+  /// The enum named by `key` (required, or `fallback` if absent).
+  template <class Enum, std::size_t N>
+  Enum GetEnum(const std::string& key, const EnumNames<Enum, N>& table) const {
+    return (*this)[key].AsEnum(table);
+  }
+  template <class Enum, std::size_t N>
+  Enum GetEnum(const std::string& key, const EnumNames<Enum, N>& table, Enum fallback) const {
+    return Has(key) ? (*this)[key].AsEnum(table) : fallback;
   }
 
   /// The node as JSON (numbers stay strings unless they parse as int or

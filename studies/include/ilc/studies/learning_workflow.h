@@ -68,6 +68,7 @@
 #include <Eigen/Core>
 #include <filesystem>
 #include <memory>
+#include <nlohmann/json_fwd.hpp>
 #include <string>
 #include <vector>
 
@@ -109,6 +110,10 @@ struct LearningDesign {
 ///         above Nyquist, a model that cannot be inverted (the inversion's
 ///         message, at the learning_filter key), repeated channel names.
 LearningDesign ParseLearningDesign(const ConfigNode& root);
+
+/// The fingerprint of a design given as JSON: the same as that of a file
+/// holding it (ParseLearningDesign hashes the file's canonical JSON).
+std::string LearningDesignFingerprint(const nlohmann::json& design);
 
 /// Reads and parses a design file. @throws ilc::InputError as above.
 LearningDesign LoadLearningDesign(const std::filesystem::path& path);

@@ -72,16 +72,15 @@ struct SandboxLaw {
   /// rate_max: c entries; y_min, y_max: p entries; or empty).
   design::NormOptimalConstraints constraints;
 
-  /// kPlantInverse: the learning gain g (> 0), how the model is inverted,
-  /// the Q filter (default: none, Q = 1) and where Q acts.
-  double gain = 1.0;
+  /// kPlantInverse: the learning gain g (> 0; config key learning_gain, as
+  /// in the learning-design file), how the model is inverted, the Q filter
+  /// and where Q acts; the defaults are those of the serial law
+  /// (design::SerialIlcOptions, design::QFilterOptions: the paper's 2 Hz
+  /// 5th-order zero-phase Butterworth).
+  double gain = design::SerialIlcOptions{}.learning_gain;
   design::PlantInverseOptions inversion;
-  design::QFilterOptions q_filter = [] {
-    design::QFilterOptions q;
-    q.kind = design::QFilterKind::kNone;
-    return q;
-  }();
-  design::LearningOrder order = design::LearningOrder::kFilterBeforeLearning;
+  design::QFilterOptions q_filter;
+  design::LearningOrder order = design::SerialIlcOptions{}.order;
 
   /// kGradient: the step (> 0).
   double step = 0.0;

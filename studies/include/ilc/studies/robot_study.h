@@ -151,9 +151,17 @@ RobotJointDesign BuildRobotJointDesign(const robot::RobotParameters& plant,
 nlohmann::json RobotLearningDesignJson(const RobotJointDesign& joints,
                                        const RobotLearningOptions& options = {});
 
+/// The design of RobotLearningDesignJson built directly from the typed
+/// options (no text in between): the same channels, law and fingerprint as
+/// LoadLearningDesign of the file written from that JSON, which is what a
+/// run uses and `ilc update` reads.
+/// @throws std::invalid_argument if !options.IsValid().
+LearningDesign BuildRobotLearningDesign(const RobotJointDesign& joints,
+                                        const RobotLearningOptions& options = {});
+
 /// ParseLearningDesign of the YAML text of `design_json` (ToYamlString),
-/// with `file_name` in messages: the same fingerprint as the file written
-/// by WriteYaml and read by LoadLearningDesign.
+/// with `file_name` in messages: the design as `ilc update` reads the file
+/// (the independent path that BuildRobotLearningDesign is tested against).
 LearningDesign ParseRobotLearningDesign(const nlohmann::json& design_json,
                                         const std::string& file_name = "design.yaml");
 
