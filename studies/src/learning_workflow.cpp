@@ -12,7 +12,7 @@
 #include "design_config.h"
 #include "ilc/core/errors.h"
 #include "ilc/core/lti.h"
-#include "ilc/io/paths.h"
+#include "ilc/io/output_folder.h"
 #include "ilc/core/transfer_function.h"
 #include "ilc/design/learning_filter.h"
 
@@ -274,19 +274,9 @@ Log CorrectionsLog(const LearningDesign& design, const LearningState& state) {
 
 UpdateSummary RunUpdate(const UpdateFiles& files) {
   std::error_code ec;
-  ILC_CHECK_ARGUMENT(!files.out.empty(), "ilc update: no output directory given");
-  ILC_CHECK_ARGUMENT(!fs::exists(files.out, ec) || fs::is_directory(files.out, ec), "output ",
-                     files.out.string(), " exists and is not a directory");
-  const fs::path corrections_path = files.out / "corrections.csv";
-  const fs::path state_path = files.out / "state.json";
-  for (const fs::path& output : {corrections_path, state_path}) {
-    for (const fs::path& input : {files.design, files.log, files.state}) {
-      if (input.empty()) continue;
-      ILC_CHECK_ARGUMENT(!SameFile(output, input), "output ", output.string(),
-                         " would overwrite the input ", input.string(),
-                         "; choose another --out directory");
-    }
-  }
+  // The corrections and the state of trial j+1 appear together or not at
+  // all, and an --out folder that holds an input is refused.
+  OutputFolder out(files.out, {files.design, files.log, files.state}, "--out");
   const LearningDesign design = LoadLearningDesign(files.design);
   LogReadOptions read;
   read.time_column = design.time_column;
@@ -304,8 +294,9 @@ UpdateSummary RunUpdate(const UpdateFiles& files) {
   }
   UpdateSummary summary;
   const LearningState next = UpdateLearningState(design, previous, trial_log, &summary);
-  WriteLog(corrections_path, CorrectionsLog(design, next));
-  WriteLearningState(state_path, next);
+  WriteLog(out.Path("corrections.csv"), CorrectionsLog(design, next));
+  WriteLearningState(out.Path("state.json"), next);
+  out.Commit();
   return summary;
 }
 

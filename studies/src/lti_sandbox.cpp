@@ -13,6 +13,7 @@
 #include "design_config.h"
 #include "ilc/core/errors.h"
 #include "ilc/io/log.h"
+#include "ilc/io/output_folder.h"
 #include "ilc/plot/plot.h"
 #include "ilc/design/convergence.h"
 #include "ilc/design/lifted.h"
@@ -712,11 +713,14 @@ nlohmann::json SandboxSummaryJson(const LtiSandboxConfig& config, const LtiSandb
 SandboxOutputs WriteSandboxOutputs(const LtiSandboxConfig& config, const LtiSandboxResult& result,
                                    const std::filesystem::path& dir, bool quiet_plot) {
   ILC_CHECK_ARGUMENT(!result.errors.empty(), "WriteSandboxOutputs: no trial was run");
+  // The folder is replaced whole; one that holds the config or the
+  // reference is refused.
+  OutputFolder folder(dir, {config.file, config.reference_file}, "--out");
   SandboxOutputs out;
-  out.summary = dir / "summary.json";
-  out.errors = dir / "errors.csv";
-  out.corrections = dir / "corrections.csv";
-  out.plot = dir / "errors.png";
+  out.summary = folder.Path("summary.json");
+  out.errors = folder.Path("errors.csv");
+  out.corrections = folder.Path("corrections.csv");
+  out.plot = folder.Path("errors.png");
   const Eigen::Index n = config.samples(), p = config.outputs();
   const double ts = config.sample_time();
 
@@ -764,6 +768,11 @@ SandboxOutputs WriteSandboxOutputs(const LtiSandboxConfig& config, const LtiSand
                      {"status", ToString(plot.status)},
                      {"message", plot.message}};
   WriteJson(out.summary, summary);
+  folder.Commit();
+  out.summary = dir / out.summary.filename();
+  out.errors = dir / out.errors.filename();
+  out.corrections = dir / out.corrections.filename();
+  out.plot = dir / out.plot.filename();
   return out;
 }
 

@@ -154,7 +154,7 @@ TEST_F(UpdateCommand, RefusesForeignStateAndOverwritingInputs) {
   r = RunIlc({"update", "--design", design_, "--log", trial0_, "--state",
               Path("next1/state.json"), "--out", Path("next1")}, dir_);
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_THAT(r.err, HasSubstr("would overwrite the input"));
+  EXPECT_THAT(r.err, HasSubstr("holds the input"));
   EXPECT_EQ(ilc::ReadTextFile(Path("next1/state.json")), before);
 
   r = RunIlc({"update", "--design", design_, "--log", trial0_}, dir_);

@@ -233,7 +233,7 @@ TEST_F(SerialWorkflowFiles, NeverOverwritesItsInputs) {
                dir_ / "next1"});
     FAIL() << "expected std::invalid_argument";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("would overwrite the input"), std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("holds the input"), std::string::npos)
         << e.what();
   }
   EXPECT_EQ(ReadTextFile(dir_ / "next1" / "state.json"), before);

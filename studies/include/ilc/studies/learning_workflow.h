@@ -154,11 +154,12 @@ struct UpdateFiles {
 };
 
 /// Reads the design, the log (CSV or .mat, ilc::ReadLog) and the state,
-/// makes one update and writes out/corrections.csv and out/state.json
-/// atomically.
+/// makes one update and writes out/corrections.csv and out/state.json:
+/// the folder `out` is replaced whole (ilc/io/output_folder.h), so it holds
+/// either both new files or its previous contents.
 /// @throws ilc::InputError for bad or mismatched files;
-///         std::invalid_argument if an output would overwrite an input
-///         (the design, the log or the state) or `out` is an existing file.
+///         std::invalid_argument if `out` holds an input (the design, the
+///         log or the state) or is an existing file.
 UpdateSummary RunUpdate(const UpdateFiles& files);
 
 }  // namespace ilc::studies
