@@ -1,6 +1,5 @@
 #include "ilc/studies/robot_comparison.h"
 
-#include <Eigen/Cholesky>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -15,6 +14,8 @@
 #include "ilc/core/filter.h"
 #include "ilc/design/learning_filter.h"
 #include "ilc/design/lifted.h"
+#include "ilc/identification/damped_sinusoid.h"
+#include "ilc/identification/modal_model.h"
 
 namespace ilc::studies {
 
@@ -25,46 +26,6 @@ double Seconds(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
-// The two-output mode filter [F1; F2] of the header, zero-order hold.
-StateSpace ModeFilter(double mode_hz, double damping, double sample_time) {
-  const double w = 2.0 * std::numbers::pi * mode_hz;
-  StateSpace f;
-  f.A = (Eigen::Matrix2d() << 0.0, 1.0, -w * w, -2.0 * damping * w).finished();
-  f.B = Eigen::Vector2d(0.0, 1.0);
-  f.C = (Eigen::Matrix2d() << 0.0, w, -w * w, -2.0 * damping * w).finished();
-  f.D = Eigen::Vector2d(0.0, 1.0);
-  return Discretize(f, sample_time);
-}
-
-// The low-pass bank a_k / (s + a_k), one output each, zero-order hold.
-StateSpace LowpassBank(const std::vector<double>& corners_hz, double sample_time) {
-  const auto k = static_cast<Eigen::Index>(corners_hz.size());
-  StateSpace f;
-  f.A = Eigen::MatrixXd::Zero(k, k);
-  for (Eigen::Index i = 0; i < k; ++i) {
-    f.A(i, i) = -2.0 * std::numbers::pi * corners_hz[static_cast<std::size_t>(i)];
-  }
-  f.B = -f.A.diagonal();
-  f.C = Eigen::MatrixXd::Identity(k, k);
-  f.D = Eigen::MatrixXd::Zero(k, 1);
-  return Discretize(f, sample_time);
-}
-
-// y = filter(x) for a discrete SISO-in, two-output, two-state filter; out
-// columns 0, 1 receive F1 x, F2 x.
-void FilterColumns(const StateSpace& f, const Eigen::Ref<const Eigen::VectorXd>& x,
-                   Eigen::Ref<Eigen::MatrixXd> out) {
-  const Eigen::Matrix2d A = f.A;
-  const Eigen::Vector2d B = f.B;
-  const Eigen::Matrix2d C = f.C;
-  const Eigen::Vector2d D = f.D;
-  Eigen::Vector2d s = Eigen::Vector2d::Zero();
-  for (Eigen::Index k = 0; k < x.size(); ++k) {
-    out.row(k) = (C * s + D * x(k)).transpose();
-    s = A * s + B * x(k);
-  }
-}
-
 // Closed loops T_1, T_2 of the nominal joints: motor reference -> load.
 StateSpace JointClosedLoops(const RobotJointDesign& joints) {
   const JointLearningModel m1 =
@@ -72,44 +33,6 @@ StateSpace JointClosedLoops(const RobotJointDesign& joints) {
   const JointLearningModel m2 =
       BuildJointLearningModel(joints.joint2, joints.gains2, joints.sample_time);
   return Append(SelectOutput(m1.closed_loop, 1), SelectOutput(m2.closed_loop, 1));
-}
-
-struct FitResult {
-  Eigen::MatrixXd theta;  // (2 (3 + K)) x 2
-  double cost = 0.0;
-};
-
-// Least squares of y (N x 2) on [x_i, F1 x_i, F2 x_i, L_1 x_i .. L_K x_i]
-// for i = 1, 2 and one mode (`bank` holds the L_k x_i, N x 2K, input-major);
-// cost is the sum over outputs of the relative squared residual.
-FitResult FitMode(const Eigen::MatrixXd& x, const Eigen::MatrixXd& bank, const Eigen::MatrixXd& y,
-                  double mode_hz, double damping, double sample_time, Eigen::MatrixXd* phi) {
-  const StateSpace f = ModeFilter(mode_hz, damping, sample_time);
-  const Eigen::Index k = bank.cols() / 2, per = 3 + k;
-  for (int i = 0; i < 2; ++i) {
-    phi->col(per * i) = x.col(i);
-    FilterColumns(f, x.col(i), phi->middleCols(per * i + 1, 2));
-    phi->middleCols(per * i + 3, k) = bank.middleCols(k * i, k);
-  }
-  const Eigen::VectorXd scale = phi->colwise().norm().transpose().cwiseMax(1e-300);
-  const Eigen::MatrixXd ps = *phi * scale.cwiseInverse().asDiagonal();
-  const Eigen::MatrixXd gram = ps.transpose() * ps;
-  const Eigen::MatrixXd rhs = ps.transpose() * y;
-  FitResult r;
-  const Eigen::MatrixXd ts =
-      (gram + 1e-7 * Eigen::MatrixXd::Identity(gram.rows(), gram.cols())).ldlt().solve(rhs);
-  r.theta = scale.cwiseInverse().asDiagonal() * ts;
-  const Eigen::MatrixXd res = y - ps * ts;
-  for (int p = 0; p < 2; ++p) r.cost += res.col(p).squaredNorm() / y.col(p).squaredNorm();
-  return r;
-}
-
-Eigen::Vector2d Nrmse(const Eigen::MatrixXd& measured, const Eigen::MatrixXd& predicted) {
-  Eigen::Vector2d e;
-  for (int p = 0; p < 2; ++p) {
-    e(p) = (measured.col(p) - predicted.col(p)).norm() / measured.col(p).norm();
-  }
-  return e;
 }
 
 Eigen::MatrixXd Outputs(const robot::SimulationResult& run) {
@@ -307,30 +230,16 @@ StateSpace RobotModelStructure(const RobotJointDesign& joints, double mode_hz, d
   ILC_CHECK_ARGUMENT(lowpass.rows() == 2 && lowpass.cols() == 2 * k,
                      "RobotModelStructure: lowpass is ", lowpass.rows(), " x ", lowpass.cols(),
                      ", expected 2 x ", 2 * k, " (2 x 2 lowpass_hz.size())");
-  const StateSpace t = JointClosedLoops(joints);
-  const StateSpace mode = ModeFilter(mode_hz, damping, joints.sample_time);
-  StateSpace per_input = mode;  // outputs F1, F2, L_1 .. L_K
-  if (k > 0) {
-    const StateSpace bank = LowpassBank(lowpass_hz, joints.sample_time);
-    per_input = Append(mode, bank);
-    // Append gives two inputs; feed both from the one signal.
-    per_input.B = per_input.B * Eigen::MatrixXd::Ones(2, 1);
-    per_input.D = per_input.D * Eigen::MatrixXd::Ones(2, 1);
-  }
-  const StateSpace w = Append(per_input, per_input);  // input-major outputs
-  Eigen::MatrixXd h(2, 2 * (2 + k));
-  for (int i = 0; i < 2; ++i) {
-    h.col((2 + k) * i) = b1.col(i);
-    h.col((2 + k) * i + 1) = b2.col(i);
-    if (k > 0) h.middleCols((2 + k) * i + 2, k) = lowpass.middleCols(k * i, k);
-  }
-  StateSpace m;
-  m.A = w.A;
-  m.B = w.B;
-  m.C = h * w.C;
-  m.D = g + h * w.D;
+  identification::ModalModel m;
   m.sample_time = joints.sample_time;
-  return Series(t, m);
+  m.mode_hz = mode_hz;
+  m.damping = damping;
+  m.g = g;
+  m.b1 = b1;
+  m.b2 = b2;
+  m.lowpass_hz = lowpass_hz;
+  m.lowpass = lowpass;
+  return Series(JointClosedLoops(joints), identification::ModalModelStateSpace(m));
 }
 
 namespace {
@@ -380,65 +289,29 @@ IdentifiedRobotModel IdentifyRobotModel(const robot::RobotParameters& plant,
   const Eigen::MatrixXd y_val = experiment(options.seed + 1, &u_val);
   result.simulations = 2;
 
-  const StateSpace t = JointClosedLoops(joints);
-  const Eigen::MatrixXd x = Simulate(t, u_id);
-  const auto nk = static_cast<Eigen::Index>(options.lowpass_hz.size());
-  Eigen::MatrixXd bank(n, 2 * nk);
-  if (nk > 0) {
-    const StateSpace lp = LowpassBank(options.lowpass_hz, ts);
-    for (int i = 0; i < 2; ++i) bank.middleCols(nk * i, nk) = Simulate(lp, x.col(i));
-  }
-  Eigen::MatrixXd phi(n, 2 * (3 + nk));
-
-  // Coarse grid (geometric in both), then a fine grid around the best.
-  auto search = [&](double f_lo, double f_hi, double z_lo, double z_hi, int nf, int nz,
-                    double* best_f, double* best_z) {
-    double best = std::numeric_limits<double>::infinity();
-    for (int i = 0; i < nf; ++i) {
-      const double f = f_lo * std::pow(f_hi / f_lo, static_cast<double>(i) / (nf - 1));
-      for (int j = 0; j < nz; ++j) {
-        const double z = z_lo * std::pow(z_hi / z_lo, static_cast<double>(j) / (nz - 1));
-        const FitResult r = FitMode(x, bank, y_id, f, z, ts, &phi);
-        if (r.cost < best) {
-          best = r.cost;
-          *best_f = f;
-          *best_z = z;
-        }
-      }
-    }
-  };
-  const int nf = 60, nz = 20;
-  double f0 = 0.0, z0 = 0.0;
-  search(options.mode_min_hz, options.mode_max_hz, options.damping_min, options.damping_max, nf, nz,
-         &f0, &z0);
-  const double fstep = std::pow(options.mode_max_hz / options.mode_min_hz, 1.0 / (nf - 1));
-  const double zstep = std::pow(options.damping_max / options.damping_min, 1.0 / (nz - 1));
-  double f1 = f0, z1 = z0;
-  search(std::max(f0 / fstep, options.mode_min_hz), std::min(f0 * fstep, options.mode_max_hz),
-         std::max(z0 / zstep, options.damping_min), std::min(z0 * zstep, options.damping_max), 21,
-         21, &f1, &z1);
-
-  const FitResult fit = FitMode(x, bank, y_id, f1, z1, ts, &phi);
-  result.mode_hz = f1;
-  result.mode_damping = z1;
-  result.lowpass_hz = options.lowpass_hz;
-  result.lowpass = Eigen::MatrixXd::Zero(2, 2 * nk);
-  const Eigen::Index per = 3 + nk;
-  for (int p = 0; p < 2; ++p) {
-    for (int i = 0; i < 2; ++i) {
-      result.g(p, i) = fit.theta(per * i, p);
-      result.b1(p, i) = fit.theta(per * i + 1, p);
-      result.b2(p, i) = fit.theta(per * i + 2, p);
-      for (Eigen::Index q = 0; q < nk; ++q)
-        result.lowpass(p, nk * i + q) = fit.theta(per * i + 3 + q, p);
-    }
-  }
-  result.model = RobotModelStructure(joints, f1, z1, result.g, result.b1, result.b2,
-                                     result.lowpass_hz, result.lowpass);
-  result.fit_nrmse = Nrmse(y_id, Simulate(result.model, u_id));
+  // The estimator sees the nominal closed loops' load responses x_i = T_i r_qi.
+  const Eigen::MatrixXd x = Simulate(JointClosedLoops(joints), u_id);
+  identification::ModalModelOptions fit;
+  fit.mode_min_hz = options.mode_min_hz;
+  fit.mode_max_hz = options.mode_max_hz;
+  fit.damping_min = options.damping_min;
+  fit.damping_max = options.damping_max;
+  fit.lowpass_hz = options.lowpass_hz;
+  const identification::ModalModel estimate =
+      identification::EstimateModalModel(x, y_id, ts, fit).model;
+  result.mode_hz = estimate.mode_hz;
+  result.mode_damping = estimate.damping;
+  result.g = estimate.g;
+  result.b1 = estimate.b1;
+  result.b2 = estimate.b2;
+  result.lowpass_hz = estimate.lowpass_hz;
+  result.lowpass = estimate.lowpass;
+  result.model = RobotModelStructure(joints, result.mode_hz, result.mode_damping, result.g,
+                                     result.b1, result.b2, result.lowpass_hz, result.lowpass);
+  result.fit_nrmse = identification::NormalizedRmsError(y_id, Simulate(result.model, u_id));
   result.validation_measured = y_val;
   result.validation_predicted = Simulate(result.model, u_val);
-  result.validation_nrmse = Nrmse(y_val, result.validation_predicted);
+  result.validation_nrmse = identification::NormalizedRmsError(y_val, result.validation_predicted);
   result.wall_time_s = Seconds(start);
   return result;
 }
@@ -600,30 +473,15 @@ Eigen::Vector2d EstimateResidualMode(const robot::SimulationResult& run, double 
     y(i) = run.tip_x_error(rows[static_cast<std::size_t>(i)]);
     t(i) = run.time(rows[static_cast<std::size_t>(i)]) - run.time(rows.front());
   }
-  Eigen::MatrixXd phi(m, 4);
-  double best = std::numeric_limits<double>::infinity();
-  Eigen::Vector2d mode(0.0, 0.0);
-  for (int i = 0; i <= 350; ++i) {
-    const double f = 2.5 + 0.01 * i, w = 2.0 * std::numbers::pi * f;
-    for (int j = 0; j < 30; ++j) {
-      const double z = 0.005 * std::pow(40.0, j / 29.0);
-      const double wd = w * std::sqrt(1.0 - z * z);
-      for (Eigen::Index k = 0; k < m; ++k) {
-        const double decay = std::exp(-z * w * t(k));
-        phi(k, 0) = decay * std::cos(wd * t(k));
-        phi(k, 1) = decay * std::sin(wd * t(k));
-        phi(k, 2) = 1.0;
-        phi(k, 3) = t(k);
-      }
-      const Eigen::Vector4d c = (phi.transpose() * phi).ldlt().solve(phi.transpose() * y);
-      const double cost = (y - phi * c).squaredNorm();
-      if (cost < best) {
-        best = cost;
-        mode = Eigen::Vector2d(f, z);
-      }
-    }
-  }
-  return mode;
+  identification::DampedSinusoidOptions grid;  // 2.5 to 6 Hz by 0.01, damping 0.005 to 0.2
+  grid.f_min_hz = 2.5;
+  grid.f_max_hz = 6.0;
+  grid.frequencies = 351;
+  grid.damping_min = 0.005;
+  grid.damping_max = 0.2;
+  grid.dampings = 30;
+  const identification::DampedSinusoidFit fit = identification::FitDampedSinusoid(t, y, grid);
+  return Eigen::Vector2d(fit.frequency_hz, fit.damping);
 }
 
 robot::Reference ShapeJoint6Reference(const robot::Reference& reference,

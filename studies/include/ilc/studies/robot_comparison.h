@@ -29,11 +29,11 @@
 //    for what the rigid nominal loops miss below the mode (Joint 2's drive
 //    sees the upper assembly through the torsion spring, so the real loop
 //    is not the rigid one: the nominal T_2 alone predicts the measured
-//    th2 with NRMSE ~0.9 on the identification excitation). The
-//    mode (omega, zeta) is found by a grid search (coarse, then fine) and
-//    the 12 numerator coefficients by linear least squares for each
-//    candidate (F is discretized by zero-order hold, so the fitted
-//    regressors are exactly the discrete model's responses);
+//    th2 with NRMSE ~0.9 on the identification excitation). This is
+//    the model of ilc/identification/modal_model.h on the inputs x_i
+//    (m = p = 2); identification::EstimateModalModel finds the mode
+//    (omega, zeta) by a grid search (coarse, then fine) and the gains by
+//    linear least squares for each candidate (separable least squares);
 //  - quality: NRMSE |y - y_hat| / |y| per output on the identification run
 //    and on a validation run with a fresh excitation and tracker noise.
 //
@@ -116,7 +116,8 @@ Eigen::MatrixXd RobotExcitation(Eigen::Index samples, double sample_time,
                                 const RobotModelFitOptions& options, std::uint64_t seed);
 
 /// The model of the file comment for the mode (omega, zeta) and
-/// coefficients, with the nominal closed loops of `joints`.
+/// coefficients, with the nominal closed loops of `joints`: T in series with
+/// identification::ModalModelStateSpace.
 StateSpace RobotModelStructure(
     const RobotJointDesign& joints, double mode_hz, double damping, const Eigen::Matrix2d& g,
     const Eigen::Matrix2d& b1, const Eigen::Matrix2d& b2,
@@ -240,7 +241,8 @@ double TipLeverArm(const robot::SimulationResult& run);
 /// The free vibration in the tip X error of `run` over [t0_s, t1_s] (e.g.
 /// the dwell after the extension): the least-squares fit of
 /// a e^{-zeta w t} cos(w_d t) + b e^{-zeta w t} sin(w_d t) + c + d t on a
-/// grid of frequency (2.5 .. 6 Hz, 0.01 Hz: the torsional band of docs/robot.md,
+/// grid (identification::FitDampedSinusoid) of frequency (2.5 .. 6 Hz, 0.01 Hz:
+/// the torsional band of docs/robot.md,
 /// Calibration; below 2.5 Hz a ZVD shaper would outlast the task's final
 /// 0.5 s of rest) and damping (0.005 .. 0.2, geometric). Returns (frequency Hz, damping). This is
 /// what the shapers are tuned to: a measurement of trial 0, not the plant's parameters.
