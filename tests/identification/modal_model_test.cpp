@@ -185,6 +185,20 @@ TEST(ModalModel, RecoversAnOffGridModeWithNoise) {
   EXPECT_TRUE(s.validation_nrmse.size() == 0);
 }
 
+// A mode above the search range: the estimate sits on the range's upper
+// frequency limit and says so.
+TEST(ModalModel, FlagsAnEstimateOnTheRangeLimit) {
+  const ModalModel truth = Truth(4.0, 0.05);
+  const Eigen::MatrixXd x = Inputs(4000, 0), y = Outputs(truth, x);
+  ModalModelOptions o = AlignedGrid();
+  o.mode_max_hz = 3.0;
+  const ModalModelSummary s = EstimateModalModel(x, y, kTs, o);
+  EXPECT_DOUBLE_EQ(s.model.mode_hz, 3.0);
+  EXPECT_TRUE(s.at_range_limit);
+  EXPECT_GT(s.cost, 1e-6);
+  EXPECT_THAT(s.BriefReport(), HasSubstr("at a limit of the search range"));
+}
+
 std::string Message(const std::function<void()>& f) {
   try {
     f();
