@@ -34,8 +34,8 @@ void Regressors(const Eigen::Ref<const Eigen::VectorXd>& t, double f, double z,
 
 bool DampedSinusoidOptions::IsValid(std::string* why) const {
   if (!(f_min_hz > 0.0 && f_max_hz > f_min_hz && std::isfinite(f_max_hz))) {
-    return Fail(why, internal::Concat("need 0 < f_min_hz < f_max_hz, got ", f_min_hz, ", ",
-                                      f_max_hz));
+    return Fail(why,
+                internal::Concat("need 0 < f_min_hz < f_max_hz, got ", f_min_hz, ", ", f_max_hz));
   }
   if (!(damping_min > 0.0 && damping_max > damping_min && damping_max < 1.0)) {
     return Fail(why, internal::Concat("need 0 < damping_min < damping_max < 1, got ", damping_min,
@@ -61,8 +61,8 @@ DampedSinusoidFit FitDampedSinusoid(const Eigen::Ref<const Eigen::VectorXd>& t,
                                     const DampedSinusoidOptions& options) {
   std::string why;
   ILC_CHECK_ARGUMENT(options.IsValid(&why), "FitDampedSinusoid: ", why);
-  ILC_CHECK_ARGUMENT(t.size() == y.size(), "FitDampedSinusoid: t has ", t.size(),
-                     " samples, y ", y.size());
+  ILC_CHECK_ARGUMENT(t.size() == y.size(), "FitDampedSinusoid: t has ", t.size(), " samples, y ",
+                     y.size());
   ILC_CHECK_ARGUMENT(t.size() >= 5, "FitDampedSinusoid: ", t.size(),
                      " samples, expected at least 5 (4 coefficients)");
   ILC_CHECK_ARGUMENT(t.allFinite() && y.allFinite(),

@@ -112,28 +112,27 @@ bool ModalModel::IsValid(std::string* why) const {
                                       " x ", b2.cols(), ", expected ", p, " x ", m, " as g"));
   }
   if (lowpass.rows() != p || lowpass.cols() != m * nk) {
-    return Fail(why, internal::Concat("lowpass is ", lowpass.rows(), " x ", lowpass.cols(),
-                                      ", expected ", p, " x ", m * nk,
-                                      " (outputs x inputs * lowpass_hz.size())"));
+    return Fail(
+        why, internal::Concat("lowpass is ", lowpass.rows(), " x ", lowpass.cols(), ", expected ",
+                              p, " x ", m * nk, " (outputs x inputs * lowpass_hz.size())"));
   }
   return ValidCorners(lowpass_hz, why);
 }
 
 bool ModalModelOptions::IsValid(std::string* why) const {
   if (!(mode_min_hz > 0.0 && mode_max_hz > mode_min_hz && std::isfinite(mode_max_hz))) {
-    return Fail(why, internal::Concat("need 0 < mode_min_hz < mode_max_hz, got ", mode_min_hz,
-                                      ", ", mode_max_hz));
+    return Fail(why, internal::Concat("need 0 < mode_min_hz < mode_max_hz, got ", mode_min_hz, ", ",
+                                      mode_max_hz));
   }
   if (!(damping_min > 0.0 && damping_max > damping_min && damping_max < 1.0)) {
     return Fail(why, internal::Concat("need 0 < damping_min < damping_max < 1, got ", damping_min,
                                       ", ", damping_max));
   }
-  if (coarse_frequencies < 2 || coarse_dampings < 2 || fine_frequencies < 2 ||
-      fine_dampings < 2) {
-    return Fail(why, internal::Concat(
-                         "grid sizes must be >= 2, got coarse_frequencies = ", coarse_frequencies,
-                         ", coarse_dampings = ", coarse_dampings, ", fine_frequencies = ",
-                         fine_frequencies, ", fine_dampings = ", fine_dampings));
+  if (coarse_frequencies < 2 || coarse_dampings < 2 || fine_frequencies < 2 || fine_dampings < 2) {
+    return Fail(why, internal::Concat("grid sizes must be >= 2, got coarse_frequencies = ",
+                                      coarse_frequencies, ", coarse_dampings = ", coarse_dampings,
+                                      ", fine_frequencies = ", fine_frequencies,
+                                      ", fine_dampings = ", fine_dampings));
   }
   if (!(ridge >= 0.0 && std::isfinite(ridge))) {
     return Fail(why, internal::Concat("ridge = ", ridge, ", expected >= 0 and finite"));
@@ -240,17 +239,17 @@ std::string ModalModelSummary::BriefReport() const {
 }
 
 ModalModelSummary EstimateModalModel(const Eigen::Ref<const Eigen::MatrixXd>& x,
-                                     const Eigen::Ref<const Eigen::MatrixXd>& y,
-                                     double sample_time, const ModalModelOptions& options,
+                                     const Eigen::Ref<const Eigen::MatrixXd>& y, double sample_time,
+                                     const ModalModelOptions& options,
                                      const Eigen::Ref<const Eigen::MatrixXd>& x_validation,
                                      const Eigen::Ref<const Eigen::MatrixXd>& y_validation) {
   std::string why;
   ILC_CHECK_ARGUMENT(options.IsValid(&why), "EstimateModalModel: ", why);
   ILC_CHECK_ARGUMENT(sample_time > 0.0 && std::isfinite(sample_time),
                      "EstimateModalModel: sample_time = ", sample_time, " s, expected > 0");
-  ILC_CHECK_ARGUMENT(options.mode_max_hz < 0.5 / sample_time, "EstimateModalModel: mode_max_hz = ",
-                     options.mode_max_hz, " Hz, expected below the Nyquist frequency ",
-                     0.5 / sample_time, " Hz");
+  ILC_CHECK_ARGUMENT(options.mode_max_hz < 0.5 / sample_time,
+                     "EstimateModalModel: mode_max_hz = ", options.mode_max_hz,
+                     " Hz, expected below the Nyquist frequency ", 0.5 / sample_time, " Hz");
   const Eigen::Index n = x.rows(), m = x.cols(), np = y.cols();
   const auto nk = static_cast<Eigen::Index>(options.lowpass_hz.size());
   ILC_CHECK_ARGUMENT(m >= 1 && np >= 1, "EstimateModalModel: x is ", n, " x ", m, ", y ", y.rows(),
@@ -327,7 +326,8 @@ ModalModelSummary EstimateModalModel(const Eigen::Ref<const Eigen::MatrixXd>& x,
       model.g(p, i) = fit.theta(per * i, p);
       model.b1(p, i) = fit.theta(per * i + 1, p);
       model.b2(p, i) = fit.theta(per * i + 2, p);
-      for (Eigen::Index q = 0; q < nk; ++q) model.lowpass(p, nk * i + q) = fit.theta(per * i + 3 + q, p);
+      for (Eigen::Index q = 0; q < nk; ++q)
+        model.lowpass(p, nk * i + q) = fit.theta(per * i + 3 + q, p);
     }
   }
   summary.cost = fit.cost;

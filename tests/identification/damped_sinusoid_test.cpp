@@ -3,6 +3,8 @@
 // coefficients, an off-grid mode with noise to within the grid's spacing,
 // and the messages for bad input.
 
+#include "ilc/identification/damped_sinusoid.h"
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -13,8 +15,6 @@
 #include <random>
 #include <stdexcept>
 #include <string>
-
-#include "ilc/identification/damped_sinusoid.h"
 
 namespace ilc::identification {
 namespace {
@@ -30,8 +30,8 @@ void Signal(double f, double zeta, const Eigen::Vector4d& c, Eigen::VectorXd* t,
   const double w = 2.0 * std::numbers::pi * f, wd = w * std::sqrt(1.0 - zeta * zeta);
   for (Eigen::Index k = 0; k < n; ++k) {
     const double s = (*t)(k);
-    (*y)(k) = std::exp(-zeta * w * s) * (c(0) * std::cos(wd * s) + c(1) * std::sin(wd * s)) +
-              c(2) + c(3) * s;
+    (*y)(k) = std::exp(-zeta * w * s) * (c(0) * std::cos(wd * s) + c(1) * std::sin(wd * s)) + c(2) +
+              c(3) * s;
   }
 }
 

@@ -4,6 +4,8 @@
 // exponential), a known mode and known gains recovered without and with
 // noise, and the messages for bad input.
 
+#include "ilc/identification/modal_model.h"
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -13,8 +15,6 @@
 #include <random>
 #include <stdexcept>
 #include <string>
-
-#include "ilc/identification/modal_model.h"
 
 namespace ilc::identification {
 namespace {
@@ -43,9 +43,9 @@ Eigen::MatrixXd ModeClosedForm(const Eigen::VectorXd& x, double f_hz, double zet
   const double wd = w * std::sqrt(1.0 - zeta * zeta);
   Eigen::Matrix2d a;
   a << 0.0, 1.0, -w * w, -2.0 * sigma;
-  const Eigen::Matrix2d ad =
-      std::exp(-sigma * kTs) * (std::cos(wd * kTs) * Eigen::Matrix2d::Identity() +
-                                std::sin(wd * kTs) / wd * (a + sigma * Eigen::Matrix2d::Identity()));
+  const Eigen::Matrix2d ad = std::exp(-sigma * kTs) *
+                             (std::cos(wd * kTs) * Eigen::Matrix2d::Identity() +
+                              std::sin(wd * kTs) / wd * (a + sigma * Eigen::Matrix2d::Identity()));
   Eigen::Matrix2d a_inv;
   a_inv << -2.0 * sigma, -1.0, w * w, 0.0;
   a_inv /= w * w;
@@ -224,7 +224,9 @@ TEST(ModalModel, RefusesBadInputWithTheFieldInTheMessage) {
   EXPECT_THAT(with([](ModalModelOptions& o) { o.coarse_frequencies = 0; }),
               HasSubstr("coarse_frequencies = 0"));
   EXPECT_THAT(with([](ModalModelOptions& o) { o.ridge = -1.0; }), HasSubstr("ridge = -1"));
-  EXPECT_THAT(with([](ModalModelOptions& o) { o.lowpass_hz = {1.0, 0.0}; }),
+  EXPECT_THAT(with([](ModalModelOptions& o) {
+                o.lowpass_hz = {1.0, 0.0};
+              }),
               HasSubstr("lowpass_hz[1] = 0"));
   EXPECT_THAT(with([](ModalModelOptions& o) { o.mode_max_hz = 600.0; }),
               HasSubstr("below the Nyquist frequency 500 Hz"));
