@@ -10,7 +10,7 @@ endif()
 
 foreach(name ${ILC_EXAMPLES})
   add_executable(example_${name} ${name}.cpp)
-  target_link_libraries(example_${name} PRIVATE ilc::design ilc::core ilc_warnings ilc_sanitizers)
+  target_link_libraries(example_${name} PRIVATE ilc::design ilc::io ilc_warnings ilc_sanitizers)
   if(ILC_BUILD_TESTS)
     add_test(NAME examples.${name} COMMAND example_${name}
       WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})

@@ -13,6 +13,7 @@
 #include <string>
 
 #include "ilc/io/config.h"
+#include "ilc/robot/drives.h"
 #include "ilc/robot/model.h"
 #include "ilc/robot/parameters_io.h"
 #include "ilc/studies/learning_workflow.h"

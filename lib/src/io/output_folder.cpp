@@ -15,7 +15,10 @@ namespace fs = std::filesystem;
 namespace {
 
 std::string StagingPrefix(const fs::path& target) {
-  return "." + target.filename().string() + ".staging-";
+  std::string prefix(1, '.');
+  prefix += target.filename().string();
+  prefix += ".staging-";
+  return prefix;
 }
 
 // Removes staging folders of earlier runs into the same target whose
