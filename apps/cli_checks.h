@@ -29,4 +29,18 @@ inline CLI::Validator NumberCheck(std::function<bool(double)> accept, std::strin
       std::move(label));
 }
 
+/// "--duration: expected a number > 0, got '-3'".
+inline CLI::Validator Positive(const std::string& what) {
+  return NumberCheck([](double v) { return v > 0.0; }, what + " > 0", "X>0");
+}
+
+inline CLI::Validator NonNegative(const std::string& what) {
+  return NumberCheck([](double v) { return v >= 0.0; }, what + " >= 0", "X>=0");
+}
+
+inline CLI::Validator JointNumber() {
+  return NumberCheck([](double v) { return v == std::floor(v) && v >= 1 && v <= 6; },
+                     "a joint number in 1..6", "1..6");
+}
+
 }  // namespace ilc::app
