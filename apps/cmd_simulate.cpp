@@ -59,14 +59,7 @@ void RunSimulate(SimulateCommandOptions& o) {
   PlotOptions plot_options;
   plot_options.quiet = o.quiet;
   const studies::SimulateOutputs w = studies::WriteSimulateOutputs(result, o.out, plot_options);
-
-  std::cout << result.description << " at " << s.height_m << " m, payload " << o.payload << ": "
-            << result.summary.BriefReport() << "\n";
-  if (!w.png.ok()) std::cout << w.png.BriefReport() << "\n";
-  if (!w.svg.ok()) std::cout << w.svg.BriefReport() << "\n";
-  std::cout << "wrote " << w.log.string() << ", " << w.summary.string()
-            << (w.png.ok() ? ", " + w.figure4_png.string() : "")
-            << (w.svg.ok() ? ", " + w.figure4_svg.string() : "") << "\n";
+  std::cout << studies::SimulateReport(result, w);
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 #include "ilc/studies/simulate_study.h"
 
 #include <cmath>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -219,6 +220,18 @@ SimulateOutputs WriteSimulateOutputs(const SimulateStudyResult& result, const fs
                    {"figure4_svg", ToString(w.svg.status)}};
   WriteJson(w.summary, json);
   return w;
+}
+
+std::string SimulateReport(const SimulateStudyResult& result, const SimulateOutputs& w) {
+  std::ostringstream s;
+  s << result.description << " at " << result.options.height_m << " m, payload "
+    << (result.options.payload ? "on" : "off") << ": " << result.summary.BriefReport() << "\n";
+  if (!w.png.ok()) s << w.png.BriefReport() << "\n";
+  if (!w.svg.ok()) s << w.svg.BriefReport() << "\n";
+  s << "wrote " << w.log.string() << ", " << w.summary.string()
+    << (w.png.ok() ? ", " + w.figure4_png.string() : "")
+    << (w.svg.ok() ? ", " + w.figure4_svg.string() : "") << "\n";
+  return s.str();
 }
 
 }  // namespace ilc::studies

@@ -54,7 +54,7 @@ TEST(OfflineLoop, ThreeTrialsByHandMatchReproducePaper) {
     return dir / name;
   };
   // Trial j: seed 1 + j (RunRobotStudy), the corrections of update j.
-  double rms[3] = {0.0, 0.0, 0.0};
+  nlohmann::json trials[3];
   for (int j = 0; j < 3; ++j) {
     const fs::path trial = folder("trial", j);
     std::vector<std::string> simulate = {"simulate", "--quiet",     "--seed", std::to_string(1 + j),
@@ -66,7 +66,7 @@ TEST(OfflineLoop, ThreeTrialsByHandMatchReproducePaper) {
     }
     ASSERT_NO_FATAL_FAILURE(RunOk(simulate, dir));
     const nlohmann::json s = ReadJson(trial / "summary.json");
-    rms[j] = s["tip_x_rms_mm"].get<double>();
+    trials[j] = s;
     if (j > 0) {
       EXPECT_EQ(s["options"]["corrections"].get<std::string>(),
                 fs::absolute(corrections).lexically_normal().string());
@@ -84,13 +84,17 @@ TEST(OfflineLoop, ThreeTrialsByHandMatchReproducePaper) {
     }
     ASSERT_NO_FATAL_FAILURE(RunOk(update, dir));
   }
+  // The same binary computes the same run from the same inputs: equal to
+  // the last bit.
   for (int j = 0; j < 3; ++j) {
-    const double expected = study["iterations"][j]["tip_x_rms_mm"].get<double>();
-    EXPECT_NEAR(rms[j], expected, 1e-9 * expected) << "trial " << j;
+    for (const char* key : {"tip_x_rms_mm", "tip_x_min_mm", "tip_x_max_mm", "base_x_rms_mm"}) {
+      EXPECT_EQ(trials[j][key].get<double>(), study["iterations"][j][key].get<double>())
+          << "trial " << j << ", " << key;
+    }
   }
   // The corrections act: the first update removes most of the error (2.19
   // -> 0.78 mm at 6.1 m, README.md).
-  EXPECT_LT(rms[1], 0.5 * rms[0]);
+  EXPECT_LT(trials[1]["tip_x_rms_mm"].get<double>(), 0.5 * trials[0]["tip_x_rms_mm"].get<double>());
   fs::remove_all(dir);
 }
 

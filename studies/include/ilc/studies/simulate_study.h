@@ -139,4 +139,9 @@ SimulateOutputs WriteSimulateOutputs(const SimulateStudyResult& result,
                                      const std::filesystem::path& out_dir,
                                      const PlotOptions& plot_options = {});
 
+/// What `ilc simulate` prints: "<description> at <h> m, payload on|off:
+/// <SimulationSummary::BriefReport>", the figures' BriefReport where they
+/// failed, and "wrote <files>", one line each.
+std::string SimulateReport(const SimulateStudyResult& result, const SimulateOutputs& outputs);
+
 }  // namespace ilc::studies
