@@ -5,8 +5,9 @@
 //   1. write apps/cmd_<name>.cpp defining Register<Name>Command (the folder
 //      is globbed into the executable);
 //   2. declare it below and add it to kCommands in main.cpp.
-// Callbacks parse and check options, call the libraries and write results;
-// they hold no numerics. They report bad input by throwing (ilc::InputError
+// Callbacks parse options, call one workflow of ilc::studies (which checks
+// them, runs, and writes the output files) and print; they hold no numerics
+// and no file formats. They report bad input by throwing (ilc::InputError
 // for the user's files, std::exception otherwise); main.cpp prints
 // "ilc <cmd>: error: <message>" and exits with 1 (2 for usage errors).
 
