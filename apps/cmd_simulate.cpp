@@ -107,35 +107,22 @@ void RegisterSimulateCommand(CLI::App& app) {
                   "column t, r_q1 and r_q2 in motor rad)")
       ->excludes(excite);
   auto& e = o->study.excitation;
-  cmd->add_option("--signal", o->signal, "Excitation signal")
-      ->capture_default_str()
-      ->check(CLI::IsMember({"chirp", "multisine"}))
-      ->needs(excite);
-  cmd->add_option("--amplitude", e.amplitude, "Excitation amplitude, load units (m or rad)")
-      ->capture_default_str()
-      ->check(NonNegative("an amplitude"))
-      ->needs(excite);
-  cmd->add_option("--f-min", e.f_min_hz, "Lowest excitation frequency, Hz")
-      ->capture_default_str()
-      ->check(Positive("a frequency in Hz"))
-      ->needs(excite);
-  cmd->add_option("--f-max", e.f_max_hz, "Highest excitation frequency, Hz")
-      ->capture_default_str()
-      ->check(Positive("a frequency in Hz"))
-      ->needs(excite);
-  cmd->add_option("--duration", e.duration_s, "Excitation length, s")
-      ->capture_default_str()
-      ->check(Positive("a duration in s"))
-      ->needs(excite);
-  cmd->add_option("--ramp", e.ramp_s, "Raised-cosine fade in and out, s")
-      ->capture_default_str()
-      ->check(NonNegative("a duration in s"))
-      ->needs(excite);
-  cmd->add_option("--components", e.multisine_components,
-                  "Multisine components (log-spaced, Schroeder phases)")
-      ->capture_default_str()
-      ->check(CLI::Range(1, 10000))
-      ->needs(excite);
+  // An option of the excitation: shown with its default, checked, only with --excite.
+  auto excitation = [&](const char* name, auto& value, const char* help, CLI::Validator check) {
+    cmd->add_option(name, value, help)->capture_default_str()->check(check)->needs(excite);
+  };
+  excitation("--signal", o->signal, "Excitation signal", CLI::IsMember({"chirp", "multisine"}));
+  excitation("--amplitude", e.amplitude, "Excitation amplitude, load units (m or rad)",
+             NonNegative("an amplitude"));
+  excitation("--f-min", e.f_min_hz, "Lowest excitation frequency, Hz",
+             Positive("a frequency in Hz"));
+  excitation("--f-max", e.f_max_hz, "Highest excitation frequency, Hz",
+             Positive("a frequency in Hz"));
+  excitation("--duration", e.duration_s, "Excitation length, s", Positive("a duration in s"));
+  excitation("--ramp", e.ramp_s, "Raised-cosine fade in and out, s",
+             NonNegative("a duration in s"));
+  excitation("--components", e.multisine_components,
+             "Multisine components (log-spaced, Schroeder phases)", CLI::Range(1, 10000));
   cmd->add_option("--extension", e.extension_m, "Wrist extension of the Joint 6 hand, m")
       ->capture_default_str()
       ->needs(excite);
