@@ -13,6 +13,7 @@
 #include "design_config.h"
 #include "ilc/core/errors.h"
 #include "ilc/io/log.h"
+#include "ilc/io/output_folder.h"
 #include "ilc/plot/plot.h"
 #include "ilc/design/convergence.h"
 #include "ilc/design/lifted.h"
@@ -202,20 +203,17 @@ SandboxLaw ParseLaw(const ConfigNode& node, const StateSpace& model,
   } else if (type == "plant-inverse") {
     law.kind = SandboxLawKind::kPlantInverse;
     node.RequireOnlyKeys(
-        {"type", "gain", "inversion", "cancellable_zero_radius", "extension", "q_filter", "order"});
+        {"type", "learning_gain", "inversion", "cancellable_zero_radius", "extension", "q_filter",
+         "order"});
     if (c != 1 || p != 1) {
       throw node["type"].Error(internal::Concat(
           "plant-inverse needs one correction input and one output (SISO), got ", c,
           " correction inputs and ", p, " outputs; use norm-optimal or gradient"));
     }
-    law.gain = node.GetPositive<double>("gain", 1.0);
+    law.gain = node.GetPositive<double>("learning_gain", design::SerialIlcOptions{}.learning_gain);
     law.inversion = ParseInversionOptions(node);
-    if (node.Has("q_filter"))
-      law.q_filter = ParseQFilterOptions(node["q_filter"], model.sample_time, std::nullopt);
-    const std::string order = node.GetChoice(
-        "order", {"filter_before_learning", "filter_after_learning"}, "filter_before_learning");
-    law.order = order == "filter_before_learning" ? LearningOrder::kFilterBeforeLearning
-                                                  : LearningOrder::kFilterAfterLearning;
+    if (node.Has("q_filter")) law.q_filter = ParseQFilterOptions(node["q_filter"], model.sample_time);
+    law.order = node.GetEnum("order", kLearningOrderNames, design::SerialIlcOptions{}.order);
     try {
       PlantInverse::FromStateSpace(CorrectionModel(model, correction_inputs), law.inversion);
     } catch (const std::invalid_argument& e) {
@@ -660,12 +658,8 @@ nlohmann::json SandboxSummaryJson(const LtiSandboxConfig& config, const LtiSandb
       break;
     case SandboxLawKind::kPlantInverse:
       l["gain"] = law.gain;
-      l["inversion"] = law.inversion.method == InversionMethod::kExact   ? "exact"
-                       : law.inversion.method == InversionMethod::kZpetc ? "zpetc"
-                                                                         : "stable_inversion";
-      l["q_filter"] = law.q_filter.kind == QFilterKind::kNone          ? "none"
-                      : law.q_filter.kind == QFilterKind::kButterworth ? "butterworth"
-                                                                       : "continuous";
+      l["inversion"] = NameOf(kInversionMethodNames, law.inversion.method);
+      l["q_filter"] = NameOf(kQFilterKindNames, law.q_filter.kind);
       if (law.q_filter.kind == QFilterKind::kButterworth) {
         l["q_order"] = law.q_filter.order;
         l["q_cutoff_hz"] = law.q_filter.cutoff_hz;
@@ -719,11 +713,14 @@ nlohmann::json SandboxSummaryJson(const LtiSandboxConfig& config, const LtiSandb
 SandboxOutputs WriteSandboxOutputs(const LtiSandboxConfig& config, const LtiSandboxResult& result,
                                    const std::filesystem::path& dir, bool quiet_plot) {
   ILC_CHECK_ARGUMENT(!result.errors.empty(), "WriteSandboxOutputs: no trial was run");
+  // The folder is replaced whole; one that holds the config or the
+  // reference is refused.
+  OutputFolder folder(dir, {config.file, config.reference_file}, "--out");
   SandboxOutputs out;
-  out.summary = dir / "summary.json";
-  out.errors = dir / "errors.csv";
-  out.corrections = dir / "corrections.csv";
-  out.plot = dir / "errors.png";
+  out.summary = folder.Path("summary.json");
+  out.errors = folder.Path("errors.csv");
+  out.corrections = folder.Path("corrections.csv");
+  out.plot = folder.Path("errors.png");
   const Eigen::Index n = config.samples(), p = config.outputs();
   const double ts = config.sample_time();
 
@@ -771,6 +768,11 @@ SandboxOutputs WriteSandboxOutputs(const LtiSandboxConfig& config, const LtiSand
                      {"status", ToString(plot.status)},
                      {"message", plot.message}};
   WriteJson(out.summary, summary);
+  folder.Commit();
+  out.summary = dir / out.summary.filename();
+  out.errors = dir / out.errors.filename();
+  out.corrections = dir / out.corrections.filename();
+  out.plot = dir / out.plot.filename();
   return out;
 }
 

@@ -68,6 +68,7 @@
 #include <Eigen/Core>
 #include <filesystem>
 #include <memory>
+#include <nlohmann/json_fwd.hpp>
 #include <string>
 #include <vector>
 
@@ -110,6 +111,10 @@ struct LearningDesign {
 ///         message, at the learning_filter key), repeated channel names.
 LearningDesign ParseLearningDesign(const ConfigNode& root);
 
+/// The fingerprint of a design given as JSON: the same as that of a file
+/// holding it (ParseLearningDesign hashes the file's canonical JSON).
+std::string LearningDesignFingerprint(const nlohmann::json& design);
+
 /// Reads and parses a design file. @throws ilc::InputError as above.
 LearningDesign LoadLearningDesign(const std::filesystem::path& path);
 
@@ -149,11 +154,12 @@ struct UpdateFiles {
 };
 
 /// Reads the design, the log (CSV or .mat, ilc::ReadLog) and the state,
-/// makes one update and writes out/corrections.csv and out/state.json
-/// atomically.
+/// makes one update and writes out/corrections.csv and out/state.json:
+/// the folder `out` is replaced whole (ilc/io/output_folder.h), so it holds
+/// either both new files or its previous contents.
 /// @throws ilc::InputError for bad or mismatched files;
-///         std::invalid_argument if an output would overwrite an input
-///         (the design, the log or the state) or `out` is an existing file.
+///         std::invalid_argument if `out` holds an input (the design, the
+///         log or the state) or is an existing file.
 UpdateSummary RunUpdate(const UpdateFiles& files);
 
 }  // namespace ilc::studies
