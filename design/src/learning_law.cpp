@@ -155,7 +155,8 @@ const NormOptimalSetupSummary& NormOptimalLaw::Reweight(const NormOptimalWeights
   std::string why;
   ILC_CHECK_ARGUMENT(next.IsValid(inputs(), outputs(), samples(), &why), "norm-optimal law: ", why);
   options_ = std::move(next);
-  setup_ = ilc_.Setup(ilc_.system(), options_.weights, options_.constraints);
+  const LiftedSystem system = ilc_.system();  // Setup discards the one it holds
+  setup_ = ilc_.Setup(system, options_.weights, options_.constraints);
   return setup_;
 }
 

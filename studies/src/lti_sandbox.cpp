@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
@@ -15,7 +16,9 @@
 #include "ilc/io/log.h"
 #include "ilc/plot/plot.h"
 #include "ilc/design/convergence.h"
+#include "ilc/design/learning_law.h"
 #include "ilc/design/lifted.h"
+#include "ilc/studies/trial_loop.h"
 
 namespace ilc::studies {
 
@@ -34,17 +37,6 @@ bool Fail(std::string* why, const std::string& message) {
 }
 
 std::string Size(const Eigen::MatrixXd& m) { return internal::Concat(m.rows(), "x", m.cols()); }
-
-// Sample-major supervector [x[0]; x[1]; ...] of an N x c signal.
-Eigen::VectorXd ToSupervector(const Eigen::Ref<const Eigen::MatrixXd>& x) {
-  const Eigen::MatrixXd t = x.transpose();
-  return Eigen::Map<const Eigen::VectorXd>(t.data(), t.size());
-}
-
-Eigen::MatrixXd FromSupervector(const Eigen::Ref<const Eigen::VectorXd>& v, Eigen::Index n,
-                                Eigen::Index c) {
-  return Eigen::Map<const Eigen::MatrixXd>(v.data(), c, n).transpose();
-}
 
 // --- Parsing -----------------------------------------------------------------
 
@@ -265,32 +257,12 @@ Eigen::MatrixXd ReadReference(const ConfigNode& node, double sample_time, Eigen:
 
 // --- Running -----------------------------------------------------------------
 
-// The PD update of the file comment, in place: two matrix products per
-// trial instead of a loop over samples with row temporaries.
-void PdUpdate(const SandboxLaw& law, const Eigen::MatrixXd& e, Eigen::MatrixXd* u) {
-  const Eigen::Index n = e.rows(), d = law.preview;
-  if (d >= n) return;
-  const Eigen::Index rows = n - d;
-  u->topRows(rows).noalias() += e.middleRows(d, rows) * law.kp.transpose();
-  u->topRows(rows).noalias() +=
-      (e.middleRows(d, rows) - e.middleRows(d - 1, rows)) * law.kd.transpose();
-}
-
-// L of the PD law as a sparse (N c) x (N p) matrix on supervectors.
-Eigen::SparseMatrix<double> PdMatrix(const SandboxLaw& law, Eigen::Index n) {
-  const Eigen::Index c = law.kp.rows(), p = law.kp.cols(), d = law.preview;
-  std::vector<Eigen::Triplet<double>> entries;
-  for (Eigen::Index k = 0; k + d < n; ++k) {
-    for (Eigen::Index l = 0; l < c; ++l) {
-      for (Eigen::Index q = 0; q < p; ++q) {
-        entries.emplace_back(k * c + l, (k + d) * p + q, law.kp(l, q) + law.kd(l, q));
-        entries.emplace_back(k * c + l, (k + d - 1) * p + q, -law.kd(l, q));
-      }
-    }
-  }
-  Eigen::SparseMatrix<double> m(n * c, n * p);
-  m.setFromTriplets(entries.begin(), entries.end());
-  return m;
+PdLawOptions PdOptions(const SandboxLaw& law) {
+  PdLawOptions options;
+  options.kp = law.kp;
+  options.kd = law.kd;
+  options.preview = law.preview;
+  return options;
 }
 
 // sigma_max of I - L G_plant restricted to the inputs that change the error.
@@ -302,7 +274,7 @@ double LiftedFactor(const LtiSandboxConfig& config, const StateSpace& model_c) {
   if (config.law.kind == SandboxLawKind::kGradient) {
     l = Scale(config.law.step, Transpose(LinearOperator::FromLifted(LiftedSystem(model_c, n))));
   } else {
-    l = LinearOperator::FromSparse(PdMatrix(config.law, n));
+    l = LinearOperator::FromSparse(PdLawMatrix(PdOptions(config.law), n));
     frozen = std::max<Eigen::Index>(frozen, config.law.preview);
   }
   if (frozen >= n) return std::numeric_limits<double>::quiet_NaN();
@@ -504,52 +476,46 @@ LtiSandboxResult RunLtiSandbox(const LtiSandboxConfig& config,
   std::string why;
   ILC_CHECK_ARGUMENT(config.IsValid(&why), "RunLtiSandbox: invalid configuration: ", why);
   const double start = Now();
-  const Eigen::Index n = config.samples(), p = config.outputs(), c = config.corrections();
+  const Eigen::Index n = config.samples(), p = config.outputs();
   const SandboxLaw& law = config.law;
   LtiSandboxResult result;
   LtiSandboxSummary& summary = result.summary;
   summary.law = law.kind;
 
-  const StateSpace model_c = CorrectionModel(config.model, config.correction_inputs);
-  Eigen::MatrixXd w_reference = Eigen::MatrixXd::Zero(n, config.plant.inputs());
-  for (std::size_t i = 0; i < config.reference_inputs.size(); ++i) {
-    w_reference.col(config.reference_inputs[i]) +=
-        config.reference.col(static_cast<Eigen::Index>(i));
-  }
-
   // The law, built once.
-  NormOptimalIlc norm_optimal([&] {
-    NormOptimalOptions options;
-    options.backend = law.backend;
-    return options;
-  }());
-  std::unique_ptr<SerialIlcChannel> serial;
-  std::unique_ptr<LiftedSystem> lifted;
+  const StateSpace model_c = CorrectionModel(config.model, config.correction_inputs);
+  std::unique_ptr<LearningLaw> learning_law;
   switch (law.kind) {
     case SandboxLawKind::kNormOptimal:
     case SandboxLawKind::kConstrainedNormOptimal: {
-      NormOptimalWeights weights;
-      weights.Q = Weight::Block(law.Q);
-      if (law.R.size() > 0 && !law.R.isZero(0.0)) weights.R = Weight::Block(law.R);
-      if (law.S.size() > 0 && !law.S.isZero(0.0)) weights.S = Weight::Block(law.S);
-      summary.setup = norm_optimal.Setup(model_c, n, weights, law.constraints);
+      NormOptimalLawOptions options;
+      options.solver.backend = law.backend;
+      options.weights.Q = Weight::Block(law.Q);
+      if (law.R.size() > 0 && !law.R.isZero(0.0)) options.weights.R = Weight::Block(law.R);
+      if (law.S.size() > 0 && !law.S.isZero(0.0)) options.weights.S = Weight::Block(law.S);
+      options.constraints = law.constraints;
+      auto norm_optimal = std::make_unique<NormOptimalLaw>(LiftedSystem(model_c, n), options);
+      summary.setup = norm_optimal->setup();
+      learning_law = std::move(norm_optimal);
       break;
     }
     case SandboxLawKind::kPlantInverse: {
-      serial = std::make_unique<SerialIlcChannel>(
-          "sandbox", PlantInverse::FromStateSpace(model_c, law.inversion),
-          QFilter(law.q_filter, config.sample_time()),
-          SerialIlcOptions{law.order, law.gain, 0.0, 0.0});
+      SerialIlcChannel channel("sandbox", PlantInverse::FromStateSpace(model_c, law.inversion),
+                               QFilter(law.q_filter, config.sample_time()),
+                               SerialIlcOptions{law.order, law.gain, 0.0, 0.0});
       const StateSpace plant_c = CorrectionModel(config.plant, config.correction_inputs);
       const Eigen::VectorXd f = Eigen::VectorXd::LinSpaced(1024, 0.0, 0.5 / config.sample_time());
-      summary.frequency_factor = ConvergenceFactor(*serial, plant_c, f).max_factor;
+      summary.frequency_factor = ConvergenceFactor(channel, plant_c, f).max_factor;
+      learning_law = std::make_unique<SerialLaw>(SerialIlc({std::move(channel)}));
       break;
     }
     case SandboxLawKind::kGradient:
-      lifted = std::make_unique<LiftedSystem>(model_c, n);
+      learning_law =
+          std::make_unique<GradientLaw>(LiftedSystem(model_c, n), GradientLawOptions{law.step});
       summary.lifted_factor = LiftedFactor(config, model_c);
       break;
     case SandboxLawKind::kPd:
+      learning_law = std::make_unique<PdLaw>(PdOptions(law));
       summary.lifted_factor = LiftedFactor(config, model_c);
       break;
   }
@@ -558,62 +524,38 @@ LtiSandboxResult RunLtiSandbox(const LtiSandboxConfig& config,
   summary.error_norms.resize(config.trials);
   summary.error_rms.resize(config.trials);
   summary.correction_norms.resize(config.trials);
-  Eigen::MatrixXd u = Eigen::MatrixXd::Zero(n, c);
-  Eigen::MatrixXd w(n, config.plant.inputs());
-  Eigen::VectorXd u_next, gradient;
   summary.termination = LtiSandboxSummary::Termination::kCompleted;
-  for (int j = 0; j < config.trials; ++j) {
-    w = w_reference;
-    for (Eigen::Index l = 0; l < c; ++l) {
-      w.col(config.correction_inputs[static_cast<std::size_t>(l)]) += u.col(l);
-    }
-    const Eigen::MatrixXd y = Simulate(config.plant, w);
-    const Eigen::MatrixXd e = config.reference - y;
-    const double norm = e.norm();
-    summary.error_norms(j) = norm;
-    summary.error_rms(j) = norm / std::sqrt(static_cast<double>(n * p));
-    summary.correction_norms(j) = u.norm();
+  LtiTrialPlant plant(config.plant, config.reference, config.reference_inputs,
+                      config.correction_inputs);
+  TrialLoopOptions loop;
+  loop.trials = config.trials;
+  TrialLoopHooks hooks;
+  hooks.on_trial = [&](const TrialRecord& trial) {
+    const int j = trial.trial;
+    summary.error_norms(j) = trial.error_norm;
+    summary.error_rms(j) = trial.error_norm / std::sqrt(static_cast<double>(n * p));
+    summary.correction_norms(j) = trial.input.norm();
     summary.trials_run = j + 1;
-    result.errors.push_back(e);
-    result.corrections.push_back(u);
+    result.errors.push_back(trial.error);
+    result.corrections.push_back(trial.input);
     if (on_trial) on_trial(j, result);
-    if (!std::isfinite(norm) || norm > 1e12 * std::max(summary.error_norms(0), 1e-300)) {
-      summary.termination = LtiSandboxSummary::Termination::kDiverged;
-      summary.message = internal::Concat("trial ", j, ": error norm ", norm);
-      break;
-    }
-    if (j + 1 == config.trials) break;
-
-    switch (law.kind) {
-      case SandboxLawKind::kNormOptimal:
-      case SandboxLawKind::kConstrainedNormOptimal: {
-        const Eigen::VectorXd us = ToSupervector(u), es = ToSupervector(e);
-        const NormOptimalSummary update =
-            law.constraints.HasOutputBounds()
-                ? norm_optimal.Update(us, es, ToSupervector(y), &u_next)
-                : norm_optimal.Update(us, es, &u_next);
-        summary.updates.push_back(update);
-        u = FromSupervector(u_next, n, c);
-        using T = NormOptimalSummary::Termination;
-        if (update.termination == T::kFailed || update.termination == T::kInfeasible) {
-          summary.termination = LtiSandboxSummary::Termination::kLawFailed;
-          summary.message = internal::Concat("update after trial ", j, ": ", update.BriefReport());
-        }
-        break;
-      }
-      case SandboxLawKind::kPlantInverse:
-        u.col(0) = serial->Update(u.col(0), e.col(0));
-        break;
-      case SandboxLawKind::kGradient:
-        lifted->ApplyTranspose(ToSupervector(e), &gradient);
-        u += law.step * FromSupervector(gradient, n, c);
-        break;
-      case SandboxLawKind::kPd:
-        PdUpdate(law, e, &u);
-        break;
-    }
-    if (summary.termination != LtiSandboxSummary::Termination::kCompleted) break;
+  };
+  const TrialLoopResult run = RunTrialLoop(*learning_law, plant, loop, hooks);
+  for (const LearningLawSummary& update : run.updates) {
+    if (update.norm_optimal) summary.updates.push_back(*update.norm_optimal);
   }
+  switch (run.termination) {
+    case TrialLoopResult::Termination::kDiverged:
+      summary.termination = LtiSandboxSummary::Termination::kDiverged;
+      break;
+    case TrialLoopResult::Termination::kLawFailed:
+      summary.termination = LtiSandboxSummary::Termination::kLawFailed;
+      break;
+    case TrialLoopResult::Termination::kNotRun:
+    case TrialLoopResult::Termination::kCompleted:
+      break;
+  }
+  summary.message = run.message;
   summary.error_norms.conservativeResize(summary.trials_run);
   summary.error_rms.conservativeResize(summary.trials_run);
   summary.correction_norms.conservativeResize(summary.trials_run);

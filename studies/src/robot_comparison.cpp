@@ -14,7 +14,9 @@
 #include "ilc/core/errors.h"
 #include "ilc/core/filter.h"
 #include "ilc/design/learning_filter.h"
+#include "ilc/design/learning_law.h"
 #include "ilc/design/lifted.h"
+#include "ilc/studies/trial_loop.h"
 
 namespace ilc::studies {
 
@@ -123,18 +125,6 @@ robot::SimulationInputs InputsFromMatrix(const Eigen::MatrixXd& u) {
   robot::SimulationInputs in;
   in.joint1_correction = u.col(0);
   in.joint2_correction = u.col(1);
-  return in;
-}
-
-robot::SimulationInputs InputsFromSupervector(const Eigen::VectorXd& u) {
-  const Eigen::Index n = u.size() / 2;
-  robot::SimulationInputs in;
-  in.joint1_correction.resize(n);
-  in.joint2_correction.resize(n);
-  for (Eigen::Index k = 0; k < n; ++k) {
-    in.joint1_correction(k) = u(2 * k);
-    in.joint2_correction(k) = u(2 * k + 1);
-  }
   return in;
 }
 
@@ -500,74 +490,69 @@ ComparisonRun RunNormOptimalRobotIlc(
     return w;
   };
   double s_weight = options.s_weight;
-  NormOptimalIlc ilc(options.solver);
-  const NormOptimalSetupSummary setup = ilc.Setup(lifted, weights(s_weight), options.constraints);
+  NormOptimalLawOptions law_options;
+  law_options.solver = options.solver;
+  law_options.weights = weights(s_weight);
+  law_options.constraints = options.constraints;
+  NormOptimalLaw law(lifted, law_options);
+  const NormOptimalSetupSummary setup = law.setup();
   const bool trust = options.trust_factor > 1.0;
-  auto cost = [rho](const Eigen::VectorXd& e) { return ErrorCost(e, rho); };
+  auto cost = [rho](const Eigen::MatrixXd& e) { return ErrorCost(ToSupervector(e), rho); };
 
   ComparisonRun out;
   out.method = options.constraints.empty() ? "norm_optimal" : "constrained";
   out.first = first;
-  ComparisonIteration it0 = MeasureTrial(0, first, rho);
-  it0.solve_time_s = setup.time_s;
-  it0.solver_status = "setup";
-  out.iterations.push_back(it0);
-  if (on_trial) on_trial(it0);
 
-  // Zero-phase 4th-order Butterworth low-pass of a supervector (none for 0 Hz).
+  // Zero-phase 4th-order Butterworth low-pass of an N x 2 signal (none for 0 Hz).
   auto lowpass = [&](double hz) {
     std::shared_ptr<SosFilter> f;
     if (hz > 0.0) f = std::make_shared<SosFilter>(ButterworthLowPass(4, hz, 1.0 / reference.sample_time));
-    return [f, n](const Eigen::VectorXd& e) {
+    return [f](const Eigen::MatrixXd& e) -> Eigen::MatrixXd {
       if (!f) return e;
-      Eigen::MatrixXd m(n, 2);
-      for (Eigen::Index k = 0; k < n; ++k) m.row(k) = e.segment<2>(2 * k).transpose();
-      const Eigen::MatrixXd filtered = f->FiltFilt(m);
-      Eigen::VectorXd out(e.size());
-      for (Eigen::Index k = 0; k < n; ++k) out.segment<2>(2 * k) = filtered.row(k).transpose();
-      return out;
+      return f->FiltFilt(e);
     };
   };
   const auto learn_filter = lowpass(options.error_filter_hz);
   const auto trust_filter = lowpass(options.trust_filter_hz);
 
-  // (u, e, e_learn, e_trust) of the accepted trial the next update starts from.
-  Eigen::VectorXd u = Eigen::VectorXd::Zero(2 * n), u_next, du_effect;
-  Eigen::VectorXd e = RobotErrorSupervector(first), e_learn = learn_filter(e), e_trust = trust_filter(e);
-  robot::SimulationResult run = first;
-  for (int j = 0; j < options.iterations; ++j) {
-    const NormOptimalSummary summary = ilc.Update(u, e_learn, &u_next);
-    lifted.Apply(u_next - u, &du_effect);
-    const double predicted = ErrorNormMm(e - du_effect, rho);
-    const double predicted_decrease = cost(e_trust) - cost(e_trust - trust_filter(du_effect));
-    robot::SimulationOptions o = simulation;
-    o.progress = {};
-    o.sensors.seed = simulation.sensors.seed + static_cast<std::uint64_t>(j + 1);
-    run = robot::Simulate(plant, reference, o, InputsFromSupervector(u_next));
-    ComparisonIteration it = MeasureTrial(j + 1, run, rho);
+  robot::SimulationOptions trial_simulation = simulation;
+  trial_simulation.progress = {};
+  RobotTrialPlant robot_plant(plant, reference, trial_simulation);
+  robot_plant.SetFirstTrial(first);
+  TrialLoopOptions loop;
+  loop.trials = options.iterations + 1;
+  loop.divergence_factor = 0.0;
+  loop.stop_on_law_failure = false;
+  TrialLoopHooks hooks;
+  hooks.learning_error = learn_filter;
+  ComparisonIteration judged;  // the numbers of the trial the accept hook judged
+  // The trust region: the trial's measured decrease of |F_t e|_Q^2 against
+  // the model's prediction for the update that made it, from its base.
+  hooks.accept = [&](const TrialRecord& t, const TrialRecord& base) {
+    Eigen::VectorXd du_effect;
+    lifted.Apply(ToSupervector(t.input - base.input), &du_effect);
+    const double predicted = ErrorNormMm(ToSupervector(base.error) - du_effect, rho);
+    const Eigen::MatrixXd e_trust = trust_filter(base.error);
+    const double predicted_decrease =
+        cost(e_trust) - cost(e_trust - trust_filter(FromSupervector(du_effect, n, 2)));
+    ComparisonIteration it = MeasureTrial(t.trial, robot_plant.last_run(), rho);
     it.predicted_error_norm_mm = predicted;
-    it.solve_time_s = summary.time_s;
-    it.solver_status = ToString(summary.termination);
+    it.solve_time_s = t.update.time_s;
+    it.solver_status = ToString(t.update.norm_optimal->termination);
     it.s_weight = s_weight;
+    const Eigen::VectorXd u_next = ToSupervector(t.input);
     CheckBounds(u_next, options.constraints, &it.constraint_violation, &it.active_bounds);
     for (Eigen::Index k = 0; k < n; ++k) {
       it.correction1_max_abs = std::max(it.correction1_max_abs, std::abs(u_next(2 * k)));
       it.correction2_max_abs = std::max(it.correction2_max_abs, std::abs(u_next(2 * k + 1)));
     }
-    const Eigen::VectorXd e_next = RobotErrorSupervector(run), e_trust_next = trust_filter(e_next);
     it.trust_ratio = predicted_decrease > 0.0
-                         ? (cost(e_trust) - cost(e_trust_next)) / predicted_decrease
+                         ? (cost(e_trust) - cost(trust_filter(t.error))) / predicted_decrease
                          : std::numeric_limits<double>::quiet_NaN();
     // NaN (no decrease predicted) counts as a failed step.
     const bool failed = !(it.trust_ratio >= options.trust_reject_below);
     it.rejected = trust && failed;
-    if (!it.rejected) {
-      u = u_next;
-      e = e_next;
-      e_trust = e_trust_next;
-      e_learn = learn_filter(e_next);
-    }
-    if (trust && j + 1 < options.iterations) {
+    if (trust && t.trial < options.iterations) {
       double next = s_weight;
       if (failed || it.trust_ratio < options.trust_shrink_below) {
         next = s_weight * options.trust_factor;
@@ -576,13 +561,23 @@ ComparisonRun RunNormOptimalRobotIlc(
       }
       if (next != s_weight) {
         s_weight = next;
-        ilc.Setup(lifted, weights(s_weight), options.constraints);
+        law.Reweight(weights(s_weight));
       }
     }
-    out.iterations.push_back(it);
-    if (on_trial) on_trial(it);
-  }
-  out.last = run;
+    judged = std::move(it);
+    return !judged.rejected;
+  };
+  hooks.on_trial = [&](const TrialRecord& t) {
+    if (t.trial == 0) {
+      judged = MeasureTrial(0, first, rho);
+      judged.solve_time_s = setup.time_s;
+      judged.solver_status = "setup";
+    }
+    out.iterations.push_back(judged);
+    if (on_trial) on_trial(judged);
+  };
+  RunTrialLoop(law, robot_plant, loop, hooks);
+  out.last = robot_plant.last_run();
   out.wall_time_s = Seconds(start);
   return out;
 }
