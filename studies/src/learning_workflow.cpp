@@ -274,6 +274,29 @@ Log CorrectionsLog(const LearningDesign& design, const LearningState& state) {
   return log;
 }
 
+LearningStateLaw::LearningStateLaw(const LearningDesign& design)
+    : design_(design), state_(LearningState::Initial(design.Key())) {}
+
+void LearningStateLaw::SetTrialLog(Log trial_log) { log_ = std::move(trial_log); }
+
+design::LearningLawSummary LearningStateLaw::DoUpdate(const Eigen::MatrixXd& /*u_j*/,
+                                                      const Eigen::MatrixXd& /*e_j*/,
+                                                      const Eigen::MatrixXd& /*y_j*/,
+                                                      Eigen::MatrixXd* u_next) {
+  ILC_CHECK_ARGUMENT(log_.has_value(), "the `ilc update` law: no trial log given for trial ",
+                     state_.iteration);
+  state_ = UpdateLearningState(design_, state_, *log_);
+  log_.reset();
+  const Log corrections = CorrectionsLog(design_, state_);
+  u_next->resize(design_.samples, inputs());
+  for (std::size_t i = 0; i < design_.channels.size(); ++i) {
+    u_next->col(static_cast<Eigen::Index>(i)) = corrections.Column(design_.channels[i].corrects);
+  }
+  design::LearningLawSummary s;
+  s.status = design::LearningLawSummary::Status::kUpdated;
+  return s;
+}
+
 UpdateSummary RunUpdate(const UpdateFiles& files) {
   std::error_code ec;
   ILC_CHECK_ARGUMENT(!files.out.empty(), "ilc update: no output directory given");

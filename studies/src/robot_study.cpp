@@ -11,6 +11,7 @@
 #include "ilc/robot/drives.h"
 #include "ilc/robot/model.h"
 #include "ilc/robot/vibration.h"
+#include "ilc/studies/trial_loop.h"
 
 namespace ilc::studies {
 
@@ -337,19 +338,25 @@ RobotStudyResult RunRobotStudy(const robot::RobotParameters& plant,
     }
   }
 
-  LearningState state = LearningState::Initial(result.design.Key());
-  robot::SimulationInputs inputs;
-  for (int j = 0; j <= options.iterations; ++j) {
-    const auto trial_start = std::chrono::steady_clock::now();
-    robot::SimulationOptions simulation = options.simulation;
-    simulation.sensors.seed = options.simulation.sensors.seed + static_cast<std::uint64_t>(j);
-    robot::SimulationResult run = robot::Simulate(plant, reference, simulation, inputs);
+  // The trials through the `ilc update` path: trial j's log -> state j+1
+  // -> its corrections, the input of trial j+1 (and after the last trial
+  // the state for a next one).
+  LearningStateLaw law(result.design);
+  RobotTrialPlant robot_plant(plant, reference, options.simulation);
+  TrialLoopOptions loop;
+  loop.trials = options.iterations + 1;
+  loop.divergence_factor = 0.0;
+  loop.update_after_last_trial = true;
+  TrialLoopHooks hooks;
+  hooks.on_trial = [&](const TrialRecord& t) {
+    const int j = t.trial;
+    const robot::SimulationResult& run = robot_plant.last_run();
     Log log = robot::SimulationLog(run);
     log.set_source("trial_" + std::to_string(j));
 
     RobotStudyIteration it;
     it.iteration = j;
-    it.summary = robot::SummarizeSimulation(plant, run, simulation);
+    it.summary = robot::SummarizeSimulation(plant, run, robot_plant.TrialOptions(j));
     it.tip_x_peak_to_peak_mm = it.summary.tip_x_max_mm - it.summary.tip_x_min_mm;
     const Eigen::VectorXd base_error = (run.base_reference.col(0) - run.base.col(0)) * 1e3;
     it.base_x_min_mm = base_error.minCoeff();
@@ -359,16 +366,12 @@ RobotStudyResult RunRobotStudy(const robot::RobotParameters& plant,
     it.true_tip_x_rms_mm = Rms(run.tip_x_error_true) * 1e3;
     it.true_delta_prime_rms_mm = Rms(run.delta_prime_true) * 1e3;
     it.true_phi_e_rms_mrad = Rms(run.phi_e_true) * 1e3;
-    if (inputs.joint1_correction.size() > 0) {
-      it.correction1_max_abs = inputs.joint1_correction.cwiseAbs().maxCoeff();
-      it.correction2_max_abs = inputs.joint2_correction.cwiseAbs().maxCoeff();
+    if (j > 0) {
+      it.correction1_max_abs = t.input.col(0).cwiseAbs().maxCoeff();
+      it.correction2_max_abs = t.input.col(1).cwiseAbs().maxCoeff();
     }
-
-    // The `ilc update` path: log + state j -> state j+1 -> corrections.
-    state = UpdateLearningState(result.design, state, log);
-    inputs = InputsFromCorrections(result.design, CorrectionsLog(result.design, state));
-    it.wall_time_s =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - trial_start).count();
+    it.wall_time_s = t.run_time_s;
+    law.SetTrialLog(std::move(log));
     result.iterations.push_back(it);
     if (j == 0) {
       result.first = run;
@@ -376,10 +379,14 @@ RobotStudyResult RunRobotStudy(const robot::RobotParameters& plant,
       result.analysis.tip_x_floor_rms_mm =
           Rms(e - result.design.law->channels().front().q_filter().Apply(e)) * 1e3;
     }
-    if (j == options.iterations) result.last = std::move(run);
+    if (j == options.iterations) result.last = run;
     if (options.on_trial) options.on_trial(it);
+  };
+  const TrialLoopResult trials = RunTrialLoop(law, robot_plant, loop, hooks);
+  for (std::size_t j = 0; j < trials.updates.size() && j < result.iterations.size(); ++j) {
+    result.iterations[j].wall_time_s += trials.updates[j].time_s;  // simulation and update
   }
-  result.state = std::move(state);
+  result.state = law.state();
   const double p2p0 = result.iterations.front().tip_x_peak_to_peak_mm;
   const double p2pn = result.iterations.back().tip_x_peak_to_peak_mm;
   result.peak_to_peak_reduction_percent = p2p0 > 0 ? 100.0 * (1.0 - p2pn / p2p0) : 0.0;

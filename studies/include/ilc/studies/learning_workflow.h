@@ -68,12 +68,14 @@
 #include <Eigen/Core>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "ilc/io/config.h"
 #include "ilc/io/learning_state.h"
 #include "ilc/io/log.h"
+#include "ilc/design/learning_law.h"
 #include "ilc/design/serial_ilc.h"
 
 namespace ilc::studies {
@@ -139,6 +141,44 @@ LearningState UpdateLearningState(const LearningDesign& design, const LearningSt
 /// The corrections of `state` as a log: time column design.time_column
 /// (k Ts), then one column per channel named `corrects`, unit `unit`.
 Log CorrectionsLog(const LearningDesign& design, const LearningState& state);
+
+/// The `ilc update` step behind the LearningLaw interface, for a trial
+/// loop (trial_loop.h) that runs exactly what `ilc update` does between
+/// trials: each Update is UpdateLearningState(design, state, trial log)
+/// followed by the new state's CorrectionsLog, whose columns (in the
+/// design's channel order) are u_{j+1} (N x c, the channels' units). The
+/// log of trial j is given by SetTrialLog before its update; the errors
+/// are read from it as `ilc update` reads them (ExtractErrors), so e_j and
+/// y_j of Update are checked for size but not used. The state starts at
+/// LearningState::Initial (r_0 = 0).
+class LearningStateLaw final : public design::LearningLaw {
+ public:
+  /// `design` must outlive the law.
+  explicit LearningStateLaw(const LearningDesign& design);
+  const char* name() const override { return "plant-inverse"; }
+  Eigen::Index samples() const override { return design_.samples; }
+  Eigen::Index inputs() const override {
+    return static_cast<Eigen::Index>(design_.channels.size());
+  }
+  Eigen::Index outputs() const override { return inputs(); }
+
+  /// The log of the trial the next Update learns from.
+  void SetTrialLog(Log trial_log);
+  /// The learning state after the latest update.
+  const LearningState& state() const { return state_; }
+
+ protected:
+  /// @throws std::invalid_argument if no trial log was given since the
+  ///         last update; ilc::InputError as UpdateLearningState.
+  design::LearningLawSummary DoUpdate(const Eigen::MatrixXd& u_j, const Eigen::MatrixXd& e_j,
+                                      const Eigen::MatrixXd& y_j,
+                                      Eigen::MatrixXd* u_next) override;
+
+ private:
+  const LearningDesign& design_;
+  LearningState state_;
+  std::optional<Log> log_;
+};
 
 /// The files of `ilc update`.
 struct UpdateFiles {
