@@ -177,6 +177,31 @@ TEST(LearningLaw, NormOptimalAdapterEqualsNormOptimalIlcDirectly) {
   }
 }
 
+TEST(LearningLaw, ReweightEqualsASetupWithTheNewWeights) {
+  const Eigen::Index n = 30;
+  const LiftedSystem lifted(Mimo(), n);
+  NormOptimalLawOptions options;
+  options.weights.Q = Weight::Diagonal(Eigen::Vector2d(1.0, 3.0));
+  options.weights.S = Weight::Diagonal(Eigen::Vector2d::Constant(1e-3));
+  NormOptimalLaw law(lifted, options);
+  NormOptimalWeights heavier = options.weights;
+  heavier.S = Weight::Diagonal(Eigen::Vector2d::Constant(1.0));
+  law.Reweight(heavier);
+  const Eigen::MatrixXd u = Signal(n, 2, 0.4), e = Signal(n, 2, 2.2);
+  Eigen::MatrixXd next;
+  law.Update(u, e, Eigen::MatrixXd(), &next);
+  NormOptimalIlc direct(options.solver);
+  direct.Setup(lifted, heavier);
+  Eigen::VectorXd expected;
+  direct.Update(ToSupervector(u), ToSupervector(e), &expected);
+  EXPECT_TRUE(CompareMatrices(ToSupervector(next), expected, 0.0));
+  // A heavier S changes the step: not the first law's answer.
+  NormOptimalLaw light(lifted, options);
+  Eigen::MatrixXd light_next;
+  light.Update(u, e, Eigen::MatrixXd(), &light_next);
+  EXPECT_GT((light_next - next).norm(), 1e-3 * light_next.norm());
+}
+
 TEST(LearningLaw, NormOptimalWithoutInputWeightsIsTheDenseLeastSquaresStep) {
   // Q = I, S = R = 0: du minimises |e - G du|^2 over the free inputs
   // u[0..N-2] (relative degree 1); the dense solve here uses G from impulses.
