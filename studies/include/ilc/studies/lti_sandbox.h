@@ -37,7 +37,10 @@
 //    for k + d <= N - 1, u unchanged at the last d samples; Kp, Kd are c x p.
 //
 // The run stops early (kDiverged) if the error becomes non-finite or grows
-// beyond 1e12 times the first trial's.
+// beyond 1e12 times the first trial's. The laws are the LearningLaw
+// implementations of learning_law.h (SerialLaw, NormOptimalLaw,
+// GradientLaw, PdLaw); the trials run in the trial loop of trial_loop.h
+// with its LtiTrialPlant.
 
 #include <Eigen/Core>
 #include <filesystem>

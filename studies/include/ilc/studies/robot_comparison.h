@@ -43,7 +43,9 @@
 // errors count as tip displacement in m), S = s I on the correction change
 // (larger over the first start_hold_s so the correction starts at zero with
 // the robot at rest), R = r I. Trial j uses tracker-noise seed seed + j,
-// as RunRobotStudy does, so trial 0 is the same run for every law.
+// as RunRobotStudy does, so trial 0 is the same run for every law. The
+// trials run in the trial loop of trial_loop.h (NormOptimalLaw of
+// learning_law.h, RobotTrialPlant), the trust region as its accept hook.
 
 #include <Eigen/Core>
 #include <cstdint>

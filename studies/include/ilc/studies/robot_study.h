@@ -42,10 +42,11 @@
 // writes to DIR/design.yaml is exactly the one it used and can drive
 // `ilc update` on a real robot (same fingerprint).
 //
-// RunRobotStudy runs the iterations with the same code path as `ilc
-// update`: Simulate -> robot::SimulationLog -> UpdateLearningState ->
-// CorrectionsLog -> the corrections' columns as the next SimulationInputs.
-// Each trial gets fresh tracker noise (seed + iteration).
+// RunRobotStudy runs the iterations in the trial loop of trial_loop.h
+// (RobotTrialPlant) with the same code path as `ilc update`
+// (LearningStateLaw): Simulate -> robot::SimulationLog ->
+// UpdateLearningState -> CorrectionsLog -> the corrections' columns as the
+// next trial's input. Each trial gets fresh tracker noise (seed + iteration).
 
 #include <Eigen/Core>
 #include <filesystem>
