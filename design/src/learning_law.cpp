@@ -16,7 +16,9 @@ bool Fail(std::string* why, const std::string& message) {
   return false;
 }
 
-std::string Size(const Eigen::MatrixXd& m) { return internal::Concat(m.rows(), "x", m.cols()); }
+std::string Size(const Eigen::Ref<const Eigen::MatrixXd>& m) {
+  return internal::Concat(m.rows(), "x", m.cols());
+}
 
 LearningLawSummary::Status FromNormOptimal(NormOptimalSummary::Termination t) {
   using T = NormOptimalSummary::Termination;
@@ -77,13 +79,16 @@ std::string LearningLawSummary::BriefReport() const {
 
 // ---------------------------------------------------------------- LearningLaw
 
-LearningLawSummary LearningLaw::Update(const Eigen::MatrixXd& u_j, const Eigen::MatrixXd& e_j,
-                                       const Eigen::MatrixXd& y_j, Eigen::MatrixXd* u_next) {
+LearningLawSummary LearningLaw::Update(const Eigen::Ref<const Eigen::MatrixXd>& u_j,
+                                       const Eigen::Ref<const Eigen::MatrixXd>& e_j,
+                                       const Eigen::Ref<const Eigen::MatrixXd>& y_j,
+                                       Eigen::MatrixXd* u_next) {
   const Eigen::Index c = inputs(), p = outputs(), n = samples();
   ILC_CHECK_ARGUMENT(u_next != nullptr, name(), " law: u_next is null");
   ILC_CHECK_ARGUMENT(u_j.cols() == c && u_j.rows() >= 1 && (n == 0 || u_j.rows() == n), name(),
-                     " law: u_j is ", Size(u_j), ", expected ", (n == 0 ? std::string("N") :
-                     std::to_string(n)), " x ", c, " (samples x input channels)");
+                     " law: u_j is ", Size(u_j), ", expected ",
+                     (n == 0 ? std::string("N") : std::to_string(n)), " x ", c,
+                     " (samples x input channels)");
   ILC_CHECK_ARGUMENT(e_j.rows() == u_j.rows() && e_j.cols() == p, name(), " law: e_j is ",
                      Size(e_j), ", expected ", u_j.rows(), " x ", p,
                      " (the samples of u_j x output channels)");
@@ -114,8 +119,10 @@ SerialLaw::SerialLaw(SerialIlc law) : law_(std::move(law)) {}
 
 Eigen::Index SerialLaw::inputs() const { return static_cast<Eigen::Index>(law_.channels().size()); }
 
-LearningLawSummary SerialLaw::DoUpdate(const Eigen::MatrixXd& u_j, const Eigen::MatrixXd& e_j,
-                                       const Eigen::MatrixXd& /*y_j*/, Eigen::MatrixXd* u_next) {
+LearningLawSummary SerialLaw::DoUpdate(const Eigen::Ref<const Eigen::MatrixXd>& u_j,
+                                       const Eigen::Ref<const Eigen::MatrixXd>& e_j,
+                                       const Eigen::Ref<const Eigen::MatrixXd>& /*y_j*/,
+                                       Eigen::MatrixXd* u_next) {
   *u_next = law_.Update(u_j, e_j);
   LearningLawSummary s;
   s.status = LearningLawSummary::Status::kUpdated;
@@ -124,8 +131,8 @@ LearningLawSummary SerialLaw::DoUpdate(const Eigen::MatrixXd& u_j, const Eigen::
 
 // ---------------------------------------------------------------- NormOptimalLaw
 
-bool NormOptimalLawOptions::IsValid(Eigen::Index inputs, Eigen::Index outputs,
-                                    Eigen::Index samples, std::string* why) const {
+bool NormOptimalLawOptions::IsValid(Eigen::Index inputs, Eigen::Index outputs, Eigen::Index samples,
+                                    std::string* why) const {
   std::string reason;
   if (!solver.IsValid(&reason)) return Fail(why, "solver: " + reason);
   if (!weights.Q.IsValid(outputs, samples, &reason)) return Fail(why, "weights.Q: " + reason);
@@ -134,8 +141,8 @@ bool NormOptimalLawOptions::IsValid(Eigen::Index inputs, Eigen::Index outputs,
   if (!weights.R.IsValid(inputs, samples, &reason)) return Fail(why, "weights.R: " + reason);
   if (!constraints.IsValid(inputs, outputs, &reason)) return Fail(why, "constraints: " + reason);
   if (!constraints.empty() && solver.backend != NormOptimalBackend::kIpopt) {
-    return Fail(why, internal::Concat("constraints need backend ipopt, got ",
-                                      ToString(solver.backend)));
+    return Fail(why,
+                internal::Concat("constraints need backend ipopt, got ", ToString(solver.backend)));
   }
   return true;
 }
@@ -143,9 +150,8 @@ bool NormOptimalLawOptions::IsValid(Eigen::Index inputs, Eigen::Index outputs,
 NormOptimalLaw::NormOptimalLaw(const LiftedSystem& system, NormOptimalLawOptions options)
     : options_(std::move(options)), ilc_(options_.solver) {
   std::string why;
-  ILC_CHECK_ARGUMENT(
-      options_.IsValid(system.inputs(), system.outputs(), system.samples(), &why),
-      "norm-optimal law: ", why);
+  ILC_CHECK_ARGUMENT(options_.IsValid(system.inputs(), system.outputs(), system.samples(), &why),
+                     "norm-optimal law: ", why);
   setup_ = ilc_.Setup(system, options_.weights, options_.constraints);
 }
 
@@ -160,8 +166,10 @@ const NormOptimalSetupSummary& NormOptimalLaw::Reweight(const NormOptimalWeights
   return setup_;
 }
 
-LearningLawSummary NormOptimalLaw::DoUpdate(const Eigen::MatrixXd& u_j, const Eigen::MatrixXd& e_j,
-                                            const Eigen::MatrixXd& y_j, Eigen::MatrixXd* u_next) {
+LearningLawSummary NormOptimalLaw::DoUpdate(const Eigen::Ref<const Eigen::MatrixXd>& u_j,
+                                            const Eigen::Ref<const Eigen::MatrixXd>& e_j,
+                                            const Eigen::Ref<const Eigen::MatrixXd>& y_j,
+                                            Eigen::MatrixXd* u_next) {
   const Eigen::VectorXd us = ToSupervector(u_j), es = ToSupervector(e_j);
   const NormOptimalSummary update = NeedsOutput()
                                         ? ilc_.Update(us, es, ToSupervector(y_j), &u_next_)
@@ -190,10 +198,12 @@ GradientLaw::GradientLaw(LiftedSystem model, GradientLawOptions options)
   ILC_CHECK_ARGUMENT(options_.IsValid(&why), "gradient law: ", why);
 }
 
-LearningLawSummary GradientLaw::DoUpdate(const Eigen::MatrixXd& u_j, const Eigen::MatrixXd& e_j,
-                                         const Eigen::MatrixXd& /*y_j*/, Eigen::MatrixXd* u_next) {
+LearningLawSummary GradientLaw::DoUpdate(const Eigen::Ref<const Eigen::MatrixXd>& u_j,
+                                         const Eigen::Ref<const Eigen::MatrixXd>& e_j,
+                                         const Eigen::Ref<const Eigen::MatrixXd>& /*y_j*/,
+                                         Eigen::MatrixXd* u_next) {
   model_.ApplyTranspose(ToSupervector(e_j), &gradient_);
-  if (u_next != &u_j) *u_next = u_j;
+  if (u_next->data() != u_j.data()) *u_next = u_j;
   *u_next += options_.step * FromSupervector(gradient_, u_j.rows(), u_j.cols());
   LearningLawSummary s;
   s.status = LearningLawSummary::Status::kUpdated;
@@ -217,14 +227,17 @@ bool PdLawOptions::IsValid(std::string* why) const {
 PdLaw::PdLaw(PdLawOptions options) : options_(std::move(options)) {
   std::string why;
   ILC_CHECK_ARGUMENT(options_.IsValid(&why), "pd law: ", why);
-  if (options_.kd.size() == 0) options_.kd = Eigen::MatrixXd::Zero(options_.kp.rows(), options_.kp.cols());
+  if (options_.kd.size() == 0)
+    options_.kd = Eigen::MatrixXd::Zero(options_.kp.rows(), options_.kp.cols());
 }
 
 // Two matrix products per trial instead of a loop over samples with row
 // temporaries.
-LearningLawSummary PdLaw::DoUpdate(const Eigen::MatrixXd& u_j, const Eigen::MatrixXd& e,
-                                   const Eigen::MatrixXd& /*y_j*/, Eigen::MatrixXd* u) {
-  if (u != &u_j) *u = u_j;
+LearningLawSummary PdLaw::DoUpdate(const Eigen::Ref<const Eigen::MatrixXd>& u_j,
+                                   const Eigen::Ref<const Eigen::MatrixXd>& e,
+                                   const Eigen::Ref<const Eigen::MatrixXd>& /*y_j*/,
+                                   Eigen::MatrixXd* u) {
+  if (u->data() != u_j.data()) *u = u_j;
   const Eigen::Index n = e.rows(), d = options_.preview;
   LearningLawSummary s;
   s.status = LearningLawSummary::Status::kUpdated;
@@ -241,8 +254,7 @@ Eigen::SparseMatrix<double> PdLawMatrix(const PdLawOptions& options, Eigen::Inde
   ILC_CHECK_ARGUMENT(options.IsValid(&why), "PdLawMatrix: ", why);
   ILC_CHECK_ARGUMENT(n >= 1, "PdLawMatrix: samples must be >= 1, got ", n);
   const Eigen::Index c = options.kp.rows(), p = options.kp.cols(), d = options.preview;
-  const Eigen::MatrixXd kd =
-      options.kd.size() > 0 ? options.kd : Eigen::MatrixXd::Zero(c, p);
+  const Eigen::MatrixXd kd = options.kd.size() > 0 ? options.kd : Eigen::MatrixXd::Zero(c, p);
   std::vector<Eigen::Triplet<double>> entries;
   for (Eigen::Index k = 0; k + d < n; ++k) {
     for (Eigen::Index l = 0; l < c; ++l) {

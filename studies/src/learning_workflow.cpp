@@ -279,10 +279,10 @@ LearningStateLaw::LearningStateLaw(const LearningDesign& design)
 
 void LearningStateLaw::SetTrialLog(Log trial_log) { log_ = std::move(trial_log); }
 
-design::LearningLawSummary LearningStateLaw::DoUpdate(const Eigen::MatrixXd& /*u_j*/,
-                                                      const Eigen::MatrixXd& /*e_j*/,
-                                                      const Eigen::MatrixXd& /*y_j*/,
-                                                      Eigen::MatrixXd* u_next) {
+design::LearningLawSummary LearningStateLaw::DoUpdate(
+    const Eigen::Ref<const Eigen::MatrixXd>& /*u_j*/,
+    const Eigen::Ref<const Eigen::MatrixXd>& /*e_j*/,
+    const Eigen::Ref<const Eigen::MatrixXd>& /*y_j*/, Eigen::MatrixXd* u_next) {
   ILC_CHECK_ARGUMENT(log_.has_value(), "the `ilc update` law: no trial log given for trial ",
                      state_.iteration);
   state_ = UpdateLearningState(design_, state_, *log_);

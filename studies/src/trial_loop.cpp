@@ -54,10 +54,10 @@ TrialLoopResult RunTrialLoop(design::LearningLaw& law, TrialPlant& plant,
                      " outputs, the plant ", c, " and ", p);
   ILC_CHECK_ARGUMENT(law.samples() == 0 || law.samples() == n, "RunTrialLoop: the ", law.name(),
                      " law is built for ", law.samples(), " samples, the plant's trial has ", n);
-  ILC_CHECK_ARGUMENT(initial_input.size() == 0 ||
-                         (initial_input.rows() == n && initial_input.cols() == c),
-                     "RunTrialLoop: the initial input is ", initial_input.rows(), "x",
-                     initial_input.cols(), ", expected ", n, "x", c, " or empty");
+  ILC_CHECK_ARGUMENT(
+      initial_input.size() == 0 || (initial_input.rows() == n && initial_input.cols() == c),
+      "RunTrialLoop: the initial input is ", initial_input.rows(), "x", initial_input.cols(),
+      ", expected ", n, "x", c, " or empty");
   const auto start = std::chrono::steady_clock::now();
   TrialLoopResult result;
   result.termination = TrialLoopResult::Termination::kCompleted;
@@ -124,10 +124,9 @@ LtiTrialPlant::LtiTrialPlant(StateSpace plant, Eigen::MatrixXd reference,
   ILC_CHECK_ARGUMENT(n >= 1 && reference_.cols() == p, "LtiTrialPlant: the reference is ",
                      reference_.rows(), "x", reference_.cols(), ", expected N x ", p,
                      " (one column per plant output)");
-  ILC_CHECK_ARGUMENT(reference_inputs.empty() ||
-                         static_cast<Eigen::Index>(reference_inputs.size()) == p,
-                     "LtiTrialPlant: ", reference_inputs.size(), " reference inputs, expected ",
-                     p, " or none");
+  ILC_CHECK_ARGUMENT(
+      reference_inputs.empty() || static_cast<Eigen::Index>(reference_inputs.size()) == p,
+      "LtiTrialPlant: ", reference_inputs.size(), " reference inputs, expected ", p, " or none");
   ILC_CHECK_ARGUMENT(!correction_inputs_.empty(), "LtiTrialPlant: no correction input");
   for (Eigen::Index i : reference_inputs) {
     ILC_CHECK_ARGUMENT(i >= 0 && i < m, "LtiTrialPlant: reference input ", i,
@@ -147,8 +146,8 @@ LtiTrialPlant::LtiTrialPlant(StateSpace plant, Eigen::MatrixXd reference,
 void LtiTrialPlant::Run(int /*trial*/, const Eigen::MatrixXd& input, Eigen::MatrixXd* error,
                         Eigen::MatrixXd* output) {
   ILC_CHECK_ARGUMENT(input.rows() == samples() && input.cols() == inputs(),
-                     "LtiTrialPlant: the input is ", input.rows(), "x", input.cols(),
-                     ", expected ", samples(), "x", inputs());
+                     "LtiTrialPlant: the input is ", input.rows(), "x", input.cols(), ", expected ",
+                     samples(), "x", inputs());
   w_ = w_reference_;
   for (Eigen::Index l = 0; l < inputs(); ++l) {
     w_.col(correction_inputs_[static_cast<std::size_t>(l)]) += input.col(l);

@@ -6,6 +6,8 @@
 // input weights, against the dense least-squares solution), the serial law
 // against SerialIlc called directly; bad arguments are refused naming the
 // argument.
+#include "ilc/design/learning_law.h"
+
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
@@ -15,7 +17,6 @@
 
 #include "eigen_compare.h"
 #include "ilc/core/lti.h"
-#include "ilc/design/learning_law.h"
 
 namespace ilc::design {
 namespace {
@@ -131,8 +132,8 @@ TEST(LearningLaw, PdIsTheSampleLoopWithPreview) {
   for (Eigen::Index k = 0; k + 2 < n; ++k) {
     for (Eigen::Index l = 0; l < c; ++l) {
       for (Eigen::Index q = 0; q < p; ++q) {
-        expected(k, l) += options.kp(l, q) * e(k + 2, q) +
-                          options.kd(l, q) * (e(k + 2, q) - e(k + 1, q));
+        expected(k, l) +=
+            options.kp(l, q) * e(k + 2, q) + options.kd(l, q) * (e(k + 2, q) - e(k + 1, q));
       }
     }
   }
@@ -156,9 +157,9 @@ TEST(LearningLaw, NormOptimalAdapterEqualsNormOptimalIlcDirectly) {
   options.weights.S = Weight::Diagonal(Eigen::Vector2d(0.1, 0.05));
   options.weights.R = Weight::Diagonal(Eigen::Vector2d(0.01, 0.0));
   const Eigen::MatrixXd u = Signal(n, 2, 0.5), e = Signal(n, 2, 1.5);
-  for (NormOptimalBackend backend : {NormOptimalBackend::kRiccati, NormOptimalBackend::kCholmod,
-                                     NormOptimalBackend::kDenseReference,
-                                     NormOptimalBackend::kIpopt}) {
+  for (NormOptimalBackend backend :
+       {NormOptimalBackend::kRiccati, NormOptimalBackend::kCholmod,
+        NormOptimalBackend::kDenseReference, NormOptimalBackend::kIpopt}) {
     SCOPED_TRACE(ToString(backend));
     options.solver.backend = backend;
     NormOptimalLaw law(lifted, options);
@@ -269,8 +270,8 @@ TEST(LearningLaw, SerialAdapterEqualsSerialIlcDirectly) {
   law.Update(u, e, Eigen::MatrixXd(), &next);
   EXPECT_TRUE(CompareMatrices(next, direct.Update(u, e), 0.0));
   // Channel b by hand: Q [u + g L e].
-  const Eigen::VectorXd b = channels[1].q_filter().Apply(
-      u.col(1) + 0.5 * channels[1].learning_filter().Apply(e.col(1)));
+  const Eigen::VectorXd b =
+      channels[1].q_filter().Apply(u.col(1) + 0.5 * channels[1].learning_filter().Apply(e.col(1)));
   EXPECT_TRUE(CompareMatrices(next.col(1), b, 1e-12, Tolerance::kRelative));
 }
 
@@ -279,15 +280,17 @@ TEST(LearningLaw, BadArgumentsAreRefusedByName) {
   GradientLaw law(LiftedSystem(Mimo(), n), GradientLawOptions{0.1});
   Eigen::MatrixXd next;
   const Eigen::MatrixXd ok = Eigen::MatrixXd::Zero(n, 2);
-  ExpectRefused([&] { law.Update(Eigen::MatrixXd::Zero(n, 3), ok, {}, &next); }, "u_j is 10x3");
-  ExpectRefused([&] { law.Update(Eigen::MatrixXd::Zero(n + 1, 2), ok, {}, &next); },
+  ExpectRefused([&] { law.Update(Eigen::MatrixXd::Zero(n, 3), ok, Eigen::MatrixXd(), &next); },
+                "u_j is 10x3");
+  ExpectRefused([&] { law.Update(Eigen::MatrixXd::Zero(n + 1, 2), ok, Eigen::MatrixXd(), &next); },
                 "u_j is 11x2, expected 10 x 2");
-  ExpectRefused([&] { law.Update(ok, Eigen::MatrixXd::Zero(n, 1), {}, &next); }, "e_j is 10x1");
+  ExpectRefused([&] { law.Update(ok, Eigen::MatrixXd::Zero(n, 1), Eigen::MatrixXd(), &next); },
+                "e_j is 10x1");
   Eigen::MatrixXd nan = ok;
   nan(3, 1) = std::nan("");
-  ExpectRefused([&] { law.Update(ok, nan, {}, &next); }, "e_j holds NaN");
-  ExpectRefused([&] { law.Update(nan, ok, {}, &next); }, "u_j holds NaN");
-  ExpectRefused([&] { law.Update(ok, ok, {}, nullptr); }, "u_next is null");
+  ExpectRefused([&] { law.Update(ok, nan, Eigen::MatrixXd(), &next); }, "e_j holds NaN");
+  ExpectRefused([&] { law.Update(nan, ok, Eigen::MatrixXd(), &next); }, "u_j holds NaN");
+  ExpectRefused([&] { law.Update(ok, ok, Eigen::MatrixXd(), nullptr); }, "u_next is null");
   ExpectRefused([&] { law.Update(ok, ok, Eigen::MatrixXd::Zero(2, 2), &next); }, "y_j is 2x2");
   // Options.
   ExpectRefused([&] { GradientLaw(LiftedSystem(Mimo(), n), GradientLawOptions{0.0}); },

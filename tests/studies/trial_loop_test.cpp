@@ -3,6 +3,8 @@
 // the trials of a hand-written loop with a dense G^T e; a rejecting accept
 // hook makes the next update start again from the accepted trial; the loop
 // stops on divergence and on a failed update; mismatched sizes are refused.
+#include "ilc/studies/trial_loop.h"
+
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
@@ -13,7 +15,6 @@
 #include "eigen_compare.h"
 #include "ilc/core/lti.h"
 #include "ilc/design/learning_law.h"
-#include "ilc/studies/trial_loop.h"
 
 namespace ilc::studies {
 namespace {
@@ -94,7 +95,8 @@ TEST(TrialLoop, GradientThroughTheLoopEqualsAHandLoop) {
   // The hand loop: G from the impulse response h_k = 0.9^(k-1) 0.2, e = r - G u.
   Eigen::MatrixXd g = Eigen::MatrixXd::Zero(n, n);
   for (Eigen::Index k = 1; k < n; ++k) {
-    for (Eigen::Index i = 0; i < k; ++i) g(k, i) = 0.2 * std::pow(0.9, static_cast<double>(k - 1 - i));
+    for (Eigen::Index i = 0; i < k; ++i)
+      g(k, i) = 0.2 * std::pow(0.9, static_cast<double>(k - 1 - i));
   }
   Eigen::VectorXd u = Eigen::VectorXd::Zero(n);
   for (int j = 0; j < 5; ++j) {

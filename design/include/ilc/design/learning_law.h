@@ -97,13 +97,16 @@ class LearningLaw {
   /// !NeedsOutput()). *u_next is resized to N x c and may be u_j itself.
   /// @throws std::invalid_argument naming the argument on a wrong size, a
   ///         non-finite entry, a missing y_j or a null u_next.
-  LearningLawSummary Update(const Eigen::MatrixXd& u_j, const Eigen::MatrixXd& e_j,
-                            const Eigen::MatrixXd& y_j, Eigen::MatrixXd* u_next);
+  LearningLawSummary Update(const Eigen::Ref<const Eigen::MatrixXd>& u_j,
+                            const Eigen::Ref<const Eigen::MatrixXd>& e_j,
+                            const Eigen::Ref<const Eigen::MatrixXd>& y_j, Eigen::MatrixXd* u_next);
 
  protected:
   /// The law's own update after the arguments were checked.
-  virtual LearningLawSummary DoUpdate(const Eigen::MatrixXd& u_j, const Eigen::MatrixXd& e_j,
-                                      const Eigen::MatrixXd& y_j, Eigen::MatrixXd* u_next) = 0;
+  virtual LearningLawSummary DoUpdate(const Eigen::Ref<const Eigen::MatrixXd>& u_j,
+                                      const Eigen::Ref<const Eigen::MatrixXd>& e_j,
+                                      const Eigen::Ref<const Eigen::MatrixXd>& y_j,
+                                      Eigen::MatrixXd* u_next) = 0;
 };
 
 /// The serial plant-inverse law on the channels of a SerialIlc (c = p =
@@ -118,8 +121,10 @@ class SerialLaw final : public LearningLaw {
   const SerialIlc& law() const { return law_; }
 
  protected:
-  LearningLawSummary DoUpdate(const Eigen::MatrixXd& u_j, const Eigen::MatrixXd& e_j,
-                              const Eigen::MatrixXd& y_j, Eigen::MatrixXd* u_next) override;
+  LearningLawSummary DoUpdate(const Eigen::Ref<const Eigen::MatrixXd>& u_j,
+                              const Eigen::Ref<const Eigen::MatrixXd>& e_j,
+                              const Eigen::Ref<const Eigen::MatrixXd>& y_j,
+                              Eigen::MatrixXd* u_next) override;
 
  private:
   SerialIlc law_;
@@ -127,8 +132,8 @@ class SerialLaw final : public LearningLaw {
 
 /// Everything a NormOptimalLaw is built from.
 struct NormOptimalLawOptions {
-  NormOptimalOptions solver;  ///< backend and its settings
-  NormOptimalWeights weights;  ///< Q (p x p blocks, not zero), S and R (c x c)
+  NormOptimalOptions solver;           ///< backend and its settings
+  NormOptimalWeights weights;          ///< Q (p x p blocks, not zero), S and R (c x c)
   NormOptimalConstraints constraints;  ///< bounds (backend kIpopt only), or none
   /// solver.IsValid, weights valid for c inputs, p outputs and N samples,
   /// Q not zero, constraints valid and only with kIpopt.
@@ -161,8 +166,10 @@ class NormOptimalLaw final : public LearningLaw {
   const LiftedSystem& system() const { return ilc_.system(); }
 
  protected:
-  LearningLawSummary DoUpdate(const Eigen::MatrixXd& u_j, const Eigen::MatrixXd& e_j,
-                              const Eigen::MatrixXd& y_j, Eigen::MatrixXd* u_next) override;
+  LearningLawSummary DoUpdate(const Eigen::Ref<const Eigen::MatrixXd>& u_j,
+                              const Eigen::Ref<const Eigen::MatrixXd>& e_j,
+                              const Eigen::Ref<const Eigen::MatrixXd>& y_j,
+                              Eigen::MatrixXd* u_next) override;
 
  private:
   NormOptimalLawOptions options_;
@@ -191,8 +198,10 @@ class GradientLaw final : public LearningLaw {
   const LiftedSystem& model() const { return model_; }
 
  protected:
-  LearningLawSummary DoUpdate(const Eigen::MatrixXd& u_j, const Eigen::MatrixXd& e_j,
-                              const Eigen::MatrixXd& y_j, Eigen::MatrixXd* u_next) override;
+  LearningLawSummary DoUpdate(const Eigen::Ref<const Eigen::MatrixXd>& u_j,
+                              const Eigen::Ref<const Eigen::MatrixXd>& e_j,
+                              const Eigen::Ref<const Eigen::MatrixXd>& y_j,
+                              Eigen::MatrixXd* u_next) override;
 
  private:
   LiftedSystem model_;
@@ -223,8 +232,10 @@ class PdLaw final : public LearningLaw {
   const PdLawOptions& options() const { return options_; }
 
  protected:
-  LearningLawSummary DoUpdate(const Eigen::MatrixXd& u_j, const Eigen::MatrixXd& e_j,
-                              const Eigen::MatrixXd& y_j, Eigen::MatrixXd* u_next) override;
+  LearningLawSummary DoUpdate(const Eigen::Ref<const Eigen::MatrixXd>& u_j,
+                              const Eigen::Ref<const Eigen::MatrixXd>& e_j,
+                              const Eigen::Ref<const Eigen::MatrixXd>& y_j,
+                              Eigen::MatrixXd* u_next) override;
 
  private:
   PdLawOptions options_;  // kd filled with zeros if given empty

@@ -170,8 +170,9 @@ class LearningStateLaw final : public design::LearningLaw {
  protected:
   /// @throws std::invalid_argument if no trial log was given since the
   ///         last update; ilc::InputError as UpdateLearningState.
-  design::LearningLawSummary DoUpdate(const Eigen::MatrixXd& u_j, const Eigen::MatrixXd& e_j,
-                                      const Eigen::MatrixXd& y_j,
+  design::LearningLawSummary DoUpdate(const Eigen::Ref<const Eigen::MatrixXd>& u_j,
+                                      const Eigen::Ref<const Eigen::MatrixXd>& e_j,
+                                      const Eigen::Ref<const Eigen::MatrixXd>& y_j,
                                       Eigen::MatrixXd* u_next) override;
 
  private:

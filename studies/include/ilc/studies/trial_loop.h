@@ -36,10 +36,10 @@ namespace ilc::studies {
 
 /// One trial of the loop.
 struct TrialRecord {
-  int trial = 0;           ///< j, 0-based
-  Eigen::MatrixXd input;   ///< u_j applied, N x c
-  Eigen::MatrixXd error;   ///< e_j, N x p
-  Eigen::MatrixXd output;  ///< y_j, N x p (0 x 0 if the adapter does not measure it)
+  int trial = 0;            ///< j, 0-based
+  Eigen::MatrixXd input;    ///< u_j applied, N x c
+  Eigen::MatrixXd error;    ///< e_j, N x p
+  Eigen::MatrixXd output;   ///< y_j, N x p (0 x 0 if the adapter does not measure it)
   double error_norm = 0.0;  ///< |e_j|_2 over all samples and channels
   /// False if the accept hook rejected the trial (the next update starts
   /// from the last accepted trial). Trial 0 is always accepted.
