@@ -137,6 +137,8 @@ const char* ToString(NormOptimalBackend backend) {
       return "dense-reference";
     case NormOptimalBackend::kIpopt:
       return "ipopt";
+    case NormOptimalBackend::kInteriorPoint:
+      return "ipm";
   }
   return "unknown";
 }
@@ -178,6 +180,14 @@ bool NormOptimalOptions::IsValid(std::string* why) const {
   if (max_dense_entries < 1) {
     return Fail(why,
                 ::ilc::internal::Concat("max_dense_entries must be >= 1, got ", max_dense_entries));
+  }
+  if (!(ipm_tolerance > 0.0 && ipm_tolerance <= 1e-2)) {
+    return Fail(why,
+                ::ilc::internal::Concat("ipm_tolerance must lie in (0, 1e-2], got ", ipm_tolerance));
+  }
+  if (ipm_max_iterations < 1) {
+    return Fail(why, ::ilc::internal::Concat("ipm_max_iterations must be >= 1, got ",
+                                             ipm_max_iterations));
   }
   if (!(ipopt_tolerance > 0.0)) {
     return Fail(why, ::ilc::internal::Concat("ipopt_tolerance must be > 0, got ", ipopt_tolerance));
@@ -266,8 +276,9 @@ NormOptimalSetupSummary NormOptimalIlc::Setup(const LiftedSystem& system,
   ILC_CHECK_ARGUMENT(!weights.Q.IsZero(), "NormOptimalWeights.Q must not be zero (the error would ",
                      "not be weighted)");
   ILC_CHECK_ARGUMENT(constraints.IsValid(m, p, &why), "NormOptimalConstraints: ", why);
-  ILC_CHECK_ARGUMENT(constraints.empty() || options_.backend == NormOptimalBackend::kIpopt,
-                     "NormOptimalIlc: constraints need backend kIpopt, got backend ",
+  ILC_CHECK_ARGUMENT(constraints.empty() || options_.backend == NormOptimalBackend::kIpopt ||
+                         options_.backend == NormOptimalBackend::kInteriorPoint,
+                     "NormOptimalIlc: constraints need backend kIpopt or kInteriorPoint, got backend ",
                      ToString(options_.backend));
   ILC_CHECK_ARGUMENT(system.shift() < N, "NormOptimalIlc: the shift s = r + d = ", system.shift(),
                      " leaves no input in the ", N, "-sample trial");
@@ -299,6 +310,9 @@ NormOptimalSetupSummary NormOptimalIlc::Setup(const LiftedSystem& system,
       break;
     case NormOptimalBackend::kIpopt:
       impl->backend = internal::MakeIpoptBackend(options_);
+      break;
+    case NormOptimalBackend::kInteriorPoint:
+      impl->backend = internal::MakeInteriorPointBackend(options_);
       break;
   }
   NormOptimalSetupSummary summary;

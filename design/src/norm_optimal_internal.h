@@ -51,6 +51,7 @@ std::unique_ptr<Backend> MakeRiccatiBackend(const NormOptimalOptions& options);
 std::unique_ptr<Backend> MakeCholmodBackend(const NormOptimalOptions& options);
 std::unique_ptr<Backend> MakeDenseBackend(const NormOptimalOptions& options);
 std::unique_ptr<Backend> MakeIpoptBackend(const NormOptimalOptions& options);
+std::unique_ptr<Backend> MakeInteriorPointBackend(const NormOptimalOptions& options);
 
 /// Variables z of the sparse QP, in time order: for k = d .. N-1 the input
 /// v_k = du_{k-d} (m, if HasInput(k)), the output change y_k (p, if

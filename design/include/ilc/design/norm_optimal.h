@@ -47,6 +47,18 @@
 //    every state and output as a variable this shrinks the KKT system Ipopt
 //    factors each iteration from 2 n + 2 p + m to 2 n / M + m rows per
 //    sample (46 to 4 at n = 20, m = p = 2, M = 20).
+//  - kInteriorPoint ("ipm"): the same constrained QP by a primal-dual
+//    interior-point method (Mehrotra's predictor-corrector, Mehrotra 1992)
+//    on the LQ structure: every iteration's Newton system is solved by one
+//    Riccati factorisation over the trial with the barrier's terms added to
+//    the stage weights (Rao, Wright and Rawlings 1998; Frison and Diehl
+//    2020, HPIPM), O(N (n + m)^3) per iteration and memory linear in N.
+//    Rate bounds use an augmented state w_k = du_{k-1}; output bounds are
+//    stage constraints on C x + D du. Rate and input bounds are checked for
+//    feasibility exactly (per channel) before the iterations; other
+//    infeasibility is detected from a Farkas direction of the multipliers
+//    and reported as kInfeasible. Warm started from the previous trial's
+//    multipliers.
 
 #include <Eigen/Core>
 #include <limits>
@@ -100,7 +112,7 @@ struct NormOptimalWeights {
   Weight R;  ///< on u_{j+1}[i], m x m
 };
 
-/// Bounds for the constrained law (backend kIpopt). Each vector is empty (no
+/// Bounds for the constrained law (backends kIpopt and kInteriorPoint). Each vector is empty (no
 /// bound) or has one entry per channel, with -inf / +inf for channels that
 /// are not bounded. Units are those of u and y.
 struct NormOptimalConstraints {
@@ -122,7 +134,7 @@ struct NormOptimalConstraints {
   bool IsValid(Eigen::Index inputs, Eigen::Index outputs, std::string* why) const;
 };
 
-enum class NormOptimalBackend { kRiccati, kCholmod, kDenseReference, kIpopt };
+enum class NormOptimalBackend { kRiccati, kCholmod, kDenseReference, kIpopt, kInteriorPoint };
 const char* ToString(NormOptimalBackend backend);
 
 /// Options of NormOptimalIlc; the defaults suit most designs.
@@ -155,6 +167,19 @@ struct NormOptimalOptions {
 
   /// kDenseReference: refused if G has more than this many entries.
   Eigen::Index max_dense_entries = 16'000'000;
+
+  /// kInteriorPoint: the iterations stop when the reduced stationarity
+  /// residual is below ipm_tolerance times its value at du = 0, the
+  /// constraint residual below ipm_tolerance times the largest bound (at
+  /// least 1) and the largest complementarity product below ipm_tolerance
+  /// times both scales. In (0, 1e-2].
+  double ipm_tolerance = 1e-10;
+  /// kInteriorPoint: maximum iterations per Update, >= 1.
+  int ipm_max_iterations = 100;
+  /// kInteriorPoint: start each trial after the first from the previous
+  /// trial's multipliers (the previous solution is du = 0 in the next
+  /// trial's variables) with slacks pushed less into the interior.
+  bool ipm_warm_start = true;
 
   /// kIpopt: convergence tolerance ("tol"), > 0.
   double ipopt_tolerance = 1e-9;
@@ -216,24 +241,42 @@ struct NormOptimalSummary {
     bool warm_started = false;
   };
 
+  /// The interior-point method's own outcome (kInteriorPoint only).
+  struct InteriorPointDetails {
+    std::string status_name;  ///< "SOLVED", "INFEASIBLE", "MAX_ITERATIONS", "FAILED"
+    int iterations = 0;
+    /// 1/2 z^T H z - g^T z at the solution, as IpoptDetails::objective.
+    double objective = std::numeric_limits<double>::quiet_NaN();
+    /// Largest complementarity product lambda_i s_i over the bound sides.
+    double complementarity = std::numeric_limits<double>::quiet_NaN();
+    /// Largest constraint residual |a^T z - bound - s| (units of the bounds).
+    double primal_residual = std::numeric_limits<double>::quiet_NaN();
+    /// Largest reduced stationarity residual (units of the gradient).
+    double dual_residual = std::numeric_limits<double>::quiet_NaN();
+    bool warm_started = false;
+  };
+
   Termination termination = Termination::kNotRun;
   NormOptimalBackend backend = NormOptimalBackend::kRiccati;
   std::string message;
-  /// Refinement steps (kCholmod), Ipopt iterations (kIpopt), 0 for direct solves.
+  /// Refinement steps (kCholmod), Ipopt or interior-point iterations, 0 for direct solves.
   int iterations = 0;
   /// Relative optimality residual: kCholmod the KKT residual; kIpopt the
-  /// scaled dual infeasibility; others (and kCholmod) with compute_residual
+  /// scaled dual infeasibility; kInteriorPoint the reduced stationarity
+  /// residual relative to its value at du = 0; others (and kCholmod) with compute_residual
   /// the relative gradient norm. NaN if not computed.
   double residual = std::numeric_limits<double>::quiet_NaN();
   /// Largest violation of the equality and inequality constraints (kIpopt,
-  /// unscaled), NaN otherwise.
+  /// unscaled; kInteriorPoint the constraint residual), NaN otherwise.
   double primal_infeasibility = std::numeric_limits<double>::quiet_NaN();
-  /// Largest dual infeasibility (kIpopt, unscaled), NaN otherwise.
+  /// Largest dual infeasibility (kIpopt, unscaled; kInteriorPoint the
+  /// reduced stationarity residual), NaN otherwise.
   double dual_infeasibility = std::numeric_limits<double>::quiet_NaN();
   /// |e_{j+1}|_2 predicted; only with compute_residual. NaN otherwise.
   double predicted_error_norm = std::numeric_limits<double>::quiet_NaN();
   double time_s = 0.0;  ///< wall time of Update
   IpoptDetails ipopt;
+  InteriorPointDetails interior_point;
 
   bool IsSolved() const { return termination == Termination::kSolved; }
   std::string BriefReport() const;
@@ -261,7 +304,7 @@ class NormOptimalIlc {
   /// (and warm-start state) is discarded.
   /// @throws std::invalid_argument if weights or constraints are invalid for
   ///         the system's sizes, Q is zero, constraints are given to a
-  ///         backend other than kIpopt, the dense reference would exceed
+  ///         backend other than kIpopt or kInteriorPoint, the dense reference would exceed
   ///         max_dense_entries, or the problem is singular (some input
   ///         changes no weighted error and is not weighted by S or R).
   NormOptimalSetupSummary Setup(const LiftedSystem& system, const NormOptimalWeights& weights,
@@ -284,7 +327,7 @@ class NormOptimalIlc {
                             const Eigen::Ref<const Eigen::VectorXd>& e_j,
                             const Eigen::Ref<const Eigen::VectorXd>& y_j, Eigen::VectorXd* u_next);
 
-  /// Forgets the warm-start state (kIpopt); the next Update starts cold.
+  /// Forgets the warm-start state (kIpopt, kInteriorPoint); the next Update starts cold.
   void ResetWarmStart();
 
   const NormOptimalOptions& options() const { return options_; }
