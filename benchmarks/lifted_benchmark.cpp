@@ -444,13 +444,15 @@ void BM_Trial(benchmark::State& state, NormOptimalBackend backend) {
   if (summary.iterations > 0) state.counters["refinements"] = summary.iterations;
 }
 
-// Constrained trials with Ipopt. Cold: every iteration is a first trial
-// (no warm start). Warm: a running learning loop on a plant whose input
-// gain is 10 % off the model; each iteration is the next trial, warm
-// started from the previous one (the plant's response is not timed).
-void BM_IpoptTrial(benchmark::State& state, Bounds bounds, bool warm) {
+// Constrained trials with Ipopt or the interior-point method. Cold: every
+// iteration is a first trial (no warm start). Warm: a running learning loop
+// on a plant whose input gain is 10 % off the model; each iteration is the
+// next trial, warm started from the previous one (the plant's response is
+// not timed).
+void BM_ConstrainedTrial(benchmark::State& state, NormOptimalBackend backend, Bounds bounds,
+                         bool warm) {
   const Case c = CaseOf(state);
-  CachedLaw law = TakeLaw(c, NormOptimalBackend::kIpopt, bounds);
+  CachedLaw law = TakeLaw(c, backend, bounds);
   const Problem& problem = *law.problem;
   NormOptimalIlc& ilc = *law.ilc;
   ilc.ResetWarmStart();
@@ -473,7 +475,7 @@ void BM_IpoptTrial(benchmark::State& state, Bounds bounds, bool warm) {
     peak = std::max(peak, heap.peak_bytes());
     state.PauseTiming();
     failed = failed || !summary.IsSolved();
-    iterations += summary.ipopt.iterations;
+    iterations += summary.iterations;
     active = ActiveFraction(bounds, problem.constraints, u_next, c.m, c.N - problem.system.shift());
     if (warm) {
       u = u_next;
@@ -485,7 +487,7 @@ void BM_IpoptTrial(benchmark::State& state, Bounds bounds, bool warm) {
   if (failed) state.SkipWithError(summary.BriefReport().c_str());
   SizeCounters(state, c);
   MemoryCounters(state, c, peak);
-  state.counters["ipopt_iterations"] =
+  state.counters[backend == NormOptimalBackend::kIpopt ? "ipopt_iterations" : "iterations"] =
       iterations / static_cast<double>(std::max<benchmark::IterationCount>(1, state.iterations()));
   state.counters["active_fraction"] = active;
   if (!warm) Cache() = std::move(law);  // for the warm-started benchmark of this case
@@ -536,6 +538,15 @@ std::vector<Case> IpoptCases() {
   return cases;
 }
 
+// The interior-point method: (20, 2) LTI at N = 1e3, 1e4, 1e5 and LTV at
+// N = 1e3, 1e4, next to Ipopt's cases of the same size.
+std::vector<Case> InteriorPointCases() {
+  std::vector<Case> cases;
+  for (const Eigen::Index N : {1'000, 10'000, 100'000}) cases.push_back({N, 20, 2, false});
+  for (const Eigen::Index N : {1'000, 10'000}) cases.push_back({N, 20, 2, true});
+  return cases;
+}
+
 bool WarmCase(const Case& c) { return c.n == 20 && c.m == 2 && !c.ltv; }
 
 benchmark::internal::Benchmark* WithArgs(benchmark::internal::Benchmark* b, const Case& c) {
@@ -559,24 +570,29 @@ void RegisterAll() {
                c);
     }
   }
-  for (const Bounds bounds : {Bounds::kBox, Bounds::kRate}) {
-    const std::string name = std::string("ipopt-") + ToString(bounds);
-    for (const Case& c : IpoptCases()) {
-      WithArgs(benchmark::RegisterBenchmark(("NormOptimal/Setup/" + name).c_str(), BM_Setup,
-                                            B::kIpopt, bounds),
-               c)
-          ->UseManualTime();
-      // Ipopt solves take seconds: a fixed count instead of Google
-      // Benchmark's adaptive one.
-      WithArgs(benchmark::RegisterBenchmark(("NormOptimal/Trial/" + name).c_str(), BM_IpoptTrial,
-                                            bounds, false),
-               c)
-          ->Iterations(c.N > 1'000 ? 1 : 2);
-      if (!WarmCase(c)) continue;
-      WithArgs(benchmark::RegisterBenchmark(("NormOptimal/WarmTrial/" + name).c_str(),
-                                            BM_IpoptTrial, bounds, true),
-               c)
-          ->Iterations(c.N > 1'000 ? 2 : 4);
+  for (const B backend : {B::kIpopt, B::kInteriorPoint}) {
+    for (const Bounds bounds : {Bounds::kBox, Bounds::kRate}) {
+      const std::string name = std::string(ToString(backend)) + "-" + ToString(bounds);
+      const bool ipopt = backend == B::kIpopt;
+      for (const Case& c : ipopt ? IpoptCases() : InteriorPointCases()) {
+        WithArgs(benchmark::RegisterBenchmark(("NormOptimal/Setup/" + name).c_str(), BM_Setup,
+                                              backend, bounds),
+                 c)
+            ->UseManualTime();
+        // Ipopt solves take seconds: a fixed count instead of Google
+        // Benchmark's adaptive one; the interior-point method likewise at
+        // N = 1e5.
+        const int cold = ipopt ? (c.N > 1'000 ? 1 : 2) : (c.N > 10'000 ? 2 : 5);
+        WithArgs(benchmark::RegisterBenchmark(("NormOptimal/Trial/" + name).c_str(),
+                                              BM_ConstrainedTrial, backend, bounds, false),
+                 c)
+            ->Iterations(cold);
+        if (!WarmCase(c)) continue;
+        WithArgs(benchmark::RegisterBenchmark(("NormOptimal/WarmTrial/" + name).c_str(),
+                                              BM_ConstrainedTrial, backend, bounds, true),
+                 c)
+            ->Iterations(ipopt ? (c.N > 1'000 ? 2 : 4) : (c.N > 10'000 ? 3 : 6));
+      }
     }
   }
 }

@@ -14,9 +14,11 @@
 //    IFAC-PapersOnLine 53(2), 2020.
 //
 // Constraints are rows lo <= a^T [x_t; v_t] <= hi of one stage: input
-// bounds on v, rate bounds v_t - w_t (w_t = v_{t-1} is an augmented
-// state; the last rate row, whose second input is not free, is -v_t) and
-// output bounds C x + D v. Each finite side has a slack s >= 0 and a
+// bounds on v, rate bounds v_t - w_t and output bounds C x + D v. With rate
+// bounds the state is augmented by w_t = v_{t-1} and the stage variable is
+// the rate delta_t = v_t - w_t (see lq_riccati.h): a rate bound is a bound
+// on delta_t, an input bound one on w_t + delta_t, and the last rate row,
+// whose second input is not free, is -(w_t + delta_t). Each finite side has a slack s >= 0 and a
 // multiplier lambda >= 0. Infeasibility: rate and input bounds are checked
 // exactly per channel before the iterations (interval propagation); any
 // other infeasibility is reported when the iterates' multipliers grow
@@ -73,7 +75,7 @@ class Ipm final : public IpmCore {
 
  public:
   Ipm(const NormOptimalOptions& options, const NormOptimalProblem& pr, bool augment)
-      : options_(options), pr_(pr) {
+      : options_(options), pr_(pr), augment_(augment) {
     lq_.Build(pr, augment);
     BuildRows();
     const Eigen::Index T = lq_.T, nx = lq_.nx, m = lq_.m;
@@ -93,6 +95,7 @@ class Ipm final : public IpmCore {
     dy_.setZero(lq_.p);
     ey_.setZero(lq_.p);
     gv_.setZero(m);
+    vin_.setZero(m);
     // The unconstrained problem must be strictly convex.
     const Eigen::Index bad = lq_.Factor([](Eigen::Index, VecY&, MatXX&, MatUX&, MatUU&) {});
     ILC_CHECK_ARGUMENT(bad < 0, "NormOptimalIlc (ipm): the problem is singular at input sample ",
@@ -125,6 +128,7 @@ class Ipm final : public IpmCore {
 
   const NormOptimalOptions& options_;
   const NormOptimalProblem& pr_;
+  const bool augment_;  // stage variable delta_t = v_t - w_t
   Lq lq_;
   std::vector<Row> rows_;
   std::vector<Eigen::Index> row_begin_;  // by stage, T + 1
@@ -139,7 +143,7 @@ class Ipm final : public IpmCore {
       dll_, dlu_, atl_, atu_, all_, alu_, prev_ll_, prev_lu_;
   Eigen::VectorXd rho_, coef_;
   VecX gx_;
-  VecU gv_;
+  VecU gv_, vin_;
   VecY cy_, dy_, ey_;
 };
 
@@ -271,13 +275,13 @@ void Ipm<NX, NU, NY>::RowValues(const Eigen::VectorXd& X, const Eigen::VectorXd&
       const Row& row = rows_[static_cast<std::size_t>(r)];
       switch (row.kind) {
         case RowKind::kInput:
-          (*g)[r] = v[row.c];
+          (*g)[r] = augment_ ? x[n + row.c] + v[row.c] : v[row.c];
           break;
         case RowKind::kRate2:
-          (*g)[r] = v[row.c] - x[n + row.c];
+          (*g)[r] = v[row.c];
           break;
         case RowKind::kRate1:
-          (*g)[r] = -v[row.c];
+          (*g)[r] = -(x[n + row.c] + v[row.c]);
           break;
         case RowKind::kOutput:
           if (!have_dy) {
@@ -311,8 +315,11 @@ void Ipm<NX, NU, NY>::StageGradient(Eigen::Index t, const Eigen::VectorXd& coef,
       cy_.noalias() = lq_.Qy(t) * dy_;
     }
     if (input) {
-      gv.noalias() += lq_.SR(t) * v;
+      vin_ = v;
+      if (augment_) vin_ += x.tail(m);
+      gv.noalias() += lq_.SR(t) * vin_;
       gv.noalias() += lq_.R(t) * u_->segment(t * m, m);
+      if (augment_) gx.tail(m) += gv;
     }
   }
   const Eigen::Index b = row_begin_[static_cast<std::size_t>(t)],
@@ -324,13 +331,14 @@ void Ipm<NX, NU, NY>::StageGradient(Eigen::Index t, const Eigen::VectorXd& coef,
     switch (row.kind) {
       case RowKind::kInput:
         gv[row.c] += a;
+        if (augment_) gx[n + row.c] += a;
         break;
       case RowKind::kRate2:
         gv[row.c] += a;
-        gx[n + row.c] -= a;
         break;
       case RowKind::kRate1:
         gv[row.c] -= a;
+        gx[n + row.c] -= a;
         break;
       case RowKind::kOutput:
         cy_[row.c] += a;
@@ -359,10 +367,12 @@ double Ipm<NX, NU, NY>::Objective() {
       f += 0.5 * dy_.dot(ey_) - ey_.dot(e_->segment((pr_.d + t) * p, p));
     }
     if (input) {
-      gv_.noalias() = lq_.SR(t) * v;
-      f += 0.5 * v.dot(gv_);
+      vin_ = v;
+      if (augment_) vin_ += x.tail(m);
+      gv_.noalias() = lq_.SR(t) * vin_;
+      f += 0.5 * vin_.dot(gv_);
       gv_.noalias() = lq_.R(t) * u_->segment(t * m, m);
-      f += v.dot(gv_);
+      f += vin_.dot(gv_);
     }
   }
   return f;
@@ -534,7 +544,11 @@ void Ipm<NX, NU, NY>::Solve(const Eigen::Ref<const Eigen::VectorXd>& u,
     }
     mu = comp_sum / sides;
     complementarity = comp_max;
-    if (dual <= tol * scale_d && primal <= tol * scale_p && comp_max <= tol * scale_d * scale_p) {
+    // The duality gap sum lambda s too, against the objective: the
+    // largest product alone let 1e4 small ones add up to 1e-11 of J.
+    const double gap_scale = std::max(1.0, std::abs(Objective()));
+    if (dual <= tol * scale_d && primal <= tol * scale_p && comp_max <= tol * scale_d * scale_p &&
+        comp_sum <= tol * gap_scale) {
       outcome = Term::kSolved;
       break;
     }
@@ -573,11 +587,13 @@ void Ipm<NX, NU, NY>::Solve(const Eigen::Ref<const Eigen::VectorXd>& u,
           case RowKind::kInput:
           case RowKind::kRate1:
             Ruu(row.c, row.c) += w;
+            if (augment_) {  // on w + delta
+              Qxx(n + row.c, n + row.c) += w;
+              S(row.c, n + row.c) += w;
+            }
             break;
           case RowKind::kRate2:
             Ruu(row.c, row.c) += w;
-            Qxx(n + row.c, n + row.c) += w;
-            S(row.c, n + row.c) -= w;
             break;
           case RowKind::kOutput:
             wy[row.c] += w;
@@ -681,7 +697,10 @@ void Ipm<NX, NU, NY>::Solve(const Eigen::Ref<const Eigen::VectorXd>& u,
   const bool usable = outcome == Term::kSolved || outcome == Term::kMaxIterations;
   if (!usable) return;
   details.objective = Objective();
-  for (Eigen::Index t = 0; t < std::min(T, Nf); ++t) du->segment(t * m, m) = V_.segment(t * m, m);
+  for (Eigen::Index t = 0; t < std::min(T, Nf); ++t) {
+    du->segment(t * m, m) = V_.segment(t * m, m);
+    if (augment_) du->segment(t * m, m) += X_.segment(t * lq_.nx + lq_.n, m);
+  }
   if (outcome == Term::kSolved) {
     prev_ll_ = ll_;
     prev_lu_ = lu_;

@@ -5,23 +5,30 @@
 // interior-point backend, which adds barrier terms to the stage weights
 // every iteration and calls Factor once per iteration.
 //
-// Stage t = 0 .. T-1 is model time k = d + t. Its state is
-// x_t = [dx_k; w_t] (n + nw entries; w_t = v_{t-1}, the previous input
-// change, present (nw = m) only when rate bounds need it) and its input
-// v_t = du_{k-d} (m entries, only while HasInput(k)). Dynamics
-// x_{t+1} = A_t x_t + B_t v_t with A_t = [A_k 0; 0 0], B_t = [B_k; I];
-// x_0 = 0. The output change is dy_k = Cx_t x_t + D_k v_t (Cx_t = [C_k 0]).
+// Stage t = 0 .. T-1 is model time k = d + t, with input v_t = du_{k-d}
+// (m entries) while HasInput(k). Dynamics x_{t+1} = A_t x_t + B_t v_t,
+// x_0 = 0, output change dy_k = C_t x_t + D_k v_t.
+//
+// Augmented (rate bounds): the state x_t = [dx_k; w_t] carries the previous
+// input change w_t = v_{t-1} and the stage's variable is the rate
+// delta_t = v_t - w_t, so that a rate bound is a bound on delta_t alone (as
+// a bound on v_t - w_t its barrier weight, up to 1e12 times the rest, would
+// cancel in the Riccati recursion's w block). Then, at stages with an input,
+//   A_t = [A_k B_k; 0 I], B_t = [B_k; I], C_t = [C_k D_k],
+// the weights on v = w + delta are carried into the w block, and at the
+// stages without one A_t = [A_k 0; 0 0], C_t = [C_k 0].
 //
 // The LQ problem solved by Factor + Solve is
 //   min sum_t 1/2 [x;v]^T [Qxx S^T; S Ruu] [x;v] + q_t^T x + r_t^T v
-// with, at stage t, Qy~ = Qy_k + diag(wy) (p x p) and
-//   Qxx = Cx^T Qy~ Cx + Xextra,  S = D^T Qy~ Cx + Sextra,
+// (v the stage's variable), with, at stage t, Qy~ = Qy_k + diag(wy) (p x p),
+//   Qxx = C^T Qy~ C + (SR on the w block) + Xextra,
+//   S = D^T Qy~ C + (SR on the w columns) + Sextra,
 //   Ruu = D^T Qy~ D + SR + Rextra,
 // where the extras are the barrier terms the caller adds through a
 // callback. Storage per stage: K_t (m x nx), the Cholesky factor of
 // Ruu + B^T P B (m x m) and, for the LTV case, A_t, B_t, C_t, D_t; nothing
 // is allocated in Factor or Solve. The kernels are fixed-size Eigen for
-// the sizes dispatched in MakeLq* (NX, NU, NY) and dynamic otherwise.
+// the sizes dispatched by the callers (NX, NU, NY) and dynamic otherwise.
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
@@ -58,21 +65,31 @@ class LqRiccati {
     T = pr.N - pr.d;
     const LiftedSystem& sys = pr.system;
     lti = sys.IsTimeInvariant();
-    const Eigen::Index model_slots = lti ? 1 : T;
+    // LTI: one slot for the stages with an input and, augmented, one for
+    // those without; LTV: one per stage.
+    const Eigen::Index model_slots = lti ? 2 : T;
     A_.assign(static_cast<std::size_t>(model_slots * nx * nx), 0.0);
     B_.assign(static_cast<std::size_t>(model_slots * nx * m), 0.0);
     C_.assign(static_cast<std::size_t>(model_slots * p * nx), 0.0);
     D_.assign(static_cast<std::size_t>(model_slots * p * m), 0.0);
     for (Eigen::Index s = 0; s < model_slots; ++s) {
-      const Eigen::Index k = pr.d + s;
+      const Eigen::Index k = lti ? pr.d : pr.d + s;
+      const bool input = lti ? s == 0 : pr.HasInput(k);
       Eigen::Map<Eigen::MatrixXd> A(A_.data() + s * nx * nx, nx, nx);
       Eigen::Map<Eigen::MatrixXd> B(B_.data() + s * nx * m, nx, m);
       Eigen::Map<Eigen::MatrixXd> C(C_.data() + s * p * nx, p, nx);
       Eigen::Map<Eigen::MatrixXd>(D_.data() + s * p * m, p, m) = sys.D(k);
       A.topLeftCorner(n, n) = sys.A(k);
       B.topRows(n) = sys.B(k);
-      if (nw > 0) B.bottomRows(m).setIdentity();
       C.leftCols(n) = sys.C(k);
+      if (nw > 0) {
+        B.bottomRows(m).setIdentity();
+        if (input) {
+          A.topRightCorner(n, m) = sys.B(k);
+          A.bottomRightCorner(m, m).setIdentity();
+          C.rightCols(m) = sys.D(k);
+        }
+      }
     }
     q_const = pr.Q.IsConstant();
     sr_const = pr.SR.IsConstant();
@@ -124,17 +141,18 @@ class LqRiccati {
   bool HasInput(Eigen::Index t) const { return pr_->HasInput(pr_->d + t); }
   bool HasOutput(Eigen::Index t) const { return pr_->HasOutput(pr_->d + t); }
 
+  Eigen::Index Slot(Eigen::Index t) const { return lti ? (HasInput(t) ? 0 : 1) : t; }
   Eigen::Map<const MatXX> A(Eigen::Index t) const {
-    return Eigen::Map<const MatXX>(A_.data() + (lti ? 0 : t) * nx * nx, nx, nx);
+    return Eigen::Map<const MatXX>(A_.data() + Slot(t) * nx * nx, nx, nx);
   }
   Eigen::Map<const MatXU> B(Eigen::Index t) const {
-    return Eigen::Map<const MatXU>(B_.data() + (lti ? 0 : t) * nx * m, nx, m);
+    return Eigen::Map<const MatXU>(B_.data() + Slot(t) * nx * m, nx, m);
   }
   Eigen::Map<const MatYX> C(Eigen::Index t) const {
-    return Eigen::Map<const MatYX>(C_.data() + (lti ? 0 : t) * p * nx, p, nx);
+    return Eigen::Map<const MatYX>(C_.data() + Slot(t) * p * nx, p, nx);
   }
   Eigen::Map<const MatYU> D(Eigen::Index t) const {
-    return Eigen::Map<const MatYU>(D_.data() + (lti ? 0 : t) * p * m, p, m);
+    return Eigen::Map<const MatYU>(D_.data() + Slot(t) * p * m, p, m);
   }
   /// Qy at stage t (zero where the output is not weighted).
   Eigen::Map<const MatYY> Qy(Eigen::Index t) const {
@@ -171,6 +189,10 @@ class LqRiccati {
       S_.setZero();
       Ruu_.setZero();
       extra(t, wy, Qxx_, S_, Ruu_);
+      if (input && nw > 0) {  // SR on v = w + delta
+        Qxx_.bottomRightCorner(m, m) += SR(t);
+        S_.rightCols(m) += SR(t);
+      }
       Qt_.diagonal() += wy;
       const auto At = A(t);
       PA_.noalias() = P_ * At;
@@ -192,10 +214,26 @@ class LqRiccati {
           Ruu_.noalias() += D(t).transpose() * QD_;
         }
         llt_.compute(Ruu_);
+        if (per_pivot_test) {
+          // Barrier terms 1e12 times the rest of the stage weight cancel in
+          // the recursion, and rounding can make Ruu + B^T P B indefinite:
+          // a primal regularisation of 1e-12 times its diagonal, growing
+          // 100-fold, restores it (the Newton step changes slightly; the
+          // interior-point method's residuals stay exact).
+          double reg = 1e-12 * Ruu_.diagonal().cwiseAbs().maxCoeff();
+          for (int attempt = 0; attempt < 6; ++attempt) {
+            if (llt_.info() == Eigen::Success && llt_.matrixLLT().diagonal().allFinite() &&
+                llt_.matrixLLT().diagonal().minCoeff() > 0.0) {
+              break;
+            }
+            Ruu_.diagonal().array() += reg;
+            reg *= 100.0;
+            llt_.compute(Ruu_);
+          }
+        }
         if (llt_.info() != Eigen::Success) return t;
         // Pivot test: against the largest diagonal entry (singular inputs);
-        // with barrier terms (whose sizes differ by many orders between
-        // channels and cancel between v_t and w_t) only positive and finite.
+        // with barrier terms only positive and finite.
         const auto pivots = llt_.matrixLLT().diagonal();
         if (per_pivot_test) {
           if (!(pivots.minCoeff() > 0.0) || !pivots.allFinite()) return t;

@@ -6,6 +6,7 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <iomanip>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -77,6 +78,15 @@ NormOptimalWeights Weights() {
   NormOptimalWeights w;
   w.Q = Weight::Diagonal(Eigen::Vector2d(1.0, 1.0));
   w.S = Weight::Diagonal(Eigen::Vector2d(1e-3, 1e-3));
+  return w;
+}
+
+// S = 1e-2: with S = 1e-3 the rate-bounded problems are so flat that
+// Ipopt's solution (at tol 1e-12) differed from the interior-point one by
+// 1e-4 of max |u| while its objective was 2e-11 higher.
+NormOptimalWeights StifferWeights() {
+  NormOptimalWeights w = Weights();
+  w.S = Weight::Diagonal(Eigen::Vector2d(1e-2, 1e-2));
   return w;
 }
 
@@ -156,7 +166,9 @@ void ExpectAgreement(const LiftedSystem& sys, const NormOptimalWeights& w,
   EXPECT_NEAR(j_ipm, j_ipopt, 1e-8 * std::abs(j_ipopt)) << what;
   EXPECT_LE(j_ipm, j_ipopt * (1.0 + 1e-8)) << what;
   const double scale = ipopt.u1.cwiseAbs().maxCoeff();
-  EXPECT_LE((ipm.u1 - ipopt.u1).cwiseAbs().maxCoeff(), 1e-6 * scale) << what;
+  EXPECT_LE((ipm.u1 - ipopt.u1).cwiseAbs().maxCoeff(), 1e-6 * scale)
+      << what << "\n" << ipm.summary.BriefReport() << "\n" << ipopt.summary.BriefReport() << "\nJ "
+      << std::setprecision(16) << j_ipm << " " << j_ipopt;
   // The reported objectives are the same function (J/2 minus a constant).
   EXPECT_NEAR(ipm.summary.interior_point.objective, ipopt.summary.ipopt.objective,
               1e-8 * std::abs(ipopt.summary.ipopt.objective))
@@ -187,7 +199,7 @@ TEST(NormOptimalInteriorPoint, RateAndOutputBoundsAgreeWithIpopt) {
   LiftedSystemOptions delayed;
   delayed.input_delay = 3;
   const LiftedSystem sys(TwoInputPlant(), N, delayed);
-  NormOptimalWeights w = Weights();
+  NormOptimalWeights w = StifferWeights();
   w.R = Weight::Diagonal(Eigen::Vector2d(2e-4, 5e-4));
   NormOptimalConstraints c;
   c.u_min = Eigen::Vector2d(-4.0, -2.5);
@@ -211,7 +223,7 @@ TEST(NormOptimalInteriorPoint, LtvWithTimeVaryingWeightsAgreesWithIpopt) {
   for (Eigen::Index k = 0; k < N; ++k) {
     const double phase = static_cast<double>(k) / static_cast<double>(N);
     q.col(k) << 1.0 + 0.5 * std::sin(6.0 * phase), 2.0 - std::cos(3.0 * phase);
-    s.col(k) << 1e-3 * (1.0 + phase), 2e-3;
+    s.col(k) << 1e-2 * (1.0 + phase), 2e-2;
   }
   NormOptimalWeights w;
   w.Q = Weight::DiagonalPerSample(q);
@@ -235,7 +247,11 @@ TEST(NormOptimalInteriorPoint, LongTrialAgreesWithIpopt) {
   c.rate_max = Eigen::Vector2d(0.02, 0.01);
   c.rate_min = -c.rate_max;
   const Trial t = RunTrial(sys, Eigen::VectorXd::Zero(N * 2), Reference(N));
-  ExpectAgreement(sys, Weights(), c, t, "N = 1e4");
+  // S = 0.1: at S = 1e-2 Ipopt's u (tol 1e-12) was 5e-5 of max |u| from the
+  // interior-point one, whose objective was 2e-12 lower.
+  NormOptimalWeights w = Weights();
+  w.S = Weight::Diagonal(Eigen::Vector2d(0.1, 0.1));
+  ExpectAgreement(sys, w, c, t, "N = 1e4");
 }
 
 // Without constraints the interior-point backend is one Riccati solve:

@@ -171,8 +171,9 @@ struct NormOptimalOptions {
   /// kInteriorPoint: the iterations stop when the reduced stationarity
   /// residual is below ipm_tolerance times its value at du = 0, the
   /// constraint residual below ipm_tolerance times the largest bound (at
-  /// least 1) and the largest complementarity product below ipm_tolerance
-  /// times both scales. In (0, 1e-2].
+  /// least 1), the largest complementarity product below ipm_tolerance
+  /// times both scales and the duality gap (their sum) below ipm_tolerance
+  /// times max(1, |objective|). In (0, 1e-2].
   double ipm_tolerance = 1e-10;
   /// kInteriorPoint: maximum iterations per Update, >= 1.
   int ipm_max_iterations = 100;
