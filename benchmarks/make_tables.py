@@ -156,8 +156,11 @@ def target_rows(runs):
         rows[f"{backend} trial (<= 3 ms)"] = (*times(t), 3e-3)
         ls = get(runs, "Setup", backend, N, n, m, 1)
         lt = get(runs, "Trial", backend, N, n, m, 1)
-        rows[f"{backend} LTV setup"] = (*times(ls), None)
-        rows[f"{backend} LTV trial"] = (*times(lt), None)
+        ricc = backend == "riccati"
+        rows[f"{backend} LTV setup" + (" (<= 18 ms)" if ricc else "")] = (
+            *times(ls), 18e-3 if ricc else None)
+        rows[f"{backend} LTV trial" + (" (<= 2 ms)" if ricc else "")] = (
+            *times(lt), 2e-3 if ricc else None)
     for bounds in ("box", "rate"):
         s = get(runs, "Setup", f"ipopt-{bounds}", N, n, m, ltv)
         t = get(runs, "Trial", f"ipopt-{bounds}", N, n, m, ltv)
@@ -165,7 +168,34 @@ def target_rows(runs):
         rows[label] = (*times(s, t), 2.0 if bounds == "box" else None)
         w = get(runs, "WarmTrial", f"ipopt-{bounds}", N, n, m, ltv)
         rows[f"ipopt {bounds}: warm-started trial"] = (*times(w), None)
+    for bounds in ("box", "rate"):
+        s = get(runs, "Setup", f"ipm-{bounds}", N, n, m, ltv)
+        t = get(runs, "Trial", f"ipm-{bounds}", N, n, m, ltv)
+        label = f"ipm {bounds}: setup + cold trial" + (" (<= 0.4 s)" if bounds == "box" else "")
+        rows[label] = (*times(s, t), 0.4 if bounds == "box" else None)
+        w = get(runs, "WarmTrial", f"ipm-{bounds}", N, n, m, ltv)
+        rows[f"ipm {bounds}: warm-started trial"] = (*times(w), None)
     return rows
+
+
+def cpu_ratio_lines(runs_list, paths):
+    """Ipopt's CPU over the interior-point method's, setup + cold trial, same run."""
+    N, n, m, ltv = TARGET
+    lines = []
+    for runs, path in zip(runs_list, paths):
+        for bounds in ("box", "rate"):
+            recs = [get(runs, k, f"{b}-{bounds}", N, n, m, ltv)
+                    for b in ("ipopt", "ipm") for k in ("Setup", "Trial")]
+            if not all(recs):
+                continue
+            ipopt = recs[0]["cpu"] + recs[1]["cpu"]
+            ipm = recs[2]["cpu"] + recs[3]["cpu"]
+            target = " (target >= 10x: " + ("met" if ipopt / ipm >= 10 else "missed") + ")" \
+                if bounds == "box" else ""
+            lines.append(
+                f"- {os.path.basename(path)}, {bounds} bounds: Ipopt {ms(ipopt)} ms of CPU, "
+                f"interior point {ms(ipm)} ms: **{ipopt / ipm:.3g}x** less CPU{target}.")
+    return lines
 
 
 def pair(wall, cpu):
@@ -194,6 +224,9 @@ def targets_table(runs_list, paths):
             status = f"{verdict(worst_wall, limit)} (CPU: {verdict(worst_cpu, limit)})"
         lines.append(
             f"| {label} | " + " | ".join(pair(w, c) for w, c in zip(walls, cpus)) + f" | {status} |")
+    ratio = cpu_ratio_lines(runs_list, paths)
+    if ratio:
+        lines += [""] + ratio
     # Speed-up against the dense lifted solve, extrapolated from its largest N.
     for runs, path in zip(runs_list, paths):
         d = dense_extrapolation(runs, N, n, m, ltv)
@@ -300,6 +333,8 @@ def full_table(runs):
             notes.append(f"{r['allocs_per_trial']:.3g} allocations")
         if "ipopt_iterations" in r:
             notes.append(f"{r['ipopt_iterations']:.3g} Ipopt iterations")
+        if "iterations" in r and backend.startswith("ipm"):
+            notes.append(f"{r['iterations']:.3g} interior-point iterations")
         if "active_fraction" in r:
             notes.append(f"{r['active_fraction'] * 100:.0f} % active")
         lines.append(

@@ -1,15 +1,81 @@
 // Norm-optimal ILC as an LQ tracking problem: the Riccati gains are computed
 // once, each trial costs one backward sweep for the feed-forward term and
-// one forward simulation.
+// one forward simulation. LTI models with constant weights use the
+// stationary gain; LTV models and time-varying weights the contiguous,
+// fixed-size stage kernels of lq_riccati.h (shared with the interior-point
+// backend).
 #include <Eigen/Cholesky>
 #include <cmath>
+#include <memory>
 #include <vector>
 
 #include "ilc/core/errors.h"
+#include "lq_riccati.h"
 #include "norm_optimal_internal.h"
 
 namespace ilc::design::internal {
 namespace {
+
+// The time-varying law on LqRiccati: gains K_t and the factors of
+// R + B^T P B per stage, in one array each.
+class VaryingLaw {
+ public:
+  virtual ~VaryingLaw() = default;
+  virtual void Solve(const Eigen::Ref<const Eigen::VectorXd>& u,
+                     const Eigen::Ref<const Eigen::VectorXd>& e, Eigen::VectorXd* du) = 0;
+};
+
+template <int NX, int NU, int NY>
+class VaryingLawOf final : public VaryingLaw {
+  using Lq = LqRiccati<NX, NU, NY>;
+
+ public:
+  explicit VaryingLawOf(const NormOptimalProblem& pr) : pr_(pr) {
+    lq_.Build(pr, /*augment=*/false);
+    const Eigen::Index bad = lq_.Factor(
+        [](Eigen::Index, typename Lq::VecY&, typename Lq::MatXX&, typename Lq::MatUX&,
+           typename Lq::MatUU&) {});
+    ILC_CHECK_ARGUMENT(bad < 0, "NormOptimalIlc: the problem is singular at input sample ", bad,
+                       ": some input combination changes no weighted error (check Q and the "
+                       "model's Markov parameters, e.g. unequal relative degrees per channel) "
+                       "and is not weighted by S or R; add S or R");
+    qe_.setZero(pr.p);
+  }
+
+  void Solve(const Eigen::Ref<const Eigen::VectorXd>& u, const Eigen::Ref<const Eigen::VectorXd>& e,
+             Eigen::VectorXd* du) override {
+    const Eigen::Index m = pr_.m, p = pr_.p, d = pr_.d;
+    du->resize(pr_.free_inputs * m);
+    // q_t = -C^T Q e_k, r_t = -D^T Q e_k + R u_i.
+    lq_.Solve(
+        [&](Eigen::Index t, typename Lq::VecX& q, typename Lq::VecU& r) {
+          if (lq_.HasOutput(t)) {
+            qe_.noalias() = lq_.Qy(t) * e.segment((d + t) * p, p);
+            q.noalias() = -lq_.C(t).transpose() * qe_;
+            if (lq_.HasInput(t)) r.noalias() = -lq_.D(t).transpose() * qe_;
+          } else {
+            q.setZero();
+          }
+          if (lq_.HasInput(t)) r.noalias() += lq_.R(t) * u.segment(t * m, m);
+        },
+        [&](Eigen::Index t, const typename Lq::VecX&, const typename Lq::VecU& v) {
+          if (t < pr_.free_inputs) du->segment(t * m, m) = v;
+        });
+  }
+
+ private:
+  const NormOptimalProblem& pr_;
+  Lq lq_;
+  typename Lq::VecY qe_;
+};
+
+std::unique_ptr<VaryingLaw> MakeVaryingLaw(const NormOptimalProblem& pr) {
+  if (pr.m == 2 && pr.p == 2) {
+    if (pr.n == 20) return std::make_unique<VaryingLawOf<20, 2, 2>>(pr);
+    if (pr.n == 4) return std::make_unique<VaryingLawOf<4, 2, 2>>(pr);
+  }
+  return std::make_unique<VaryingLawOf<Eigen::Dynamic, Eigen::Dynamic, Eigen::Dynamic>>(pr);
+}
 
 class RiccatiBackend final : public Backend {
  public:
@@ -35,6 +101,7 @@ class RiccatiBackend final : public Backend {
 
   NormOptimalOptions options_;
   const NormOptimalProblem* pr_ = nullptr;
+  std::unique_ptr<VaryingLaw> varying_;  // LTV or time-varying weights
   std::vector<Gain> gains_;
   std::vector<int> slot_;  // by model time k: index into gains_, -1 without input
   // Per-trial work, allocated in Setup.
@@ -44,6 +111,13 @@ class RiccatiBackend final : public Backend {
 
 void RiccatiBackend::Setup(const NormOptimalProblem& pr, NormOptimalSetupSummary* summary) {
   pr_ = &pr;
+  varying_.reset();
+  if (!(pr.system.IsTimeInvariant() && pr.ConstantWeights())) {
+    gains_.clear();
+    varying_ = MakeVaryingLaw(pr);
+    summary->riccati_stages = pr.N - pr.d;
+    return;
+  }
   const Eigen::Index N = pr.N, n = pr.n, m = pr.m, p = pr.p;
   const LiftedSystem& sys = pr.system;
   const bool may_stop =
@@ -140,6 +214,11 @@ void RiccatiBackend::Solve(const Eigen::Ref<const Eigen::VectorXd>& u,
                            const Eigen::Ref<const Eigen::VectorXd>& e,
                            const Eigen::Ref<const Eigen::VectorXd>& /*y*/, Eigen::VectorXd* du,
                            NormOptimalSummary* summary) {
+  if (varying_) {
+    varying_->Solve(u, e, du);
+    summary->termination = NormOptimalSummary::Termination::kSolved;
+    return;
+  }
   const NormOptimalProblem& pr = *pr_;
   const LiftedSystem& sys = pr.system;
   const Eigen::Index N = pr.N, m = pr.m, p = pr.p;

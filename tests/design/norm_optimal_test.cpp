@@ -302,7 +302,7 @@ TEST(NormOptimal, MisuseThrowsClearMessages) {
             std::string::npos);
   NormOptimalConstraints box;
   box.u_max = Eigen::VectorXd::Ones(1);
-  EXPECT_NE(message([&] { ilc.Setup(sys, w, box); }).find("constraints need backend kIpopt, got backend riccati"),
+  EXPECT_NE(message([&] { ilc.Setup(sys, w, box); }).find("constraints need backend kIpopt or kInteriorPoint, got backend riccati"),
             std::string::npos);
   box.u_min = Eigen::VectorXd::Constant(1, 2.0);
   NormOptimalOptions ipopt;
