@@ -54,10 +54,12 @@ LiftedSystem::LiftedSystem(const StateSpace& model, Eigen::Index samples,
   ILC_CHECK_ARGUMENT(n >= 1 && m >= 1 && p >= 1, "LiftedSystem: the model needs at least one ",
                      "state, input and output, got n=", n, " m=", m, " p=", p);
   CheckModelSizes(model.A, model.B, model.C, model.D, n, m, p, "LiftedSystem");
-  A_ = {model.A};
-  B_ = {model.B};
-  C_ = {model.C};
-  D_ = {model.D};
+  auto matrices = std::make_shared<Matrices>();
+  matrices->A = {model.A};
+  matrices->B = {model.B};
+  matrices->C = {model.C};
+  matrices->D = {model.D};
+  model_ = std::move(matrices);
   samples_ = samples;
   sample_time_ = model.sample_time;
   Initialise(options);
@@ -80,10 +82,12 @@ LiftedSystem::LiftedSystem(LtvSystem model, const LiftedSystemOptions& options) 
     CheckModelSizes(model.A[i], model.B[i], model.C[i], model.D[i], n, m, p,
                     ::ilc::internal::Concat("LiftedSystem: LTV sample ", k).c_str());
   }
-  A_ = std::move(model.A);
-  B_ = std::move(model.B);
-  C_ = std::move(model.C);
-  D_ = std::move(model.D);
+  auto matrices = std::make_shared<Matrices>();
+  matrices->A = std::move(model.A);
+  matrices->B = std::move(model.B);
+  matrices->C = std::move(model.C);
+  matrices->D = std::move(model.D);
+  model_ = std::move(matrices);
   samples_ = N;
   sample_time_ = model.sample_time;
   Initialise(options);

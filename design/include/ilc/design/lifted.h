@@ -24,6 +24,7 @@
 // (small N, e.g. as a test reference).
 
 #include <Eigen/Core>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -66,8 +67,8 @@ struct LiftedSystemOptions {
 };
 
 /// The supervector form of a discrete LTI or LTV model over N samples.
-/// Immutable after construction; cheap to copy for LTI models (one copy of
-/// A, B, C, D), N copies for LTV ones.
+/// Immutable after construction; copies share the model matrices (one set
+/// for LTI models, N for LTV ones), so copying is O(1).
 class LiftedSystem {
  public:
   /// LTI model (must be discrete) over `samples` samples.
@@ -82,21 +83,21 @@ class LiftedSystem {
   explicit LiftedSystem(LtvSystem model, const LiftedSystemOptions& options = {});
 
   Eigen::Index samples() const { return samples_; }   ///< N
-  Eigen::Index states() const { return A_.front().rows(); }   ///< n
-  Eigen::Index inputs() const { return B_.front().cols(); }   ///< m
-  Eigen::Index outputs() const { return C_.front().rows(); }  ///< p
+  Eigen::Index states() const { return model_->A.front().rows(); }   ///< n
+  Eigen::Index inputs() const { return model_->B.front().cols(); }   ///< m
+  Eigen::Index outputs() const { return model_->C.front().rows(); }  ///< p
   Eigen::Index input_delay() const { return input_delay_; }   ///< d
   int relative_degree() const { return relative_degree_; }    ///< r
   /// s = r + d: outputs y[0..s-1] and inputs u[N-s..N-1] are decoupled.
   Eigen::Index shift() const { return input_delay_ + relative_degree_; }
-  bool IsTimeInvariant() const { return A_.size() == 1; }
+  bool IsTimeInvariant() const { return model_->A.size() == 1; }
   double sample_time() const { return sample_time_; }
 
   /// The model at sample k (0 <= k < N; the same matrices for an LTI model).
-  const Eigen::MatrixXd& A(Eigen::Index k) const { return A_[Slot(k)]; }
-  const Eigen::MatrixXd& B(Eigen::Index k) const { return B_[Slot(k)]; }
-  const Eigen::MatrixXd& C(Eigen::Index k) const { return C_[Slot(k)]; }
-  const Eigen::MatrixXd& D(Eigen::Index k) const { return D_[Slot(k)]; }
+  const Eigen::MatrixXd& A(Eigen::Index k) const { return model_->A[Slot(k)]; }
+  const Eigen::MatrixXd& B(Eigen::Index k) const { return model_->B[Slot(k)]; }
+  const Eigen::MatrixXd& C(Eigen::Index k) const { return model_->C[Slot(k)]; }
+  const Eigen::MatrixXd& D(Eigen::Index k) const { return model_->D[Slot(k)]; }
 
   /// y = G u by simulation, O(N n^2). u: N m, y: resized to N p.
   /// @throws std::invalid_argument on a wrong size of u.
@@ -116,10 +117,15 @@ class LiftedSystem {
   Eigen::MatrixXd Dense(Eigen::Index max_entries = 25'000'000) const;
 
  private:
-  std::size_t Slot(Eigen::Index k) const { return A_.size() == 1 ? 0 : static_cast<std::size_t>(k); }
+  std::size_t Slot(Eigen::Index k) const {
+    return model_->A.size() == 1 ? 0 : static_cast<std::size_t>(k);
+  }
   void Initialise(const LiftedSystemOptions& options);
 
-  std::vector<Eigen::MatrixXd> A_, B_, C_, D_;  // 1 (LTI) or N elements
+  struct Matrices {
+    std::vector<Eigen::MatrixXd> A, B, C, D;  // 1 (LTI) or N elements
+  };
+  std::shared_ptr<const Matrices> model_;  // shared by copies (immutable)
   Eigen::Index samples_ = 0;
   Eigen::Index input_delay_ = 0;
   int relative_degree_ = 0;
