@@ -10,7 +10,8 @@ packages=(
   libceres-dev libbenchmark-dev libgtest-dev libgmock-dev
   libopenblas0-serial libopenblas-serial-dev
   libyaml-cpp-dev libcli11-dev nlohmann-json3-dev libmatio-dev
-  gnuplot-nox python3-numpy python3-scipy
+  gnuplot-nox python3-numpy python3-scipy zlib1g-dev
+  clang libclang-rt-dev
 )
 
 as_root() {

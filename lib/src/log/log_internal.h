@@ -26,6 +26,13 @@ std::string JoinNames(const std::vector<std::string>& names);
 RawTable ReadCsv(const std::string& file);
 RawTable ReadMat(const std::string& file, const std::string& variable);
 
+/// Refuses a damaged MATLAB level-5 file (InputError naming the variable
+/// and the byte offset): every element's size against the file and its
+/// parent, numeric data against the dimensions, compressed variables
+/// inflated to the end of their zlib stream with the checksum verified.
+/// Level-4 and level-7.3 (HDF5) files pass unchecked.
+void CheckMatFile(const std::string& file);
+
 void WriteCsv(const std::filesystem::path& path, const Log& log);
 void WriteMat(const std::filesystem::path& path, const Log& log);
 

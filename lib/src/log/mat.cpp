@@ -2,6 +2,7 @@
 
 #include <matio.h>
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstdint>
@@ -28,6 +29,9 @@ struct VarFreer {
 };
 using MatPtr = std::unique_ptr<mat_t, MatCloser>;
 using VarPtr = std::unique_ptr<matvar_t, VarFreer>;
+
+// A variable's or field's name; "" where matio has none.
+std::string NameOf(const char* name) { return name != nullptr ? name : ""; }
 
 std::size_t Elements(const matvar_t* var) {
   std::size_t n = 1;
@@ -252,14 +256,14 @@ std::vector<std::string> NamesOf(const std::vector<VarPtr>& vars) {
 
 RawTable ReadStruct(const std::string& file, matvar_t* s) {
   if (Elements(s) != 1) {
-    throw InputError({file, 0, s->name}, "struct array of " + std::to_string(Elements(s)) +
+    throw InputError({file, 0, NameOf(s->name)}, "struct array of " + std::to_string(Elements(s)) +
                                              " elements; expected a 1x1 struct");
   }
-  ColumnCollector collector(file, std::string(s->name) + ".");
+  ColumnCollector collector(file, NameOf(s->name) + ".");
   const unsigned fields = Mat_VarGetNumberOfFields(s);
   char* const* names = Mat_VarGetStructFieldnames(s);
   for (unsigned f = 0; f < fields; ++f) {
-    collector.Add(names[f], Mat_VarGetStructFieldByIndex(s, f, 0));
+    collector.Add(NameOf(names == nullptr ? nullptr : names[f]), Mat_VarGetStructFieldByIndex(s, f, 0));
   }
   return collector.Finish();
 }
@@ -269,18 +273,18 @@ RawTable ReadMatrix(const std::string& file, const std::vector<VarPtr>& vars, ma
   matvar_t* names_var = Find(vars, "names");
   if (names_var == nullptr) names_var = Find(vars, "columns");
   if (!ReadStrings(names_var, &names)) {
-    throw InputError({file, 0, m->name},
+    throw InputError({file, 0, NameOf(m->name)},
                      "a matrix log needs a cell array of strings 'names' or 'columns' naming its "
                      "columns");
   }
   if (m->rank != 2 || names.size() != m->dims[1]) {
-    throw InputError({file, 0, names_var->name},
-                     "has " + std::to_string(names.size()) + " names but matrix '" + m->name +
+    throw InputError({file, 0, NameOf(names_var->name)},
+                     "has " + std::to_string(names.size()) + " names but matrix '" + NameOf(m->name) +
                          "' has " + std::to_string(m->rank == 2 ? m->dims[1] : 0) + " columns");
   }
   const std::size_t rows = m->dims[0];
   if (rows < 2) {
-    throw InputError({file, 0, m->name},
+    throw InputError({file, 0, NameOf(m->name)},
                      "needs at least 2 samples (rows), found " + std::to_string(rows));
   }
   ColumnCollector collector(file, "");
@@ -300,6 +304,7 @@ RawTable ReadMatrix(const std::string& file, const std::vector<VarPtr>& vars, ma
 }  // namespace
 
 RawTable ReadMat(const std::string& file, const std::string& variable) {
+  CheckMatFile(file);
   MatPtr mat(Mat_Open(file.c_str(), MAT_ACC_RDONLY));
   if (!mat) throw InputError({file, 0, ""}, "not a MATLAB file (matio cannot open it)");
   std::vector<VarPtr> vars;
@@ -327,7 +332,7 @@ RawTable ReadMat(const std::string& file, const std::string& variable) {
   if (structs.size() == 1) return ReadStruct(file, structs.front());
   if (structs.size() > 1) {
     std::vector<std::string> names;
-    for (const matvar_t* s : structs) names.emplace_back(s->name);
+    for (const matvar_t* s : structs) names.emplace_back(NameOf(s->name));
     throw InputError({file, 0, ""}, "several structs (" + JoinNames(names) +
                                         "); choose one with LogReadOptions::mat_variable");
   }
@@ -335,7 +340,7 @@ RawTable ReadMat(const std::string& file, const std::string& variable) {
   if (named_matrix && matrices.size() == 1) return ReadMatrix(file, vars, matrices.front());
 
   ColumnCollector collector(file, "");
-  for (const VarPtr& v : vars) collector.Add(v->name, v.get());
+  for (const VarPtr& v : vars) collector.Add(NameOf(v->name), v.get());
   RawTable raw = collector.Finish();
   std::vector<std::string> names, units;
   const bool have_order = ReadStrings(Find(vars, "ilc_columns"), &names);
@@ -343,7 +348,16 @@ RawTable ReadMat(const std::string& file, const std::string& variable) {
     if (!have_order) names = raw.names;
     ApplyUnits(file, &names, units, &raw);
   }
-  if (have_order) OrderColumns(names, &raw);
+  if (have_order) {
+    for (const std::string& name : names) {
+      if (std::find(raw.names.begin(), raw.names.end(), name) == raw.names.end()) {
+        throw InputError({file, 0, "ilc_columns"},
+                         "lists column '" + name.substr(0, 80) +
+                             "', which the file does not hold (the file is incomplete)");
+      }
+    }
+    OrderColumns(names, &raw);
+  }
   return raw;
 }
 
@@ -421,6 +435,16 @@ void WriteMat(const std::filesystem::path& path, const Log& log) {
   {
     MatPtr mat(Mat_CreateVer(temporary.path().c_str(), "ilc log", MAT_FT_MAT5));
     if (!mat) throw std::runtime_error("cannot create " + temporary.path().string());
+    // The column list first: a file cut at a variable's end then still lists
+    // the columns it lost, and the reader refuses it.
+    for (const auto& [name, strings] :
+         {std::pair<const char*, const std::vector<std::string>&>{"ilc_columns", names},
+          std::pair<const char*, const std::vector<std::string>&>{"ilc_units", log.units()}}) {
+      VarPtr cell = StringCell(name, strings);
+      if (Mat_VarWrite(mat.get(), cell.get(), MAT_COMPRESSION_NONE) != 0) {
+        throw std::runtime_error("cannot write " + path.string() + ": matio failed on " + name);
+      }
+    }
     for (Eigen::Index j = 0; j < data.cols(); ++j) {
       std::size_t dims[2] = {static_cast<std::size_t>(data.rows()), 1};
       VarPtr var(Mat_VarCreate(names[static_cast<std::size_t>(j)].c_str(), MAT_C_DOUBLE,
@@ -429,14 +453,6 @@ void WriteMat(const std::filesystem::path& path, const Log& log) {
       if (!var || Mat_VarWrite(mat.get(), var.get(), MAT_COMPRESSION_NONE) != 0) {
         throw std::runtime_error("cannot write " + path.string() + ": matio failed on '" +
                                  names[static_cast<std::size_t>(j)] + "'");
-      }
-    }
-    for (const auto& [name, strings] :
-         {std::pair<const char*, const std::vector<std::string>&>{"ilc_columns", names},
-          std::pair<const char*, const std::vector<std::string>&>{"ilc_units", log.units()}}) {
-      VarPtr cell = StringCell(name, strings);
-      if (Mat_VarWrite(mat.get(), cell.get(), MAT_COMPRESSION_NONE) != 0) {
-        throw std::runtime_error("cannot write " + path.string() + ": matio failed on " + name);
       }
     }
   }

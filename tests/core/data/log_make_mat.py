@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Writes the MATLAB test logs for tests/core/log_mat_test.cpp.
 
-Run from this folder: python3 log_make_mat.py. The values follow closed
+Run from this folder: python3 log_make_mat.py (it rewrites every file; the
+header of each holds the date, so copy only the files that changed). The values follow closed
 forms that the test recomputes independently:
   t_k = 0.004 k,  q_deg_j(t) = 10 sin(2 pi j t),  tau(t) = cos(t) (single).
 """
@@ -53,3 +54,21 @@ scipy.io.savemat("log_ordered.mat", {
     "x": 2.0 * np.arange(4), "t": 0.1 * np.arange(4),
     "ilc_columns": np.array(["t", "x"], dtype=object),
     "ilc_units": np.array(["s", "m"], dtype=object)}, format="5")
+
+# The damaged-file tests (log_mat_damage_test.cpp) cut and flip bits in
+# these and in the files above. Compressed: every variable a zlib stream.
+scipy.io.savemat("log_struct_z.mat", {"rec": rec}, format="5", do_compression=True)
+scipy.io.savemat("log_vectors_z.mat", {
+    "t": 0.5 * np.arange(10),
+    "x": np.arange(10, dtype=np.int32) * 3,
+    "y": np.exp(-np.arange(10.0)).reshape(-1, 1)}, format="5", oned_as="row",
+    do_compression=True)
+# As ilc's WriteLog lays a log out: the column list first, then one double
+# column per variable, so that a file cut after any variable still lists
+# the columns it lost.
+listed = {"ilc_columns": np.array(["t", "q_m1", "q_m2", "tau_1"], dtype=object),
+          "ilc_units": np.array(["s", "rad", "rad", "N m"], dtype=object),
+          "t": 0.004 * np.arange(n), "q_m1": q[:, 0], "q_m2": q[:, 1],
+          "tau_1": tau.astype(np.float64)}
+scipy.io.savemat("log_listed.mat", listed, format="5", oned_as="column")
+scipy.io.savemat("log_listed_z.mat", listed, format="5", oned_as="column", do_compression=True)
