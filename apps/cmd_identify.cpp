@@ -7,6 +7,7 @@
 #include <string>
 
 #include "commands.h"
+#include "ilc/core/run_errors.h"
 #include "ilc/io/config.h"
 #include "ilc/studies/identify.h"
 
@@ -26,9 +27,12 @@ void RunIdentifyCommand(const IdentifyOptions& options) {
     if (!options.quiet) std::cerr << "identify: " << line << "\n";
   };
   const studies::IdentifyResult r = studies::RunIdentify(config, options.out, progress);
-  std::cout << (r.ran_output_error ? r.output_error.BriefReport() : r.equation_error.BriefReport())
-            << "\n"
-            << r.result.Table();
+  if (r.Failed()) {
+    throw ComputationError(r.BriefReport() + "; " +
+                           (std::filesystem::path(options.out) / "parameters.json").string() +
+                           " records it (\"failed\": true), no robot export written");
+  }
+  std::cout << r.BriefReport() << "\n" << r.result.Table();
   for (const auto& v : r.validation) {
     std::cout << "validation " << v.name << ":";
     for (const auto& c : v.prediction) std::cout << " " << c.channel << " NRMSE " << c.nrmse;

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "commands.h"
+#include "ilc/core/run_errors.h"
 #include "ilc/plot/progress.h"
 #include "ilc/studies/lti_sandbox.h"
 
@@ -22,7 +23,7 @@ struct LtiOptions {
 void RunLti(const LtiOptions& options) {
   namespace fs = std::filesystem;
   if (fs::exists(options.out) && !fs::is_directory(options.out)) {
-    throw std::invalid_argument("--out " + options.out + " is a file, expected a directory");
+    throw OutputError("--out " + options.out + " is a file, expected a directory");
   }
   const studies::LtiSandboxConfig config = studies::LoadLtiSandboxConfig(options.config);
   ProgressOptions progress_options;
@@ -34,6 +35,17 @@ void RunLti(const LtiOptions& options) {
         progress.Update(trial + 1, "|e| " + FormatScientific(so_far.summary.error_norms(trial), 2));
       });
   progress.Finish();
+  if (!result.summary.IsCompleted()) {
+    // The law failed or the error diverged: the outputs record it, the exit
+    // code says it (2).
+    std::string written = "summary.json records it";
+    try {
+      studies::WriteSandboxOutputs(config, result, options.out, options.quiet);
+    } catch (const std::exception& e) {
+      written = std::string("its outputs could not be written: ") + e.what();
+    }
+    throw ComputationError(result.summary.BriefReport() + "; " + written);
+  }
   const studies::SandboxOutputs outputs =
       studies::WriteSandboxOutputs(config, result, options.out, options.quiet);
   std::cout << result.summary.BriefReport() << "\n"

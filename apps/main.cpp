@@ -3,10 +3,14 @@
 // messages and exit codes.
 #include <cstdio>
 #include <exception>
+#include <filesystem>
 #include <iostream>
+#include <new>
 #include <string>
 
 #include "commands.h"
+#include "exit_codes.h"
+#include "ilc/core/run_errors.h"
 
 namespace {
 
@@ -41,6 +45,8 @@ std::string CommandName(const CLI::App& app) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  using ilc::app::ExitCode;
+  using ilc::app::ToInt;
   CLI::App app{
       "ilc: iterative learning control design toolkit.\n"
       "Logs trials, identifies the robot, designs learning laws and computes the next "
@@ -62,10 +68,17 @@ int main(int argc, char** argv) {
     if (!known) {
       std::cerr << "ilc: error: unknown command '" << argv[1] << "'; available: " << names
                 << "\nRun 'ilc --help' for usage.\n";
-      return 2;
+      return ToInt(ExitCode::kBadInput);
     }
   }
 
+  // Every command's failures end here; the exception's type gives the code
+  // (exit_codes.h).
+  const auto fail = [&](const std::exception& e, ExitCode code) {
+    std::cout.flush();
+    std::cerr << CommandName(app) << ": error: " << e.what() << "\n";
+    return ToInt(code);
+  };
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -75,11 +88,18 @@ int main(int argc, char** argv) {
     const std::string name = CommandName(app);
     std::cerr << name << ": error: " << e.what() << "\n"
               << "Run '" << name << " --help' for usage.\n";
-    return 2;
+    return ToInt(ExitCode::kBadInput);
+  } catch (const ilc::ComputationError& e) {
+    return fail(e, ExitCode::kComputationFailed);
+  } catch (const ilc::OutputError& e) {
+    return fail(e, ExitCode::kOutputNotWritten);
+  } catch (const std::filesystem::filesystem_error& e) {
+    // Raised by the creation of an output folder.
+    return fail(e, ExitCode::kOutputNotWritten);
+  } catch (const std::bad_alloc& e) {
+    return fail(e, ExitCode::kComputationFailed);
   } catch (const std::exception& e) {
-    std::cout.flush();
-    std::cerr << CommandName(app) << ": error: " << e.what() << "\n";
-    return 1;
+    return fail(e, ExitCode::kBadInput);
   }
-  return 0;
+  return ToInt(ExitCode::kSuccess);
 }

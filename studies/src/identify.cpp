@@ -6,6 +6,7 @@
 
 #include "ilc/io/atomic_file.h"
 #include "ilc/core/errors.h"
+#include "ilc/core/run_errors.h"
 #include "ilc/io/log.h"
 #include "ilc/plot/plot.h"
 
@@ -524,8 +525,14 @@ IdentifyResult RunIdentify(const IdentifyConfig& config, const fs::path& out_dir
   }
   j["solver"] = solver;
 
-  fs::create_directories(out_dir);
-  if (result.ran_output_error) {
+  {
+    std::error_code ec;
+    fs::create_directories(out_dir, ec);
+    if (ec) throw OutputError("cannot create --out " + out_dir.string() + ": " + ec.message());
+  }
+  // A failed estimation's predictions are not usable (often not finite):
+  // parameters.json alone records it.
+  if (result.ran_output_error && !result.Failed()) {
     Figure figure;
     figure.title = "identification: measured and predicted outputs";
     std::vector<std::pair<const DriveData*, const ExperimentFit*>> shown;
@@ -582,7 +589,10 @@ IdentifyResult RunIdentify(const IdentifyConfig& config, const fs::path& out_dir
                   result.validation[e].predicted, names, config.outputs);
     }
   }
-  if (!config.robot_export.empty()) {
+  if (result.Failed()) {
+    // Estimates that are not usable are not exported.
+    j["failed"] = true;
+  } else if (!config.robot_export.empty()) {
     WriteFileAtomically(out_dir / "robot_drive.yaml",
                         RobotDriveParameters(config.model, config.robot_export,
                                              result.result.estimates, result.result.std));
@@ -590,6 +600,17 @@ IdentifyResult RunIdentify(const IdentifyConfig& config, const fs::path& out_dir
   }
   WriteJson(out_dir / "parameters.json", j);
   return result;
+}
+
+bool IdentifyResult::Failed() const {
+  const Termination t = ran_output_error     ? output_error.termination
+                        : ran_equation_error ? equation_error.termination
+                                             : Termination::kNotRun;
+  return t == Termination::kFailure;
+}
+
+std::string IdentifyResult::BriefReport() const {
+  return ran_output_error ? output_error.BriefReport() : equation_error.BriefReport();
 }
 
 std::string RobotDriveParameters(const DriveModelOptions& model, const std::string& joint,

@@ -29,11 +29,11 @@ TEST(Cli, HelpListsTheSubcommands) {
 TEST(Cli, UsageErrorsExitWithTwo) {
   const fs::path dir = FreshTempDir("usage");
   const auto none = RunIlc({}, dir);
-  EXPECT_EQ(none.exit_code, 2);
+  EXPECT_EQ(none.exit_code, 1);
   EXPECT_EQ(none.err.rfind("ilc: error: A subcommand is required", 0), 0u) << none.err;
   EXPECT_NE(none.err.find("Run 'ilc --help' for usage."), std::string::npos) << none.err;
   const auto bogus = RunIlc({"bogus"}, dir);
-  EXPECT_EQ(bogus.exit_code, 2);
+  EXPECT_EQ(bogus.exit_code, 1);
   // Other subcommands may follow filter in the list.
   EXPECT_TRUE(
       std::regex_match(bogus.err, std::regex("ilc: error: unknown command 'bogus'; available: "

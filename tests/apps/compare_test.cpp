@@ -69,7 +69,7 @@ TEST(Compare, ShortRunWritesTheSummaryAndPlots) {
 TEST(Compare, RefusesATrustFactorBelowOne) {
   const fs::path dir = FreshTempDir("compare_trust");
   const auto r = RunIlc({"compare", "--trust-factor", "0.5", "--out", (dir / "out").string()}, dir);
-  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_EQ(r.exit_code, 1) << r.err;
   EXPECT_THAT(r.err, HasSubstr("--trust-factor"));
   EXPECT_FALSE(fs::exists(dir / "out"));
 }

@@ -245,7 +245,7 @@ TEST_F(FilterCommand, UsageErrorsExitWithTwo) {
   };
   for (const Case& c : cases) {
     const auto r = RunIlc(c.args, dir_);
-    EXPECT_EQ(r.exit_code, 2) << c.message;
+    EXPECT_EQ(r.exit_code, 1) << c.message;
     EXPECT_EQ(r.err.rfind("ilc filter: error: " + c.message, 0), 0u) << r.err;
     EXPECT_NE(r.err.find("Run 'ilc filter --help' for usage."), std::string::npos) << r.err;
   }

@@ -129,7 +129,7 @@ TEST(ReproducePaper, RefusesBadInput) {
   const auto missing = RunIlc({"reproduce-paper", "--params", (dir / "none.yaml").string(), "--out",
                                (dir / "out").string()},
                               dir);
-  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_EQ(missing.exit_code, 1);
   EXPECT_THAT(missing.err, HasSubstr("none.yaml"));
   // A misspelt key in a parameter file is named with its line.
   ilc::WriteFileAtomically(dir / "bad.yaml", "geometry: {}\nbogus: 1\n");

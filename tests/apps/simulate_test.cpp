@@ -235,27 +235,27 @@ TEST(Simulate, BadOptionsAreRefusedWithClearMessages) {
   }
   {
     const auto r = RunIlc({"simulate", "--excite", "7", "--out", out}, dir);
-    EXPECT_EQ(r.exit_code, 2);
+    EXPECT_EQ(r.exit_code, 1);
     EXPECT_THAT(r.err, HasSubstr("expected a joint number in 1..6, got '7'"));
   }
   {
     const auto r = RunIlc({"simulate", "--excite", "0", "--out", out}, dir);
-    EXPECT_EQ(r.exit_code, 2);
+    EXPECT_EQ(r.exit_code, 1);
     EXPECT_THAT(r.err, HasSubstr("1..6"));
   }
   {
     const auto r = RunIlc({"simulate", "--signal", "chirp", "--out", out}, dir);
-    EXPECT_EQ(r.exit_code, 2);
+    EXPECT_EQ(r.exit_code, 1);
     EXPECT_THAT(r.err, HasSubstr("--excite"));
   }
   {
     const auto r = RunIlc({"simulate", "--excite", "1", "--task", "j5", "--out", out}, dir);
-    EXPECT_EQ(r.exit_code, 2);
+    EXPECT_EQ(r.exit_code, 1);
     EXPECT_THAT(r.err, HasSubstr("excludes"));
   }
   {
     const auto r = RunIlc({"simulate", "--payload", "maybe", "--out", out}, dir);
-    EXPECT_EQ(r.exit_code, 2);
+    EXPECT_EQ(r.exit_code, 1);
     EXPECT_THAT(r.err, HasSubstr("--payload"));
   }
   {

@@ -158,7 +158,7 @@ TEST_F(UpdateCommand, RefusesForeignStateAndOverwritingInputs) {
   EXPECT_EQ(ilc::ReadTextFile(Path("next1/state.json")), before);
 
   r = RunIlc({"update", "--design", design_, "--log", trial0_}, dir_);
-  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.err, HasSubstr("--out is required"));
 }
 

@@ -6,6 +6,8 @@
 #include <stdexcept>
 #include <system_error>
 
+#include "ilc/core/run_errors.h"
+
 namespace ilc {
 namespace fs = std::filesystem;
 
@@ -23,7 +25,7 @@ void WriteFileAtomically(const fs::path& path, const std::function<void(std::ost
   if (path.has_parent_path()) {
     fs::create_directories(path.parent_path(), ec);
     if (ec) {
-      throw std::runtime_error("cannot create directory " + path.parent_path().string() + ": " +
+      throw OutputError("cannot create directory " + path.parent_path().string() + ": " +
                                ec.message());
     }
   }
@@ -31,16 +33,16 @@ void WriteFileAtomically(const fs::path& path, const std::function<void(std::ost
   try {
     {
       std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
-      if (!out) throw std::runtime_error("cannot open " + temporary.string() + " for writing");
+      if (!out) throw OutputError("cannot open " + temporary.string() + " for writing");
       out.exceptions(std::ios::failbit | std::ios::badbit);
       writer(out);
       out.flush();
     }
     fs::rename(temporary, path, ec);
-    if (ec) throw std::runtime_error("cannot rename into " + path.string() + ": " + ec.message());
+    if (ec) throw OutputError("cannot rename into " + path.string() + ": " + ec.message());
   } catch (const std::ios_base::failure&) {
     fs::remove(temporary, ec);
-    throw std::runtime_error("write error on " + path.string() + " (disk full?); file left unchanged");
+    throw OutputError("write error on " + path.string() + " (disk full?); file left unchanged");
   } catch (...) {
     fs::remove(temporary, ec);
     throw;

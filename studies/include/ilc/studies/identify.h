@@ -109,6 +109,14 @@ struct IdentifyResult {
   identification::EstimatedParameters result;
   std::vector<identification::ExperimentFit> validation;
   std::string plot_message;  ///< PlotSummary::BriefReport of fit.png
+
+  /// The final estimator (output error if it ran, else equation error)
+  /// failed numerically (Termination::kFailure): its estimates are not
+  /// usable. RunIdentify then marks parameters.json `"failed": true` and
+  /// writes no robot export; `ilc identify` exits 2.
+  bool Failed() const;
+  /// The final estimator's BriefReport().
+  std::string BriefReport() const;
 };
 
 /// Runs the configured estimators and writes the outputs listed in the file
