@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Installs what is missing, builds, and runs the whole test suite (CTest).
+# Installs what is missing, builds, and runs the whole test suite (CTest),
+# then the fuzzers for 20 s each under ASan/UBSan (scripts/fuzz.sh).
 #   scripts/test.sh [--sanitize]
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -12,3 +13,6 @@ if [ "${1:-}" = "--sanitize" ]; then
 else
   ctest --test-dir "$build_dir" -j"$(nproc)" --output-on-failure
 fi
+
+# The fuzzers (clang++, libFuzzer): 3 harnesses x 20 s, after the tests.
+bash "$root/scripts/fuzz.sh" 20
