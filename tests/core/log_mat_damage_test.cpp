@@ -3,9 +3,11 @@
 // every variable's tag. Each damaged file must be refused with a clear
 // message (an ilc::InputError naming the file) or read with exactly the
 // values, names and units of the undamaged file; none may be read with
-// other values.
+// other values. Level-4 files: a fuzzer's find and every cut of a small
+// file.
 
 #include <gtest/gtest.h>
+#include <matio.h>
 
 #include <cstdint>
 #include <cstring>
@@ -258,6 +260,58 @@ TEST(LogMatDamage, LogsWrittenByWriteLogListTheirColumnsFirst) {
     EXPECT_THROW(ilc::ReadLog(path), ilc::InputError) << "cut before element " << i;
   }
   EXPECT_TRUE(Identical(ilc::ReadLog(written), log));
+}
+
+}  // namespace
+
+namespace {
+
+// Found by fuzz/fuzz_log_mat.cpp: no level-5 header, so matio took the file
+// for level 4 and sized a buffer from a header claiming 2^30 x 2^30 values
+// (a stall, then out of memory). The level-4 headers are checked now.
+TEST(LogMatDamage, Level4HeaderClaimingMoreThanTheFileIsRefused) {
+  const fs::path p = Data("log_fuzz_level4_huge.mat");
+  EXPECT_THROW(ilc::ReadLog(p), ilc::InputError);
+}
+
+// A valid level-4 file (written by matio) reads, and each cut of it is
+// refused.
+TEST(LogMatDamage, Level4FileReadsAndItsCutsAreRefused) {
+  TemporaryDirectory dir("mat_v4");
+  const fs::path p = dir.path() / "v4.mat";
+  {
+    mat_t* mat = Mat_CreateVer(p.c_str(), nullptr, MAT_FT_MAT4);
+    ASSERT_NE(mat, nullptr);
+    double t[6], x[6];
+    for (int k = 0; k < 6; ++k) {
+      t[k] = 0.5 * k;
+      x[k] = k * k;
+    }
+    std::size_t dims[2] = {6, 1};
+    for (auto [name, values] : {std::pair<const char*, double*>{"t", t}, {"x", x}}) {
+      matvar_t* v = Mat_VarCreate(name, MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, values, 0);
+      ASSERT_EQ(Mat_VarWrite(mat, v, MAT_COMPRESSION_NONE), 0);
+      Mat_VarFree(v);
+    }
+    Mat_Close(mat);
+  }
+  const ilc::Log log = ilc::ReadLog(p);
+  ASSERT_EQ(log.names(), (std::vector<std::string>{"t", "x"}));
+  EXPECT_EQ(log.data()(5, 1), 25.0);
+  const std::string bytes = Bytes(p);
+  const fs::path cut = dir.path() / "cut.mat";
+  int refused = 0;
+  for (std::size_t n = 0; n < bytes.size(); ++n) {
+    Put(cut, bytes.substr(0, n));
+    try {
+      const ilc::Log partial = ilc::ReadLog(cut);
+      // Cut exactly after variable t: a complete file without x.
+      EXPECT_EQ(partial.names(), (std::vector<std::string>{"t"})) << n;
+    } catch (const ilc::InputError&) {
+      ++refused;
+    }
+  }
+  EXPECT_GE(refused, static_cast<int>(bytes.size()) - 1);
 }
 
 }  // namespace

@@ -29,8 +29,9 @@ RawTable ReadMat(const std::string& file, const std::string& variable);
 /// Refuses a damaged MATLAB level-5 file (InputError naming the variable
 /// and the byte offset): every element's size against the file and its
 /// parent, numeric data against the dimensions, compressed variables
-/// inflated to the end of their zlib stream with the checksum verified.
-/// Level-4 and level-7.3 (HDF5) files pass unchecked.
+/// inflated to the end of their zlib stream with the checksum verified;
+/// level-4 files: every variable header valid and its data in the file.
+/// Level-7.3 (HDF5) files are left to HDF5's own checks.
 void CheckMatFile(const std::string& file);
 
 void WriteCsv(const std::filesystem::path& path, const Log& log);

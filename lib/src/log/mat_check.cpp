@@ -404,6 +404,46 @@ std::vector<unsigned char> Inflate(const unsigned char* in, std::uint64_t compre
   throw data_error(rc);
 }
 
+// A level-4 file: a sequence of variables, each a 20-byte header (type
+// MOPT, rows, columns, imaginary flag, name length), the name, the data.
+// Refuses a header that is not one or data the file does not hold, so that
+// matio never sizes an allocation from a damaged header.
+void CheckLevel4(const std::string& file, const std::vector<unsigned char>& bytes) {
+  const std::uint64_t size = bytes.size();
+  if (size == 0) throw InputError({file, 0, ""}, "not a MATLAB file (matio cannot open it)");
+  std::uint64_t at = 0;
+  for (std::size_t ordinal = 1; at < size; ++ordinal) {
+    const std::string where = "variable " + std::to_string(ordinal) + " at byte " +
+                              std::to_string(at) + ": ";
+    if (size - at < 20) {
+      throw InputError({file, 0, ""}, ordinal == 1 ? "not a MATLAB file (matio cannot open it)"
+                                                   : where + "header cut short");
+    }
+    std::uint32_t h[5];
+    std::memcpy(h, bytes.data() + at, 20);
+    // M = 1 is a big-endian file: its header words are byte-swapped here.
+    if (h[0] > 4052) {
+      for (std::uint32_t& w : h) w = __builtin_bswap32(w);
+    }
+    const std::uint32_t type = h[0];
+    const std::uint32_t m = type / 1000, o = type / 100 % 10, p = type / 10 % 10, t = type % 10;
+    static constexpr std::uint64_t kWidth[] = {8, 4, 4, 2, 2, 1};
+    if (type > 4052 || m > 4 || o != 0 || p > 5 || t > 2 || h[3] > 1 || h[4] == 0 ||
+        h[4] > 4096) {
+      throw InputError({file, 0, ""}, ordinal == 1 ? "not a MATLAB file (matio cannot open it)"
+                                                   : where + "corrupt variable header");
+    }
+    const std::uint64_t data = static_cast<std::uint64_t>(h[1]) * h[2] * kWidth[p] * (h[3] + 1);
+    const std::uint64_t need = 20 + std::uint64_t{h[4]} + data;
+    if (need > size - at) {
+      throw InputError({file, 0, ""}, where + "data ends early (its header needs " +
+                                          std::to_string(need) + " bytes, " +
+                                          std::to_string(size - at) + " are left)");
+    }
+    at += need;
+  }
+}
+
 }  // namespace
 
 void CheckMatFile(const std::string& file) {
@@ -420,13 +460,13 @@ void CheckMatFile(const std::string& file) {
       throw InputError({file, 0, ""}, "the 128-byte MATLAB header is cut short (" +
                                           std::to_string(size) + " bytes)");
     }
-    return;  // level 4 or not MATLAB: matio decides
+    return CheckLevel4(file, bytes);
   }
   const bool little = bytes[126] == 'I' && bytes[127] == 'M';
   const bool big = bytes[126] == 'M' && bytes[127] == 'I';
   if (!little && !big) {
     if (says_v5) throw InputError({file, 0, ""}, "corrupt header (byte order mark at byte 126)");
-    return;  // level 4: matio decides
+    return CheckLevel4(file, bytes);
   }
   // The version word: 0x0100 level 5, 0x0200 level 7.3 (HDF5, its own checks).
   const unsigned version = little ? bytes[124] | (bytes[125] << 8) : (bytes[124] << 8) | bytes[125];
