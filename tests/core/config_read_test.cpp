@@ -313,3 +313,25 @@ TEST(ConfigRead, ListsOfMapsAndKinds) {
   EXPECT_EQ(ErrorOf([&] { root["joints"].Keys(); }),
             "robot.yaml:2: field 'joints': expected a map of key: value pairs, got a list");
 }
+
+// Found by fuzz/fuzz_config.cpp: a quoted scalar running into NUL bytes
+// made yaml-cpp loop forever. Text with a NUL byte is refused at once,
+// naming its line and column.
+TEST(ConfigRead, NulBytesAreRefusedWithLineAndColumn) {
+  const fs::path p = fs::path(ILC_TEST_DATA_DIR) / "config_fuzz_nul.yaml";
+  try {
+    ConfigNode::LoadFile(p);
+    FAIL() << "a file with NUL bytes parsed";
+  } catch (const InputError& e) {
+    // The input: `, "pla` then NULs, on line 1.
+    EXPECT_EQ(std::string(e.what()),
+              p.string() + ":1: NUL byte at column 7: not a text file (YAML or JSON expected)");
+  }
+  try {
+    ConfigNode::Parse(std::string("a: 1\nb: \"x\0y\"\n", 14), "c.yaml");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), "c.yaml:2: NUL byte at column 6: not a text file (YAML or "
+                                     "JSON expected)");
+  }
+}

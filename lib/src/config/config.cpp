@@ -213,6 +213,20 @@ ConfigNode ConfigNode::LoadFile(const fs::path& path) {
 }
 
 ConfigNode ConfigNode::Parse(const std::string& text, const std::string& file_name) {
+  // A text file holds no NUL byte; yaml-cpp would loop forever on some
+  // (a quoted scalar running into NULs).
+  if (const std::size_t nul = text.find('\0'); nul != std::string::npos) {
+    const std::size_t line_start = text.rfind('\n', nul);
+    const std::size_t column = line_start == std::string::npos ? nul + 1 : nul - line_start;
+    throw InputError({file_name, static_cast<std::size_t>(std::count(text.begin(),
+                                                                     text.begin() +
+                                                                         static_cast<std::ptrdiff_t>(nul),
+                                                                     '\n')) +
+                                     1,
+                      ""},
+                     "NUL byte at column " + std::to_string(column) +
+                         ": not a text file (YAML or JSON expected)");
+  }
   std::vector<YAML::Node> documents;
   try {
     documents = YAML::LoadAll(text);
