@@ -314,9 +314,9 @@ TEST(ConfigRead, ListsOfMapsAndKinds) {
             "robot.yaml:2: field 'joints': expected a map of key: value pairs, got a list");
 }
 
-// Found by fuzz/fuzz_config.cpp: a quoted scalar running into NUL bytes
-// made yaml-cpp loop forever. Text with a NUL byte is refused at once,
-// naming its line and column.
+// Found by fuzz/fuzz_config.cpp: `, "pla` and NUL bytes made yaml-cpp loop
+// forever (on the leading ','). Text with a NUL byte, which YAML does not
+// allow, is refused at once, naming its line and column.
 TEST(ConfigRead, NulBytesAreRefusedWithLineAndColumn) {
   const fs::path p = fs::path(ILC_TEST_DATA_DIR) / "config_fuzz_nul.yaml";
   try {
@@ -334,4 +334,28 @@ TEST(ConfigRead, NulBytesAreRefusedWithLineAndColumn) {
     EXPECT_EQ(std::string(e.what()), "c.yaml:2: NUL byte at column 6: not a text file (YAML or "
                                      "JSON expected)");
   }
+}
+
+// Found by fuzz/fuzz_config.cpp: yaml-cpp loops forever on a ',' where the
+// root starts or after a root flow collection or quoted scalar. Refused
+// with line and column; the same characters inside a document still parse.
+TEST(ConfigRead, CommaAfterTheRootIsASyntaxErrorNotAHang) {
+  const std::string tail = ": ',' outside a flow collection ([...] or {...})";
+  const std::pair<const char*, const char*> cases[] = {
+      {", x\n", "c.yaml:1: YAML syntax error at column 1"},
+      {"[1, 2], 3\n", "c.yaml:1: YAML syntax error at column 7"},
+      {"# note\n'q', 1\n", "c.yaml:2: YAML syntax error at column 4"},
+      {"a: 1\n---\n  , x\n", "c.yaml:3: YAML syntax error at column 3"},
+  };
+  for (const auto& [text, expected] : cases) {
+    try {
+      ConfigNode::Parse(text, "c.yaml");
+      ADD_FAILURE() << text;
+    } catch (const InputError& e) {
+      EXPECT_EQ(std::string(e.what()), std::string(expected) + tail) << text;
+    }
+  }
+  const ConfigNode ok = ConfigNode::Parse("a: {b: \"x, y]\", c: [1, 2]}\n\"q\": 3\n", "c.yaml");
+  EXPECT_EQ(ok["a"].Get<std::string>("b"), "x, y]");
+  EXPECT_EQ(ok.Get<int>("q"), 3);
 }

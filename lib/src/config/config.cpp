@@ -3,6 +3,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <fstream>
@@ -212,9 +213,117 @@ ConfigNode ConfigNode::LoadFile(const fs::path& path) {
   return Parse(text.str(), path.string());
 }
 
+namespace {
+
+// yaml-cpp (0.7) loops forever on a ',' where a document's root starts or
+// right after a root that is a flow collection or a quoted scalar
+// ("[1], 2", "'q', 1", ", x"): such a ',' is a syntax error, refused here
+// with its line and column before yaml-cpp sees the text.
+void RefuseCommaAfterRoot(const std::string& text, const std::string& file_name) {
+  std::size_t i = 0, line = 1, line_start = 0;
+  const std::size_t n = text.size();
+  const auto fail = [&] {
+    throw InputError({file_name, line, ""},
+                     "YAML syntax error at column " + std::to_string(i - line_start + 1) +
+                         ": ',' outside a flow collection ([...] or {...})");
+  };
+  const auto newline = [&] {
+    ++line;
+    line_start = i + 1;
+  };
+  // Skips blanks, line breaks, comments, directives and document markers;
+  // true if it passed a marker (another document begins).
+  const auto skip = [&] {
+    bool marker = false;
+    while (i < n) {
+      const char c = text[i];
+      const bool at_line_start = i == line_start;
+      if (c == '\n') {
+        newline();
+        ++i;
+      } else if (c == ' ' || c == '\t' || c == '\r') {
+        ++i;
+      } else if (c == '#' || (at_line_start && c == '%')) {
+        while (i < n && text[i] != '\n') ++i;
+      } else if (at_line_start && text.compare(i, 3, "---") == 0 &&
+                 (i + 3 == n || std::isspace(static_cast<unsigned char>(text[i + 3])))) {
+        i += 3;
+        marker = true;
+      } else {
+        return marker;
+      }
+    }
+    return marker;
+  };
+  // Moves past the quoted scalar starting at i (its quote).
+  const auto skip_quoted = [&] {
+    const char q = text[i++];
+    while (i < n) {
+      const char c = text[i];
+      if (c == '\n') newline();
+      if (q == '"' && c == '\\') {
+        i += 2;
+        continue;
+      }
+      ++i;
+      if (c == q) {
+        if (q == '\'' && i < n && text[i] == '\'') {
+          ++i;  // '' inside single quotes
+          continue;
+        }
+        return;
+      }
+    }
+  };
+  while (true) {
+    skip();
+    if (i >= n) return;
+    const char c = text[i];
+    if (c == ',') fail();
+    if (c == '[' || c == '{') {
+      int depth = 0;
+      while (i < n) {
+        const char d = text[i];
+        if (d == '"' || d == '\'') {
+          const char before = i == 0 ? ' ' : text[i - 1];
+          if (std::isspace(static_cast<unsigned char>(before)) || before == '[' ||
+              before == '{' || before == ',' || before == ':') {
+            skip_quoted();
+            continue;
+          }
+        }
+        if (d == '\n') newline();
+        ++i;
+        if (d == '[' || d == '{') ++depth;
+        if ((d == ']' || d == '}') && --depth == 0) break;
+      }
+    } else if (c == '"' || c == '\'') {
+      skip_quoted();
+    } else {
+      // A block or plain root: yaml-cpp handles it; the next document, if
+      // any, starts after a line "---".
+      std::size_t next = text.find("\n---", i);
+      while (next != std::string::npos && next + 4 < n &&
+             !std::isspace(static_cast<unsigned char>(text[next + 4]))) {
+        next = text.find("\n---", next + 1);
+      }
+      if (next == std::string::npos) return;
+      line += static_cast<std::size_t>(std::count(text.begin() + static_cast<std::ptrdiff_t>(i),
+                                                  text.begin() + static_cast<std::ptrdiff_t>(next),
+                                                  '\n'));
+      i = next;  // at the line break before the marker
+      continue;
+    }
+    const bool another = skip();
+    if (i < n && text[i] == ',') fail();
+    if (!another) return;  // the rest is yaml-cpp's to report
+  }
+}
+
+}  // namespace
+
 ConfigNode ConfigNode::Parse(const std::string& text, const std::string& file_name) {
-  // A text file holds no NUL byte; yaml-cpp would loop forever on some
-  // (a quoted scalar running into NULs).
+  // YAML text holds no NUL byte (YAML 1.2, section 5.1).
   if (const std::size_t nul = text.find('\0'); nul != std::string::npos) {
     const std::size_t line_start = text.rfind('\n', nul);
     const std::size_t column = line_start == std::string::npos ? nul + 1 : nul - line_start;
@@ -227,6 +336,7 @@ ConfigNode ConfigNode::Parse(const std::string& text, const std::string& file_na
                      "NUL byte at column " + std::to_string(column) +
                          ": not a text file (YAML or JSON expected)");
   }
+  RefuseCommaAfterRoot(text, file_name);
   std::vector<YAML::Node> documents;
   try {
     documents = YAML::LoadAll(text);
