@@ -355,6 +355,13 @@ TEST(ConfigRead, CommaAfterTheRootIsASyntaxErrorNotAHang) {
       EXPECT_EQ(std::string(e.what()), std::string(expected) + tail) << text;
     }
   }
+  try {
+    ConfigNode::Parse("\"\"t\n,\n", "c.yaml");
+    ADD_FAILURE();
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), "c.yaml:1: YAML syntax error at column 3: text after the "
+                                     "document's value");
+  }
   const ConfigNode ok = ConfigNode::Parse("a: {b: \"x, y]\", c: [1, 2]}\n\"q\": 3\n", "c.yaml");
   EXPECT_EQ(ok["a"].Get<std::string>("b"), "x, y]");
   EXPECT_EQ(ok.Get<int>("q"), 3);

@@ -216,9 +216,9 @@ ConfigNode ConfigNode::LoadFile(const fs::path& path) {
 namespace {
 
 // yaml-cpp (0.7) loops forever on a ',' where a document's root starts or
-// right after a root that is a flow collection or a quoted scalar
-// ("[1], 2", "'q', 1", ", x"): such a ',' is a syntax error, refused here
-// with its line and column before yaml-cpp sees the text.
+// after a root that is a flow collection or a quoted scalar ("[1], 2",
+// "'q', 1", ", x", "\"\"t\n,"): such text is a syntax error, refused here
+// with its line and column before yaml-cpp sees it.
 void RefuseCommaAfterRoot(const std::string& text, const std::string& file_name) {
   std::size_t i = 0, line = 1, line_start = 0;
   const std::size_t n = text.size();
@@ -314,9 +314,17 @@ void RefuseCommaAfterRoot(const std::string& text, const std::string& file_name)
       i = next;  // at the line break before the marker
       continue;
     }
+    const std::size_t root_line = line;
     const bool another = skip();
-    if (i < n && text[i] == ',') fail();
-    if (!another) return;  // the rest is yaml-cpp's to report
+    if (i >= n) return;
+    if (text[i] == ',') fail();
+    if (another) continue;
+    // Only a ':' on the same line (the root is a mapping's first key) may
+    // follow a flow or quoted root; yaml-cpp loops on some other text.
+    if (text[i] == ':' && line == root_line) return;
+    throw InputError({file_name, line, ""},
+                     "YAML syntax error at column " + std::to_string(i - line_start + 1) +
+                         ": text after the document's value");
   }
 }
 
