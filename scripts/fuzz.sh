@@ -3,7 +3,7 @@
 # their own build folder and runs each for a short time on a copy of its
 # committed seed corpus (fuzz/corpus/<harness>/).
 #   scripts/fuzz.sh [SECONDS_PER_HARNESS]   (default 20; 3 harnesses)
-# Exits non-zero if a harness finds a crash, a sanitizer report, a leak or
+# Exits non-zero if a harness finds a crash, a sanitizer report or
 # a hang (a hang inside yaml-cpp is reported as a warning, see below); the
 # input that caused it is left in build-fuzz/artifacts/.
 set -euo pipefail
@@ -23,7 +23,8 @@ for h in "${harnesses[@]}"; do targets+=("fuzz_$h"); done
 echo "fuzz: building ${targets[*]}"
 cmake --build "$build_dir" -j"$(nproc)" --target "${targets[@]}"
 
-export ASAN_OPTIONS=abort_on_error=1:detect_leaks=1
+# Leaks off as in `scripts/test.sh --sanitize`: matio leaks on some damaged files.
+export ASAN_OPTIONS=abort_on_error=1:detect_leaks=0
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 mkdir -p "$build_dir/artifacts"
 status=0
