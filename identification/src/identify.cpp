@@ -205,6 +205,8 @@ const char* KindName(DriveKind kind) {
       return "torsion";
     case DriveKind::kTwoMassTorsion:
       return "two_mass_torsion";
+    case DriveKind::kTwoMassGear:
+      return "two_mass_gear";
   }
   return "unknown";
 }
