@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <sstream>
 
 #include "covariance_internal.h"
@@ -78,6 +79,37 @@ bool ColoredCovariance(internal::Problem<Model>& problem, ceres::Problem* ceres_
   return internal::ColoredNoiseCovariance(in, cov_z, bandwidth_used);
 }
 
+// Rows of the prior block AddParameterBlock adds (one per free parameter
+// with a prior), ahead of the interval blocks.
+Eigen::Index PriorRows(const ParameterSet& set) {
+  Eigen::Index priors = 0;
+  for (int j : set.PriorIndices()) priors += set.at(j).fixed ? 0 : 1;
+  return priors;
+}
+
+// The largest continuity defect |x_j(k_{i+1}; s_i, p) - s_{i+1,j}| / sigma_x_j
+// of the problem's current point (the continuity rows divided by w).
+template <typename Model>
+double MaxDefect(internal::Problem<Model>& problem, ceres::Problem* ceres_problem,
+                 Eigen::Index priors) {
+  ceres::Problem::EvaluateOptions eo;
+  eo.parameter_blocks = problem.VariableBlocks();
+  eo.apply_loss_function = false;
+  std::vector<double> residuals;
+  if (!ceres_problem->Evaluate(eo, nullptr, &residuals, nullptr, nullptr)) {
+    return std::numeric_limits<double>::infinity();
+  }
+  const std::vector<internal::ResidualRow> origin = problem.RowOrigins();
+  double worst = 0.0;
+  for (std::size_t t = 0; t < origin.size(); ++t) {
+    if (origin[t].sample >= 0) continue;
+    const double r = residuals[static_cast<std::size_t>(priors) + t];
+    if (!std::isfinite(r)) return std::numeric_limits<double>::infinity();
+    worst = std::max(worst, std::abs(r));
+  }
+  return worst / problem.continuity_weight();
+}
+
 template <typename Model>
 OutputErrorSummary Estimate(const Model& model, const DriveModelOptions& model_options,
                             const ParameterSet& set, const std::vector<DriveData>& experiments,
@@ -101,32 +133,96 @@ OutputErrorSummary Estimate(const Model& model, const DriveModelOptions& model_o
     }
   }
 
-  internal::Problem<Model> problem(model, set, experiments, options, sigma, p0, options.shooting_interval);
-  ceres::Problem::Options problem_options;
-  ceres::Problem ceres_problem(problem_options);
-  problem.Build(&ceres_problem, false);
+  internal::Problem<Model> shooting(model, set, experiments, options, sigma, p0,
+                                    options.shooting_interval);
+  ceres::Problem shooting_ceres;
+  shooting.Build(&shooting_ceres, false);
 
   ceres::Solver::Options solver_options = SolverOptions(options);
   ProgressCallback callback(options.progress);
   if (options.progress) solver_options.callbacks.push_back(&callback);
   ceres::Solver::Summary cs;
   const auto t0 = Clock::now();
-  ceres::Solve(solver_options, &ceres_problem, &cs);
+  const bool enforce = options.continuity == Continuity::kEnforced;
+  double weight = options.continuity_weight;
+  int iterations = 0;
+  double initial_cost = 0.0;
+  for (int solve = 0;; ++solve) {
+    shooting.SetContinuityWeight(weight);
+    ceres::Solve(solver_options, &shooting_ceres, &cs);
+    if (solve == 0) initial_cost = cs.initial_cost;
+    const int it0 = iterations;
+    for (const ceres::IterationSummary& it : cs.iterations) {
+      if (solve > 0 && it.iteration == 0) continue;  // the previous solve's end
+      if (solve > 0 || it.iteration > 0) ++iterations;
+      summary.iteration_records.push_back({iterations, it.cost, it.gradient_max_norm,
+                                           it.step_norm, Seconds(t0)});
+    }
+    summary.max_defect = MaxDefect(shooting, &shooting_ceres, PriorRows(set));
+    summary.continuation.push_back({weight, summary.max_defect, iterations - it0, cs.final_cost});
+    if (options.progress && enforce) {
+      options.progress(Concat("continuity weight ", weight, ": largest defect ",
+                              summary.max_defect, " sigma"));
+    }
+    if (!enforce || FromCeres(cs.termination_type) == Termination::kFailure) break;
+    if (summary.max_defect <= options.continuity_tolerance ||
+        solve + 1 >= options.max_continuation_solves) {
+      break;
+    }
+    weight *= options.continuation_factor;
+  }
+  if (!enforce) summary.continuation.clear();
+
+  // Enforced continuity: the defects eliminated. From the continuation's
+  // end, the same data fitted by one interval per experiment (single
+  // shooting: the nodes after the first are functions of it and of p), so
+  // that the estimate and its covariance are those of the simulation
+  // error itself, whatever the shooting interval and weights were.
+  std::unique_ptr<internal::Problem<Model>> single;
+  ceres::Problem single_ceres;
+  if (enforce && FromCeres(cs.termination_type) != Termination::kFailure) {
+    Eigen::Index longest = 0;
+    for (const DriveData& d : experiments) longest = std::max(longest, d.samples());
+    single = std::make_unique<internal::Problem<Model>>(model, set, experiments, options, sigma,
+                                                        shooting.Parameters(),
+                                                        static_cast<int>(longest));
+    for (std::size_t e = 0; e < experiments.size(); ++e) {
+      single->SetNodes(e, shooting.Nodes(e).topRows(1));
+    }
+    single->Build(&single_ceres, false);
+    const double before = summary.max_defect;
+    ceres::Solve(solver_options, &single_ceres, &cs);
+    for (const ceres::IterationSummary& it : cs.iterations) {
+      if (it.iteration == 0) continue;
+      summary.iteration_records.push_back({++iterations, it.cost, it.gradient_max_norm,
+                                           it.step_norm, Seconds(t0)});
+    }
+    summary.continuation.push_back({0.0, 0.0, static_cast<int>(cs.iterations.size()) - 1,
+                                    cs.final_cost});
+    summary.continuity_met = FromCeres(cs.termination_type) != Termination::kFailure;
+    summary.max_defect = 0.0;
+    if (options.progress) {
+      options.progress(Concat("single shooting from the continuation's end (defect ", before,
+                              " sigma): cost ", cs.initial_cost, " -> ", cs.final_cost));
+    }
+  }
   summary.solve_time_s = Seconds(t0);
+  internal::Problem<Model>& problem = single ? *single : shooting;
+  ceres::Problem& ceres_problem = single ? single_ceres : shooting_ceres;
 
   summary.termination = FromCeres(cs.termination_type);
   summary.message = cs.message;
-  summary.iterations = static_cast<int>(cs.iterations.size()) - 1;
-  for (const ceres::IterationSummary& it : cs.iterations) {
-    summary.iteration_records.push_back({it.iteration, it.cost, it.gradient_max_norm,
-                                         it.step_norm, it.cumulative_time_in_seconds});
+  if (!std::isfinite(cs.final_cost)) {
+    summary.termination = Termination::kFailure;
+    summary.message = "the simulation error is not finite at the solver's end: " + cs.message;
   }
+  summary.iterations = iterations;
   summary.ceres.brief_report = cs.BriefReport();
   summary.ceres.full_report = cs.FullReport();
   summary.ceres.termination_type = ceres::TerminationTypeToString(cs.termination_type);
   summary.ceres.successful_steps = cs.num_successful_steps;
   summary.ceres.unsuccessful_steps = cs.num_unsuccessful_steps;
-  summary.ceres.initial_cost = cs.initial_cost;
+  summary.ceres.initial_cost = initial_cost;
   summary.ceres.final_cost = cs.final_cost;
   summary.ceres.num_residuals = cs.num_residuals;
   summary.ceres.num_parameters = cs.num_parameters;
@@ -145,7 +241,7 @@ OutputErrorSummary Estimate(const Model& model, const DriveModelOptions& model_o
     fit.predicted = problem.Predict(e);
     fit.simulated = problem.Simulate(e);
     const double f = problem.deflection_factor();
-    const auto measured = experiments[e].outputs.leftCols(O);
+    const auto& measured = experiments[e].outputs;
     fit.prediction = FitWithDeflection(measured, fit.predicted, names, f);
     fit.simulation = FitWithDeflection(measured, fit.simulated, names, f);
     for (int c = 0; c < O; ++c) {
@@ -163,7 +259,12 @@ OutputErrorSummary Estimate(const Model& model, const DriveModelOptions& model_o
                                              static_cast<double>(chan_n[static_cast<std::size_t>(c)])));
   }
   const int n_free = static_cast<int>(set.FreeIndices().size());
-  const Eigen::Index dof = n_out - n_free - static_cast<Eigen::Index>(problem.num_nodes_total()) * S;
+  // Enforced continuity leaves one free initial state per experiment.
+  const Eigen::Index free_states =
+      options.continuity == Continuity::kEnforced
+          ? static_cast<Eigen::Index>(experiments.size()) * S
+          : static_cast<Eigen::Index>(problem.num_nodes_total()) * S;
+  const Eigen::Index dof = n_out - n_free - free_states;
   summary.variance_factor = estimated && dof > 0 ? ssq / static_cast<double>(dof) : 1.0;
 
   // Estimates and covariance.
@@ -216,6 +317,16 @@ bool OutputErrorOptions::IsValid(std::string* why) const {
     return fail(Concat("continuity_weight must be finite and > 0, got ", continuity_weight));
   }
   if (substeps < 1) return fail(Concat("substeps must be >= 1, got ", substeps));
+  if (!(continuity_tolerance > 0.0) || !std::isfinite(continuity_tolerance)) {
+    return fail(Concat("continuity_tolerance must be finite and > 0, got ", continuity_tolerance));
+  }
+  if (!(continuation_factor > 1.0) || !std::isfinite(continuation_factor)) {
+    return fail(Concat("continuation_factor must be finite and > 1, got ", continuation_factor));
+  }
+  if (max_continuation_solves < 1) {
+    return fail(Concat("max_continuation_solves must be >= 1, got ", max_continuation_solves));
+  }
+  if (segments < 0) return fail(Concat("segments must be >= 0, got ", segments));
   for (std::size_t c = 0; c < output_noise_std.size(); ++c) {
     if (!(output_noise_std[c] > 0.0) || !std::isfinite(output_noise_std[c])) {
       return fail(Concat("output_noise_std[", c, "] must be finite and > 0, got ",
@@ -265,7 +376,25 @@ std::string OutputErrorSummary::FullReport() const {
        << global.best_cost << " in " << global.evaluations << " evaluations, "
        << global_time_s << " s\n";
   }
+  if (!continuation.empty()) {
+    os << "continuity " << (continuity_met ? "enforced" : "NOT enforced") << ":";
+    for (const ContinuationStep& c : continuation) {
+      os << " w " << c.weight << " -> defect " << c.max_defect << " sigma (" << c.iterations
+         << " it.);";
+    }
+    os << "\n";
+  } else {
+    os << "prediction error (penalised continuity), largest defect " << max_defect << " sigma\n";
+  }
   os << "parameters (variance factor " << variance_factor << "):\n" << result.Table();
+  if (segment_std.size() == result.estimates.size()) {
+    os << "spread over " << segment_estimates.rows() << " segments:";
+    for (Eigen::Index j = 0; j < segment_std.size(); ++j) {
+      if (segment_std[j] > 0.0) os << " " << result.parameters[static_cast<std::size_t>(j)].name << " " << segment_std[j];
+    }
+    os << "\n";
+  }
+  for (const std::string& w : warnings) os << "warning: " << w << "\n";
   if (!ceres.covariance_message.empty()) os << ceres.covariance_message << "\n";
   for (const ExperimentFit& f : fit) {
     os << "fit " << f.name << ":\n";
@@ -314,9 +443,68 @@ OutputErrorSummary EstimateOutputError(const DriveModelOptions& model,
     for (int j : {TwoMassDrive::kJl, TwoMassDrive::kDl, TwoMassDrive::kFlc, TwoMassDrive::kTaul})
       parameters.at(j).fixed = true;
   }
-  return VisitOutputErrorModel(model, options, [&](const auto& m) {
+  OutputErrorSummary summary = VisitOutputErrorModel(model, options, [&](const auto& m) {
     return Estimate(m, model, parameters, experiments, options);
   });
+  const EstimatedParameters& r = summary.result;
+  for (const ParameterEstimate& pe : r.parameters) {
+    if (pe.at_bound) {
+      summary.warnings.push_back(Concat("parameter '", pe.name, "' = ", pe.estimate, " ", pe.unit,
+                                        " is at its bound; its std ignores the bound"));
+    }
+  }
+  if (options.segments >= 2 && summary.termination != Termination::kFailure) {
+    // The same estimator on disjoint consecutive parts of every experiment,
+    // started from the whole-log estimate.
+    OutputErrorOptions so = options;
+    so.segments = 0;
+    so.compute_covariance = false;
+    so.global.enabled = false;
+    so.progress = nullptr;
+    const ParameterSet start = r.ToParameterSet(parameters);
+    const auto P = static_cast<Eigen::Index>(r.estimates.size());
+    summary.segment_estimates.resize(options.segments, P);
+    for (int g = 0; g < options.segments; ++g) {
+      std::vector<DriveData> part;
+      Eigen::Index shortest = std::numeric_limits<Eigen::Index>::max();
+      for (const DriveData& d : experiments) {
+        const Eigen::Index a = d.samples() * g / options.segments;
+        const Eigen::Index b = d.samples() * (g + 1) / options.segments;
+        DriveData s;
+        s.name = Concat(d.name, " segment ", g + 1, "/", options.segments);
+        s.sample_time = d.sample_time;
+        s.input = d.input.segment(a, b - a);
+        s.outputs = d.outputs.middleRows(a, b - a);
+        shortest = std::min(shortest, b - a);
+        part.push_back(std::move(s));
+      }
+      ILC_CHECK_ARGUMENT(shortest >= 10, "segments: ", options.segments,
+                         " segments leave ", shortest, " samples per segment; at least 10 are needed");
+      so.shooting_interval = static_cast<int>(std::min<Eigen::Index>(options.shooting_interval, shortest / 2));
+      const OutputErrorSummary ss = VisitOutputErrorModel(model, so, [&](const auto& m) {
+        return Estimate(m, model, start, part, so);
+      });
+      summary.segment_estimates.row(g) = ss.result.estimates.transpose();
+    }
+    summary.segment_std = internal::SegmentSpread(summary.segment_estimates);
+    for (int j = 0; j < P; ++j) {
+      if (parameters.at(j).fixed) {
+        summary.segment_std[j] = 0.0;
+        continue;
+      }
+      const double a = r.std[j], b = summary.segment_std[j];
+      if (std::isfinite(a) && std::isfinite(b) && (a > 2.0 * b || b > 2.0 * a)) {
+        summary.warnings.push_back(Concat("parameter '", parameters.at(j).name, "': std ", a,
+                                          " from the covariance, ", b, " from the spread over ",
+                                          options.segments, " segments (differ by more than 2x)"));
+      }
+    }
+  }
+  if (options.continuity == Continuity::kEnforced && !summary.continuity_met &&
+      summary.termination != Termination::kFailure) {
+    summary.warnings.push_back(summary.message);
+  }
+  return summary;
 }
 
 ExperimentFit ValidateOutputError(const DriveModelOptions& model, const ParameterSet& parameters,
@@ -327,18 +515,42 @@ ExperimentFit ValidateOutputError(const DriveModelOptions& model, const Paramete
     using Model = std::remove_cvref_t<decltype(m)>;
     bool estimated = false;
     const std::vector<double> sigma = NoiseLevels(experiments, options, &estimated);
-    internal::Problem<Model> problem(m, parameters, experiments, options, sigma, parameters.InitialValues(),
-                           options.shooting_interval);
-    ceres::Problem ceres_problem;
-    problem.Build(&ceres_problem, true);
+    internal::Problem<Model> shooting(m, parameters, experiments, options, sigma,
+                                      parameters.InitialValues(), options.shooting_interval);
+    ceres::Problem shooting_ceres;
+    shooting.Build(&shooting_ceres, true);
     ceres::Solver::Summary cs;
-    ceres::Solve(SolverOptions(options), &ceres_problem, &cs);
+    // Node states with the parameters held; with enforced continuity the
+    // same continuation as the estimate (the fit is then the free run from
+    // the estimated initial state).
+    double weight = options.continuity_weight;
+    for (int solve = 0;; ++solve) {
+      shooting.SetContinuityWeight(weight);
+      ceres::Solve(SolverOptions(options), &shooting_ceres, &cs);
+      if (options.continuity != Continuity::kEnforced ||
+          solve + 1 >= options.max_continuation_solves ||
+          MaxDefect(shooting, &shooting_ceres, 0) <= options.continuity_tolerance) {
+        break;
+      }
+      weight *= options.continuation_factor;
+    }
+    std::unique_ptr<internal::Problem<Model>> single;
+    ceres::Problem single_ceres;
+    if (options.continuity == Continuity::kEnforced) {
+      single = std::make_unique<internal::Problem<Model>>(
+          m, parameters, experiments, options, sigma, parameters.InitialValues(),
+          static_cast<int>(experiment.samples()));
+      single->SetNodes(0, shooting.Nodes(0).topRows(1));
+      single->Build(&single_ceres, true);
+      ceres::Solve(SolverOptions(options), &single_ceres, &cs);
+    }
+    const internal::Problem<Model>& problem = single ? *single : shooting;
     ExperimentFit fit;
     fit.name = experiment.name;
     fit.predicted = problem.Predict(0);
     fit.simulated = problem.Simulate(0);
     const std::vector<std::string> names = FittedOutputNames(model, options);
-    const auto measured = experiment.outputs.leftCols(Model::kOutputs);
+    const auto& measured = experiment.outputs;
     fit.prediction = FitWithDeflection(measured, fit.predicted, names, problem.deflection_factor());
     fit.simulation = FitWithDeflection(measured, fit.simulated, names, problem.deflection_factor());
     return fit;

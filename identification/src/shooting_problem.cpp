@@ -59,10 +59,15 @@ Termination FromCeres(ceres::TerminationType t) {
 std::vector<ChannelFit> FitWithDeflection(const Eigen::Ref<const Eigen::MatrixXd>& measured,
                                           const Eigen::MatrixXd& model_out,
                                           const std::vector<std::string>& names, double f) {
-  std::vector<ChannelFit> fit = ComputeFit(measured, model_out, names);
+  const Eigen::Index fitted = std::min(model_out.cols(), measured.cols());
+  std::vector<ChannelFit> fit = ComputeFit(measured.leftCols(fitted), model_out.leftCols(fitted), names);
   if (f != 0.0 && measured.cols() >= 2) {
+    // A motor equation alone predicts the motor side only: its deflection
+    // is against the measured load position.
     const Eigen::VectorXd dm = measured.col(0) * f - measured.col(1);
-    const Eigen::VectorXd ds = model_out.col(0) * f - model_out.col(1);
+    const Eigen::VectorXd ds =
+        model_out.cols() >= 2 ? Eigen::VectorXd(model_out.col(0) * f - model_out.col(1))
+                              : Eigen::VectorXd(model_out.col(0) * f - measured.col(1));
     ChannelFit d = ComputeFit(dm, ds, {"deflection"}).front();
     fit.push_back(d);
   }
@@ -88,8 +93,11 @@ void CheckInputs(const DriveModelOptions& model, const ParameterSet& parameters,
                      NumParameters(model.kind), " parameters, the parameter set ",
                      parameters.size());
   ILC_CHECK_ARGUMENT(!experiments.empty(), "no experiment given");
-  ILC_CHECK_ARGUMENT(!options.motor_equation_only || model.kind == DriveKind::kTwoMass,
-                     "motor_equation_only applies to the two_mass model");
+  ILC_CHECK_ARGUMENT(!options.motor_equation_only || model.kind == DriveKind::kTwoMass ||
+                         model.kind == DriveKind::kTwoMassGear,
+                     "motor_equation_only applies to the two_mass and two_mass_gear models");
+  ILC_CHECK_ARGUMENT(!options.motor_equation_only || !model.controller.enabled,
+                     "motor_equation_only and a closed-loop controller exclude each other");
   const auto fitted = static_cast<int>(FittedOutputNames(model, options).size());
   const auto noise_entries = static_cast<int>(options.output_noise_std.size());
   ILC_CHECK_ARGUMENT(noise_entries == 0 || noise_entries == NumOutputs(model.kind) ||

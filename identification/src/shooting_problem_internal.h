@@ -225,6 +225,19 @@ class Problem {
       internal::StateFromOutputs(model_, p.data(), y.data(), yd.data(), x.data());
       out.row(static_cast<Eigen::Index>(i)) = x.transpose();
     }
+    if constexpr (requires { Model::kPlantStates; }) {
+      // The controller's error integral from the measured position, zero at
+      // the log's start (trapezoidal rule).
+      double integral = 0.0;
+      std::size_t i = 0;
+      for (Eigen::Index k = 0; k < d.samples() && i < nodes.size(); ++k) {
+        if (k > 0) {
+          integral += 0.5 * d.sample_time *
+                      ((d.input[k] - d.outputs(k, 0)) + (d.input[k - 1] - d.outputs(k - 1, 0)));
+        }
+        if (k == nodes[i]) out(static_cast<Eigen::Index>(i++), Model::kPlantStates) = integral;
+      }
+    }
     return out;
   }
 
@@ -419,12 +432,20 @@ std::vector<ChannelFit> FitWithDeflection(const Eigen::Ref<const Eigen::MatrixXd
                                           const Eigen::MatrixXd& model_out,
                                           const std::vector<std::string>& names, double f);
 
-// The model the options select: TwoMassMotorEquation for
-// motor_equation_only (on two_mass), else the drive model itself.
+// The model the options select: TwoMassMotorEquation (GearMotorEquation)
+// for motor_equation_only on two_mass (two_mass_gear), ClosedLoop of the
+// plant with a controller, else the drive model itself.
 template <typename F>
 decltype(auto) VisitOutputErrorModel(const DriveModelOptions& model,
                                      const OutputErrorOptions& options, F&& f) {
-  if (options.motor_equation_only) return f(ConfiguredModel<TwoMassMotorEquation>(model));
+  if (options.motor_equation_only) {
+    if (model.kind == DriveKind::kTwoMassGear) return f(ConfiguredModel<GearMotorEquation>(model));
+    return f(ConfiguredModel<TwoMassMotorEquation>(model));
+  }
+  if (model.controller.enabled) {
+    if (model.kind == DriveKind::kTwoMass) return f(ConfiguredModel<ClosedLoop<TwoMassDrive>>(model));
+    return f(ConfiguredModel<ClosedLoop<RigidDrive>>(model));
+  }
   return VisitDriveModel(model, std::forward<F>(f));
 }
 
