@@ -1,5 +1,7 @@
 #include "shooting_problem_internal.h"
 
+#include <glog/logging.h>
+
 namespace ilc::identification::internal {
 
 using ::ilc::internal::Concat;
@@ -23,6 +25,14 @@ Eigen::MatrixXd SmoothedDerivative(const Eigen::Ref<const Eigen::MatrixXd>& y, d
   return d;
 }
 ceres::Solver::Options SolverOptions(const OutputErrorOptions& o) {
+  // Ceres reports a rejected trial step with a non-finite residual (a
+  // simulation that diverged at a trial point; the trust region then
+  // shrinks) as a glog warning of every residual, megabytes on stderr. The
+  // outcome is in the summary: below errors, glog stays quiet unless the
+  // program set glog up itself.
+  if (!google::IsGoogleLoggingInitialized() && FLAGS_minloglevel < google::GLOG_ERROR) {
+    FLAGS_minloglevel = google::GLOG_ERROR;
+  }
   ceres::Solver::Options s;
   s.minimizer_type = ceres::TRUST_REGION;
   s.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;

@@ -303,6 +303,12 @@ class Problem {
           problem->AddResidualBlock(cost, nullptr, z_.data(), node(e, i));
         }
       }
+      if constexpr (requires { Model::kPlantStates; }) {
+        // The controller's error integral at the log's start is known (the
+        // data's, InitialNodeStates); free, it would trade with a constant
+        // disturbance torque (k_i I + tau_0 is all the plant sees).
+        problem->SetManifold(node(e, 0), new ceres::SubsetManifold(S, {Model::kPlantStates}));
+      }
     }
   }
 
