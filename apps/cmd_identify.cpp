@@ -4,6 +4,7 @@
 // solver summary), DIR/fit.png and DIR/fit_<log>.csv.
 #include <iostream>
 #include <memory>
+#include <stdexcept>
 #include <string>
 
 #include "commands.h"
@@ -26,6 +27,12 @@ void RunIdentifyCommand(const IdentifyOptions& options) {
     if (!options.quiet) std::cerr << "identify: " << line << "\n";
   };
   const identification::IdentifyResult r = identification::RunIdentify(config, options.out, progress);
+  if (!r.failure.empty()) {
+    // One line; the solvers' reports are in the output folder.
+    throw std::runtime_error(r.failure + "; parameters.json marked failed, solver output in " +
+                             (std::filesystem::path(options.out) / "solver.log").string());
+  }
+  for (const std::string& w : r.warnings) std::cerr << "identify: warning: " << w << "\n";
   std::cout << (r.ran_output_error ? r.output_error.BriefReport() : r.equation_error.BriefReport())
             << "\n"
             << r.result.Table();

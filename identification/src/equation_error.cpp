@@ -153,6 +153,9 @@ EquationErrorSummary EstimateEquationError(const DriveModelOptions& model,
   ILC_CHECK_ARGUMENT(model.kind != DriveKind::kTorsion && model.kind != DriveKind::kTwoMassTorsion,
                      "equation error is not available for the torsion models; use the "
                      "output-error estimator");
+  ILC_CHECK_ARGUMENT(model.kind != DriveKind::kTwoMassGear && !model.controller.enabled,
+                     "equation error is not available for the two_mass_gear model or a closed-loop "
+                     "log; use the output-error estimator");
   const int P = NumParameters(model.kind);
   ILC_CHECK_ARGUMENT(given.size() == P, "the model has ", P, " parameters, the parameter set ",
                      given.size());

@@ -147,9 +147,17 @@ OutputErrorSummary Estimate(const Model& model, const DriveModelOptions& model_o
   double weight = options.continuity_weight;
   int iterations = 0;
   double initial_cost = 0.0;
+  // With the continuity enforced the penalty solves only carry the start of
+  // the single-shooting solve, which converges to the tolerances asked for:
+  // they stop at a relative cost change of 1e-6.
+  ceres::Solver::Options path_options = solver_options;
+  if (enforce) {
+    path_options.function_tolerance = std::max(options.function_tolerance, 1e-6);
+    path_options.parameter_tolerance = std::max(options.parameter_tolerance, 1e-8);
+  }
   for (int solve = 0;; ++solve) {
     shooting.SetContinuityWeight(weight);
-    ceres::Solve(solver_options, &shooting_ceres, &cs);
+    ceres::Solve(path_options, &shooting_ceres, &cs);
     if (solve == 0) initial_cost = cs.initial_cost;
     const int it0 = iterations;
     for (const ceres::IterationSummary& it : cs.iterations) {
