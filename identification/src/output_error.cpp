@@ -149,11 +149,12 @@ OutputErrorSummary Estimate(const Model& model, const DriveModelOptions& model_o
   double initial_cost = 0.0;
   // With the continuity enforced the penalty solves only carry the start of
   // the single-shooting solve, which converges to the tolerances asked for:
-  // they stop at a relative cost change of 1e-6.
+  // they stop at a relative cost change of 1e-6 or after 50 iterations.
   ceres::Solver::Options path_options = solver_options;
   if (enforce) {
     path_options.function_tolerance = std::max(options.function_tolerance, 1e-6);
     path_options.parameter_tolerance = std::max(options.parameter_tolerance, 1e-8);
+    path_options.max_num_iterations = std::min(options.max_iterations, 50);
   }
   for (int solve = 0;; ++solve) {
     shooting.SetContinuityWeight(weight);
@@ -199,7 +200,14 @@ OutputErrorSummary Estimate(const Model& model, const DriveModelOptions& model_o
     }
     single->Build(&single_ceres, false);
     const double before = summary.max_defect;
-    ceres::Solve(solver_options, &single_ceres, &cs);
+    // A simulation error over a long log of real data has long curved
+    // valleys (friction against stiffness); stop on the gradient, not on a
+    // small relative change of the cost.
+    ceres::Solver::Options final_options = solver_options;
+    final_options.function_tolerance = std::min(options.function_tolerance, 1e-14);
+    final_options.parameter_tolerance = std::min(options.parameter_tolerance, 1e-14);
+    final_options.max_num_iterations = std::max(options.max_iterations, 500);
+    ceres::Solve(final_options, &single_ceres, &cs);
     for (const ceres::IterationSummary& it : cs.iterations) {
       if (it.iteration == 0) continue;
       summary.iteration_records.push_back({++iterations, it.cost, it.gradient_max_norm,
