@@ -10,7 +10,7 @@
 #include <numbers>
 #include <random>
 
-#include "ilc/core/log.h"
+#include "ilc/io/log.h"
 #include "ilc/identification/output_error.h"
 
 namespace {

@@ -14,7 +14,7 @@
 #include <iostream>
 #include <random>
 
-#include "ilc/core/log.h"
+#include "ilc/io/log.h"
 #include "ilc/identification/output_error.h"
 
 namespace ilc::identification {
