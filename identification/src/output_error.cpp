@@ -477,6 +477,12 @@ OutputErrorSummary EstimateOutputError(const DriveModelOptions& model,
     so.compute_covariance = false;
     so.global.enabled = false;
     so.progress = nullptr;
+    // Started at the whole-log estimate: one penalty solve to settle the
+    // nodes, then the defects eliminated.
+    if (options.continuity == Continuity::kEnforced) {
+      so.max_continuation_solves = 1;
+      so.continuity_weight = std::max(options.continuity_weight, 1e4);
+    }
     const ParameterSet start = r.ToParameterSet(parameters);
     const auto P = static_cast<Eigen::Index>(r.estimates.size());
     summary.segment_estimates.resize(options.segments, P);
