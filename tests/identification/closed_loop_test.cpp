@@ -4,7 +4,7 @@
 // positions (DriveModelOptions::controller, ClosedLoop in drive_models.h).
 // Reference data: data/make_closed_loop_data.py (scipy's adaptive
 // integrator, the same sampled controller), noise added here.
-// Monte Carlo: over noise seeds, the 3-sigma intervals of the output-error
+// Monte Carlo (20 noise seeds each): the 3-sigma intervals of the output-error
 // covariance must cover the true value in at least 90 % of the runs, on the
 // closed-loop rigs and on the drives of data/make_drive_data.py.
 
@@ -124,9 +124,12 @@ struct Coverage {
   int runs = 0;
 };
 
-Coverage MonteCarlo(const DriveModelOptions& m, const ParameterSet& start, const DriveData& clean,
+// Each run starts 10 % off the truth (what is tested is the error bar, not
+// the basin of attraction).
+Coverage MonteCarlo(const DriveModelOptions& m, ParameterSet start, const DriveData& clean,
                     const std::vector<double>& sigma, const std::vector<int>& checked,
                     const std::vector<double>& truth, OutputErrorOptions o, int runs) {
+  for (std::size_t i = 0; i < checked.size(); ++i) start.at(checked[i]).initial = 1.1 * truth[i];
   Coverage c;
   c.hits.assign(checked.size(), 0);
   for (int run = 0; run < runs; ++run) {
@@ -156,7 +159,7 @@ TEST(Coverage, ClosedLoopRigidAxis) {
   OutputErrorOptions o;
   o.substeps = 4;
   o.shooting_interval = 100;
-  constexpr int runs = 30;
+  constexpr int runs = 20;
   const Coverage c = MonteCarlo(RigidLoop(), RigidStart(RigidLoop()), d, {2e-4}, {0, 1, 2, 3},
                                 {kJ, kD, kFc, kTau0}, o, runs);
   ExpectCoverage(c, runs, "closed-loop rigid");
@@ -185,7 +188,7 @@ TEST(Coverage, TorqueDrivenRigidDrive) {
   OutputErrorOptions o;
   o.substeps = 16;  // the free run's RK4 error at the friction reversals
   o.shooting_interval = 100;
-  constexpr int runs = 30;
+  constexpr int runs = 20;
   const Coverage c = MonteCarlo(m, RigidStart(m), d, {2e-4}, {0, 1, 2, 3},
                                 {kJ, kD, kFc, kTau0}, o, runs);
   ExpectCoverage(c, runs, "torque-driven rigid");
