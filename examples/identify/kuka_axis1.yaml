@@ -28,8 +28,8 @@ model:
 parameters:
   N: {value: 256.86, fixed: true}       # the authors' gear ratio
   J_m: {value: 0.00923, fixed: true}    # kg m^2, the authors' motor inertia
-  d_m: {value: 0.0, fixed: true}        # N m s/rad; free, d_m and f_mc end on their
-  f_mc: {value: 0.0, fixed: true}       # bound 0 with this gear (the fit then fails)
+  d_m: 0.01                             # N m s/rad; with this gear d_m and f_mc end on
+  f_mc: 1.0                             # N m; their bound 0 (docs/identify.md)
   tau_m: {value: 0.0, fixed: true}      # it and e_l both shift the deflection
   k_r: 1.3e6                            # N m/rad, outside the backlash band
   d_r: 1.0e3                            # N m s/rad

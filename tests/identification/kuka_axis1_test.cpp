@@ -63,8 +63,7 @@ DriveModelOptions Model(GearStiffness stiffness, GearHysteresis hysteresis) {
   return m;
 }
 
-// As examples/identify/kuka_axis1.yaml, with d_m and f_mc free (the example
-// holds them at 0, where the band + Dahl fit puts them).
+// As examples/identify/kuka_axis1.yaml.
 ParameterSet Start(const DriveModelOptions& m) {
   ParameterSet p = DefaultParameters(m);
   p.at("N").initial = 256.86;
