@@ -142,7 +142,7 @@ TEST(OfflineLoop, CorrectionsThatDoNotFitTheTaskAreRefused) {
     const auto r = RunIlc({"simulate", "--quiet", "--out", out, "--excite", "1", "--corrections",
                            write("ok.csv", 5201, 1e-3, true)},
                           dir);
-    EXPECT_EQ(r.exit_code, 2);
+    EXPECT_EQ(r.exit_code, 1);  // a usage error
     EXPECT_THAT(r.err, HasSubstr("--excite excludes --corrections"));
   }
   EXPECT_FALSE(fs::exists(dir / "out"));

@@ -176,6 +176,7 @@ TEST(LtiSandboxLaws, ExactPlantInverseConvergesInOneTrial) {
   LtiSandboxConfig config = Config(plant, r, 3);
   config.reference_inputs = {0};
   config.law.kind = SandboxLawKind::kPlantInverse;
+  config.law.q_filter.kind = QFilterKind::kNone;  // Q = 1: the exact inverse alone
   config.law.inversion.method = InversionMethod::kExact;
   config.law.inversion.extension = EndExtension::kHold;
   const LtiSandboxResult result = RunLtiSandbox(config);

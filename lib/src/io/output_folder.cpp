@@ -1,5 +1,7 @@
 #include "ilc/io/output_folder.h"
 
+#include "ilc/core/run_errors.h"
+
 #include <fcntl.h>
 #include <signal.h>
 #include <stdio.h>
@@ -84,7 +86,7 @@ OutputFolder::OutputFolder(fs::path target, const std::vector<fs::path>& inputs,
   const fs::path parent = target_.parent_path().empty() ? fs::path(".") : target_.parent_path();
   fs::create_directories(parent, ec);
   if (ec) {
-    throw std::runtime_error(option_ + " " + target_.string() + ": cannot create the folder " +
+    throw OutputError(option_ + " " + target_.string() + ": cannot create the folder " +
                              parent.string() + ": " + ec.message());
   }
   RemoveStaleStaging(target_);
@@ -93,7 +95,7 @@ OutputFolder::OutputFolder(fs::path target, const std::vector<fs::path>& inputs,
                          std::to_string(attempt));
     if (fs::create_directory(staging_, ec)) break;
     if (ec || attempt > 1000) {
-      throw std::runtime_error(option_ + " " + target_.string() +
+      throw OutputError(option_ + " " + target_.string() +
                                ": cannot create the staging folder " + staging_.string() + ": " +
                                (ec ? ec.message() : std::string("exists")));
     }
@@ -112,7 +114,7 @@ void OutputFolder::Commit() {
   if (fs::exists(target_, ec)) {
     // One atomic exchange: at every instant target_ is the old or the new folder.
     if (::renameat2(AT_FDCWD, staging_.c_str(), AT_FDCWD, target_.c_str(), RENAME_EXCHANGE) != 0) {
-      throw std::runtime_error(option_ + " " + target_.string() +
+      throw OutputError(option_ + " " + target_.string() +
                                ": cannot replace the folder: " + std::strerror(errno) +
                                " (its previous contents are unchanged)");
     }
@@ -122,7 +124,7 @@ void OutputFolder::Commit() {
   }
   fs::rename(staging_, target_, ec);
   if (ec) {
-    throw std::runtime_error(option_ + " " + target_.string() + ": cannot create the folder: " +
+    throw OutputError(option_ + " " + target_.string() + ": cannot create the folder: " +
                              ec.message());
   }
   committed_ = true;

@@ -32,7 +32,7 @@ class OutputFolder {
   /// setting in messages ("--out", "out").
   /// @throws std::invalid_argument naming the option if `target` is empty,
   ///         exists and is not a folder, or holds (or is) one of `inputs`;
-  ///         std::runtime_error if the staging folder cannot be created.
+  ///         ilc::OutputError (ilc/core/run_errors.h) if the staging folder cannot be created.
   OutputFolder(std::filesystem::path target, const std::vector<std::filesystem::path>& inputs,
                std::string option = "--out");
   /// Removes the staging folder unless Commit succeeded.
@@ -48,7 +48,7 @@ class OutputFolder {
   const std::filesystem::path& target() const { return target_; }
 
   /// Swaps the staging folder in for the target and removes the previous
-  /// contents. @throws std::runtime_error naming the target if the swap
+  /// contents. @throws ilc::OutputError naming the target if the swap
   /// fails (the target then keeps its previous contents).
   void Commit();
 
