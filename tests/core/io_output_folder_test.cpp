@@ -141,9 +141,14 @@ TEST_F(OutputFolderTest, KilledWriterLeavesOneWholeGeneration) {
       try {
         for (int generation = 1;; ++generation) {
           OutputFolder out(target, {});
+          std::string content = std::to_string(run);
+          content += ':';
+          content += std::to_string(generation);
           for (int f = 0; f < kFiles; ++f) {
-            WriteFileAtomically(out.Path("f" + std::to_string(f) + ".txt"),
-                                std::to_string(run) + ":" + std::to_string(generation));
+            std::string name(1, 'f');
+            name += std::to_string(f);
+            name += ".txt";
+            WriteFileAtomically(out.Path(name), content);
           }
           out.Commit();
         }
