@@ -7,7 +7,7 @@
 #include "ilc/io/config.h"
 #include "ilc/io/learning_state.h"
 #include "ilc/io/log.h"
-#include "ilc/io/paths.h"
+#include "ilc/io/output_folder.h"
 #include "ilc/robot/parameters_io.h"
 #include "ilc/robot/simulation_log.h"
 #include "ilc/studies/hand_height.h"
@@ -70,17 +70,7 @@ ReproducePaperResult RunReproducePaper(const ReproducePaperOptions& options) {
 }
 
 void CheckReproducePaperOutputDir(const ReproducePaperOptions& options, const fs::path& out_dir) {
-  for (double h : options.heights) {
-    const fs::path dir = Dir(out_dir, Folder(options, h));
-    for (const char* name :
-         {"design.yaml", "state.json", "summary.json", "log_first.csv", "log_last.csv"}) {
-      if (SameFile(options.parameter_file, dir / name)) {
-        throw std::invalid_argument("--out " + out_dir.string() + ": " + (dir / name).string() +
-                                    " would overwrite the parameter file " +
-                                    options.parameter_file.string());
-      }
-    }
-  }
+  OutputFolder::CheckTarget(out_dir, {options.parameter_file}, "--out");
 }
 
 nlohmann::json ReproducePaperHeightJson(const ReproducePaperHeight& height,
@@ -131,9 +121,10 @@ std::string ReproducePaperHeightsTable(const ReproducePaperResult& result) {
 void WriteReproducePaperOutputs(const ReproducePaperResult& result,
                                 const ReproducePaperOptions& options, const fs::path& out_dir,
                                 const PlotOptions& plot_options) {
-  CheckReproducePaperOutputDir(options, out_dir);
+  // The folder is replaced whole; one that holds the parameter file is refused.
+  OutputFolder folder(out_dir, {options.parameter_file}, "--out");
   for (const ReproducePaperHeight& h : result.heights) {
-    const fs::path dir = Dir(out_dir, h.folder);
+    const fs::path dir = Dir(folder.staging(), h.folder);
     const RobotStudyResult& r = h.result;
     fs::create_directories(dir);
     WriteYaml(dir / "design.yaml", r.design_json);
@@ -154,8 +145,9 @@ void WriteReproducePaperOutputs(const ReproducePaperResult& result,
     WriteJson(dir / "summary.json", summary);
   }
   if (result.heights.size() > 1) {
-    WriteJson(out_dir / "summary.json", ReproducePaperHeightsJson(result, options));
+    WriteJson(folder.Path("summary.json"), ReproducePaperHeightsJson(result, options));
   }
+  folder.Commit();
 }
 
 }  // namespace ilc::studies

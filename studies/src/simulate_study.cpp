@@ -7,7 +7,7 @@
 
 #include "ilc/core/errors.h"
 #include "ilc/io/config.h"
-#include "ilc/io/paths.h"
+#include "ilc/io/output_folder.h"
 #include "ilc/robot/parameters_io.h"
 #include "ilc/robot/torsion_mode.h"
 #include "ilc/studies/hand_height.h"
@@ -190,35 +190,30 @@ nlohmann::json SimulateSummaryJson(const SimulateStudyResult& result) {
 }
 
 void CheckSimulateOutputDir(const SimulateStudyOptions& options, const fs::path& out_dir) {
-  for (const char* name : {"log.csv", "summary.json", "figure4.png", "figure4.svg"}) {
-    const fs::path p = out_dir / name;
-    if (SameFile(options.parameter_file, p)) {
-      throw std::invalid_argument(
-          "--out " + out_dir.string() + ": " + p.string() + " would overwrite the parameter file " +
-          options.parameter_file.string() + "; choose another output directory");
-    }
-  }
+  OutputFolder::CheckTarget(out_dir, {options.parameter_file, options.corrections_file}, "--out");
 }
 
 SimulateOutputs WriteSimulateOutputs(const SimulateStudyResult& result, const fs::path& out_dir,
                                      const PlotOptions& plot_options) {
-  CheckSimulateOutputDir(result.options, out_dir);
+  // The folder is replaced whole; one that holds an input is refused.
+  OutputFolder folder(out_dir, {result.options.parameter_file, result.options.corrections_file},
+                      "--out");
   SimulateOutputs w;
-  w.log = out_dir / "log.csv";
-  w.summary = out_dir / "summary.json";
-  w.figure4_png = out_dir / "figure4.png";
-  w.figure4_svg = out_dir / "figure4.svg";
-  fs::create_directories(out_dir);
-  WriteLog(w.log, robot::SimulationLog(result.run));
-  w.png = WriteFigure4(result.run, w.figure4_png, plot_options);
-  w.svg = WriteFigure4(result.run, w.figure4_svg, plot_options);
+  w.log = folder.target() / "log.csv";
+  w.summary = folder.target() / "summary.json";
+  w.figure4_png = folder.target() / "figure4.png";
+  w.figure4_svg = folder.target() / "figure4.svg";
+  WriteLog(folder.Path("log.csv"), robot::SimulationLog(result.run));
+  w.png = WriteFigure4(result.run, folder.Path("figure4.png"), plot_options);
+  w.svg = WriteFigure4(result.run, folder.Path("figure4.svg"), plot_options);
   nlohmann::json json = SimulateSummaryJson(result);
   json["files"] = {{"log", w.log.filename().string()},
                    {"figure4_png", w.png.ok() ? w.figure4_png.filename().string() : ""},
                    {"figure4_svg", w.svg.ok() ? w.figure4_svg.filename().string() : ""}};
   json["plots"] = {{"figure4_png", ToString(w.png.status)},
                    {"figure4_svg", ToString(w.svg.status)}};
-  WriteJson(w.summary, json);
+  WriteJson(folder.Path("summary.json"), json);
+  folder.Commit();
   return w;
 }
 

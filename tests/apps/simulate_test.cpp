@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "ilc/io/atomic_file.h"
 #include "ilc/io/log.h"
@@ -199,6 +200,40 @@ TEST(Simulate, LinkEncodersQuantiseTheLoadColumns) {
   fs::remove_all(dir);
 }
 
+TEST(Simulate, TheOutputFolderIsReplacedWholeOrNotAtAll) {
+  // A successful run replaces the folder's whole contents (a file of an
+  // earlier run disappears); a failed one leaves them exactly as they were.
+  const fs::path dir = FreshTempDir("simulate_replace");
+  const fs::path out = dir / "out";
+  fs::create_directories(out);
+  ilc::WriteFileAtomically(out / "stale.txt", "an earlier run\n");
+  const std::vector<std::string> run = {"simulate", "--excite", "2",     "--duration",
+                                        "1",        "--quiet",  "--out", out.string()};
+  const auto ok = RunIlc(run, dir);
+  ASSERT_EQ(ok.exit_code, 0) << ok.err;
+  EXPECT_FALSE(fs::exists(out / "stale.txt"));
+  const std::string log = ilc::ReadTextFile(out / "log.csv");
+  std::vector<std::string> files;
+  for (const auto& e : fs::directory_iterator(out)) files.push_back(e.path().filename().string());
+  std::sort(files.begin(), files.end());
+  EXPECT_EQ(files, (std::vector<std::string>{"figure4.png", "figure4.svg", "log.csv",
+                                             "summary.json"}));
+  // Bad corrections: refused after the folder was named, nothing changes.
+  ilc::WriteFileAtomically(dir / "bad.csv", "t,r_q1,r_q2\n0,0,0\n");
+  const auto bad =
+      RunIlc({"simulate", "--quiet", "--out", out.string(), "--corrections",
+              (dir / "bad.csv").string()},
+             dir);
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_EQ(ilc::ReadTextFile(out / "log.csv"), log);
+  // No staging folder is left beside it.
+  for (const auto& e : fs::directory_iterator(dir)) {
+    EXPECT_EQ(e.path().filename().string().find(".out.staging"), std::string::npos)
+        << e.path();
+  }
+  fs::remove_all(dir);
+}
+
 TEST(Simulate, TheSeedSelectsTheTrackerNoise) {
   const fs::path dir = FreshTempDir("simulate_seed");
   const std::vector<std::string> base = {"simulate", "--excite", "1",       "--duration", "0.5",
@@ -312,7 +347,8 @@ TEST(Simulate, BadOptionsAreRefusedWithClearMessages) {
     const auto r =
         RunIlc({"simulate", "--params", params.string(), "--out", (dir / "in").string()}, dir);
     EXPECT_EQ(r.exit_code, 1);
-    EXPECT_THAT(r.err, HasSubstr("would overwrite the parameter file"));
+    EXPECT_THAT(r.err, HasSubstr("--out " + (dir / "in").string() + " holds the input " +
+                                 params.string()));
     EXPECT_EQ(ilc::ReadTextFile(params), before);
     EXPECT_FALSE(fs::exists(dir / "in" / "summary.json"));
   }

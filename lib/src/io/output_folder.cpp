@@ -63,26 +63,33 @@ bool IsInside(const fs::path& path, const fs::path& folder) {
   }
 }
 
-OutputFolder::OutputFolder(fs::path target, const std::vector<fs::path>& inputs,
-                           std::string option)
-    : target_(std::move(target)), option_(std::move(option)) {
-  if (target_.empty()) throw std::invalid_argument(option_ + ": no output folder given");
-  // "out/" and "out" are the same folder; the staging folder goes beside it.
-  if (!target_.has_filename()) target_ = target_.parent_path();
+void OutputFolder::CheckTarget(const fs::path& target, const std::vector<fs::path>& inputs,
+                               const std::string& option) {
+  if (target.empty()) throw std::invalid_argument(option + ": no output folder given");
+  const fs::path folder = target.has_filename() ? target : target.parent_path();
   std::error_code ec;
-  if (fs::exists(target_, ec) && !fs::is_directory(target_, ec)) {
-    throw std::invalid_argument(option_ + " " + target_.string() +
+  if (fs::exists(folder, ec) && !fs::is_directory(folder, ec)) {
+    throw std::invalid_argument(option + " " + folder.string() +
                                 " exists and is not a folder; give a folder name");
   }
   for (const fs::path& input : inputs) {
     if (input.empty()) continue;
-    if (IsInside(input, target_)) {
-      throw std::invalid_argument(option_ + " " + target_.string() + " holds the input " +
+    if (IsInside(input, folder)) {
+      throw std::invalid_argument(option + " " + folder.string() + " holds the input " +
                                   input.string() +
                                   ", which writing the new results there would remove; choose "
                                   "another output folder");
     }
   }
+}
+
+OutputFolder::OutputFolder(fs::path target, const std::vector<fs::path>& inputs,
+                           std::string option)
+    : target_(std::move(target)), option_(std::move(option)) {
+  CheckTarget(target_, inputs, option_);
+  // "out/" and "out" are the same folder; the staging folder goes beside it.
+  if (!target_.has_filename()) target_ = target_.parent_path();
+  std::error_code ec;
   const fs::path parent = target_.parent_path().empty() ? fs::path(".") : target_.parent_path();
   fs::create_directories(parent, ec);
   if (ec) {

@@ -35,6 +35,12 @@ class OutputFolder {
   ///         ilc::OutputError (ilc/core/run_errors.h) if the staging folder cannot be created.
   OutputFolder(std::filesystem::path target, const std::vector<std::filesystem::path>& inputs,
                std::string option = "--out");
+  /// The constructor's checks of `target` and `inputs` alone, without
+  /// creating anything: for a command to refuse a bad --out before a long
+  /// computation. @throws std::invalid_argument as the constructor.
+  static void CheckTarget(const std::filesystem::path& target,
+                          const std::vector<std::filesystem::path>& inputs,
+                          const std::string& option = "--out");
   /// Removes the staging folder unless Commit succeeded.
   ~OutputFolder();
   OutputFolder(const OutputFolder&) = delete;

@@ -64,8 +64,10 @@ struct ReproducePaperResult {
 ///   parameter file.
 ReproducePaperResult RunReproducePaper(const ReproducePaperOptions& options);
 
-/// @throws std::invalid_argument "--out <dir>: <file> would overwrite the
-///   parameter file <params>" if an output would be the parameter file.
+/// Refuses an out_dir that WriteReproducePaperOutputs would refuse (checked
+/// before the run): @throws std::invalid_argument "--out <dir> holds the
+///   input <params>, ..." if the parameter file lies in it, or if it exists
+///   and is not a folder.
 void CheckReproducePaperOutputDir(const ReproducePaperOptions& options,
                                   const std::filesystem::path& out_dir);
 
@@ -85,8 +87,8 @@ nlohmann::json ReproducePaperHeightsJson(const ReproducePaperResult& result,
 /// The same numbers as a printed table, one line per height under a header.
 std::string ReproducePaperHeightsTable(const ReproducePaperResult& result);
 
-/// Writes the files of the file comment into out_dir (created if missing).
-/// @throws as CheckReproducePaperOutputDir; std::runtime_error naming the
+/// Writes the files of the file comment into out_dir, replaced whole or not
+/// at all (ilc/io/output_folder.h). @throws as CheckReproducePaperOutputDir; std::runtime_error naming the
 ///   path if a file cannot be written.
 void WriteReproducePaperOutputs(const ReproducePaperResult& result,
                                 const ReproducePaperOptions& options,

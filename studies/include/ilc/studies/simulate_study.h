@@ -11,8 +11,8 @@
 //   const SimulateStudyResult r = RunSimulateStudy(o);
 //   const SimulateOutputs files = WriteSimulateOutputs(r, "trial1");
 //
-// Output directory (WriteSimulateOutputs; every file written atomically,
-// none of them may be the parameter file):
+// Output directory (WriteSimulateOutputs; replaced whole or not at all,
+// refused if it holds the parameter or corrections file):
 //   log.csv        the run's log (robot/simulation_log.h columns), a trial
 //                  log that `ilc update` reads;
 //   summary.json   SimulateSummaryJson plus `files` and `plots`;
@@ -120,9 +120,10 @@ SimulateStudyResult RunSimulateStudy(const SimulateStudyOptions& options);
 /// damping_ratio, base_coupling, joint_coupling q_l1..q_l6).
 nlohmann::json SimulateSummaryJson(const SimulateStudyResult& result);
 
-/// @throws std::invalid_argument "--out <dir>: <file> would overwrite the
-///   parameter file <params>; choose another output directory" if an output
-///   of WriteSimulateOutputs is the parameter file.
+/// Refuses an out_dir that WriteSimulateOutputs would refuse (checked
+/// before the run): @throws std::invalid_argument "--out <dir> holds the
+///   input <file>, ..." if the parameter or corrections file lies in it, or
+///   if it exists and is not a folder.
 void CheckSimulateOutputDir(const SimulateStudyOptions& options,
                             const std::filesystem::path& out_dir);
 
@@ -132,7 +133,8 @@ struct SimulateOutputs {
   PlotSummary png, svg;  ///< the figures' outcome (no gnuplot: not ok)
 };
 
-/// Writes the files of the file comment into out_dir (created if missing).
+/// Writes the files of the file comment into out_dir, replaced whole or
+/// not at all (ilc/io/output_folder.h); the paths returned are out_dir's.
 /// @throws as CheckSimulateOutputDir; std::runtime_error naming the path if
 ///   a file cannot be written.
 SimulateOutputs WriteSimulateOutputs(const SimulateStudyResult& result,
