@@ -1,7 +1,8 @@
 // `ilc compare --out DIR [--heights 6.1,4.6,...] [--iterations N]
 //   [--params FILE] [--methods paper,norm-optimal,constrained,shaping]
 //   [--s-weight S] [--r-weight R] [--error-filter HZ] [--trust-factor F]
-//   [--backend riccati|cholmod] [--seed N]
+//   [--backend riccati|cholmod] [--constrained-backend both|ipopt|ipm]
+//   [--solver FILE] [--seed N]
 //   [--tracker-noise M] [--quiet]`
 // The comparison on the full robot simulation (studies/compare_workflow.h):
 // the paper's serial ILC, norm-optimal and constrained norm-optimal ILC on
@@ -15,6 +16,7 @@
 #include <vector>
 
 #include "commands.h"
+#include "ilc/io/output_folder.h"
 #include "ilc/robot/parameters_io.h"
 #include "ilc/studies/compare_workflow.h"
 
@@ -27,6 +29,7 @@ struct CompareCommandOptions {
   studies::CompareWorkflowOptions run;
   std::vector<std::string> methods{"paper", "norm-optimal", "constrained", "shaping"};
   std::string backend = "riccati";
+  std::string constrained_backend = "both";
   bool quiet = false;
 };
 
@@ -36,6 +39,9 @@ void RunCompare(CompareCommandOptions& o) {
   w.parameter_file = o.params;
   c.norm_optimal.solver.backend = o.backend == "cholmod" ? design::NormOptimalBackend::kCholmod
                                                          : design::NormOptimalBackend::kRiccati;
+  c.constrained_backend = o.constrained_backend == "ipm" ? design::NormOptimalBackend::kInteriorPoint
+                                                         : design::NormOptimalBackend::kIpopt;
+  c.constrained_cross_check = o.constrained_backend == "both";
   auto has = [&](const std::string& m) {
     return std::find(o.methods.begin(), o.methods.end(), m) != o.methods.end();
   };
@@ -43,6 +49,8 @@ void RunCompare(CompareCommandOptions& o) {
   c.run_norm_optimal = has("norm-optimal");
   c.run_constrained = has("constrained");
   c.run_shaping = has("shaping");
+  // A bad --out is refused before the run, not after it.
+  OutputFolder::CheckTarget(o.out, {w.parameter_file, w.solver_file}, "--out");
   if (!o.quiet) {
     c.progress = [](const std::string& m) { std::cerr << "compare: " << m << std::endl; };
   }
@@ -96,6 +104,15 @@ void RegisterCompareCommand(CLI::App& app) {
   cmd->add_option("--backend", o->backend, "Unconstrained norm-optimal solver")
       ->check(CLI::IsMember({"riccati", "cholmod"}))
       ->capture_default_str();
+  cmd->add_option("--constrained-backend", o->constrained_backend,
+                  "Constrained law: both (Ipopt's corrections applied, every trial solved by the "
+                  "interior-point method too, both times and the largest difference reported), "
+                  "ipopt or ipm alone")
+      ->check(CLI::IsMember({"both", "ipopt", "ipm"}))
+      ->capture_default_str();
+  cmd->add_option("--solver", o->run.solver_file,
+                  "YAML file with a solver: map (tolerances, iteration limits, warm start of "
+                  "the norm-optimal backends; docs/compare.md)");
   cmd->add_option("--shaper-height", o->run.comparison.shaper_height_m,
                   "Height at which the shapers are tuned, m")
       ->capture_default_str();

@@ -2,7 +2,10 @@
 #include <IpIpoptApplication.hpp>
 #include <IpIpoptCalculatedQuantities.hpp>
 #include <IpIpoptData.hpp>
+#include <IpRegOptions.hpp>
 #include <algorithm>
+#include <charconv>
+#include <cstdlib>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -12,6 +15,47 @@
 #include "norm_optimal_internal.h"
 
 namespace ilc::design::internal {
+
+namespace {
+
+// Ipopt's registry of options (names, types, ranges), built once.
+const Ipopt::SmartPtr<Ipopt::RegisteredOptions>& IpoptRegistry() {
+  static const Ipopt::SmartPtr<Ipopt::RegisteredOptions> registry = [] {
+    Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
+    return app->RegOptions();
+  }();
+  return registry;
+}
+
+// `text` as a whole number or integer; false if it is not one.
+bool ParseNumber(const std::string& text, double* value) {
+  const char* begin = text.c_str();
+  char* end = nullptr;
+  *value = std::strtod(begin, &end);
+  return !text.empty() && end == begin + text.size() && std::isfinite(*value);
+}
+bool ParseInteger(const std::string& text, int* value) {
+  const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), *value);
+  return !text.empty() && error == std::errc() && end == text.data() + text.size();
+}
+
+// Sets option `name` from `text` as the type Ipopt registers for it.
+bool SetIpoptOption(Ipopt::OptionsList& o, const std::string& name, const std::string& text) {
+  const Ipopt::SmartPtr<const Ipopt::RegisteredOption> option = IpoptRegistry()->GetOption(name);
+  if (!Ipopt::IsValid(option)) return false;
+  double number = 0.0;
+  int integer = 0;
+  switch (option->Type()) {
+    case Ipopt::OT_Number:
+      return ParseNumber(text, &number) && o.SetNumericValue(name, number);
+    case Ipopt::OT_Integer:
+      return ParseInteger(text, &integer) && o.SetIntegerValue(name, integer);
+    default:
+      return o.SetStringValue(name, text);
+  }
+}
+
+}  // namespace
 
 // ------------------------------------------------------------------ QpTnlp
 
@@ -320,22 +364,11 @@ class IpoptBackend final : public Backend {
     t.g_u.resize(t.rows);
     t.g.resize(t.variables);
 
-    app_ = IpoptApplicationFactory();
-    Ipopt::OptionsList& o = *app_->Options();
-    o.SetIntegerValue("print_level", options_.ipopt_print_level);
-    o.SetStringValue("sb", "yes");
-    o.SetNumericValue("tol", options_.ipopt_tolerance);
-    o.SetIntegerValue("max_iter", options_.ipopt_max_iterations);
-    o.SetStringValue("linear_solver", options_.ipopt_linear_solver);
-    o.SetStringValue("jac_c_constant", "yes");
-    o.SetStringValue("jac_d_constant", "yes");
-    o.SetStringValue("hessian_constant", "yes");
-    ApplyExtraOptions();
-    const Ipopt::ApplicationReturnStatus init = app_->Initialize();
-    ILC_CHECK_ARGUMENT(init == Ipopt::Solve_Succeeded,
-                       "NormOptimalIlc (ipopt): Ipopt could not be initialised (status ",
-                       static_cast<int>(init), "); check ipopt_linear_solver '",
-                       options_.ipopt_linear_solver, "'");
+    // One application per strategy, each configured once here: the cold
+    // start, the monotone re-solve that detects infeasibility, the warm start.
+    cold_app_ = MakeApplication(options_.ipopt_mehrotra ? Strategy::kMehrotra : Strategy::kMonotone);
+    monotone_app_ = options_.ipopt_mehrotra ? MakeApplication(Strategy::kMonotone) : cold_app_;
+    if (options_.ipopt_warm_start) warm_app_ = MakeApplication(Strategy::kWarm);
   }
 
   void ResetWarmStart() override {
@@ -351,34 +384,16 @@ class IpoptBackend final : public Backend {
     LinearTerm(u, e);
     FillBounds(u, y);
     const bool warm = options_.ipopt_warm_start && t.have_start;
-    Ipopt::OptionsList& o = *app_->Options();
     if (warm) {
       // The previous solution is du = 0 in this trial's variables (u_j is
       // the previous u_{j+1}); its multipliers carry the active set over.
-      // Pushes of 1e-3 with a small adaptive barrier parameter took the
-      // fewest iterations on the tests' problems (1e-9 pushes were slower
-      // than a cold start: the iterate starts too close to the old bounds).
       t.start_x.setZero(t.variables);
-      o.SetStringValue("warm_start_init_point", "yes");
-      for (const char* name :
-           {"warm_start_bound_push", "warm_start_bound_frac", "warm_start_slack_bound_push",
-            "warm_start_slack_bound_frac", "warm_start_mult_bound_push"}) {
-        o.SetNumericValue(name, 1e-3);
-      }
-      o.SetNumericValue("mu_init", 1e-6);
-      o.SetStringValue("mu_strategy", "adaptive");
-      o.SetStringValue("mehrotra_algorithm", "no");
-      o.SetIntegerValue("max_iter", options_.ipopt_max_iterations);
     } else {
-      // Cold: Mehrotra's predictor-corrector (the problem is a convex QP)
-      // took 14 iterations instead of 19 at N = 1e4 (n = 20, m = 2, box).
       t.have_start = false;
-      o.SetStringValue("warm_start_init_point", "no");
-      SetColdStrategy(options_.ipopt_mehrotra);
     }
-    ApplyExtraOptions();
     t.status = Ipopt::UNASSIGNED;
-    Ipopt::ApplicationReturnStatus app_status = app_->OptimizeTNLP(tnlp_);
+    Ipopt::ApplicationReturnStatus app_status =
+        (warm ? warm_app_ : cold_app_)->OptimizeTNLP(tnlp_);
     int iterations = t.iterations;
     if (!warm && options_.ipopt_mehrotra && t.status != Ipopt::SUCCESS &&
         t.status != Ipopt::STOP_AT_ACCEPTABLE_POINT) {
@@ -386,10 +401,8 @@ class IpoptBackend final : public Backend {
       // restoration phase, which is what detects infeasibility: the outcome
       // comes from a re-solve with the monotone filter method.
       t.have_start = false;
-      SetColdStrategy(false);
-      ApplyExtraOptions();
       t.status = Ipopt::UNASSIGNED;
-      app_status = app_->OptimizeTNLP(tnlp_);
+      app_status = monotone_app_->OptimizeTNLP(tnlp_);
       iterations += t.iterations;
       t.iterations = iterations;
     }
@@ -455,37 +468,64 @@ class IpoptBackend final : public Backend {
     Eigen::Index k, c;
   };
 
-  // Cold-start barrier strategy: Mehrotra's predictor-corrector, or the
-  // monotone Fiacco-McCormick method from mu = 0.1 with the filter line
-  // search.
-  void SetColdStrategy(bool mehrotra) {
-    Ipopt::OptionsList& o = *app_->Options();
+  enum class Strategy { kMehrotra, kMonotone, kWarm };
+
+  // An Ipopt application with the options of `strategy`, then the caller's
+  // extra options (which override them), initialised:
+  //  - kMehrotra: cold start with Mehrotra's predictor-corrector (the
+  //    problem is a convex QP; 14 iterations instead of 19 at N = 1e4,
+  //    n = 20, m = 2, box bounds), at most kMehrotraIterations iterations;
+  //  - kMonotone: cold start with the monotone Fiacco-McCormick barrier
+  //    from mu = 0.1 and the filter line search, whose restoration phase
+  //    detects infeasibility;
+  //  - kWarm: from the previous trial's solution and multipliers. Pushes of
+  //    1e-3 with a small adaptive barrier parameter took the fewest
+  //    iterations on the tests' problems (1e-9 pushes were slower than a
+  //    cold start: the iterate starts too close to the old bounds).
+  Ipopt::SmartPtr<Ipopt::IpoptApplication> MakeApplication(Strategy strategy) const {
+    Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
+    Ipopt::OptionsList& o = *app->Options();
+    o.SetIntegerValue("print_level", options_.ipopt_print_level);
+    o.SetStringValue("sb", "yes");
+    o.SetNumericValue("tol", options_.ipopt_tolerance);
+    o.SetStringValue("linear_solver", options_.ipopt_linear_solver);
+    o.SetStringValue("jac_c_constant", "yes");
+    o.SetStringValue("jac_d_constant", "yes");
+    o.SetStringValue("hessian_constant", "yes");
+    const bool mehrotra = strategy == Strategy::kMehrotra;
     o.SetIntegerValue("max_iter", mehrotra
                                       ? std::min(kMehrotraIterations, options_.ipopt_max_iterations)
                                       : options_.ipopt_max_iterations);
-    o.SetStringValue("warm_start_init_point", "no");
     o.SetStringValue("mehrotra_algorithm", mehrotra ? "yes" : "no");
-    o.SetStringValue("mu_strategy", mehrotra ? "adaptive" : "monotone");
-    o.SetNumericValue("mu_init", 0.1);
+    if (strategy == Strategy::kWarm) {
+      o.SetStringValue("warm_start_init_point", "yes");
+      for (const char* name :
+           {"warm_start_bound_push", "warm_start_bound_frac", "warm_start_slack_bound_push",
+            "warm_start_slack_bound_frac", "warm_start_mult_bound_push"}) {
+        o.SetNumericValue(name, 1e-3);
+      }
+      o.SetNumericValue("mu_init", 1e-6);
+      o.SetStringValue("mu_strategy", "adaptive");
+    } else {
+      o.SetStringValue("warm_start_init_point", "no");
+      o.SetStringValue("mu_strategy", mehrotra ? "adaptive" : "monotone");
+      o.SetNumericValue("mu_init", 0.1);
+    }
+    ApplyExtraOptions(o);
+    const Ipopt::ApplicationReturnStatus init = app->Initialize();
+    ILC_CHECK_ARGUMENT(init == Ipopt::Solve_Succeeded,
+                       "NormOptimalIlc (ipopt): Ipopt could not be initialised (status ",
+                       static_cast<int>(init), "); check ipopt_linear_solver '",
+                       options_.ipopt_linear_solver, "'");
+    return app;
   }
 
-  // The caller's extra options, after (and so over) the backend's own.
-  void ApplyExtraOptions() {
-    Ipopt::OptionsList& o = *app_->Options();
-    for (const auto& [name, value] : options_.ipopt_string_options) {
-      ILC_CHECK_ARGUMENT(o.SetStringValue(name, value),
-                         "NormOptimalOptions.ipopt_string_options: ", "Ipopt rejected ", name,
-                         " = '", value, "'");
-    }
-    for (const auto& [name, value] : options_.ipopt_integer_options) {
-      ILC_CHECK_ARGUMENT(o.SetIntegerValue(name, value),
-                         "NormOptimalOptions.ipopt_integer_options: ", "Ipopt rejected ", name,
-                         " = ", value);
-    }
-    for (const auto& [name, value] : options_.ipopt_numeric_options) {
-      ILC_CHECK_ARGUMENT(o.SetNumericValue(name, value),
-                         "NormOptimalOptions.ipopt_numeric_options: ", "Ipopt rejected ", name,
-                         " = ", value);
+  // The caller's extra options, after (and so over) the backend's own;
+  // IsValid checked each with CheckIpoptOption.
+  void ApplyExtraOptions(Ipopt::OptionsList& o) const {
+    for (const auto& [name, value] : options_.ipopt_options) {
+      ILC_CHECK_ARGUMENT(SetIpoptOption(o, name, value), "NormOptimalOptions.ipopt_options: ",
+                         "Ipopt rejected ", name, " = '", value, "'");
     }
   }
 
@@ -609,9 +649,7 @@ class IpoptBackend final : public Backend {
         t.g_l.segment(OutputRowsBegin(), rows).setConstant(-kInf);
         t.g_u.segment(OutputRowsBegin(), rows).setConstant(kInf);
         t.have_start = false;
-        SetColdStrategy(false);
-        ApplyExtraOptions();
-        app_->OptimizeTNLP(tnlp_);
+        monotone_app_->OptimizeTNLP(tnlp_);
         outputs_to_blame =
             t.status == Ipopt::SUCCESS || t.status == Ipopt::STOP_AT_ACCEPTABLE_POINT;
       }
@@ -634,7 +672,7 @@ class IpoptBackend final : public Backend {
   std::vector<RateRow> rate_rows_;
   Eigen::VectorXd qe_;
   Ipopt::SmartPtr<QpTnlp> tnlp_;
-  Ipopt::SmartPtr<Ipopt::IpoptApplication> app_;
+  Ipopt::SmartPtr<Ipopt::IpoptApplication> cold_app_, monotone_app_, warm_app_;
 };
 
 }  // namespace
@@ -644,3 +682,44 @@ std::unique_ptr<Backend> MakeIpoptBackend(const NormOptimalOptions& options) {
 }
 
 }  // namespace ilc::design::internal
+
+namespace ilc::design {
+
+bool CheckIpoptOption(const std::string& name, const std::string& value, std::string* why) {
+  auto fail = [why](const std::string& message) {
+    if (why) *why = message;
+    return false;
+  };
+  const Ipopt::SmartPtr<const Ipopt::RegisteredOption> option =
+      internal::IpoptRegistry()->GetOption(name);
+  if (!Ipopt::IsValid(option)) return fail("Ipopt has no option '" + name + "'");
+  std::ostringstream range;
+  double number = 0.0;
+  int integer = 0;
+  switch (option->Type()) {
+    case Ipopt::OT_Number:
+      if (option->HasLower()) range << (option->LowerStrict() ? " > " : " >= ") << option->LowerNumber();
+      if (option->HasUpper()) range << (option->UpperStrict() ? " < " : " <= ") << option->UpperNumber();
+      if (!internal::ParseNumber(value, &number) || !option->IsValidNumberSetting(number)) {
+        return fail("Ipopt option '" + name + "' expects a number" + range.str() + ", got '" +
+                    value + "'");
+      }
+      return true;
+    case Ipopt::OT_Integer:
+      if (option->HasLower()) range << " >= " << option->LowerInteger();
+      if (option->HasUpper()) range << " <= " << option->UpperInteger();
+      if (!internal::ParseInteger(value, &integer) || !option->IsValidIntegerSetting(integer)) {
+        return fail("Ipopt option '" + name + "' expects an integer" + range.str() + ", got '" +
+                    value + "'");
+      }
+      return true;
+    default:
+      if (!option->IsValidStringSetting(value)) {
+        return fail("Ipopt option '" + name + "' does not take the value '" + value +
+                    "' (see Ipopt's documentation of the option for its values)");
+      }
+      return true;
+  }
+}
+
+}  // namespace ilc::design

@@ -140,9 +140,10 @@ bool NormOptimalLawOptions::IsValid(Eigen::Index inputs, Eigen::Index outputs, E
   if (!weights.S.IsValid(inputs, samples, &reason)) return Fail(why, "weights.S: " + reason);
   if (!weights.R.IsValid(inputs, samples, &reason)) return Fail(why, "weights.R: " + reason);
   if (!constraints.IsValid(inputs, outputs, &reason)) return Fail(why, "constraints: " + reason);
-  if (!constraints.empty() && solver.backend != NormOptimalBackend::kIpopt) {
-    return Fail(why,
-                internal::Concat("constraints need backend ipopt, got ", ToString(solver.backend)));
+  if (!constraints.empty() && solver.backend != NormOptimalBackend::kIpopt &&
+      solver.backend != NormOptimalBackend::kInteriorPoint) {
+    return Fail(why, internal::Concat("constraints need backend ipm or ipopt, got ",
+                                      ToString(solver.backend)));
   }
   return true;
 }

@@ -128,19 +128,7 @@ bool NormOptimalConstraints::IsValid(Eigen::Index inputs, Eigen::Index outputs,
 // ----------------------------------------------------------------- Options
 
 const char* ToString(NormOptimalBackend backend) {
-  switch (backend) {
-    case NormOptimalBackend::kRiccati:
-      return "riccati";
-    case NormOptimalBackend::kCholmod:
-      return "cholmod";
-    case NormOptimalBackend::kDenseReference:
-      return "dense-reference";
-    case NormOptimalBackend::kIpopt:
-      return "ipopt";
-    case NormOptimalBackend::kInteriorPoint:
-      return "ipm";
-  }
-  return "unknown";
+  return NameOf(kNormOptimalBackendNames, backend).data();
 }
 
 const char* ToString(NormOptimalSummary::Termination termination) {
@@ -205,6 +193,12 @@ bool NormOptimalOptions::IsValid(std::string* why) const {
                                              ipopt_block_samples));
   }
   if (ipopt_linear_solver.empty()) return Fail(why, "ipopt_linear_solver must not be empty");
+  for (const auto& [name, value] : ipopt_options) {
+    std::string reason;
+    if (!CheckIpoptOption(name, value, &reason)) {
+      return Fail(why, ::ilc::internal::Concat("ipopt_options: ", reason));
+    }
+  }
   return true;
 }
 

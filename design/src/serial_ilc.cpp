@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <complex>
+#include <limits>
 #include <numbers>
 #include <set>
 #include <utility>
@@ -31,33 +32,61 @@ double SlowestPoleRadius(const SosFilter& filter) {
 }  // namespace
 
 bool QFilterOptions::IsValid(std::string* why) const {
+  return IsValid(std::numeric_limits<double>::quiet_NaN(), why, nullptr);
+}
+
+bool QFilterOptions::IsValid(double sample_time, std::string* why, std::string* field) const {
+  // NaN sample_time (the overload without it) skips the checks that need it.
+  const bool at_sample_time = !std::isnan(sample_time);
+  auto fail = [&](const char* name, const std::string& message) {
+    if (field) *field = name;
+    return Fail(why, message);
+  };
+  if (at_sample_time && !(std::isfinite(sample_time) && sample_time > 0.0)) {
+    return fail("sample_time", internal::Concat("sample_time = ", sample_time, " s, expected > 0"));
+  }
   switch (kind) {
     case QFilterKind::kNone:
       return true;
     case QFilterKind::kButterworth:
-      if (order < 1) return Fail(why, internal::Concat("order = ", order, " must be >= 1"));
+      if (order < 1 || order > 20) {
+        return fail("order", internal::Concat("order = ", order, " must lie in [1, 20]"));
+      }
       if (!std::isfinite(cutoff_hz) || !(cutoff_hz > 0.0)) {
-        return Fail(why, internal::Concat("cutoff_hz = ", cutoff_hz, " must be finite and > 0"));
+        return fail("cutoff_hz",
+                    internal::Concat("cutoff_hz = ", cutoff_hz, " must be finite and > 0"));
+      }
+      if (at_sample_time && !(cutoff_hz < 0.5 / sample_time)) {
+        return fail("cutoff_hz", internal::Concat("cutoff_hz = ", cutoff_hz,
+                                                  " must be below the Nyquist frequency ",
+                                                  0.5 / sample_time, " Hz"));
       }
       break;
     case QFilterKind::kContinuous:
       if (numerator.size() == 0 || !numerator.allFinite()) {
-        return Fail(why, "numerator must be a non-empty list of finite coefficients");
+        return fail("numerator", "numerator must be a non-empty list of finite coefficients");
       }
       if (denominator.size() == 0 || !denominator.allFinite() ||
           PolynomialDegree(denominator) < 0) {
-        return Fail(why, "denominator must be a non-empty list of finite coefficients, not all 0");
+        return fail("denominator",
+                    "denominator must be a non-empty list of finite coefficients, not all 0");
       }
       if (PolynomialDegree(numerator) > PolynomialDegree(denominator)) {
-        return Fail(why, internal::Concat("numerator degree ", PolynomialDegree(numerator),
-                                          " > denominator degree ", PolynomialDegree(denominator),
-                                          ": Q(s) must be proper"));
+        return fail("numerator",
+                    internal::Concat("numerator degree ", PolynomialDegree(numerator),
+                                     " > denominator degree ", PolynomialDegree(denominator),
+                                     ": Q(s) must be proper"));
+      }
+      if (at_sample_time &&
+          !IsStable(ToStateSpace(TransferFunction{numerator, denominator, 0.0}))) {
+        return fail("denominator",
+                    "Q(s) has a pole with Re(s) >= 0; a Q filter must be stable");
       }
       break;
   }
   if (pad_length < -1) {
-    return Fail(why,
-                internal::Concat("pad_length = ", pad_length, " must be >= 0 (or -1: automatic)"));
+    return fail("pad_length", internal::Concat("pad_length = ", pad_length,
+                                               " must be >= 0 (or -1: automatic)"));
   }
   return true;
 }
@@ -67,25 +96,18 @@ QFilter::QFilter() { options_.kind = QFilterKind::kNone; }
 QFilter::QFilter(const QFilterOptions& options, double sample_time)
     : options_(options), sample_time_(sample_time) {
   std::string why;
-  ILC_CHECK_ARGUMENT(options.IsValid(&why), "QFilter: invalid options: ", why);
-  ILC_CHECK_ARGUMENT(std::isfinite(sample_time) && sample_time > 0.0,
-                     "QFilter: sample_time = ", sample_time, " s, expected > 0");
+  ILC_CHECK_ARGUMENT(options.IsValid(sample_time, &why), "QFilter: invalid options: ", why);
   const double fs = 1.0 / sample_time;
   switch (options.kind) {
     case QFilterKind::kNone:
       filter_ = SosFilter(SosFilter().sections(), fs);
       break;
     case QFilterKind::kButterworth:
-      ILC_CHECK_ARGUMENT(options.cutoff_hz < 0.5 * fs, "QFilter: cutoff_hz = ", options.cutoff_hz,
-                         " must be below the Nyquist frequency ", 0.5 * fs, " Hz");
       filter_ = ButterworthLowPass(options.order, options.cutoff_hz, fs);
       break;
     case QFilterKind::kContinuous: {
       const StateSpace continuous =
           ToStateSpace(TransferFunction{options.numerator, options.denominator, 0.0});
-      ILC_CHECK_ARGUMENT(IsStable(continuous),
-                         "QFilter: Q(s) has a pole with Re(s) >= 0; "
-                         "a Q filter must be stable");
       const StateSpace discrete = Discretize(continuous, sample_time);
       if (discrete.states() == 0) {
         Eigen::MatrixXd gain = SosFilter().sections();

@@ -4,7 +4,9 @@
 #include <stdexcept>
 #include <vector>
 
+#include "design_config.h"
 #include "ilc/io/config.h"
+#include "ilc/io/output_folder.h"
 #include "ilc/robot/parameters_io.h"
 #include "ilc/studies/hand_height.h"
 
@@ -29,15 +31,24 @@ ComparisonResult RunCompareWorkflow(const CompareWorkflowOptions& options) {
   for (double h : all) {
     CheckHandHeight(parameters, h, "--heights/--shaper-height", options.parameter_file.string());
   }
+  CompareWorkflowOptions run = options;
+  if (!options.solver_file.empty()) {
+    const ConfigNode root = ConfigNode::LoadFile(options.solver_file);
+    root.RequireOnlyKeys({"solver"});
+    ParseSolverOptions(root["solver"], &run.comparison.norm_optimal.solver);
+  }
   std::string why;
-  if (!options.IsValid(&why)) throw std::invalid_argument(why);
-  return RunComparison(parameters, options.comparison);
+  if (!run.IsValid(&why)) throw std::invalid_argument(why);
+  return RunComparison(parameters, run.comparison);
 }
 
 nlohmann::json CompareSummaryJson(const ComparisonResult& result,
                                   const CompareWorkflowOptions& options) {
   nlohmann::json summary = ComparisonSummaryJson(result, options.comparison);
   summary["options"]["params"] = options.parameter_file.lexically_normal().string();
+  if (!options.solver_file.empty()) {
+    summary["options"]["solver_file"] = options.solver_file.lexically_normal().string();
+  }
   return summary;
 }
 
@@ -54,12 +65,13 @@ std::string CompareReport(const ComparisonResult& result, const CompareWorkflowO
 
 fs::path WriteCompareOutputs(const ComparisonResult& result, const CompareWorkflowOptions& options,
                              const fs::path& out_dir, const PlotOptions& plot_options) {
-  fs::create_directories(out_dir);
+  // The folder is replaced whole; one that holds an input is refused.
+  OutputFolder folder(out_dir, {options.parameter_file, options.solver_file}, "--out");
   nlohmann::json summary = CompareSummaryJson(result, options);
   nlohmann::json plots = nlohmann::json::object();
   auto render = [&](const Figure& f, const std::string& stem) {
     for (const char* ext : {".png", ".svg"}) {
-      const PlotSummary p = RenderFigure(f, out_dir / (stem + ext), plot_options);
+      const PlotSummary p = RenderFigure(f, folder.Path(stem + ext), plot_options);
       plots[stem + ext] = ToString(p.status);
     }
   };
@@ -70,9 +82,9 @@ fs::path WriteCompareOutputs(const ComparisonResult& result, const CompareWorkfl
     render(ComparisonErrorFigure(h), stem.str());
   }
   summary["plots"] = plots;
-  const fs::path path = out_dir / "summary.json";
-  WriteJson(path, summary);
-  return path;
+  WriteJson(folder.Path("summary.json"), summary);
+  folder.Commit();
+  return folder.target() / "summary.json";
 }
 
 }  // namespace ilc::studies

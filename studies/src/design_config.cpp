@@ -1,7 +1,9 @@
 #include "design_config.h"
 
+#include <array>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 #include <nlohmann/json.hpp>
 
@@ -39,24 +41,19 @@ QFilterOptions ParseQFilterOptions(const ConfigNode& node, double sample_time) {
   QFilterOptions options;
   options.kind = node.GetEnum("type", kQFilterKindNames);
   if (options.kind == QFilterKind::kButterworth) {
-    options.order = node.GetInRange<int>("order", 1, 20, defaults.order);
-    options.cutoff_hz = node.GetPositive<double>("cutoff_hz", defaults.cutoff_hz);
-    if (!(options.cutoff_hz < 0.5 / sample_time)) {
-      throw node["cutoff_hz"].Error(::ilc::internal::Concat("must be below the Nyquist frequency ",
-                                                            0.5 / sample_time, " Hz"));
-    }
+    options.order = node.Get<int>("order", defaults.order);
+    options.cutoff_hz = node.Get<double>("cutoff_hz", defaults.cutoff_hz);
   } else if (options.kind == QFilterKind::kContinuous) {
     options.numerator = node.Get<Eigen::VectorXd>("numerator");
     options.denominator = node.Get<Eigen::VectorXd>("denominator");
   }
   options.zero_phase = node.Get("zero_phase", defaults.zero_phase);
   options.pad_type = node.GetEnum("pad", kPadTypeNames, defaults.pad_type);
-  std::string why;
-  if (!options.IsValid(&why)) throw node.Error(why);
-  try {
-    const QFilter check(options, sample_time);
-  } catch (const std::invalid_argument& e) {
-    throw node.Error(e.what());
+  // Every condition is QFilterOptions::IsValid's; the error points at the
+  // key of the field it names.
+  std::string why, field;
+  if (!options.IsValid(sample_time, &why, &field)) {
+    throw node.Has(field) ? node[field].Error(why) : node.Error(why);
   }
   return options;
 }
@@ -74,6 +71,100 @@ nlohmann::json QFilterOptionsJson(const QFilterOptions& options) {
   }
   j["zero_phase"] = options.zero_phase;
   j["pad"] = NameOf(kPadTypeNames, options.pad_type);
+  return j;
+}
+
+namespace {
+
+// One key of the `solver:` map: its section and name, and how it is read
+// into and written from its field of NormOptimalOptions.
+struct SolverKey {
+  std::string_view section, key;
+  void (*read)(const ConfigNode& node, NormOptimalOptions* options);
+  nlohmann::json (*write)(const NormOptimalOptions& options);
+};
+
+template <auto Field>
+constexpr SolverKey Key(std::string_view section, std::string_view key) {
+  return {section, key,
+          [](const ConfigNode& node, NormOptimalOptions* options) {
+            using T = std::remove_reference_t<decltype(options->*Field)>;
+            if constexpr (std::is_same_v<T, Eigen::Index>) {
+              options->*Field = node.As<int>();
+            } else {
+              options->*Field = node.As<T>();
+            }
+          },
+          [](const NormOptimalOptions& options) { return nlohmann::json(options.*Field); }};
+}
+
+constexpr std::array kSolverKeys{
+    Key<&NormOptimalOptions::riccati_stationary_tolerance>("riccati", "stationary_tolerance"),
+    Key<&NormOptimalOptions::cholmod_penalty>("cholmod", "penalty"),
+    Key<&NormOptimalOptions::cholmod_tolerance>("cholmod", "tolerance"),
+    Key<&NormOptimalOptions::cholmod_max_refinements>("cholmod", "max_refinements"),
+    Key<&NormOptimalOptions::max_dense_entries>("dense", "max_entries"),
+    Key<&NormOptimalOptions::ipm_tolerance>("ipm", "tolerance"),
+    Key<&NormOptimalOptions::ipm_max_iterations>("ipm", "max_iterations"),
+    Key<&NormOptimalOptions::ipm_warm_start>("ipm", "warm_start"),
+    Key<&NormOptimalOptions::ipopt_tolerance>("ipopt", "tolerance"),
+    Key<&NormOptimalOptions::ipopt_max_iterations>("ipopt", "max_iterations"),
+    Key<&NormOptimalOptions::ipopt_warm_start>("ipopt", "warm_start"),
+    Key<&NormOptimalOptions::ipopt_mehrotra>("ipopt", "mehrotra"),
+    Key<&NormOptimalOptions::ipopt_print_level>("ipopt", "print_level"),
+    Key<&NormOptimalOptions::ipopt_block_samples>("ipopt", "block_samples"),
+    Key<&NormOptimalOptions::ipopt_linear_solver>("ipopt", "linear_solver"),
+};
+constexpr std::array<std::string_view, 5> kSolverSections{"riccati", "cholmod", "dense", "ipm",
+                                                          "ipopt"};
+
+// Throws at `node` if *options became invalid by the key just read.
+void CheckAt(const ConfigNode& node, const NormOptimalOptions& options) {
+  std::string why;
+  if (!options.IsValid(&why)) throw node.Error(why);
+}
+
+}  // namespace
+
+void ParseSolverOptions(const ConfigNode& node, NormOptimalOptions* options) {
+  ILC_CHECK_ARGUMENT(options != nullptr, "ParseSolverOptions: options is null");
+  node.RequireOnlyKeys(std::vector<std::string>(kSolverSections.begin(), kSolverSections.end()));
+  // Validated after every key: the options are valid before it, so the key
+  // that makes them invalid is the one to point at.
+  CheckAt(node, *options);
+  for (const std::string_view section : kSolverSections) {
+    const std::string name(section);
+    if (!node.Has(name)) continue;
+    const ConfigNode block = node[name];
+    std::vector<std::string> allowed;
+    for (const SolverKey& k : kSolverKeys) {
+      if (k.section == section) allowed.emplace_back(k.key);
+    }
+    if (section == "ipopt") allowed.emplace_back("options");
+    block.RequireOnlyKeys(allowed);
+    for (const SolverKey& k : kSolverKeys) {
+      const std::string key(k.key);
+      if (k.section != section || !block.Has(key)) continue;
+      k.read(block[key], options);
+      CheckAt(block[key], *options);
+    }
+    if (section == "ipopt" && block.Has("options")) {
+      const ConfigNode extra = block["options"];
+      if (!extra.IsMap()) throw extra.Error("expected a map of Ipopt option names to values");
+      for (const std::string& option : extra.Keys()) {
+        options->ipopt_options[option] = extra[option].As<std::string>();
+        CheckAt(extra[option], *options);
+      }
+    }
+  }
+}
+
+nlohmann::json SolverOptionsJson(const NormOptimalOptions& options) {
+  nlohmann::json j = nlohmann::json::object();
+  for (const SolverKey& k : kSolverKeys) j[std::string(k.section)][std::string(k.key)] = k.write(options);
+  nlohmann::json extra = nlohmann::json::object();
+  for (const auto& [name, value] : options.ipopt_options) extra[name] = value;
+  j["ipopt"]["options"] = extra;
   return j;
 }
 

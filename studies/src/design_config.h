@@ -7,6 +7,7 @@
 #include <nlohmann/json_fwd.hpp>
 
 #include "ilc/io/config.h"
+#include "ilc/design/norm_optimal.h"
 #include "ilc/design/serial_ilc.h"
 #include "ilc/design/zpetc.h"
 
@@ -24,11 +25,35 @@ nlohmann::json InversionOptionsJson(const design::PlantInverseOptions& options);
 /// `cutoff_hz` (below Nyquist), `numerator`/`denominator` (continuous, in
 /// s), `zero_phase`, `pad` constant | odd | even | none. Absent keys take
 /// the defaults of design::QFilterOptions (5th order, 2 Hz, zero phase,
-/// constant pad): one rule for every file that holds a Q filter. The
-/// filter is built once to check it at sample_time (s).
+/// constant pad): one rule for every file that holds a Q filter. Checked
+/// by QFilterOptions::IsValid at sample_time (s), the error at the key of
+/// the offending field.
 design::QFilterOptions ParseQFilterOptions(const ConfigNode& node, double sample_time);
 
 /// The same keys written from options (the inverse of ParseQFilterOptions).
 nlohmann::json QFilterOptionsJson(const design::QFilterOptions& options);
+
+/// A `solver:` map: the numerical options of the norm-optimal backends,
+/// one section per backend, every key optional (absent keys keep the value
+/// in *options):
+///
+///   solver:
+///     riccati: {stationary_tolerance: 1e-12}
+///     cholmod: {penalty: 1e6, tolerance: 1e-13, max_refinements: 30}
+///     dense:   {max_entries: 16000000}
+///     ipm:     {tolerance: 1e-10, max_iterations: 100, warm_start: true}
+///     ipopt:   {tolerance: 1e-9, max_iterations: 500, warm_start: true,
+///               mehrotra: true, print_level: 0, block_samples: 0,
+///               linear_solver: mumps, options: {bound_relax_factor: 0}}
+///
+/// Each key maps onto one field of design::NormOptimalOptions (the table in
+/// design_config.cpp); every condition is NormOptimalOptions::IsValid's,
+/// reported at the key that breaks it. ipopt.options are Ipopt's own
+/// options by name, typed and range-checked by Ipopt's registry.
+void ParseSolverOptions(const ConfigNode& node, design::NormOptimalOptions* options);
+
+/// The same map written from options, every key (the inverse of
+/// ParseSolverOptions).
+nlohmann::json SolverOptionsJson(const design::NormOptimalOptions& options);
 
 }  // namespace ilc::studies

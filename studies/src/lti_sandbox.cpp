@@ -156,9 +156,12 @@ SandboxLaw ParseLaw(const ConfigNode& node, const StateSpace& model,
     const bool constrained = type == "constrained-norm-optimal";
     law.kind = constrained ? SandboxLawKind::kConstrainedNormOptimal : SandboxLawKind::kNormOptimal;
     if (constrained) {
-      node.RequireOnlyKeys(
-          {"type", "Q", "R", "S", "u_min", "u_max", "rate_min", "rate_max", "y_min", "y_max"});
-      law.backend = NormOptimalBackend::kIpopt;
+      node.RequireOnlyKeys({"type", "Q", "R", "S", "u_min", "u_max", "rate_min", "rate_max",
+                            "y_min", "y_max", "backend", "solver"});
+      law.solver.backend = node.Has("backend")
+                               ? *FromName(kNormOptimalBackendNames,
+                                           node["backend"].AsChoice({"ipm", "ipopt"}))
+                               : NormOptimalBackend::kInteriorPoint;
       auto& b = law.constraints;
       if (node.Has("u_min")) b.u_min = ParseBound(node["u_min"], c, "one per correction input");
       if (node.Has("u_max")) b.u_max = ParseBound(node["u_max"], c, "one per correction input");
@@ -178,14 +181,11 @@ SandboxLaw ParseLaw(const ConfigNode& node, const StateSpace& model,
             "(or type norm-optimal)");
       }
     } else {
-      node.RequireOnlyKeys({"type", "Q", "R", "S", "backend"});
-      const std::string backend =
-          node.GetChoice("backend", {"riccati", "cholmod", "dense", "ipopt"}, "riccati");
-      law.backend = backend == "riccati"   ? NormOptimalBackend::kRiccati
-                    : backend == "cholmod" ? NormOptimalBackend::kCholmod
-                    : backend == "dense"   ? NormOptimalBackend::kDenseReference
-                                           : NormOptimalBackend::kIpopt;
+      node.RequireOnlyKeys({"type", "Q", "R", "S", "backend", "solver"});
+      law.solver.backend =
+          node.GetEnum("backend", kNormOptimalBackendNames, NormOptimalBackend::kRiccati);
     }
+    if (node.Has("solver")) ParseSolverOptions(node["solver"], &law.solver);
     law.Q = ParseWeight(node["Q"], p, "Q is p x p, one row per output");
     if (law.Q.isZero(0.0)) throw node["Q"].Error("must not be zero");
     law.R = node.Has("R") ? ParseWeight(node["R"], c, "R is c x c, one row per correction input")
@@ -380,6 +380,13 @@ bool LtiSandboxConfig::IsValid(std::string* why) const {
           !law.constraints.IsValid(c, p, &reason)) {
         return Fail(why, "law constraints: " + reason);
       }
+      if (law.kind == SandboxLawKind::kConstrainedNormOptimal &&
+          law.solver.backend != NormOptimalBackend::kInteriorPoint &&
+          law.solver.backend != NormOptimalBackend::kIpopt) {
+        return Fail(why, internal::Concat("law.backend ", ToString(law.solver.backend),
+                                          " cannot solve the constrained law: use ipm or ipopt"));
+      }
+      if (!law.solver.IsValid(&reason)) return Fail(why, "law.solver: " + reason);
       break;
     }
     case SandboxLawKind::kPlantInverse:
@@ -487,7 +494,7 @@ LtiSandboxResult RunLtiSandbox(const LtiSandboxConfig& config,
     case SandboxLawKind::kNormOptimal:
     case SandboxLawKind::kConstrainedNormOptimal: {
       NormOptimalLawOptions options;
-      options.solver.backend = law.backend;
+      options.solver = law.solver;
       options.weights.Q = Weight::Block(law.Q);
       if (law.R.size() > 0 && !law.R.isZero(0.0)) options.weights.R = Weight::Block(law.R);
       if (law.S.size() > 0 && !law.S.isZero(0.0)) options.weights.S = Weight::Block(law.S);
@@ -583,7 +590,8 @@ nlohmann::json SandboxSummaryJson(const LtiSandboxConfig& config, const LtiSandb
       l["Q"] = MatrixToJson(law.Q);
       l["R"] = MatrixToJson(law.R);
       l["S"] = MatrixToJson(law.S);
-      l["backend"] = ToString(law.backend);
+      l["backend"] = ToString(law.solver.backend);
+      l["solver"] = SolverOptionsJson(law.solver);
       if (!law.constraints.empty()) {
         nlohmann::json bounds;
         const auto put = [&](const char* key, const Eigen::VectorXd& v) {
@@ -644,6 +652,9 @@ nlohmann::json SandboxSummaryJson(const LtiSandboxConfig& config, const LtiSandb
       x["time_s"] = u.time_s;
       x["report"] = u.BriefReport();
       if (u.backend == NormOptimalBackend::kIpopt) x["ipopt_status"] = u.ipopt.status_name;
+      if (u.backend == NormOptimalBackend::kInteriorPoint) {
+        x["ipm_status"] = u.interior_point.status_name;
+      }
       updates.push_back(x);
     }
     solver["updates"] = updates;

@@ -1,5 +1,7 @@
 #include "ilc/studies/robot_comparison.h"
 
+#include "design_config.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -87,22 +89,6 @@ void CheckBounds(const Eigen::VectorXd& u, const NormOptimalConstraints& c, doub
   }
 }
 
-ComparisonIteration FromStudy(const RobotStudyIteration& s, double rho) {
-  ComparisonIteration it;
-  it.iteration = s.iteration;
-  it.tip_x_rms_mm = s.summary.tip_x_rms_mm;
-  it.tip_x_min_mm = s.summary.tip_x_min_mm;
-  it.tip_x_max_mm = s.summary.tip_x_max_mm;
-  it.tip_x_peak_to_peak_mm = s.tip_x_peak_to_peak_mm;
-  it.error_norm_mm = std::hypot(s.delta_prime_rms_mm, rho * s.phi_e_rms_mrad);
-  it.true_tip_x_rms_mm = s.true_tip_x_rms_mm;
-  it.true_error_norm_mm = std::hypot(s.true_delta_prime_rms_mm, rho * s.true_phi_e_rms_mrad);
-  it.correction1_max_abs = s.correction1_max_abs;
-  it.correction2_max_abs = s.correction2_max_abs;
-  it.solver_status = "serial";
-  return it;
-}
-
 nlohmann::json Finite(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
 
 }  // namespace
@@ -151,9 +137,21 @@ bool NormOptimalRobotOptions::IsValid(std::string* why) const {
   if (trust_factor > 1.0 && !(s_weight > 0.0)) {
     return fail("the trust region (trust_factor > 1) scales S: s_weight must be > 0");
   }
-  if (!constraints.empty() && solver.backend != NormOptimalBackend::kIpopt) {
-    return fail("constraints need solver.backend = kIpopt");
+  const auto constrained_backend = [](NormOptimalBackend b) {
+    return b == NormOptimalBackend::kIpopt || b == NormOptimalBackend::kInteriorPoint;
+  };
+  if (!constraints.empty() && !constrained_backend(solver.backend)) {
+    return fail(internal::Concat("constraints need backend ipm or ipopt, got ",
+                                 ToString(solver.backend)));
   }
+  if (cross_check) {
+    if (!constraints.empty() && !constrained_backend(cross_check->backend)) {
+      return fail(internal::Concat("constraints need backend ipm or ipopt, the cross-check has ",
+                                   ToString(cross_check->backend)));
+    }
+    if (!cross_check->IsValid(why)) return false;
+  }
+  if (!solver.IsValid(why)) return false;
   return constraints.IsValid(2, 2, why);
 }
 
@@ -171,6 +169,12 @@ bool ComparisonOptions::IsValid(std::string* why) const {
   if (!(bound_fraction > 0.0 && rate_bound_fraction > 0.0)) {
     return fail("bound_fraction, rate_bound_fraction must be > 0");
   }
+  if (constrained_backend != NormOptimalBackend::kIpopt &&
+      constrained_backend != NormOptimalBackend::kInteriorPoint) {
+    return fail(internal::Concat("constrained_backend must be ipopt or ipm, got ",
+                                 ToString(constrained_backend)));
+  }
+  if (!norm_optimal.solver.IsValid(why)) return false;
   if (!fit.IsValid(why)) return false;
   return simulation.IsValid(why);
 }
@@ -332,6 +336,60 @@ ComparisonIteration MeasureTrial(int iteration, const robot::SimulationResult& r
   return it;
 }
 
+namespace {
+
+// The constrained QP's objective at the backend's solution (NaN for the
+// unconstrained backends).
+double QpObjective(const NormOptimalSummary& s) {
+  if (s.backend == NormOptimalBackend::kIpopt) return s.ipopt.objective;
+  if (s.backend == NormOptimalBackend::kInteriorPoint) return s.interior_point.objective;
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
+// A norm-optimal law whose every update is solved a second time by another
+// law (another backend) from the same data; the first law's corrections are
+// the ones returned. The second solve runs first, because u_next may alias
+// u_j.
+class CrossCheckedLaw final : public LearningLaw {
+ public:
+  CrossCheckedLaw(NormOptimalLaw* law, NormOptimalLaw* check) : law_(law), check_(check) {}
+  const char* name() const override { return law_->name(); }
+  Eigen::Index samples() const override { return law_->samples(); }
+  Eigen::Index inputs() const override { return law_->inputs(); }
+  Eigen::Index outputs() const override { return law_->outputs(); }
+  bool NeedsOutput() const override { return law_->NeedsOutput(); }
+
+  void Reweight(const NormOptimalWeights& weights) {
+    law_->Reweight(weights);
+    if (check_) check_->Reweight(weights);
+  }
+  /// The last update of the cross-check, and max |its u_next - the law's u_next|.
+  const LearningLawSummary& check_summary() const { return check_summary_; }
+  double max_difference() const { return max_difference_; }
+
+ protected:
+  LearningLawSummary DoUpdate(const Eigen::Ref<const Eigen::MatrixXd>& u_j,
+                              const Eigen::Ref<const Eigen::MatrixXd>& e_j,
+                              const Eigen::Ref<const Eigen::MatrixXd>& y_j,
+                              Eigen::MatrixXd* u_next) override {
+    if (check_) check_summary_ = check_->Update(u_j, e_j, y_j, &check_next_);
+    const LearningLawSummary summary = law_->Update(u_j, e_j, y_j, u_next);
+    max_difference_ = check_ && check_summary_.IsUsable() && summary.IsUsable()
+                          ? (check_next_ - *u_next).cwiseAbs().maxCoeff()
+                          : std::numeric_limits<double>::quiet_NaN();
+    return summary;
+  }
+
+ private:
+  NormOptimalLaw* law_;
+  NormOptimalLaw* check_;  // null: no cross-check
+  LearningLawSummary check_summary_;
+  Eigen::MatrixXd check_next_;
+  double max_difference_ = std::numeric_limits<double>::quiet_NaN();
+};
+
+}  // namespace
+
 ComparisonRun RunNormOptimalRobotIlc(
     const robot::RobotParameters& plant, const robot::Reference& reference,
     const robot::SimulationOptions& simulation, const IdentifiedRobotModel& model,
@@ -367,8 +425,15 @@ ComparisonRun RunNormOptimalRobotIlc(
   law_options.solver = options.solver;
   law_options.weights = weights(s_weight);
   law_options.constraints = options.constraints;
-  NormOptimalLaw law(lifted, law_options);
-  const NormOptimalSetupSummary setup = law.setup();
+  NormOptimalLaw primary(lifted, law_options);
+  std::optional<NormOptimalLaw> check;
+  if (options.cross_check) {
+    NormOptimalLawOptions check_options = law_options;
+    check_options.solver = *options.cross_check;
+    check.emplace(lifted, check_options);
+  }
+  CrossCheckedLaw law(&primary, check ? &*check : nullptr);
+  const NormOptimalSetupSummary setup = primary.setup();
   const bool trust = options.trust_factor > 1.0;
   auto cost = [rho](const Eigen::MatrixXd& e) { return ErrorCost(ToSupervector(e), rho); };
 
@@ -412,6 +477,22 @@ ComparisonRun RunNormOptimalRobotIlc(
     it.predicted_error_norm_mm = predicted;
     it.solve_time_s = t.update.time_s;
     it.solver_status = ToString(t.update.norm_optimal->termination);
+    it.solver_backend = ToString(t.update.norm_optimal->backend);
+    it.solver_iterations = t.update.norm_optimal->iterations;
+    if (check) {
+      const LearningLawSummary& c = law.check_summary();
+      if (c.norm_optimal) {
+        it.cross_check_iterations = c.norm_optimal->iterations;
+        const double applied = QpObjective(*t.update.norm_optimal);
+        it.cross_check_objective_difference =
+            (QpObjective(*c.norm_optimal) - applied) / std::max(1e-300, std::abs(applied));
+      }
+      it.cross_check_backend = ToString(options.cross_check->backend);
+      it.cross_check_status =
+          c.norm_optimal ? ToString(c.norm_optimal->termination) : ToString(c.status);
+      it.cross_check_time_s = c.time_s;
+      it.cross_check_max_difference = law.max_difference();
+    }
     it.s_weight = s_weight;
     const Eigen::VectorXd u_next = ToSupervector(t.input);
     CheckBounds(u_next, options.constraints, &it.constraint_violation, &it.active_bounds);
@@ -527,6 +608,7 @@ ComparisonResult RunComparison(const robot::RobotParameters& plant,
   };
 
   ComparisonResult result;
+  result.solver = options.norm_optimal.solver;
   // The shapers are tuned once, at shaper_height_m.
   std::vector<Prepared> prepared;
   for (double h : options.heights) prepared.push_back(prepare(h));
@@ -585,15 +667,20 @@ ComparisonResult RunComparison(const robot::RobotParameters& plant,
       so.simulation = sim;
       so.iterations = options.iterations;
       auto cb = report("paper", h);
-      const double rho = out.rho_m;
-      so.on_trial = [&](const RobotStudyIteration& s) { cb(FromStudy(s, rho)); };
-      const auto t0 = std::chrono::steady_clock::now();
-      const RobotStudyResult study = RunRobotStudy(plant, so);
       ComparisonRun run;
       run.method = "paper";
       run.height_m = h;
-      for (const RobotStudyIteration& s : study.iterations)
-        run.iterations.push_back(FromStudy(s, rho));
+      // Every method's trials are measured by MeasureTrial from their runs.
+      so.on_run = [&](const RobotStudyIteration& s, const robot::SimulationResult& trial) {
+        ComparisonIteration it = MeasureTrial(s.iteration, trial, out.rho_m);
+        it.correction1_max_abs = s.correction1_max_abs;
+        it.correction2_max_abs = s.correction2_max_abs;
+        it.solver_status = "serial";
+        run.iterations.push_back(it);
+        cb(it);
+      };
+      const auto t0 = std::chrono::steady_clock::now();
+      const RobotStudyResult study = RunRobotStudy(plant, so);
       run.first = study.first;
       run.last = study.last;
       run.wall_time_s = Seconds(t0);
@@ -605,8 +692,10 @@ ComparisonResult RunComparison(const robot::RobotParameters& plant,
       NormOptimalRobotOptions no = options.norm_optimal;
       no.iterations = options.iterations;
       no.constraints = {};
-      if (no.solver.backend == NormOptimalBackend::kIpopt)
+      if (no.solver.backend == NormOptimalBackend::kIpopt ||
+          no.solver.backend == NormOptimalBackend::kInteriorPoint) {
         no.solver.backend = NormOptimalBackend::kRiccati;
+      }
       unconstrained = RunNormOptimalRobotIlc(plant, p.reference, sim, p.model, p.first, no,
                                              report("norm_optimal", h));
       unconstrained.height_m = h;
@@ -615,8 +704,15 @@ ComparisonResult RunComparison(const robot::RobotParameters& plant,
       // Bounds: fractions of the unconstrained law's extremes.
       NormOptimalRobotOptions co = options.norm_optimal;
       co.iterations = options.iterations;
-      co.solver.backend = NormOptimalBackend::kIpopt;
-      co.solver.ipopt_numeric_options.emplace("bound_relax_factor", 0.0);
+      // Ipopt relaxes the bounds by 1e-8 by default; both solvers keep them exactly.
+      co.solver.ipopt_options.emplace("bound_relax_factor", "0");
+      co.solver.backend = options.constrained_backend;
+      if (options.constrained_cross_check) {
+        co.cross_check = co.solver;
+        co.cross_check->backend = options.constrained_backend == NormOptimalBackend::kIpopt
+                                      ? NormOptimalBackend::kInteriorPoint
+                                      : NormOptimalBackend::kIpopt;
+      }
       co.trust_factor = options.constrained_trust_factor;
       Eigen::Vector2d umax = Eigen::Vector2d::Zero(), rmax = Eigen::Vector2d::Zero();
       for (const ComparisonIteration& it : unconstrained.iterations) {
@@ -680,6 +776,9 @@ nlohmann::json ComparisonSummaryJson(const ComparisonResult& result,
                   {"s_weight", options.norm_optimal.s_weight},
                   {"r_weight", options.norm_optimal.r_weight},
                   {"backend", ToString(options.norm_optimal.solver.backend)},
+                  {"constrained_backend", ToString(options.constrained_backend)},
+                  {"constrained_cross_check", options.constrained_cross_check},
+                  {"solver", SolverOptionsJson(result.solver)},
                   {"bound_fraction", options.bound_fraction},
                   {"constrained_trust_factor", options.constrained_trust_factor},
                   {"rate_bound_fraction", options.rate_bound_fraction}};
@@ -748,6 +847,17 @@ nlohmann::json ComparisonSummaryJson(const ComparisonResult& result,
                        {"rejected", it.rejected},
                        {"correction1_max_abs", it.correction1_max_abs},
                        {"correction2_max_abs", it.correction2_max_abs}});
+        if (!it.cross_check_backend.empty()) {
+          its.back()["solver_iterations"] = it.solver_iterations;
+          its.back()["cross_check"] = {{"backend", it.cross_check_backend},
+                                       {"status", it.cross_check_status},
+                                       {"iterations", it.cross_check_iterations},
+                                       {"objective_difference",
+                                        Finite(it.cross_check_objective_difference)},
+                                       {"solve_time_s", Finite(it.cross_check_time_s)},
+                                       {"max_correction_difference",
+                                        Finite(it.cross_check_max_difference)}};
+        }
       }
       methods[r.method] = {{"iterations", its}, {"wall_time_s", r.wall_time_s}};
     }
@@ -845,6 +955,40 @@ std::string ComparisonReport(const ComparisonResult& result) {
         s << std::setw(17) << cell.str();
       }
       s << "\n";
+    }
+    // The constrained law's two solvers, trial by trial.
+    for (const ComparisonRun& r : h.runs) {
+      if (r.iterations.size() < 2 || r.iterations[1].cross_check_backend.empty()) continue;
+      const std::string primary = r.iterations[1].solver_backend;
+      const std::string check = r.iterations[1].cross_check_backend;
+      s << "  " << r.method << " law, both solvers per update: time s (iterations) of "
+        << primary << " (applied) and " << check
+        << ", largest |correction difference| (motor rad), objective difference (relative)\n";
+      s << "  iter" << std::setw(17) << primary << std::setw(17) << check << std::setw(12)
+        << "max diff" << std::setw(12) << "objective\n";
+      double worst = 0.0, worst_objective = 0.0, total = 0.0, total_check = 0.0;
+      auto cell = [](double time, int iterations) {
+        std::ostringstream c;
+        c << std::fixed << std::setprecision(3) << time << " (" << iterations << ")";
+        return c.str();
+      };
+      for (std::size_t k = 1; k < r.iterations.size(); ++k) {
+        const ComparisonIteration& it = r.iterations[k];
+        s << "  " << std::setw(4) << it.iteration << std::setw(17)
+          << cell(it.solve_time_s, it.solver_iterations) << std::setw(17)
+          << cell(it.cross_check_time_s, it.cross_check_iterations) << std::scientific
+          << std::setprecision(2) << std::setw(12) << it.cross_check_max_difference
+          << std::setw(12) << it.cross_check_objective_difference << std::fixed
+          << std::setprecision(3) << "\n";
+        worst = std::max(worst, it.cross_check_max_difference);
+        worst_objective = std::max(worst_objective, std::abs(it.cross_check_objective_difference));
+        total += it.solve_time_s;
+        total_check += it.cross_check_time_s;
+      }
+      s << "  total" << std::setw(16) << cell(total, 0).substr(0, cell(total, 0).find(' '))
+        << std::setw(17) << cell(total_check, 0).substr(0, cell(total_check, 0).find(' '))
+        << std::scientific << std::setprecision(2) << std::setw(12) << worst << std::setw(12)
+        << worst_objective << std::fixed << std::setprecision(3) << "\n";
     }
   }
   return s.str();

@@ -352,6 +352,7 @@ RobotStudyResult RunRobotStudy(const robot::RobotParameters& plant,
     }
     if (j == options.iterations) result.last = run;
     if (options.on_trial) options.on_trial(it);
+    if (options.on_run) options.on_run(it, run);
   };
   const TrialLoopResult trials = RunTrialLoop(law, robot_plant, loop, hooks);
   for (std::size_t j = 0; j < trials.updates.size() && j < result.iterations.size(); ++j) {

@@ -245,7 +245,7 @@ TEST(LearningLaw, ConstrainedNormOptimalNeedsTheMeasuredOutput) {
   options.solver.backend = NormOptimalBackend::kRiccati;
   std::string why;
   EXPECT_FALSE(options.IsValid(2, 2, n, &why));
-  EXPECT_NE(why.find("constraints need backend ipopt"), std::string::npos) << why;
+  EXPECT_NE(why.find("constraints need backend ipm or ipopt, got riccati"), std::string::npos) << why;
 }
 
 TEST(LearningLaw, SerialAdapterEqualsSerialIlcDirectly) {

@@ -100,7 +100,7 @@ NormOptimalOptions Options(NormOptimalBackend backend) {
   o.ipm_tolerance = 1e-12;
   // Ipopt relaxes the bounds by 1e-8 of their size by default, which lowers
   // its objective below the true constrained optimum by about that much.
-  o.ipopt_numeric_options["bound_relax_factor"] = 0.0;
+  o.ipopt_options["bound_relax_factor"] = "0";
   return o;
 }
 

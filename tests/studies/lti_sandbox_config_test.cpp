@@ -128,7 +128,7 @@ TEST_F(LtiSandboxConfigTest, NormOptimalWeightsAndBoundsAreRead) {
                    "  type: constrained-norm-optimal\n  Q: [[2]]\n  S: [0.01]\n"
                    "  u_min: -2\n  u_max: [3]\n  y_max: .inf\n"));
   EXPECT_EQ(config.law.kind, SandboxLawKind::kConstrainedNormOptimal);
-  EXPECT_EQ(config.law.backend, NormOptimalBackend::kIpopt);
+  EXPECT_EQ(config.law.solver.backend, NormOptimalBackend::kInteriorPoint);  // the default
   EXPECT_EQ(config.law.Q(0, 0), 2.0);
   EXPECT_EQ(config.law.S(0, 0), 0.01);
   EXPECT_EQ(config.law.R(0, 0), 0.0);
@@ -147,6 +147,59 @@ TEST_F(LtiSandboxConfigTest, NormOptimalWeightsAndBoundsAreRead) {
                       "  type: gradient\n  step: 0.5\n", "  type: plant-inverse\n"));
   EXPECT_THAT(mimo, HasSubstr("field 'law.type': plant-inverse needs one correction input and "
                               "one output (SISO), got 2 correction inputs"));
+}
+
+TEST_F(LtiSandboxConfigTest, SolverBlockIsReadIntoTheOptions) {
+  const std::string law =
+      "  type: constrained-norm-optimal\n  Q: [[2]]\n  u_max: 1\n  backend: ipopt\n"
+      "  solver:\n    ipm: {tolerance: 1e-8, max_iterations: 7, warm_start: false}\n"
+      "    ipopt: {tolerance: 1e-7, max_iterations: 33, mehrotra: false, linear_solver: mumps,\n"
+      "            options: {bound_relax_factor: 0, mu_strategy: monotone, "
+      "max_soc: 2}}\n";
+  const LtiSandboxConfig config = Load(Replace(kValid, "  type: gradient\n  step: 0.5\n", law));
+  const NormOptimalOptions& o = config.law.solver;
+  const NormOptimalOptions defaults;
+  EXPECT_EQ(o.backend, NormOptimalBackend::kIpopt);
+  EXPECT_EQ(o.ipm_tolerance, 1e-8);
+  EXPECT_EQ(o.ipm_max_iterations, 7);
+  EXPECT_FALSE(o.ipm_warm_start);
+  EXPECT_EQ(o.ipopt_tolerance, 1e-7);
+  EXPECT_EQ(o.ipopt_max_iterations, 33);
+  EXPECT_FALSE(o.ipopt_mehrotra);
+  EXPECT_TRUE(o.ipopt_warm_start);  // absent keys keep the defaults
+  EXPECT_EQ(o.cholmod_penalty, defaults.cholmod_penalty);
+  EXPECT_EQ(o.ipopt_options.at("bound_relax_factor"), "0");
+  EXPECT_EQ(o.ipopt_options.at("mu_strategy"), "monotone");
+  EXPECT_EQ(o.ipopt_options.at("max_soc"), "2");
+
+  // Each bad value is reported at its key, with the condition of
+  // NormOptimalOptions::IsValid or Ipopt's registry.
+  const auto error = [&](const std::string& solver) {
+    return ErrorOf(Replace(kValid, "  type: gradient\n  step: 0.5\n",
+                           "  type: constrained-norm-optimal\n  Q: [[2]]\n  u_max: 1\n"
+                           "  solver:\n" + solver));
+  };
+  EXPECT_THAT(error("    ipm: {tolerance: 0.5}\n"),
+              HasSubstr("field 'law.solver.ipm.tolerance': ipm_tolerance must lie in (0, 1e-2], "
+                        "got 0.5"));
+  EXPECT_THAT(error("    ipm: {max_iterations: 0}\n"),
+              HasSubstr("field 'law.solver.ipm.max_iterations': ipm_max_iterations must be >= 1"));
+  EXPECT_THAT(error("    ipm: {tolerence: 1e-8}\n"),
+              HasSubstr("unknown key 'law.solver.ipm.tolerence' (did you mean 'tolerance'?)"));
+  EXPECT_THAT(error("    ipopt: {options: {mu_strategy: fast}}\n"),
+              HasSubstr("field 'law.solver.ipopt.options.mu_strategy': ipopt_options: Ipopt "
+                        "option 'mu_strategy' does not take the value 'fast'"));
+  EXPECT_THAT(error("    ipopt: {options: {bound_relax_factr: 0}}\n"),
+              HasSubstr("Ipopt has no option 'bound_relax_factr'"));
+  EXPECT_THAT(error("    ipopt: {options: {max_soc: 1.5}}\n"),
+              HasSubstr("Ipopt option 'max_soc' expects an integer >= 0, got '1.5'"));
+  EXPECT_THAT(error("    ipopt: {options: {mu_init: -1}}\n"),
+              HasSubstr("Ipopt option 'mu_init' expects a number > 0, got '-1'"));
+  // Only the two constrained backends solve the constrained law.
+  EXPECT_THAT(ErrorOf(Replace(kValid, "  type: gradient\n  step: 0.5\n",
+                              "  type: constrained-norm-optimal\n  Q: [[2]]\n  u_max: 1\n"
+                              "  backend: riccati\n")),
+              HasSubstr("field 'law.backend': expected one of: ipm, ipopt; got 'riccati'"));
 }
 
 TEST_F(LtiSandboxConfigTest, UnknownKeyNamesItsLine) {
@@ -208,7 +261,7 @@ TEST_F(LtiSandboxConfigTest, LawParametersAreChecked) {
                                         "  type: plant-inverse\n  q_filter: {type: butterworth, "
                                         "cutoff_hz: 80}\n"));
   EXPECT_THAT(
-      q, HasSubstr("field 'law.q_filter.cutoff_hz': must be below the Nyquist frequency 50 Hz"));
+      q, HasSubstr("field 'law.q_filter.cutoff_hz': cutoff_hz = 80 must be below the Nyquist frequency 50 Hz"));
   const std::string missing = ErrorOf(Replace(kValid, "reference: ref.csv\n", ""));
   EXPECT_THAT(missing, HasSubstr("missing required key 'reference'"));
 }

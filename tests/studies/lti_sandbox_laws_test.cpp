@@ -97,7 +97,7 @@ TEST(LtiSandboxLaws, NormOptimalWithoutInputWeightsReachesZeroErrorInOneTrial) {
     config.reference_inputs = {0, 1};  // the correction is added to the reference
     config.law.kind = SandboxLawKind::kNormOptimal;
     config.law.Q = Eigen::Matrix2d::Identity();
-    config.law.backend = backend;
+    config.law.solver.backend = backend;
     const LtiSandboxResult result = RunLtiSandbox(config);
     ASSERT_TRUE(result.summary.IsCompleted()) << result.summary.BriefReport();
     ASSERT_EQ(result.errors.size(), 3u);
@@ -255,7 +255,7 @@ TEST(LtiSandboxLaws, ConstrainedNormOptimalRespectsTheInputBound) {
   r.col(0) = Bump(n, 0.1, 0.8, 1.0);
   LtiSandboxConfig config = Config(NonMinimumPhase(), r, 3);
   config.law.kind = SandboxLawKind::kConstrainedNormOptimal;
-  config.law.backend = NormOptimalBackend::kIpopt;
+  config.law.solver.backend = NormOptimalBackend::kIpopt;
   config.law.Q = Eigen::MatrixXd::Identity(1, 1);
   config.law.S = 1e-3 * Eigen::MatrixXd::Identity(1, 1);
   config.law.constraints.u_min = Eigen::VectorXd::Constant(1, -0.25);
@@ -266,12 +266,48 @@ TEST(LtiSandboxLaws, ConstrainedNormOptimalRespectsTheInputBound) {
   for (const auto& u : result.corrections) EXPECT_LE(u.cwiseAbs().maxCoeff(), 0.25 + 1e-7);
   // The unconstrained law needs more than the bound allows.
   config.law.kind = SandboxLawKind::kNormOptimal;
-  config.law.backend = NormOptimalBackend::kRiccati;
+  config.law.solver.backend = NormOptimalBackend::kRiccati;
   config.law.constraints = {};
   const LtiSandboxResult free = RunLtiSandbox(config);
   EXPECT_GT(free.corrections[1].cwiseAbs().maxCoeff(), 0.35);
   // The bound is active: the constrained correction reaches it.
   EXPECT_GT(result.corrections[1].cwiseAbs().maxCoeff(), 0.25 - 1e-6);
+}
+
+TEST(LtiSandboxLaws, ConstrainedBackendsAgree) {
+  // The interior-point method (the default) and Ipopt solve the same QP in
+  // every trial: the corrections agree to the solvers' tolerance.
+  const Eigen::Index n = 60;
+  Eigen::MatrixXd r(n, 1);
+  r.col(0) = Bump(n, 0.1, 0.8, 1.0);
+  LtiSandboxConfig config = Config(NonMinimumPhase(), r, 4);
+  config.law.kind = SandboxLawKind::kConstrainedNormOptimal;
+  config.law.Q = Eigen::MatrixXd::Identity(1, 1);
+  config.law.S = 1e-3 * Eigen::MatrixXd::Identity(1, 1);
+  config.law.constraints.u_min = Eigen::VectorXd::Constant(1, -0.25);
+  config.law.constraints.u_max = Eigen::VectorXd::Constant(1, 0.25);
+  config.law.constraints.rate_max = Eigen::VectorXd::Constant(1, 0.05);
+  config.law.solver.backend = NormOptimalBackend::kInteriorPoint;
+  const LtiSandboxResult ipm = RunLtiSandbox(config);
+  config.law.solver.backend = NormOptimalBackend::kIpopt;
+  config.law.solver.ipopt_options["bound_relax_factor"] = "0";
+  config.law.solver.ipopt_tolerance = 1e-10;
+  const LtiSandboxResult ipopt = RunLtiSandbox(config);
+  ASSERT_TRUE(ipm.summary.IsCompleted()) << ipm.summary.BriefReport();
+  ASSERT_TRUE(ipopt.summary.IsCompleted()) << ipopt.summary.BriefReport();
+  ASSERT_EQ(ipm.corrections.size(), ipopt.corrections.size());
+  for (std::size_t j = 1; j < ipm.corrections.size(); ++j) {
+    EXPECT_LT((ipm.corrections[j] - ipopt.corrections[j]).cwiseAbs().maxCoeff(), 1e-6)
+        << "trial " << j;
+    EXPECT_EQ(ipm.summary.updates[j - 1].backend, NormOptimalBackend::kInteriorPoint);
+    EXPECT_EQ(ipopt.summary.updates[j - 1].backend, NormOptimalBackend::kIpopt);
+  }
+  // The rate bound is active: some step of the correction reaches it.
+  const Eigen::MatrixXd& u = ipm.corrections[1];
+  const double largest_step =
+      (u.bottomRows(n - 1) - u.topRows(n - 1)).maxCoeff();
+  EXPECT_GT(largest_step, 0.05 - 1e-6);
+  EXPECT_LT(largest_step, 0.05 + 1e-7);
 }
 
 }  // namespace

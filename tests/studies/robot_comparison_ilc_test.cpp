@@ -81,7 +81,7 @@ TEST(RobotComparisonIlc, ConstrainedLawKeepsItsActiveBounds) {
   NormOptimalRobotOptions o;
   o.iterations = 1;
   o.solver.backend = NormOptimalBackend::kIpopt;
-  o.solver.ipopt_numeric_options.emplace("bound_relax_factor", 0.0);
+  o.solver.ipopt_options.emplace("bound_relax_factor", "0");
   o.constraints.u_max = 0.5 * Eigen::Vector2d(one.iterations[1].correction1_max_abs,
                                               one.iterations[1].correction2_max_abs);
   o.constraints.u_min = -o.constraints.u_max;
@@ -111,7 +111,7 @@ TEST(RobotComparisonIlc, TrustRegionStopsTheConstrainedLawsCreep) {
   NormOptimalRobotOptions o;
   o.iterations = 8;
   o.solver.backend = NormOptimalBackend::kIpopt;
-  o.solver.ipopt_numeric_options.emplace("bound_relax_factor", 0.0);
+  o.solver.ipopt_options.emplace("bound_relax_factor", "0");
   // 0.7 of what the unconstrained law reaches at this height (ilc compare).
   o.constraints.u_max = Eigen::Vector2d(0.00551, 0.1163);
   o.constraints.u_min = -o.constraints.u_max;

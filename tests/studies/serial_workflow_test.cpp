@@ -176,8 +176,8 @@ TEST(SerialWorkflow, BadDesignFilesNameTheField) {
   std::string nyquist = kDesign;
   nyquist.replace(nyquist.find("cutoff_hz: 10"), 13, "cutoff_hz: 700");
   EXPECT_THAT(InputErrorOf([&] { ParseLearningDesign(ConfigNode::Parse(nyquist, "d.yaml")); }),
-              ::testing::HasSubstr("d.yaml:15: field 'channels[0].q_filter.cutoff_hz': must be below the "
-                      "Nyquist frequency 500 Hz"));
+              ::testing::HasSubstr("d.yaml:15: field 'channels[0].q_filter.cutoff_hz': cutoff_hz = 700 must be "
+                      "below the Nyquist frequency 500 Hz"));
   std::string sign = kDesign;
   sign.replace(sign.find("error_sign: -1"), 14, "error_sign: 2");
   EXPECT_THAT(InputErrorOf([&] { ParseLearningDesign(ConfigNode::Parse(sign, "d.yaml")); }),

@@ -134,9 +134,9 @@ class SerialLaw final : public LearningLaw {
 struct NormOptimalLawOptions {
   NormOptimalOptions solver;           ///< backend and its settings
   NormOptimalWeights weights;          ///< Q (p x p blocks, not zero), S and R (c x c)
-  NormOptimalConstraints constraints;  ///< bounds (backend kIpopt only), or none
+  NormOptimalConstraints constraints;  ///< bounds (backends kIpopt, kInteriorPoint), or none
   /// solver.IsValid, weights valid for c inputs, p outputs and N samples,
-  /// Q not zero, constraints valid and only with kIpopt.
+  /// Q not zero, constraints valid and only with kIpopt or kInteriorPoint.
   bool IsValid(Eigen::Index inputs, Eigen::Index outputs, Eigen::Index samples,
                std::string* why) const;
 };

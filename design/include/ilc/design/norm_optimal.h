@@ -67,6 +67,7 @@
 #include <string>
 #include <vector>
 
+#include "ilc/core/enum_names.h"
 #include "ilc/core/lti.h"
 #include "ilc/design/lifted.h"
 
@@ -135,6 +136,15 @@ struct NormOptimalConstraints {
 };
 
 enum class NormOptimalBackend { kRiccati, kCholmod, kDenseReference, kIpopt, kInteriorPoint };
+/// The names of NormOptimalBackend in configuration files, summaries and
+/// benchmarks.
+inline constexpr EnumNames<NormOptimalBackend, 5> kNormOptimalBackendNames{
+    {{NormOptimalBackend::kRiccati, "riccati"},
+     {NormOptimalBackend::kCholmod, "cholmod"},
+     {NormOptimalBackend::kDenseReference, "dense-reference"},
+     {NormOptimalBackend::kIpopt, "ipopt"},
+     {NormOptimalBackend::kInteriorPoint, "ipm"}}};
+/// NameOf(kNormOptimalBackendNames, backend).
 const char* ToString(NormOptimalBackend backend);
 
 /// Options of NormOptimalIlc; the defaults suit most designs.
@@ -203,12 +213,13 @@ struct NormOptimalOptions {
   int ipopt_block_samples = 0;
   /// kIpopt: Ipopt's linear solver (e.g. "mumps", "ma27").
   std::string ipopt_linear_solver = "mumps";
-  /// kIpopt: further Ipopt options by name, applied after the ones above
-  /// (e.g. {"mumps_pivot_order", 0}); an unknown name makes Setup throw.
-  std::map<std::string, std::string> ipopt_string_options;
-  std::map<std::string, int> ipopt_integer_options;
-  std::map<std::string, double> ipopt_numeric_options;
+  /// kIpopt: further Ipopt options by name with their values as text
+  /// (e.g. {"bound_relax_factor", "0"}, {"mu_strategy", "monotone"}),
+  /// applied after the ones above; each is read as the type Ipopt registers
+  /// for it (number, integer or string) and checked by CheckIpoptOption.
+  std::map<std::string, std::string> ipopt_options;
 
+  /// False with the field and the violated condition in *why.
   bool IsValid(std::string* why) const;
 };
 
@@ -291,6 +302,12 @@ const char* ToString(NormOptimalSummary::Termination termination);
 ///   for each trial j: summary = ilc.Update(u_j, e_j, &u_next);
 ///
 /// Not thread-safe; one instance per learning loop.
+/// Whether Ipopt registers an option `name` and `value` (text) is a valid
+/// setting of it: a number in its range, an integer in its range, or one of
+/// its string values. False with the reason in *why (an unknown name, the
+/// expected type and range, the allowed values).
+bool CheckIpoptOption(const std::string& name, const std::string& value, std::string* why);
+
 class NormOptimalIlc {
  public:
   /// @throws std::invalid_argument naming the field if options are invalid.

@@ -99,9 +99,14 @@ struct QFilterOptions {
   /// 1/500 of the sample rate).
   int pad_length = -1;
 
-  /// False with the field and the violated condition in *why. The Nyquist
-  /// bound is checked by QFilter, which knows the sample time.
+  /// False with the field and the violated condition in *why (order in
+  /// [1, 20], cutoff_hz finite and > 0, Q(s) proper, pad_length >= -1).
   bool IsValid(std::string* why) const;
+  /// The same and, at `sample_time` (s, > 0), cutoff_hz below the Nyquist
+  /// frequency and Q(s) stable: exactly the conditions under which QFilter
+  /// can be built. *field (if not null) receives the offending field's name
+  /// ("cutoff_hz", "numerator", ...), so that a reader can point at its key.
+  bool IsValid(double sample_time, std::string* why, std::string* field = nullptr) const;
 };
 
 /// The Q filter of one channel at a sample time.

@@ -22,7 +22,8 @@
 //    Q (p x p), R and S (c x c), u_{j+1} = u_j + (G^T Q G + S + R)^-1
 //    (G^T Q e_j - R u_j) (Amann, Owens, Rogers 1996, eq. 8).
 //  - kConstrainedNormOptimal: the same with bounds on u, its rate and the
-//    predicted output, solved by Ipopt (NormOptimalConstraints).
+//    predicted output (NormOptimalConstraints), solved by the
+//    interior-point backend (default) or Ipopt.
 //  - kPlantInverse (SISO, c = p = 1): the serial law of serial_ilc.h,
 //    u_{j+1} = Q [u_j + g L e_j] (or Q u_j + g L Q e_j), L = M_c^-1 by
 //    exact inversion, ZPETC or stable inversion (zpetc.h), Q a Butterworth
@@ -69,8 +70,11 @@ struct SandboxLaw {
   /// Norm-optimal: constant weights. Q is p x p (not zero), R and S are
   /// c x c; all symmetric positive semidefinite. An empty R or S is zero.
   Eigen::MatrixXd Q, R, S;
-  /// kNormOptimal: the solver (kIpopt is always used for constraints).
-  design::NormOptimalBackend backend = design::NormOptimalBackend::kRiccati;
+  /// Norm-optimal: the backend (solver.backend; config key `backend`:
+  /// riccati by default, ipm by default for kConstrainedNormOptimal, which
+  /// takes ipm or ipopt only) and its numerical options (config key
+  /// `solver`, design_config.h's ParseSolverOptions).
+  design::NormOptimalOptions solver;
   /// kConstrainedNormOptimal: the bounds (u_min, u_max, rate_min,
   /// rate_max: c entries; y_min, y_max: p entries; or empty).
   design::NormOptimalConstraints constraints;

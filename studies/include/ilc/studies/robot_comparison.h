@@ -50,6 +50,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -180,8 +181,15 @@ struct NormOptimalRobotOptions {
   double trust_expand_above = 0.9;
   double trust_factor = 1.0;
   double trust_filter_hz = 10.0;
-  /// Bounds on the corrections and their per-sample change (kIpopt only).
+  /// Bounds on the corrections and their per-sample change (backends
+  /// kIpopt and kInteriorPoint).
   design::NormOptimalConstraints constraints;
+  /// A second solver (another backend) that solves every update too, from
+  /// the same trial data and weights, warm started from its own previous
+  /// solution; its corrections are never applied. Its time, status and the
+  /// largest difference between its corrections and the applied ones are
+  /// recorded per trial (ComparisonIteration::cross_check_*).
+  std::optional<design::NormOptimalOptions> cross_check;
   /// Learning updates (trials 0..iterations), >= 0.
   int iterations = 10;
   bool IsValid(std::string* why) const;
@@ -216,7 +224,24 @@ struct ComparisonIteration {
   double trust_ratio = std::numeric_limits<double>::quiet_NaN();
   bool rejected = false;
   std::string solver_status;
+  /// The norm-optimal backend of the update ("ipopt", "ipm", ...; empty
+  /// for the other methods).
+  std::string solver_backend;
   double correction1_max_abs = 0.0, correction2_max_abs = 0.0;  ///< motor rad
+  /// The cross-check solver's update of the same trial data
+  /// (NormOptimalRobotOptions::cross_check): its backend, status, time (s)
+  /// and max over samples and both joints of |its correction - the applied
+  /// correction| (motor rad; NaN when either update failed). Empty / NaN
+  /// without a cross-check.
+  std::string cross_check_backend, cross_check_status;
+  double cross_check_time_s = std::numeric_limits<double>::quiet_NaN();
+  double cross_check_max_difference = std::numeric_limits<double>::quiet_NaN();
+  /// Iterations of both solvers, and their objectives' difference
+  /// (cross-check minus applied) relative to max(1e-300, |applied|): the
+  /// QP's optimum is unique in the objective, not always in the corrections
+  /// (directions the weights barely penalise).
+  int solver_iterations = 0, cross_check_iterations = 0;
+  double cross_check_objective_difference = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// A method's trials at one height.
@@ -277,6 +302,14 @@ struct ComparisonOptions {
   double rate_bound_fraction = 0.7;
   /// NormOptimalRobotOptions::trust_factor of the constrained law.
   double constrained_trust_factor = 10.0;
+  /// The constrained law's solver: its corrections are applied (kIpopt, the
+  /// toolkit's general NLP path and the one the comparison is specified
+  /// with, or kInteriorPoint).
+  design::NormOptimalBackend constrained_backend = design::NormOptimalBackend::kIpopt;
+  /// Also solve every constrained update with the other of the two
+  /// backends and record both times and the largest difference of their
+  /// corrections (NormOptimalRobotOptions::cross_check).
+  bool constrained_cross_check = true;
   bool run_paper = true, run_norm_optimal = true, run_constrained = true, run_shaping = true;
   std::function<void(const std::string& message)> progress;
   bool IsValid(std::string* why) const;
@@ -295,6 +328,8 @@ struct ComparisonResult {
   /// The dwell vibration at shaper_height_m the shapers are tuned to.
   double shaper_mode_hz = 0.0, shaper_damping = 0.0;
   design::InputShaper zv, zvd;
+  /// The norm-optimal solver options the run used (options.norm_optimal.solver).
+  design::NormOptimalOptions solver;
   double wall_time_s = 0.0;
 };
 

@@ -195,6 +195,9 @@ struct RobotStudyOptions {
   int iterations = 20;
   /// Called after each trial (for progress reports).
   std::function<void(const RobotStudyIteration&)> on_trial;
+  /// Called after each trial with the trial's simulation too (for
+  /// measurements beyond RobotStudyIteration), after on_trial.
+  std::function<void(const RobotStudyIteration&, const robot::SimulationResult&)> on_run;
   bool IsValid(std::string* why) const;
 };
 
