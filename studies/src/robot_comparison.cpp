@@ -338,14 +338,6 @@ ComparisonIteration MeasureTrial(int iteration, const robot::SimulationResult& r
 
 namespace {
 
-// The constrained QP's objective at the backend's solution (NaN for the
-// unconstrained backends).
-double QpObjective(const NormOptimalSummary& s) {
-  if (s.backend == NormOptimalBackend::kIpopt) return s.ipopt.objective;
-  if (s.backend == NormOptimalBackend::kInteriorPoint) return s.interior_point.objective;
-  return std::numeric_limits<double>::quiet_NaN();
-}
-
 // A norm-optimal law whose every update is solved a second time by another
 // law (another backend) from the same data; the first law's corrections are
 // the ones returned. The second solve runs first, because u_next may alias
@@ -363,29 +355,62 @@ class CrossCheckedLaw final : public LearningLaw {
     law_->Reweight(weights);
     if (check_) check_->Reweight(weights);
   }
-  /// The last update of the cross-check, and max |its u_next - the law's u_next|.
+  /// The last update of the cross-check, max |its u_next - the law's
+  /// u_next|, and both corrections' objectives J (evaluated here, the same
+  /// way for both: the predicted error e_j - G du, du and u_next in Q, S, R).
   const LearningLawSummary& check_summary() const { return check_summary_; }
   double max_difference() const { return max_difference_; }
+  double objective() const { return objective_; }
+  double check_objective() const { return check_objective_; }
 
  protected:
   LearningLawSummary DoUpdate(const Eigen::Ref<const Eigen::MatrixXd>& u_j,
                               const Eigen::Ref<const Eigen::MatrixXd>& e_j,
                               const Eigen::Ref<const Eigen::MatrixXd>& y_j,
                               Eigen::MatrixXd* u_next) override {
-    if (check_) check_summary_ = check_->Update(u_j, e_j, y_j, &check_next_);
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    if (!check_) return law_->Update(u_j, e_j, y_j, u_next);
+    check_summary_ = check_->Update(u_j, e_j, y_j, &check_next_);
+    u_j_ = u_j;  // u_next may alias u_j
+    e_j_ = e_j;
     const LearningLawSummary summary = law_->Update(u_j, e_j, y_j, u_next);
-    max_difference_ = check_ && check_summary_.IsUsable() && summary.IsUsable()
-                          ? (check_next_ - *u_next).cwiseAbs().maxCoeff()
-                          : std::numeric_limits<double>::quiet_NaN();
+    const bool both = check_summary_.IsUsable() && summary.IsUsable();
+    max_difference_ = both ? (check_next_ - *u_next).cwiseAbs().maxCoeff() : nan;
+    objective_ = summary.IsUsable() ? Objective(*u_next) : nan;
+    check_objective_ = check_summary_.IsUsable() ? Objective(check_next_) : nan;
     return summary;
   }
 
  private:
+  // J(u_next) = sum_k |e_j[k] - (G du)[k]|_Q^2 + |du[k]|_S^2 + |u_next[k]|_R^2
+  // (norm_optimal.h) with du = u_next - u_j, over every sample.
+  double Objective(const Eigen::MatrixXd& u_next) {
+    const NormOptimalWeights& w = law_->options().weights;
+    du_ = ToSupervector(u_next - u_j_);
+    law_->system().Apply(du_, &g_du_);
+    const Eigen::VectorXd e = ToSupervector(e_j_) - g_du_;
+    const Eigen::VectorXd u = ToSupervector(u_next);
+    const Eigen::Index p = law_->outputs(), m = law_->inputs();
+    double j = 0.0;
+    for (Eigen::Index k = 0; k < law_->samples(); ++k) {
+      const auto ek = e.segment(k * p, p);
+      j += ek.dot(w.Q.At(k) * ek);
+      const auto dk = du_.segment(k * m, m);
+      if (!w.S.IsZero()) j += dk.dot(w.S.At(k) * dk);
+      const auto uk = u.segment(k * m, m);
+      if (!w.R.IsZero()) j += uk.dot(w.R.At(k) * uk);
+    }
+    return j;
+  }
+
   NormOptimalLaw* law_;
   NormOptimalLaw* check_;  // null: no cross-check
   LearningLawSummary check_summary_;
-  Eigen::MatrixXd check_next_;
+  Eigen::MatrixXd check_next_, u_j_, e_j_;
+  Eigen::VectorXd du_, g_du_;
   double max_difference_ = std::numeric_limits<double>::quiet_NaN();
+  double objective_ = std::numeric_limits<double>::quiet_NaN();
+  double check_objective_ = std::numeric_limits<double>::quiet_NaN();
 };
 
 }  // namespace
@@ -481,12 +506,9 @@ ComparisonRun RunNormOptimalRobotIlc(
     it.solver_iterations = t.update.norm_optimal->iterations;
     if (check) {
       const LearningLawSummary& c = law.check_summary();
-      if (c.norm_optimal) {
-        it.cross_check_iterations = c.norm_optimal->iterations;
-        const double applied = QpObjective(*t.update.norm_optimal);
-        it.cross_check_objective_difference =
-            (QpObjective(*c.norm_optimal) - applied) / std::max(1e-300, std::abs(applied));
-      }
+      if (c.norm_optimal) it.cross_check_iterations = c.norm_optimal->iterations;
+      it.cross_check_objective_difference = (law.check_objective() - law.objective()) /
+                                            std::max(1e-300, std::abs(law.objective()));
       it.cross_check_backend = ToString(options.cross_check->backend);
       it.cross_check_status =
           c.norm_optimal ? ToString(c.norm_optimal->termination) : ToString(c.status);

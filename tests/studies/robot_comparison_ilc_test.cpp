@@ -87,8 +87,27 @@ TEST(RobotComparisonIlc, ConstrainedLawKeepsItsActiveBounds) {
   o.constraints.u_min = -o.constraints.u_max;
   o.constraints.rate_max = 0.5 * rate;
   o.constraints.rate_min = -o.constraints.rate_max;
+  // The interior-point method solves the same update as a second method.
+  o.cross_check = o.solver;
+  o.cross_check->backend = NormOptimalBackend::kInteriorPoint;
   const ComparisonRun run = RunNormOptimalRobotIlc(s.plant, s.ref, s.sim, s.model, s.first, o);
   ASSERT_EQ(run.iterations.size(), 2u);
+  {
+    const ComparisonIteration& it = run.iterations[1];
+    EXPECT_EQ(it.solver_backend, "ipopt");
+    EXPECT_EQ(it.cross_check_backend, "ipm");
+    EXPECT_EQ(it.cross_check_status, "solved");
+    EXPECT_GT(it.cross_check_time_s, 0.0);
+    EXPECT_GT(it.cross_check_iterations, 0);
+    // The objective J of both corrections, evaluated from the lifted
+    // model: the interior-point method's is never above Ipopt's, which at
+    // its 1e-9 tolerance stops about 2e-4 (relative) short on this badly
+    // conditioned QP (1.8e-4 measured; 1e-5 at tolerance 1e-12).
+    EXPECT_LT(it.cross_check_objective_difference, 1e-9);
+    EXPECT_GT(it.cross_check_objective_difference, -1e-3);
+    EXPECT_LT(it.cross_check_max_difference, 0.3 * o.constraints.u_max.maxCoeff())
+        << it.cross_check_max_difference;
+  }
   for (std::size_t j = 1; j < run.iterations.size(); ++j) {
     const ComparisonIteration& it = run.iterations[j];
     EXPECT_EQ(it.solver_status, "solved") << j;

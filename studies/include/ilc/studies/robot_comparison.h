@@ -143,7 +143,13 @@ Eigen::VectorXd RobotErrorSupervector(const robot::SimulationResult& run);
 
 /// Norm-optimal learning on the robot.
 struct NormOptimalRobotOptions {
-  /// kRiccati or kCholmod (unconstrained) or kIpopt (with `constraints`).
+  /// kRiccati or kCholmod (unconstrained) or kIpopt / kInteriorPoint (with
+  /// `constraints`). The robot's constrained QP is badly conditioned
+  /// (Q = diag(1, rho^2) on errors of a few mm, S = 2e-5): at its default
+  /// tolerance (1e-9) Ipopt reports an optimum whose objective J is about
+  /// 2e-4 (relative) above the interior-point method's (1e-5 at 1e-12, at
+  /// several times the cost), with corrections up to 20 % of a bound apart
+  /// (test ConstrainedLawKeepsItsActiveBounds; `ilc compare` reports both).
   design::NormOptimalOptions solver;
   /// S = s_weight I and R = r_weight I (1/rad^2); Q = diag(1, rho^2) (1/m^2).
   double s_weight = 2e-5;
@@ -236,10 +242,11 @@ struct ComparisonIteration {
   std::string cross_check_backend, cross_check_status;
   double cross_check_time_s = std::numeric_limits<double>::quiet_NaN();
   double cross_check_max_difference = std::numeric_limits<double>::quiet_NaN();
-  /// Iterations of both solvers, and their objectives' difference
-  /// (cross-check minus applied) relative to max(1e-300, |applied|): the
-  /// QP's optimum is unique in the objective, not always in the corrections
-  /// (directions the weights barely penalise).
+  /// Iterations of both solvers, and the difference of the two corrections'
+  /// objectives J (norm_optimal.h; evaluated the same way for both from the
+  /// lifted model), cross-check minus applied, relative to |J applied|: the
+  /// QP's optimum is unique in J, not always in the corrections (directions
+  /// the weights barely penalise).
   int solver_iterations = 0, cross_check_iterations = 0;
   double cross_check_objective_difference = std::numeric_limits<double>::quiet_NaN();
 };
