@@ -66,6 +66,36 @@ TEST(Compare, ShortRunWritesTheSummaryAndPlots) {
   EXPECT_TRUE(s["plots"].contains("rms.png"));
 }
 
+TEST(Compare, SolverFileAndBackendAreCheckedBeforeTheRun) {
+  const fs::path dir = FreshTempDir("compare_solver");
+  const fs::path solver = dir / "solver.yaml";
+  ilc::WriteFileAtomically(solver, "solver:\n  ipm: {tolerance: 2}\n");
+  {
+    const auto r = RunIlc({"compare", "--solver", solver.string(), "--out", (dir / "out").string()},
+                          dir);
+    EXPECT_EQ(r.exit_code, 1);
+    EXPECT_THAT(r.err, HasSubstr("solver.yaml:2"));
+    EXPECT_THAT(r.err, HasSubstr("field 'solver.ipm.tolerance': ipm_tolerance must lie in (0, "
+                                 "1e-2], got 2"));
+  }
+  {
+    const auto r = RunIlc({"compare", "--constrained-backend", "fast", "--out",
+                           (dir / "out").string()},
+                          dir);
+    EXPECT_EQ(r.exit_code, 1);
+    EXPECT_THAT(r.err, HasSubstr("--constrained-backend"));
+  }
+  {
+    // An --out that holds the solver file would remove it: refused.
+    const auto r = RunIlc({"compare", "--solver", solver.string(), "--out", dir.string()}, dir);
+    EXPECT_EQ(r.exit_code, 1);
+    EXPECT_THAT(r.err, HasSubstr("holds the input " + solver.string()));
+    EXPECT_TRUE(fs::exists(solver));
+  }
+  EXPECT_FALSE(fs::exists(dir / "out"));
+  fs::remove_all(dir);
+}
+
 TEST(Compare, RefusesATrustFactorBelowOne) {
   const fs::path dir = FreshTempDir("compare_trust");
   const auto r = RunIlc({"compare", "--trust-factor", "0.5", "--out", (dir / "out").string()}, dir);
