@@ -78,6 +78,14 @@ std::vector<std::string> SplitColumns(const std::string& text) {
 
 void RunFilter(FilterOptions& options) {
   options.columns = SplitColumns(options.columns_text);
+  // The format follows the extension; anything else would be written as
+  // CSV under a name that says otherwise.
+  const std::string extension = std::filesystem::path(options.output).extension().string();
+  if (extension != ".csv" && extension != ".mat") {
+    throw std::invalid_argument("--out " + options.output + ": expected a .csv or .mat file name" +
+                                (extension.empty() ? std::string(" (no extension given)")
+                                                   : ", got '" + extension + "'"));
+  }
   if (SameFile(options.input, options.output)) {
     throw std::invalid_argument("--out " + options.output +
                                 " is the input file; refusing to overwrite it, choose another "

@@ -26,6 +26,9 @@ void RunLti(const LtiOptions& options) {
     throw OutputError("--out " + options.out + " is a file, expected a directory");
   }
   const studies::LtiSandboxConfig config = studies::LoadLtiSandboxConfig(options.config);
+  for (const std::string& warning : studies::SandboxWarnings(config)) {
+    std::cerr << "ilc lti: warning: " << options.config << ": " << warning << "\n";
+  }
   ProgressOptions progress_options;
   progress_options.unit = "trials";
   progress_options.quiet = options.quiet;

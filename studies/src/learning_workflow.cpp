@@ -118,6 +118,15 @@ LearningDesign ParseLearningDesign(const ConfigNode& root) {
   design.name = root.Get("name", "");
   design.sample_time = root.GetPositive<double>("sample_time_s");
   design.samples = root.GetPositive<int>("samples");
+  // Corrections, errors and state hold several doubles per sample and
+  // channel; 1e8 samples (28 h at 1 kHz) is 0.8 GB for each of them.
+  constexpr int kMaxSamples = 100'000'000;
+  if (design.samples > kMaxSamples) {
+    throw root["samples"].Error(internal::Concat(
+        "samples = ", design.samples, " would need about ",
+        8.0 * design.samples * 4 / 1e9, " GB per channel (corrections, errors, state); at most ",
+        kMaxSamples, " are accepted"));
+  }
   design.time_column = root.Get("time_column", "t");
   design.sampling_tolerance = root.GetInRange<double>("sampling_tolerance", 0.0, 1.0, 1e-6);
   const ConfigNode defaults = root.Has("defaults") ? root["defaults"] : ConfigNode();
@@ -304,6 +313,9 @@ UpdateSummary RunUpdate(const UpdateFiles& files) {
   LogReadOptions read;
   read.time_column = design.time_column;
   const Log trial_log = ReadLog(files.log, read);
+  // The log is checked against the design (samples, sampling, columns)
+  // before anything of the design's size is allocated.
+  ExtractErrors(design, trial_log);
   LearningState previous;
   if (files.state.empty() || !fs::exists(files.state, ec)) {
     previous = LearningState::Initial(design.Key());

@@ -461,6 +461,26 @@ LtiSandboxConfig LoadLtiSandboxConfig(const std::filesystem::path& path) {
   return ParseLtiSandboxConfig(ConfigNode::LoadFile(path));
 }
 
+std::vector<std::string> SandboxWarnings(const LtiSandboxConfig& config) {
+  std::vector<std::string> warnings;
+  const SandboxLaw& law = config.law;
+  if (config.trials == 1) {
+    warnings.push_back("trials = 1: only the uncorrected trial runs, the law is never applied");
+  }
+  if (law.kind == SandboxLawKind::kPd && law.preview >= config.samples()) {
+    warnings.push_back(internal::Concat(
+        "law.preview = ", law.preview, " samples is not shorter than the trial's ",
+        config.samples(), " samples: the PD law changes no input"));
+  }
+  if (law.kind == SandboxLawKind::kPlantInverse && law.gain >= 2.0) {
+    warnings.push_back(internal::Concat(
+        "law.learning_gain = ", law.gain,
+        " >= 2: |1 - g| >= 1, so the error does not shrink even with an exact model "
+        "(0 < g < 2 converges, g = 1 in one trial)"));
+  }
+  return warnings;
+}
+
 std::string LtiSandboxSummary::BriefReport() const {
   std::ostringstream os;
   os << ToString(law) << ": " << trials_run << " trials";
@@ -637,6 +657,7 @@ nlohmann::json SandboxSummaryJson(const LtiSandboxConfig& config, const LtiSandb
   j["setup_time_s"] = s.setup_time_s;
   j["total_time_s"] = s.total_time_s;
   j["report"] = s.BriefReport();
+  j["warnings"] = SandboxWarnings(config);
   if (law.kind == SandboxLawKind::kNormOptimal ||
       law.kind == SandboxLawKind::kConstrainedNormOptimal) {
     nlohmann::json solver;

@@ -60,8 +60,22 @@ nlohmann::json OptionsJson(const SimulateStudyOptions& o) {
   return j;
 }
 
+// Memory of a simulation per sample: the run and its log, measured (1.0
+// kB per sample at 1 kHz: 28 MB for 10 s, 58 MB for 40 s).
+constexpr double kBytesPerSample = 1024.0;
+// The largest run accepted: 4 GiB.
+constexpr double kMaxRunBytes = 4.0 * 1024 * 1024 * 1024;
+
 // The checks of the excitation in the user's terms, then IsValid's.
-void CheckExcitation(const robot::ExcitationOptions& e, const robot::RobotParameters& parameters) {
+void CheckExcitation(const robot::ExcitationOptions& e, const robot::RobotParameters& parameters,
+                     double rate_hz) {
+  const double samples = e.duration_s * rate_hz;
+  if (std::isfinite(samples) && samples * kBytesPerSample > kMaxRunBytes) {
+    throw std::invalid_argument(internal::Concat(
+        "--duration ", e.duration_s, " s is ", samples, " samples at ", rate_hz,
+        " Hz, about ", samples * kBytesPerSample / 1e9, " GB of memory; at most ",
+        kMaxRunBytes / kBytesPerSample / rate_hz, " s (4 GiB) are accepted"));
+  }
   if (!(e.f_min_hz < e.f_max_hz)) {
     throw std::invalid_argument(
         internal::Concat("--f-min ", e.f_min_hz, " Hz must be below --f-max ", e.f_max_hz, " Hz"));
@@ -152,7 +166,7 @@ SimulateStudyResult RunSimulateStudy(const SimulateStudyOptions& options) {
   if (o.excite_joint > 0) {
     o.excitation.joint = o.excite_joint;
     o.excitation.height_m = o.height_m;
-    CheckExcitation(o.excitation, r.parameters);
+    CheckExcitation(o.excitation, r.parameters, sim.controller.rate_hz);
     r.reference = robot::BuildExcitationReference(model, o.excitation, sim.controller.rate_hz);
     r.description =
         SignalName(o.excitation.signal) + " excitation of joint " + std::to_string(o.excite_joint);

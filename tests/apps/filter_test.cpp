@@ -1,5 +1,6 @@
 // `ilc filter`: numbers of the filtered columns against the closed-form
 // Butterworth magnitude, untouched columns bit for bit, and each refusal.
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
@@ -14,6 +15,7 @@ namespace fs = std::filesystem;
 using ilc::testing::CompareMatrices;
 using ilc::testing::FreshTempDir;
 using ilc::testing::RunIlc;
+using ::testing::HasSubstr;
 
 namespace {
 
@@ -172,6 +174,17 @@ TEST_F(FilterCommand, RefusesTheTimeColumn) {
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_EQ(r.err, InputError("--columns: 't' is the time column and cannot be filtered"));
   EXPECT_FALSE(fs::exists(dir_ / "o.csv"));
+}
+
+TEST_F(FilterCommand, RefusesAnOutputThatIsNeitherCsvNorMat) {
+  for (const char* name : {"o.txt", "o", "o.csv.bak"}) {
+    const auto r = RunIlc({"filter", input_.string(), "--out", (dir_ / name).string(), "--columns",
+                           "a", "--lowpass", "20"},
+                          dir_);
+    EXPECT_EQ(r.exit_code, 1) << name;
+    EXPECT_THAT(r.err, HasSubstr("expected a .csv or .mat file name")) << name;
+    EXPECT_FALSE(fs::exists(dir_ / name)) << name;
+  }
 }
 
 TEST_F(FilterCommand, RefusesToOverwriteTheInput) {

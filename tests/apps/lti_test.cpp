@@ -2,6 +2,7 @@
 // (summary.json against the reference it was given and the monotonicity
 // theorem, errors.csv, the plot, progress on stderr) and a bad
 // configuration's message.
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <Eigen/Core>
@@ -17,6 +18,7 @@
 namespace fs = std::filesystem;
 using ilc::testing::FreshTempDir;
 using ilc::testing::RunIlc;
+using ::testing::HasSubstr;
 
 namespace {
 
@@ -78,6 +80,32 @@ TEST(LtiCommand, PlantInverseAndPdExamplesConverge) {
     EXPECT_LT(norms.back(), 1e-2 * norms.front()) << name;
     fs::remove_all(dir);
   }
+}
+
+TEST(LtiCommand, SuspiciousConfigurationsAreWarnedAbout) {
+  // Valid but most likely not meant: on stderr and in summary.json.
+  const fs::path dir = FreshTempDir("lti_warn");
+  ilc::WriteFileAtomically(dir / "ref.csv", "y\n0\n1\n2\n3\n");
+  const std::string plant =
+      "plant:\n  A: [[0.5]]\n  B: [[1]]\n  C: [[1]]\n  Ts: 0.1\n"
+      "reference: ref.csv\nreference_inputs: []\ncorrection_inputs: [0]\n";
+  ilc::WriteFileAtomically(dir / "pd.yaml", plant + "trials: 1\nlaw: {type: pd, kp: 1, preview: 4}\n");
+  const auto run =
+      RunIlc({"lti", (dir / "pd.yaml").string(), "--out", (dir / "out").string(), "-q"}, dir);
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_THAT(run.err, HasSubstr("ilc lti: warning: " + (dir / "pd.yaml").string() +
+                                 ": trials = 1: only the uncorrected trial runs"));
+  EXPECT_THAT(run.err, HasSubstr("law.preview = 4 samples is not shorter than the trial's 4 "
+                                 "samples: the PD law changes no input"));
+  const nlohmann::json summary =
+      nlohmann::json::parse(ilc::ReadTextFile(dir / "out" / "summary.json"));
+  EXPECT_EQ(summary["warnings"].size(), 2u);
+  ilc::WriteFileAtomically(dir / "gain.yaml",
+                           plant + "trials: 3\nlaw: {type: plant-inverse, learning_gain: 1e300}\n");
+  const auto gain =
+      RunIlc({"lti", (dir / "gain.yaml").string(), "--out", (dir / "out2").string(), "-q"}, dir);
+  EXPECT_THAT(gain.err, HasSubstr("law.learning_gain = 1e+300 >= 2: |1 - g| >= 1"));
+  fs::remove_all(dir);
 }
 
 TEST(LtiCommand, BadConfigurationNamesFileLineAndField) {

@@ -279,6 +279,14 @@ TEST(Simulate, BadOptionsAreRefusedWithClearMessages) {
     EXPECT_THAT(r.err, HasSubstr("1..6"));
   }
   {
+    // A run too long for memory is refused before anything is allocated,
+    // with the estimate (1 kB per sample: 1e12 samples, about 1e6 GB).
+    const auto r = RunIlc({"simulate", "--excite", "1", "--duration", "1e9", "--out", out}, dir);
+    EXPECT_EQ(r.exit_code, 1);
+    EXPECT_THAT(r.err, HasSubstr("--duration 1e+09 s is 1e+12 samples at 1000 Hz, about "
+                                 "1.024e+06 GB of memory; at most 4194.3 s (4 GiB) are accepted"));
+  }
+  {
     const auto r = RunIlc({"simulate", "--signal", "chirp", "--out", out}, dir);
     EXPECT_EQ(r.exit_code, 1);
     EXPECT_THAT(r.err, HasSubstr("--excite"));

@@ -178,6 +178,11 @@ TEST(SerialWorkflow, BadDesignFilesNameTheField) {
   EXPECT_THAT(InputErrorOf([&] { ParseLearningDesign(ConfigNode::Parse(nyquist, "d.yaml")); }),
               ::testing::HasSubstr("d.yaml:15: field 'channels[0].q_filter.cutoff_hz': cutoff_hz = 700 must be "
                       "below the Nyquist frequency 500 Hz"));
+  std::string huge = kDesign;
+  huge.replace(huge.find("samples: 2000"), 13, "samples: 1000000000");
+  EXPECT_THAT(InputErrorOf([&] { ParseLearningDesign(ConfigNode::Parse(huge, "d.yaml")); }),
+              ::testing::HasSubstr("field 'samples': samples = 1000000000 would need about 32 GB "
+                                   "per channel (corrections, errors, state); at most 100000000"));
   std::string sign = kDesign;
   sign.replace(sign.find("error_sign: -1"), 14, "error_sign: 2");
   EXPECT_THAT(InputErrorOf([&] { ParseLearningDesign(ConfigNode::Parse(sign, "d.yaml")); }),

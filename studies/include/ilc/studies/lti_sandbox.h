@@ -138,6 +138,13 @@ LtiSandboxConfig ParseLtiSandboxConfig(const ConfigNode& root);
 /// Reads and parses a configuration file. @throws ilc::InputError as above.
 LtiSandboxConfig LoadLtiSandboxConfig(const std::filesystem::path& path);
 
+/// What is valid but most likely not meant, one sentence each naming the
+/// key: a single trial (the law never acts), a PD preview not shorter than
+/// the trial (the law changes no input), a plant-inverse learning gain of
+/// 2 or more (|1 - g| >= 1: the error does not shrink even with an exact
+/// model). SandboxSummaryJson writes them under `warnings`.
+std::vector<std::string> SandboxWarnings(const LtiSandboxConfig& config);
+
 /// Outcome of a sandbox run.
 struct LtiSandboxSummary {
   enum class Termination {
