@@ -26,22 +26,32 @@
 //   Ruu = D^T Qy~ D + SR + Rextra,
 // where the extras are the barrier terms the caller adds through a
 // callback. Storage per stage: K_t (m x nx), the Cholesky factor of
-// Ruu + B^T P B (m x m) and, for the LTV case, A_t, B_t, C_t, D_t; nothing
-// is allocated in Factor or Solve. The kernels are fixed-size Eigen for
-// the sizes dispatched by the callers (NX, NU, NY) and dynamic otherwise.
+// Ruu + B^T P B (m x m) and, for the LTV case, the model as
+// Ft_t = [A_t B_t]^T (k x nx, k = nx + m), [C_t D_t]^T (k x p), C_t, D_t;
+// nothing is allocated in Factor or Solve. Each stage of Factor forms the
+// Gram matrix G = [A B]^T P [A B] + [C D]^T Qy~ [C D] (k x k) with the
+// dense kernels of riccati_kernels.h (AVX2/FMA where the CPU has it), adds
+// the weights and extras to its blocks and takes the Schur complement of
+// its m x m input block: P_t = Gxx - S^T Ruu^{-1} S. The backward sweeps
+// multiply by Ft (A^T p and B^T p in one product), the forward sweep by
+// Ft^T. The small products (m, p wide) are fixed-size Eigen for the sizes
+// dispatched by the callers (NX, NU, NY) and dynamic otherwise.
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
 #include "norm_optimal_internal.h"
+#include "riccati_kernels.h"
 
 namespace ilc::design::internal {
 
 template <int NX, int NU, int NY>
 class LqRiccati {
  public:
+  static constexpr int NK = (NX == Eigen::Dynamic || NU == Eigen::Dynamic) ? Eigen::Dynamic : NX + NU;
   using MatXX = Eigen::Matrix<double, NX, NX>;
   using MatXU = Eigen::Matrix<double, NX, NU>;
   using MatUX = Eigen::Matrix<double, NU, NX>;
@@ -49,9 +59,14 @@ class LqRiccati {
   using MatYX = Eigen::Matrix<double, NY, NX>;
   using MatYU = Eigen::Matrix<double, NY, NU>;
   using MatYY = Eigen::Matrix<double, NY, NY>;
+  using MatKK = Eigen::Matrix<double, NK, NK>;
+  using MatKX = Eigen::Matrix<double, NK, NX>;
+  using MatKY = Eigen::Matrix<double, NK, NY>;
+  using MatXK = Eigen::Matrix<double, NX, NK>;
   using VecX = Eigen::Matrix<double, NX, 1>;
   using VecU = Eigen::Matrix<double, NU, 1>;
   using VecY = Eigen::Matrix<double, NY, 1>;
+  using VecK = Eigen::Matrix<double, NK, 1>;
 
   /// Copies the model and weights of `pr` into contiguous stage storage.
   /// augment: add the state w_t = v_{t-1} (m entries).
@@ -62,34 +77,43 @@ class LqRiccati {
     p = pr.p;
     nw = augment ? m : 0;
     nx = n + nw;
+    nk = nx + m;
     T = pr.N - pr.d;
     const LiftedSystem& sys = pr.system;
     lti = sys.IsTimeInvariant();
     // LTI: one slot for the stages with an input and, augmented, one for
     // those without; LTV: one per stage.
     const Eigen::Index model_slots = lti ? 2 : T;
-    A_.assign(static_cast<std::size_t>(model_slots * nx * nx), 0.0);
-    B_.assign(static_cast<std::size_t>(model_slots * nx * m), 0.0);
-    C_.assign(static_cast<std::size_t>(model_slots * p * nx), 0.0);
-    D_.assign(static_cast<std::size_t>(model_slots * p * m), 0.0);
+    Ft_.resize(static_cast<std::size_t>(model_slots * nk * nx));
+    CDt_.resize(static_cast<std::size_t>(model_slots * nk * p));
+    C_.resize(static_cast<std::size_t>(model_slots * p * nx));
+    D_.resize(static_cast<std::size_t>(model_slots * p * m));
     for (Eigen::Index s = 0; s < model_slots; ++s) {
       const Eigen::Index k = lti ? pr.d : pr.d + s;
       const bool input = lti ? s == 0 : pr.HasInput(k);
-      Eigen::Map<Eigen::MatrixXd> A(A_.data() + s * nx * nx, nx, nx);
-      Eigen::Map<Eigen::MatrixXd> B(B_.data() + s * nx * m, nx, m);
+      Eigen::Map<Eigen::MatrixXd> Ft(Ft_.data() + s * nk * nx, nk, nx);
+      Eigen::Map<Eigen::MatrixXd> CDt(CDt_.data() + s * nk * p, nk, p);
       Eigen::Map<Eigen::MatrixXd> C(C_.data() + s * p * nx, p, nx);
-      Eigen::Map<Eigen::MatrixXd>(D_.data() + s * p * m, p, m) = sys.D(k);
-      A.topLeftCorner(n, n) = sys.A(k);
-      B.topRows(n) = sys.B(k);
+      Eigen::Map<Eigen::MatrixXd> D(D_.data() + s * p * m, p, m);
+      // Ft = [A B]^T, CDt = [C D]^T with the augmented blocks.
+      Ft.setZero();
+      C.setZero();
+      const Eigen::MatrixXd& Ak = sys.A(k);
+      const Eigen::MatrixXd& Bk = sys.B(k);
+      Ft.topLeftCorner(n, n) = Ak.transpose();
+      Ft.block(nx, 0, m, n) = Bk.transpose();
       C.leftCols(n) = sys.C(k);
+      D = sys.D(k);
       if (nw > 0) {
-        B.bottomRows(m).setIdentity();
+        Ft.block(nx, n, m, m).setIdentity();
         if (input) {
-          A.topRightCorner(n, m) = sys.B(k);
-          A.bottomRightCorner(m, m).setIdentity();
-          C.rightCols(m) = sys.D(k);
+          Ft.block(n, 0, m, n) = Bk.transpose();
+          Ft.block(n, n, m, m).setIdentity();
+          C.rightCols(m) = D;
         }
       }
+      CDt.topRows(nx) = C.transpose();
+      CDt.bottomRows(m) = D.transpose();
     }
     q_const = pr.Q.IsConstant();
     sr_const = pr.SR.IsConstant();
@@ -113,28 +137,26 @@ class LqRiccati {
         Eigen::Map<Eigen::MatrixXd>(R_.data() + t * m * m, m, m) = pr.R.At(t);
       }
     }
-    K_.assign(static_cast<std::size_t>(T * m * nx), 0.0);
-    L_.assign(static_cast<std::size_t>(T * m * m), 0.0);
-    kff_.assign(static_cast<std::size_t>(T * m), 0.0);
+    sr_zero = pr.SR.IsZero();
+    r_zero = pr.R.IsZero();
+    K_.resize(static_cast<std::size_t>(T * m * nx));
+    L_.resize(static_cast<std::size_t>(T * m * m));
+    kff_.resize(static_cast<std::size_t>(T * m));
     P_.setZero(nx, nx);
-    Pn_.setZero(nx, nx);
-    PA_.setZero(nx, nx);
-    PB_.setZero(nx, m);
-    Qxx_.setZero(nx, nx);
-    S_.setZero(m, nx);
-    Ruu_.setZero(m, m);
+    G_.setZero(nk, nk);
+    work_.setZero(std::max(nx, p) * nk);
     Qt_.setZero(p, p);
-    QC_.setZero(p, nx);
-    QD_.setZero(p, m);
     wy_.setZero(p);
     r_.setZero(m);
     v_.setZero(m);
     M_.setZero(m, nx);
+    Ruu_.setZero(m, m);
     llt_.compute(MatUU::Identity(m, m));  // sizes the factor once
     pv_.setZero(nx);
     pn_.setZero(nx);
     rb_.setZero(m);
-    xv_.setZero(nx);
+    y_.setZero(nk);
+    z_.setZero(nk);
     xn_.setZero(nx);
   }
 
@@ -142,12 +164,8 @@ class LqRiccati {
   bool HasOutput(Eigen::Index t) const { return pr_->HasOutput(pr_->d + t); }
 
   Eigen::Index Slot(Eigen::Index t) const { return lti ? (HasInput(t) ? 0 : 1) : t; }
-  Eigen::Map<const MatXX> A(Eigen::Index t) const {
-    return Eigen::Map<const MatXX>(A_.data() + Slot(t) * nx * nx, nx, nx);
-  }
-  Eigen::Map<const MatXU> B(Eigen::Index t) const {
-    return Eigen::Map<const MatXU>(B_.data() + Slot(t) * nx * m, nx, m);
-  }
+  /// [A_t B_t]^T, k x nx.
+  const double* Ft(Eigen::Index t) const { return Ft_.data() + Slot(t) * nk * nx; }
   Eigen::Map<const MatYX> C(Eigen::Index t) const {
     return Eigen::Map<const MatYX>(C_.data() + Slot(t) * p * nx, p, nx);
   }
@@ -169,88 +187,96 @@ class LqRiccati {
 
   /// Backward Riccati sweep. `extra(t, wy, Qxx, S, Ruu)` may add barrier
   /// terms: wy (VecY, zero on entry) to Qy's diagonal, and directly to the
-  /// assembled blocks. Returns -1, or the first stage (from the end) whose
-  /// Ruu + B^T P B is not positive definite (pivots against the largest
-  /// diagonal entry, or with per_pivot_test only positive and finite).
+  /// stage's blocks (Eigen blocks of the k x k Gram matrix: Qxx nx x nx,
+  /// symmetric terms only, S m x nx, Ruu m x m). Returns -1, or the first
+  /// stage (from the end) whose Ruu + B^T P B is not positive definite
+  /// (pivots against the largest diagonal entry, or with per_pivot_test
+  /// only positive and finite).
   template <class Extra>
   Eigen::Index Factor(Extra&& extra, bool per_pivot_test = false) {
     P_.setZero();
     VecY& wy = wy_;
+    const int inx = static_cast<int>(nx), ink = static_cast<int>(nk), ip = static_cast<int>(p);
     for (Eigen::Index t = T - 1; t >= 0; --t) {
       const bool input = HasInput(t);
       const bool output = HasOutput(t);
+      // G = [A B]^T P [A B] (+ [C D]^T Qy~ [C D] below).
+      kernels::Gram(inx, ink, P_.data(), Ft(t), work_.data(), G_.data(), false);
       wy.setZero();
-      if (output) {
-        Qt_ = Qy(t);
-      } else {
-        Qt_.setZero();
-      }
-      Qxx_.setZero();
-      S_.setZero();
-      Ruu_.setZero();
-      extra(t, wy, Qxx_, S_, Ruu_);
-      if (input && nw > 0) {  // SR on v = w + delta
-        Qxx_.bottomRightCorner(m, m) += SR(t);
-        S_.rightCols(m) += SR(t);
-      }
-      Qt_.diagonal() += wy;
-      const auto At = A(t);
-      PA_.noalias() = P_ * At;
-      Pn_ = Qxx_;
-      Pn_.noalias() += At.transpose() * PA_;
-      if (output || wy.any()) {
-        QC_.noalias() = Qt_ * C(t);
-        Pn_.noalias() += C(t).transpose() * QC_;
-      }
-      if (input) {
-        const auto Bt = B(t);
-        PB_.noalias() = P_ * Bt;
-        Ruu_ += SR(t);
-        Ruu_.noalias() += Bt.transpose() * PB_;
-        S_.noalias() += PB_.transpose() * At;
-        if (output || wy.any()) {
-          S_.noalias() += D(t).transpose() * QC_;
-          QD_.noalias() = Qt_ * D(t);
-          Ruu_.noalias() += D(t).transpose() * QD_;
-        }
-        llt_.compute(Ruu_);
-        if (per_pivot_test) {
-          // Barrier terms 1e12 times the rest of the stage weight cancel in
-          // the recursion, and rounding can make Ruu + B^T P B indefinite:
-          // a primal regularisation of 1e-12 times its diagonal, growing
-          // 100-fold, restores it (the Newton step changes slightly; the
-          // interior-point method's residuals stay exact).
-          double reg = 1e-12 * Ruu_.diagonal().cwiseAbs().maxCoeff();
-          for (int attempt = 0; attempt < 6; ++attempt) {
-            if (llt_.info() == Eigen::Success && llt_.matrixLLT().diagonal().allFinite() &&
-                llt_.matrixLLT().diagonal().minCoeff() > 0.0) {
-              break;
-            }
-            Ruu_.diagonal().array() += reg;
-            reg *= 100.0;
-            llt_.compute(Ruu_);
-          }
-        }
-        if (llt_.info() != Eigen::Success) return t;
-        // Pivot test: against the largest diagonal entry (singular inputs);
-        // with barrier terms only positive and finite.
-        const auto pivots = llt_.matrixLLT().diagonal();
-        if (per_pivot_test) {
-          if (!(pivots.minCoeff() > 0.0) || !pivots.allFinite()) return t;
+      auto Qxx = G_.template block<NX, NX>(0, 0, nx, nx);
+      auto S = G_.template block<NU, NX>(nx, 0, m, nx);
+      auto Ruu = G_.template block<NU, NU>(nx, nx, m, m);
+      extra(t, wy, Qxx, S, Ruu);
+      const bool weighted = output || wy.any();
+      if (weighted) {
+        if (output) {
+          Qt_ = Qy(t);
         } else {
-          const double scale = Ruu_.diagonal().cwiseAbs().maxCoeff();
-          if (!(scale > 0.0) || !(pivots.minCoeff() * pivots.minCoeff() > 1e-14 * scale)) return t;
+          Qt_.setZero();
         }
-        const auto Lf = llt_.matrixL();
-        M_ = S_;
-        Lf.solveInPlace(M_);
-        Pn_.noalias() -= M_.transpose() * M_;
-        auto Kt = K(t);
-        Kt = -M_;
-        llt_.matrixU().solveInPlace(Kt);
-        L(t) = llt_.matrixLLT();
+        Qt_.diagonal() += wy;
+        kernels::Gram(ip, ink, Qt_.data(), CDt_.data() + Slot(t) * nk * p, work_.data(),
+                      G_.data(), true);
       }
-      P_ = 0.5 * (Pn_ + Pn_.transpose());
+      if (input && nw > 0 && !sr_zero) {  // SR on v = w + delta
+        Qxx.template bottomRightCorner<NU, NU>(m, m) += SR(t);
+        S.template rightCols<NU>(m) += SR(t);
+      }
+      if (!input) {
+        P_ = Qxx;
+        continue;
+      }
+      Ruu_ = Ruu;
+      if (!sr_zero) Ruu_ += SR(t);
+      llt_.compute(Ruu_);
+      if (per_pivot_test) {
+        // Barrier terms 1e12 times the rest of the stage weight cancel in
+        // the recursion, and rounding can make Ruu + B^T P B indefinite:
+        // a primal regularisation of 1e-12 times its diagonal, growing
+        // 100-fold, restores it (the Newton step changes slightly; the
+        // interior-point method's residuals stay exact).
+        double reg = 1e-12 * Ruu_.diagonal().cwiseAbs().maxCoeff();
+        for (int attempt = 0; attempt < 6; ++attempt) {
+          if (llt_.info() == Eigen::Success && llt_.matrixLLT().diagonal().allFinite() &&
+              llt_.matrixLLT().diagonal().minCoeff() > 0.0) {
+            break;
+          }
+          Ruu_.diagonal().array() += reg;
+          reg *= 100.0;
+          llt_.compute(Ruu_);
+        }
+      }
+      if (llt_.info() != Eigen::Success) return t;
+      // Pivot test: against the largest diagonal entry (singular inputs);
+      // with barrier terms only positive and finite.
+      const auto& Lf = llt_.matrixLLT();
+      const auto pivots = Lf.diagonal();
+      if (per_pivot_test) {
+        if (!(pivots.minCoeff() > 0.0) || !pivots.allFinite()) return t;
+      } else {
+        const double scale = Ruu_.diagonal().cwiseAbs().maxCoeff();
+        if (!(scale > 0.0) || !(pivots.minCoeff() * pivots.minCoeff() > 1e-14 * scale)) return t;
+      }
+      // M = L^{-1} S, P = Qxx - M^T M, K = -L^{-T} M, row by row (m small).
+      for (Eigen::Index i = 0; i < m; ++i) {
+        M_.row(i) = S.row(i);
+        for (Eigen::Index j = 0; j < i; ++j) M_.row(i) -= Lf(i, j) * M_.row(j);
+        M_.row(i) /= Lf(i, i);
+      }
+      for (Eigen::Index j = 0; j < nx; ++j) {
+        for (Eigen::Index i = 0; i < nx; ++i) {
+          double acc = Qxx(i, j);
+          for (Eigen::Index r = 0; r < m; ++r) acc -= M_(r, i) * M_(r, j);
+          P_(i, j) = acc;
+        }
+      }
+      auto Kt = K(t);
+      for (Eigen::Index i = m - 1; i >= 0; --i) {
+        Kt.row(i) = -M_.row(i);
+        for (Eigen::Index j = i + 1; j < m; ++j) Kt.row(i) -= Lf(j, i) * Kt.row(j);
+        Kt.row(i) /= Lf(i, i);
+      }
+      L(t) = Lf;
     }
     return -1;
   }
@@ -261,40 +287,52 @@ class LqRiccati {
   /// (v is zero at stages without an input).
   template <class Linear, class Out>
   void Solve(Linear&& linear, Out&& out) {
+    const int inx = static_cast<int>(nx), ink = static_cast<int>(nk);
     pv_.setZero();
     VecU& r = r_;
     for (Eigen::Index t = T - 1; t >= 0; --t) {
-      const auto At = A(t);
       r.setZero();
       linear(t, pn_, r);  // pn_ = q_t
-      pn_.noalias() += At.transpose() * pv_;
+      kernels::MulFt(inx, ink, Ft(t), pv_.data(), y_.data());  // [A^T pv; B^T pv]
+      pn_ += Eigen::Map<const VecX>(y_.data(), nx);
       if (HasInput(t)) {
-        rb_ = r;
-        rb_.noalias() += B(t).transpose() * pv_;
-        pn_.noalias() += K(t).transpose() * rb_;
-        Eigen::Map<VecU> kff(kff_.data() + t * m, m);
+        rb_ = r + Eigen::Map<const VecU>(y_.data() + nx, m);
+        const auto Kt = K(t);
+        for (Eigen::Index i = 0; i < m; ++i) pn_ += rb_[i] * Kt.row(i).transpose();
+        // kff = -(L L^T)^{-1} rb
         const auto Lt = L(t);
-        kff = -rb_;
-        Lt.template triangularView<Eigen::Lower>().solveInPlace(kff);
-        Lt.template triangularView<Eigen::Lower>().transpose().solveInPlace(kff);
+        double* kff = kff_.data() + t * m;
+        for (Eigen::Index i = 0; i < m; ++i) {
+          double acc = -rb_[i];
+          for (Eigen::Index j = 0; j < i; ++j) acc -= Lt(i, j) * kff[j];
+          kff[i] = acc / Lt(i, i);
+        }
+        for (Eigen::Index i = m - 1; i >= 0; --i) {
+          double acc = kff[i];
+          for (Eigen::Index j = i + 1; j < m; ++j) acc -= Lt(j, i) * kff[j];
+          kff[i] = acc / Lt(i, i);
+        }
       }
       pv_.swap(pn_);
     }
-    xv_.setZero();
+    Eigen::Map<VecX> xv(z_.data(), nx);
+    Eigen::Map<VecU> zv(z_.data() + nx, m);
+    xv.setZero();
     VecU& v = v_;
     for (Eigen::Index t = 0; t < T; ++t) {
       const bool input = HasInput(t);
       if (input) {
         v = Eigen::Map<const VecU>(kff_.data() + t * m, m);
-        v.noalias() += K(t) * xv_;
+        v.noalias() += K(t) * xv;
       } else {
         v.setZero();
       }
-      out(t, xv_, v);
+      xn_ = xv;
+      out(t, xn_, v);
       if (t + 1 == T) break;
-      xn_.noalias() = A(t) * xv_;
-      if (input) xn_.noalias() += B(t) * v;
-      xv_.swap(xn_);
+      zv = v;
+      kernels::MulFtT(inx, ink, Ft(t), z_.data(), xn_.data());  // A x + B v
+      xv = xn_;
     }
   }
 
@@ -305,36 +343,39 @@ class LqRiccati {
   /// rho_t = gv_t + B_t^T psi_{t+1}.
   template <class Grad, class Out>
   void Reduce(Grad&& grad, Out&& out) {
+    const int inx = static_cast<int>(nx), ink = static_cast<int>(nk);
     pv_.setZero();
     VecU& gv = r_;
     for (Eigen::Index t = T - 1; t >= 0; --t) {
       gv.setZero();
       grad(t, pn_, gv);  // pn_ = gx_t
+      kernels::MulFt(inx, ink, Ft(t), pv_.data(), y_.data());
       if (HasInput(t)) {
-        gv.noalias() += B(t).transpose() * pv_;
+        gv += Eigen::Map<const VecU>(y_.data() + nx, m);
         out(t, gv);
       }
-      pn_.noalias() += A(t).transpose() * pv_;
+      pn_ += Eigen::Map<const VecX>(y_.data(), nx);
       pv_.swap(pn_);
     }
   }
 
-  Eigen::Index n = 0, m = 0, p = 0, nw = 0, nx = 0, T = 0;
-  bool lti = true, q_const = true, sr_const = true, r_const = true;
+  Eigen::Index n = 0, m = 0, p = 0, nw = 0, nx = 0, nk = 0, T = 0;
+  bool lti = true, q_const = true, sr_const = true, r_const = true, sr_zero = true,
+       r_zero = true;
 
  private:
   const NormOptimalProblem* pr_ = nullptr;
-  std::vector<double> A_, B_, C_, D_, Qy_, SR_, R_, K_, L_, kff_;
-  MatXX P_, Pn_, PA_, Qxx_;
-  MatXU PB_;
-  MatUX S_, M_;
+  std::vector<double> Ft_, CDt_, C_, D_, Qy_, SR_, R_, K_, L_, kff_;
+  MatXX P_;
+  MatKK G_;
+  Eigen::VectorXd work_;  // max(nx, p) x nk
+  MatUX M_;
   MatUU Ruu_;
   MatYY Qt_;
-  MatYX QC_;
-  MatYU QD_;
   VecY wy_;
   Eigen::LLT<MatUU> llt_;
-  VecX pv_, pn_, xv_, xn_;
+  VecX pv_, pn_, xn_;
+  VecK y_, z_;
   VecU rb_, r_, v_;
 };
 
