@@ -24,6 +24,7 @@
 #include <nlohmann/json.hpp>
 
 #include <Eigen/Core>
+#include <Eigen/Cholesky>
 #include <Eigen/QR>
 #include <algorithm>
 #include <ctime>
@@ -493,6 +494,148 @@ void BM_ConstrainedTrial(benchmark::State& state, NormOptimalBackend backend, Bo
   if (!warm) Cache() = std::move(law);  // for the warm-started benchmark of this case
 }
 
+
+// ------------------------------------------------------ naive reference
+
+// The reference the LTV Riccati law is measured against: a naive
+// fixed-size Eigen sweep of the same size, written as the textbook
+// recursion (Q = I, S = kSWeight I, R = 0, D = 0 as in every model here):
+// setup copies the model into fixed-size matrices and runs
+//   H = S + B^T P B,  K = H^{-1} B^T P A,  P <- C^T C + A^T P (A - B K),
+// storing K and H^{-1} B^T per stage; a trial runs
+//   p_k = C^T e_k + (A - B K)^T p_{k+1},  kff_k = H^{-1} B^T p_{k+1}
+// backward and v = kff - K x, x <- A x + B v forward. Its trial's du is
+// compared with the Riccati law's (counter max_du_difference).
+template <int n, int m>
+class NaiveLtvSweep {
+ public:
+  using MatNN = Eigen::Matrix<double, n, n>;
+  using MatNM = Eigen::Matrix<double, n, m>;
+  using MatMN = Eigen::Matrix<double, m, n>;
+  using MatMM = Eigen::Matrix<double, m, m>;
+  using VecN = Eigen::Matrix<double, n, 1>;
+  using VecM = Eigen::Matrix<double, m, 1>;
+
+  void Setup(const LiftedSystem& sys) {
+    N_ = sys.samples();
+    s_ = sys.shift();
+    last_input_ = N_ - sys.relative_degree();  // inputs at k < last_input_ (d = 0)
+    const auto count = static_cast<std::size_t>(N_);
+    A_.resize(count);
+    B_.resize(count);
+    C_.resize(count);
+    K_.resize(count);
+    HBt_.resize(count);
+    for (Eigen::Index k = 0; k < N_; ++k) {
+      const auto i = static_cast<std::size_t>(k);
+      A_[i] = sys.A(k);
+      B_[i] = sys.B(k);
+      C_[i] = sys.C(k);
+    }
+    MatNN P = MatNN::Zero();
+    for (Eigen::Index k = N_ - 1; k >= 0; --k) {
+      const auto i = static_cast<std::size_t>(k);
+      MatNN Pn = MatNN::Zero();
+      if (k >= s_) Pn.noalias() = C_[i].transpose() * C_[i];
+      if (k < last_input_) {
+        const MatNM PB = P * B_[i];
+        const MatMM H = MatMM::Identity() * kSWeight + B_[i].transpose() * PB;
+        const Eigen::LLT<MatMM> llt(H);
+        K_[i] = llt.solve(PB.transpose() * A_[i]);
+        HBt_[i] = llt.solve(B_[i].transpose());
+        const MatNN Acl = A_[i] - B_[i] * K_[i];
+        Pn.noalias() += A_[i].transpose() * (P * Acl);
+      } else {
+        Pn.noalias() += A_[i].transpose() * P * A_[i];
+      }
+      P = 0.5 * (Pn + Pn.transpose());
+    }
+    kff_.resize(count);
+  }
+
+  void Trial(const Eigen::VectorXd& e, Eigen::VectorXd* du) {
+    VecN p = VecN::Zero(), pn;
+    for (Eigen::Index k = N_ - 1; k >= 0; --k) {
+      const auto i = static_cast<std::size_t>(k);
+      pn.noalias() = A_[i].transpose() * p;
+      if (k < last_input_) {
+        const VecM Btp = B_[i].transpose() * p;
+        kff_[i].noalias() = HBt_[i] * p;
+        pn.noalias() -= K_[i].transpose() * Btp;
+      }
+      if (k >= s_) pn.noalias() += C_[i].transpose() * e.template segment<m>(k * m);
+      p = pn;
+    }
+    VecN x = VecN::Zero();
+    for (Eigen::Index k = 0; k < last_input_; ++k) {
+      const auto i = static_cast<std::size_t>(k);
+      const VecM v = kff_[i] - K_[i] * x;
+      du->template segment<m>(k * m) = v;
+      x = A_[i] * x + B_[i] * v;
+    }
+  }
+
+ private:
+  template <class T>
+  using Vector = std::vector<T, Eigen::aligned_allocator<T>>;
+  Eigen::Index N_ = 0, s_ = 0, last_input_ = 0;
+  Vector<MatNN> A_;
+  Vector<MatNM> B_;
+  Vector<MatMN> C_, K_, HBt_;
+  Vector<VecM> kff_;
+};
+
+using NaiveSweep = NaiveLtvSweep<20, 2>;
+
+// Setup and trial of the naive sweep on the LTV (20, 2) case; the trial's
+// du against the Riccati law's.
+void BM_NaiveSetup(benchmark::State& state) {
+  const Case c = CaseOf(state);
+  Cache() = CachedLaw{};
+  const Problem problem(c, Bounds::kNone);
+  double cpu = 0.0;
+  for (auto _ : state) {
+    auto sweep = std::make_unique<NaiveSweep>();
+    const double cpu_start = ProcessCpuSeconds();
+    const auto start = std::chrono::steady_clock::now();
+    sweep->Setup(problem.system);
+    state.SetIterationTime(Seconds(start));
+    cpu += ProcessCpuSeconds() - cpu_start;
+    benchmark::DoNotOptimize(sweep.get());
+  }
+  SizeCounters(state, c);
+  state.counters["cpu_s"] =
+      cpu / static_cast<double>(std::max<benchmark::IterationCount>(1, state.iterations()));
+}
+
+void BM_NaiveTrial(benchmark::State& state) {
+  const Case c = CaseOf(state);
+  Cache() = CachedLaw{};
+  const Problem problem(c, Bounds::kNone);
+  NaiveSweep sweep;
+  sweep.Setup(problem.system);
+  const Eigen::Index free = (c.N - problem.system.shift()) * c.m;
+  Eigen::VectorXd du = Eigen::VectorXd::Zero(c.N * c.m);
+  sweep.Trial(problem.e0, &du);
+  const ilc::bench::HeapScope heap;
+  for (auto _ : state) {
+    sweep.Trial(problem.e0, &du);
+    benchmark::DoNotOptimize(du.data());
+  }
+  if (ilc::bench::HeapCounting()) {
+    state.counters["allocs_per_trial"] =
+        heap.allocations() /
+        static_cast<double>(std::max<benchmark::IterationCount>(1, state.iterations()));
+  }
+  NormOptimalIlc riccati(OptionsFor(NormOptimalBackend::kRiccati));
+  riccati.Setup(problem.system, Weights(c.m));
+  Eigen::VectorXd u1;
+  riccati.Update(problem.u0, problem.e0, &u1);
+  SizeCounters(state, c);
+  state.counters["max_du_difference"] =
+      (u1.head(free) - du.head(free)).cwiseAbs().maxCoeff() / u1.head(free).cwiseAbs().maxCoeff();
+}
+
 // ------------------------------------------------------------------ grids
 
 // The cross through (n, m) = (20, 2): n in {4, 20, 40} at m = 2 and m in
@@ -569,6 +712,13 @@ void RegisterAll() {
                                             backend),
                c);
     }
+  }
+  // The naive fixed-size sweep beside the LTV Riccati law of the same size.
+  for (const Eigen::Index N : {1'000, 10'000, 100'000}) {
+    const Case c{N, 20, 2, true};
+    WithArgs(benchmark::RegisterBenchmark("NormOptimal/Setup/naive-sweep", BM_NaiveSetup), c)
+        ->UseManualTime();
+    WithArgs(benchmark::RegisterBenchmark("NormOptimal/Trial/naive-sweep", BM_NaiveTrial), c);
   }
   for (const B backend : {B::kIpopt, B::kInteriorPoint}) {
     for (const Bounds bounds : {Bounds::kBox, Bounds::kRate}) {

@@ -26,15 +26,17 @@
 //   Ruu = D^T Qy~ D + SR + Rextra,
 // where the extras are the barrier terms the caller adds through a
 // callback. Storage per stage: K_t (m x nx), the Cholesky factor of
-// Ruu + B^T P B (m x m) and, for the LTV case, the model as
-// Ft_t = [A_t B_t]^T (k x nx, k = nx + m), [C_t D_t]^T (k x p), C_t, D_t;
-// nothing is allocated in Factor or Solve. Each stage of Factor forms the
+// Ruu + B^T P B (m x m); the model is read where the LiftedSystem keeps it
+// (one contiguous matrix per sample), and only the augmented model is
+// stored, as [A_t B_t] (nx x k, k = nx + m) and [C_t D_t] (p x k) per
+// stage (per slot if LTI); nothing is allocated in Factor or Solve. Each
+// stage of Factor forms the
 // Gram matrix G = [A B]^T P [A B] + [C D]^T Qy~ [C D] (k x k) with the
 // dense kernels of riccati_kernels.h (AVX2/FMA where the CPU has it), adds
 // the weights and extras to its blocks and takes the Schur complement of
 // its m x m input block: P_t = Gxx - S^T Ruu^{-1} S. The backward sweeps
-// multiply by Ft (A^T p and B^T p in one product), the forward sweep by
-// Ft^T. The small products (m, p wide) are fixed-size Eigen for the sizes
+// multiply by [A B]^T (A^T p and B^T p in one product), the forward sweep
+// by [A B]. The small products (m, p wide) are fixed-size Eigen for the sizes
 // dispatched by the callers (NX, NU, NY) and dynamic otherwise.
 
 #include <Eigen/Cholesky>
@@ -68,7 +70,9 @@ class LqRiccati {
   using VecY = Eigen::Matrix<double, NY, 1>;
   using VecK = Eigen::Matrix<double, NK, 1>;
 
-  /// Copies the model and weights of `pr` into contiguous stage storage.
+  /// Copies the weights of `pr` (and the augmented model) into contiguous
+  /// stage storage; the plain model is read from pr.system, which must
+  /// outlive this object.
   /// augment: add the state w_t = v_{t-1} (m entries).
   void Build(const NormOptimalProblem& pr, bool augment) {
     pr_ = &pr;
@@ -81,39 +85,31 @@ class LqRiccati {
     T = pr.N - pr.d;
     const LiftedSystem& sys = pr.system;
     lti = sys.IsTimeInvariant();
-    // LTI: one slot for the stages with an input and, augmented, one for
-    // those without; LTV: one per stage.
-    const Eigen::Index model_slots = lti ? 2 : T;
-    Ft_.resize(static_cast<std::size_t>(model_slots * nk * nx));
-    CDt_.resize(static_cast<std::size_t>(model_slots * nk * p));
-    C_.resize(static_cast<std::size_t>(model_slots * p * nx));
-    D_.resize(static_cast<std::size_t>(model_slots * p * m));
+    sys_ = &sys;
+    // Augmented: one slot for the stages with an input and one for those
+    // without (LTI), or one per stage (LTV).
+    const Eigen::Index model_slots = nw == 0 ? 0 : lti ? 2 : T;
+    F_.resize(static_cast<std::size_t>(model_slots * nx * nk));
+    CD_.resize(static_cast<std::size_t>(model_slots * p * nk));
     for (Eigen::Index s = 0; s < model_slots; ++s) {
       const Eigen::Index k = lti ? pr.d : pr.d + s;
       const bool input = lti ? s == 0 : pr.HasInput(k);
-      Eigen::Map<Eigen::MatrixXd> Ft(Ft_.data() + s * nk * nx, nk, nx);
-      Eigen::Map<Eigen::MatrixXd> CDt(CDt_.data() + s * nk * p, nk, p);
-      Eigen::Map<Eigen::MatrixXd> C(C_.data() + s * p * nx, p, nx);
-      Eigen::Map<Eigen::MatrixXd> D(D_.data() + s * p * m, p, m);
-      // Ft = [A B]^T, CDt = [C D]^T with the augmented blocks.
-      Ft.setZero();
-      C.setZero();
-      const Eigen::MatrixXd& Ak = sys.A(k);
-      const Eigen::MatrixXd& Bk = sys.B(k);
-      Ft.topLeftCorner(n, n) = Ak.transpose();
-      Ft.block(nx, 0, m, n) = Bk.transpose();
-      C.leftCols(n) = sys.C(k);
-      D = sys.D(k);
-      if (nw > 0) {
-        Ft.block(nx, n, m, m).setIdentity();
-        if (input) {
-          Ft.block(n, 0, m, n) = Bk.transpose();
-          Ft.block(n, n, m, m).setIdentity();
-          C.rightCols(m) = D;
-        }
+      // F = [A_t B_t] with A_t = [A B; 0 I] (input) or [A 0; 0 0], B_t = [B; I];
+      // CD = [C_t D_t] with C_t = [C D] (input) or [C 0].
+      Eigen::Map<Eigen::MatrixXd> F(F_.data() + s * nx * nk, nx, nk);
+      Eigen::Map<Eigen::MatrixXd> CD(CD_.data() + s * p * nk, p, nk);
+      F.setZero();
+      CD.setZero();
+      F.topLeftCorner(n, n) = sys.A(k);
+      F.block(0, nx, n, m) = sys.B(k);
+      F.block(n, nx, m, m).setIdentity();
+      CD.leftCols(n) = sys.C(k);
+      CD.rightCols(m) = sys.D(k);
+      if (input) {
+        F.block(0, n, n, m) = sys.B(k);
+        F.block(n, n, m, m).setIdentity();
+        CD.block(0, n, p, m) = sys.D(k);
       }
-      CDt.topRows(nx) = C.transpose();
-      CDt.bottomRows(m) = D.transpose();
     }
     q_const = pr.Q.IsConstant();
     sr_const = pr.SR.IsConstant();
@@ -164,14 +160,22 @@ class LqRiccati {
   bool HasOutput(Eigen::Index t) const { return pr_->HasOutput(pr_->d + t); }
 
   Eigen::Index Slot(Eigen::Index t) const { return lti ? (HasInput(t) ? 0 : 1) : t; }
-  /// [A_t B_t]^T, k x nx.
-  const double* Ft(Eigen::Index t) const { return Ft_.data() + Slot(t) * nk * nx; }
-  Eigen::Map<const MatYX> C(Eigen::Index t) const {
-    return Eigen::Map<const MatYX>(C_.data() + Slot(t) * p * nx, p, nx);
+  /// The stage's [A_t B_t] as two column blocks (nx x nx, nx x m).
+  const double* F1(Eigen::Index t) const {
+    return nw == 0 ? sys_->A(pr_->d + t).data() : F_.data() + Slot(t) * nx * nk;
   }
-  Eigen::Map<const MatYU> D(Eigen::Index t) const {
-    return Eigen::Map<const MatYU>(D_.data() + Slot(t) * p * m, p, m);
+  const double* F2(Eigen::Index t) const {
+    return nw == 0 ? sys_->B(pr_->d + t).data() : F_.data() + Slot(t) * nx * nk + nx * nx;
   }
+  /// The stage's [C_t D_t] as two column blocks (p x nx, p x m).
+  const double* CD1(Eigen::Index t) const {
+    return nw == 0 ? sys_->C(pr_->d + t).data() : CD_.data() + Slot(t) * p * nk;
+  }
+  const double* CD2(Eigen::Index t) const {
+    return nw == 0 ? sys_->D(pr_->d + t).data() : CD_.data() + Slot(t) * p * nk + p * nx;
+  }
+  Eigen::Map<const MatYX> C(Eigen::Index t) const { return Eigen::Map<const MatYX>(CD1(t), p, nx); }
+  Eigen::Map<const MatYU> D(Eigen::Index t) const { return Eigen::Map<const MatYU>(CD2(t), p, m); }
   /// Qy at stage t (zero where the output is not weighted).
   Eigen::Map<const MatYY> Qy(Eigen::Index t) const {
     return Eigen::Map<const MatYY>(Qy_.data() + (q_const ? 0 : t) * p * p, p, p);
@@ -196,12 +200,12 @@ class LqRiccati {
   Eigen::Index Factor(Extra&& extra, bool per_pivot_test = false) {
     P_.setZero();
     VecY& wy = wy_;
-    const int inx = static_cast<int>(nx), ink = static_cast<int>(nk), ip = static_cast<int>(p);
+    const int inx = static_cast<int>(nx), im = static_cast<int>(m), ip = static_cast<int>(p);
     for (Eigen::Index t = T - 1; t >= 0; --t) {
       const bool input = HasInput(t);
       const bool output = HasOutput(t);
       // G = [A B]^T P [A B] (+ [C D]^T Qy~ [C D] below).
-      kernels::Gram(inx, ink, P_.data(), Ft(t), work_.data(), G_.data(), false);
+      kernels::Gram(inx, inx, im, P_.data(), F1(t), F2(t), work_.data(), G_.data(), false);
       wy.setZero();
       auto Qxx = G_.template block<NX, NX>(0, 0, nx, nx);
       auto S = G_.template block<NU, NX>(nx, 0, m, nx);
@@ -215,8 +219,7 @@ class LqRiccati {
           Qt_.setZero();
         }
         Qt_.diagonal() += wy;
-        kernels::Gram(ip, ink, Qt_.data(), CDt_.data() + Slot(t) * nk * p, work_.data(),
-                      G_.data(), true);
+        kernels::Gram(ip, inx, im, Qt_.data(), CD1(t), CD2(t), work_.data(), G_.data(), true);
       }
       if (input && nw > 0 && !sr_zero) {  // SR on v = w + delta
         Qxx.template bottomRightCorner<NU, NU>(m, m) += SR(t);
@@ -287,13 +290,13 @@ class LqRiccati {
   /// (v is zero at stages without an input).
   template <class Linear, class Out>
   void Solve(Linear&& linear, Out&& out) {
-    const int inx = static_cast<int>(nx), ink = static_cast<int>(nk);
+    const int inx = static_cast<int>(nx), im = static_cast<int>(m);
     pv_.setZero();
     VecU& r = r_;
     for (Eigen::Index t = T - 1; t >= 0; --t) {
       r.setZero();
       linear(t, pn_, r);  // pn_ = q_t
-      kernels::MulFt(inx, ink, Ft(t), pv_.data(), y_.data());  // [A^T pv; B^T pv]
+      kernels::MulFt(inx, inx, im, F1(t), F2(t), pv_.data(), y_.data());  // [A^T pv; B^T pv]
       pn_ += Eigen::Map<const VecX>(y_.data(), nx);
       if (HasInput(t)) {
         rb_ = r + Eigen::Map<const VecU>(y_.data() + nx, m);
@@ -331,7 +334,7 @@ class LqRiccati {
       out(t, xn_, v);
       if (t + 1 == T) break;
       zv = v;
-      kernels::MulFtT(inx, ink, Ft(t), z_.data(), xn_.data());  // A x + B v
+      kernels::MulF(inx, inx, im, F1(t), F2(t), z_.data(), xn_.data());  // A x + B v
       xv = xn_;
     }
   }
@@ -343,13 +346,13 @@ class LqRiccati {
   /// rho_t = gv_t + B_t^T psi_{t+1}.
   template <class Grad, class Out>
   void Reduce(Grad&& grad, Out&& out) {
-    const int inx = static_cast<int>(nx), ink = static_cast<int>(nk);
+    const int inx = static_cast<int>(nx), im = static_cast<int>(m);
     pv_.setZero();
     VecU& gv = r_;
     for (Eigen::Index t = T - 1; t >= 0; --t) {
       gv.setZero();
       grad(t, pn_, gv);  // pn_ = gx_t
-      kernels::MulFt(inx, ink, Ft(t), pv_.data(), y_.data());
+      kernels::MulFt(inx, inx, im, F1(t), F2(t), pv_.data(), y_.data());
       if (HasInput(t)) {
         gv += Eigen::Map<const VecU>(y_.data() + nx, m);
         out(t, gv);
@@ -365,7 +368,8 @@ class LqRiccati {
 
  private:
   const NormOptimalProblem* pr_ = nullptr;
-  std::vector<double> Ft_, CDt_, C_, D_, Qy_, SR_, R_, K_, L_, kff_;
+  const LiftedSystem* sys_ = nullptr;
+  std::vector<double> F_, CD_, Qy_, SR_, R_, K_, L_, kff_;
   MatXX P_;
   MatKK G_;
   Eigen::VectorXd work_;  // max(nx, p) x nk

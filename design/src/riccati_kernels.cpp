@@ -7,11 +7,11 @@
 
 namespace ilc::design::internal::kernels {
 namespace avx2 {
-bool Gram(int n, int k, const double* P, const double* Ft, double* work, double* G,
-          bool accumulate);
-bool MulFt(int n, int k, const double* Ft, const double* x, double* y);
-bool MulFtT(int n, int k, const double* Ft, const double* z, double* y);
-bool Supports(int n, int k);
+bool Gram(int r, int c1, int c2, const double* P, const double* F1, const double* F2,
+          double* work, double* G, bool accumulate);
+bool MulFt(int r, int c1, int c2, const double* F1, const double* F2, const double* x, double* y);
+bool MulF(int r, int c1, int c2, const double* F1, const double* F2, const double* z, double* y);
+bool Supports(int r);
 }  // namespace avx2
 
 namespace {
@@ -29,37 +29,44 @@ const bool kAvx2 = CpuHasAvx2Fma();
 
 using Map = Eigen::Map<Eigen::MatrixXd>;
 using ConstMap = Eigen::Map<const Eigen::MatrixXd>;
+using ConstVec = Eigen::Map<const Eigen::VectorXd>;
+using Vec = Eigen::Map<Eigen::VectorXd>;
 
 }  // namespace
 
-void Gram(int n, int k, const double* P, const double* Ft, double* work, double* G,
-          bool accumulate) {
-  if (kAvx2 && avx2::Gram(n, k, P, Ft, work, G, accumulate)) return;
-  const ConstMap p(P, n, n), ft(Ft, k, n);
-  Map w(work, n, k), g(G, k, k);
-  w.noalias() = p * ft.transpose();
-  if (accumulate) {
-    g.noalias() += ft * w;
-  } else {
-    g.noalias() = ft * w;
+void Gram(int r, int c1, int c2, const double* P, const double* F1, const double* F2,
+          double* work, double* G, bool accumulate) {
+  if (kAvx2 && avx2::Gram(r, c1, c2, P, F1, F2, work, G, accumulate)) return;
+  const int k = c1 + c2;
+  const ConstMap p(P, r, r), f1(F1, r, c1);
+  Map w(work, r, k), g(G, k, k);
+  w.leftCols(c1).noalias() = p * f1;
+  if (c2 > 0) w.rightCols(c2).noalias() = p * ConstMap(F2, r, c2);
+  // Lower triangle column by column, then mirrored.
+  for (int j = 0; j < k; ++j) {
+    for (int i = j; i < k; ++i) {
+      const double* fi = i < c1 ? F1 + i * r : F2 + (i - c1) * r;
+      const double v = ConstVec(fi, r).dot(w.col(j));
+      g(i, j) = accumulate ? g(i, j) + v : v;
+    }
   }
   for (int j = 1; j < k; ++j) {
     for (int i = 0; i < j; ++i) g(i, j) = g(j, i);
   }
 }
 
-void MulFt(int n, int k, const double* Ft, const double* x, double* y) {
-  if (kAvx2 && avx2::MulFt(n, k, Ft, x, y)) return;
-  Eigen::Map<Eigen::VectorXd>(y, k).noalias() =
-      ConstMap(Ft, k, n) * Eigen::Map<const Eigen::VectorXd>(x, n);
+void MulFt(int r, int c1, int c2, const double* F1, const double* F2, const double* x, double* y) {
+  if (kAvx2 && avx2::MulFt(r, c1, c2, F1, F2, x, y)) return;
+  Vec(y, c1).noalias() = ConstMap(F1, r, c1).transpose() * ConstVec(x, r);
+  if (c2 > 0) Vec(y + c1, c2).noalias() = ConstMap(F2, r, c2).transpose() * ConstVec(x, r);
 }
 
-void MulFtT(int n, int k, const double* Ft, const double* z, double* y) {
-  if (kAvx2 && avx2::MulFtT(n, k, Ft, z, y)) return;
-  Eigen::Map<Eigen::VectorXd>(y, n).noalias() =
-      ConstMap(Ft, k, n).transpose() * Eigen::Map<const Eigen::VectorXd>(z, k);
+void MulF(int r, int c1, int c2, const double* F1, const double* F2, const double* z, double* y) {
+  if (kAvx2 && avx2::MulF(r, c1, c2, F1, F2, z, y)) return;
+  Vec(y, r).noalias() = ConstMap(F1, r, c1) * ConstVec(z, c1);
+  if (c2 > 0) Vec(y, r).noalias() += ConstMap(F2, r, c2) * ConstVec(z + c1, c2);
 }
 
-bool Accelerated(int n, int k) { return kAvx2 && avx2::Supports(n, k); }
+bool Accelerated(int r) { return kAvx2 && avx2::Supports(r); }
 
 }  // namespace ilc::design::internal::kernels

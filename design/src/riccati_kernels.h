@@ -2,12 +2,15 @@
 // Private to ilc::design: the dense stage products of the LTV Riccati
 // recursion (lq_riccati.h) on raw column-major arrays.
 //
-// A stage's model is stored transposed, Ft = [A B]^T (k x n, k = n + m), so
-// that the three products of the recursion and of its sweeps are
-//   Gram:   G = Ft P Ft^T = [A B]^T P [A B]   (k x k, P n x n symmetric),
-//   MulFt:  y = Ft x = [A^T x; B^T x]         (the backward sweeps),
-//   MulFtT: y = Ft^T z = A z_x + B z_u        (the forward sweep).
-// Gram dominates the factorisation (n^2 k + k^2 n multiply-adds per stage).
+// A stage's model enters as F = [F1 F2] (r x k, k = c1 + c2), given as two
+// column blocks with leading dimension r each, so that the model matrices
+// of a LiftedSystem are used where they are (F = [A_k B_k], or
+// [C_k D_k] for the output weight) without copying them per stage:
+//   Gram:  G = F^T P F = [A B]^T P [A B]   (k x k, P r x r symmetric),
+//   MulFt: y = F^T x = [A^T x; B^T x]      (the backward sweeps),
+//   MulF:  y = F z = A z_1 + B z_2         (the forward sweep).
+// Gram dominates the factorisation (r^2 k + r k^2 / 2 multiply-adds per
+// stage).
 //
 // SIMD without changing the ABI: the library is built for the baseline
 // x86-64 ISA (SSE2), like the Debian libraries it links (Ceres, Ipopt);
@@ -16,27 +19,27 @@
 // alone is compiled with -mavx2 -mfma: it includes no Eigen (and no inline
 // function with external linkage that another translation unit could
 // share), takes and returns only pointers and sizes, and implements the
-// products with AVX2/FMA intrinsics for fixed (n, k) (the sizes in
-// riccati_kernels.cpp's table). It runs only if the CPU reports AVX2 and
-// FMA (checked once at start-up, __builtin_cpu_supports); otherwise, and
-// for every other size, the products run with Eigen's baseline kernels.
-// The two paths agree to rounding (FMA contracts the products).
+// products with AVX2/FMA intrinsics for fixed row counts r (its table:
+// 1, 2, 4, 6, 20, 22). They run only if the CPU reports AVX2 and FMA
+// (checked once at start-up with __builtin_cpu_supports); otherwise, and
+// for every other r, Eigen's baseline kernels run. The two paths agree to
+// rounding (FMA contracts the products; the sums run in another order).
 
 namespace ilc::design::internal::kernels {
 
-/// G (k x k, full, exactly symmetric) = Ft P Ft^T, or += with accumulate.
-/// P: n x n symmetric; Ft: k x n; work: n x k scratch. Column-major,
-/// leading dimensions n, k, n; no aliasing.
-void Gram(int n, int k, const double* P, const double* Ft, double* work, double* G,
-          bool accumulate);
+/// G (k x k, full, exactly symmetric) = F^T P F, or += with accumulate.
+/// P: r x r symmetric; F1: r x c1, F2: r x c2 (F2 unused if c2 = 0);
+/// work: r x k scratch. Column-major; no aliasing.
+void Gram(int r, int c1, int c2, const double* P, const double* F1, const double* F2,
+          double* work, double* G, bool accumulate);
 
-/// y (k) = Ft x, Ft k x n, x n entries.
-void MulFt(int n, int k, const double* Ft, const double* x, double* y);
+/// y (c1 + c2) = [F1 F2]^T x, x r entries.
+void MulFt(int r, int c1, int c2, const double* F1, const double* F2, const double* x, double* y);
 
-/// y (n) = Ft^T z, Ft k x n, z k entries.
-void MulFtT(int n, int k, const double* Ft, const double* z, double* y);
+/// y (r) = F1 z[0, c1) + F2 z[c1, c1 + c2).
+void MulF(int r, int c1, int c2, const double* F1, const double* F2, const double* z, double* y);
 
-/// True if the AVX2/FMA kernels run on this CPU for (n, k).
-bool Accelerated(int n, int k);
+/// True if the AVX2/FMA kernels run on this CPU for r rows.
+bool Accelerated(int r);
 
 }  // namespace ilc::design::internal::kernels

@@ -1,6 +1,6 @@
 // AVX2/FMA stage products for fixed sizes; compiled with -mavx2 -mfma (see
 // design/CMakeLists.txt and riccati_kernels.h for why only this file). No
-// Eigen and nothing with external linkage besides the three entry points of
+// Eigen and nothing with external linkage besides the four entry points of
 // namespace avx2, which riccati_kernels.cpp calls only after checking the
 // CPU. Everything else has internal linkage, so no AVX2 code can be shared
 // with (or replace by ODR merging) code compiled for the baseline ISA.
@@ -51,156 +51,209 @@ struct Column {
   }
 };
 
-// y0 = X b0, y1 = X b1 (or +=): X is R x L (leading dimension ldx), b0 and
-// b1 have stride bs.
-template <int R, int L>
-__attribute__((always_inline)) inline void Mul2(const double* X, int ldx, const double* b0,
-                                                const double* b1, int bs, double* y0, double* y1,
-                                                bool add) {
+// y0 = X b0, y1 = X b1 (R x L times two L-vectors, X with leading
+// dimension R; columns of X from two blocks: l < L1 from X1, else X2).
+template <int R>
+__attribute__((always_inline)) inline void Mul2(const double* X1, int L1, const double* X2, int L2,
+                                                const double* b0, const double* b1, double* y0,
+                                                double* y1) {
   Column<R> c0, c1;
   c0.Zero();
   c1.Zero();
-  for (int l = 0; l < L; ++l) {
-    const double* x = X + l * ldx;
-    c0.Fma(x, b0[l * bs]);
-    c1.Fma(x, b1[l * bs]);
+  for (int l = 0; l < L1; ++l) {
+    c0.Fma(X1 + l * R, b0[l]);
+    c1.Fma(X1 + l * R, b1[l]);
   }
-  if (add) {
-    c0.Add(y0);
-    c1.Add(y1);
-  } else {
-    c0.Store(y0);
-    c1.Store(y1);
+  for (int l = 0; l < L2; ++l) {
+    c0.Fma(X2 + l * R, b0[L1 + l]);
+    c1.Fma(X2 + l * R, b1[L1 + l]);
   }
+  c0.Store(y0);
+  c1.Store(y1);
 }
 
-template <int R, int L>
-__attribute__((always_inline)) inline void Mul1(const double* X, int ldx, const double* b, int bs,
-                                                double* y, bool add) {
-  Column<R> c0, c1;  // two chains: even and odd l
+// y = [X1 X2] b with two accumulator chains.
+template <int R>
+__attribute__((always_inline)) inline void Mul1(const double* X1, int L1, const double* X2, int L2,
+                                                const double* b, double* y) {
+  Column<R> c0, c1;
   c0.Zero();
   c1.Zero();
   int l = 0;
-  for (; l + 1 < L; l += 2) {
-    c0.Fma(X + l * ldx, b[l * bs]);
-    c1.Fma(X + (l + 1) * ldx, b[(l + 1) * bs]);
+  for (; l + 1 < L1; l += 2) {
+    c0.Fma(X1 + l * R, b[l]);
+    c1.Fma(X1 + (l + 1) * R, b[l + 1]);
   }
-  if (l < L) c0.Fma(X + l * ldx, b[l * bs]);
-  if (add) {
-    c0.Add(y);
-  } else {
-    c0.Store(y);
-  }
+  if (l < L1) c0.Fma(X1 + l * R, b[l]);
+  for (l = 0; l < L2; ++l) c1.Fma(X2 + l * R, b[L1 + l]);
+  c0.Store(y);
   c1.Add(y);
 }
 
-// G = Ft P Ft^T: work = P Ft^T (N x K), then G = Ft work; the lower
-// triangle is mirrored so that G is exactly symmetric.
-template <int N, int K>
-void GramOf(const double* P, const double* Ft, double* work, double* G, bool accumulate) {
-  int j = 0;
-  for (; j + 1 < K; j += 2) {
-    Mul2<N, N>(P, N, Ft + j, Ft + j + 1, K, work + j * N, work + (j + 1) * N, false);
-  }
-  if (j < K) Mul1<N, N>(P, N, Ft + j, K, work + j * N, false);
-  for (j = 0; j + 1 < K; j += 2) {
-    Mul2<K, N>(Ft, K, work + j * N, work + (j + 1) * N, 1, G + j * K, G + (j + 1) * K,
-               accumulate);
-  }
-  if (j < K) Mul1<K, N>(Ft, K, work + j * N, 1, G + j * K, accumulate);
-  for (j = 1; j < K; ++j) {
-    for (int i = 0; i < j; ++i) G[i + j * K] = G[j + i * K];
-  }
-}
-
-template <int N, int K>
-void MulFtOf(const double* Ft, const double* x, double* y) {
-  Mul1<K, N>(Ft, K, x, 1, y, false);
-}
-
-// y_i = Ft(:, i) . z, four at a time.
-template <int K>
-__attribute__((always_inline)) inline double Dot(const double* f, const double* z) {
-  constexpr int kV = K / 4;
-  __m256d acc = _mm256_setzero_pd();
+// Four dot products x_i . w of length R, i = 0..3, in one vector.
+template <int R>
+__attribute__((always_inline)) inline __m256d Dot4(const double* x0, const double* x1,
+                                                   const double* x2, const double* x3,
+                                                   const double* w) {
+  constexpr int kV = R / 4;
+  __m256d a0 = _mm256_setzero_pd(), a1 = a0, a2 = a0, a3 = a0;
 #pragma GCC unroll 16
   for (int i = 0; i < kV; ++i) {
-    acc = _mm256_fmadd_pd(_mm256_loadu_pd(f + 4 * i), _mm256_loadu_pd(z + 4 * i), acc);
+    const __m256d v = _mm256_loadu_pd(w + 4 * i);
+    a0 = _mm256_fmadd_pd(_mm256_loadu_pd(x0 + 4 * i), v, a0);
+    a1 = _mm256_fmadd_pd(_mm256_loadu_pd(x1 + 4 * i), v, a1);
+    a2 = _mm256_fmadd_pd(_mm256_loadu_pd(x2 + 4 * i), v, a2);
+    a3 = _mm256_fmadd_pd(_mm256_loadu_pd(x3 + 4 * i), v, a3);
   }
-  const __m128d h = _mm_add_pd(_mm256_castpd256_pd128(acc), _mm256_extractf128_pd(acc, 1));
+  // [a0 a1 a2 a3] -> [sum a0, sum a1, sum a2, sum a3]
+  const __m256d h01 = _mm256_hadd_pd(a0, a1);  // a0_01 a1_01 a0_23 a1_23
+  const __m256d h23 = _mm256_hadd_pd(a2, a3);
+  const __m256d lo = _mm256_permute2f128_pd(h01, h23, 0x20);
+  const __m256d hi = _mm256_permute2f128_pd(h01, h23, 0x31);
+  __m256d sum = _mm256_add_pd(lo, hi);
+  if constexpr (R % 4 != 0) {
+    alignas(32) double tail[4] = {0.0, 0.0, 0.0, 0.0};
+#pragma GCC unroll 4
+    for (int i = 4 * kV; i < R; ++i) {
+      tail[0] += x0[i] * w[i];
+      tail[1] += x1[i] * w[i];
+      tail[2] += x2[i] * w[i];
+      tail[3] += x3[i] * w[i];
+    }
+    sum = _mm256_add_pd(sum, _mm256_load_pd(tail));
+  }
+  return sum;
+}
+
+template <int R>
+__attribute__((always_inline)) inline double Dot1(const double* x, const double* w) {
+  constexpr int kV = R / 4;
+  __m256d a = _mm256_setzero_pd();
+#pragma GCC unroll 16
+  for (int i = 0; i < kV; ++i) {
+    a = _mm256_fmadd_pd(_mm256_loadu_pd(x + 4 * i), _mm256_loadu_pd(w + 4 * i), a);
+  }
+  const __m128d h = _mm_add_pd(_mm256_castpd256_pd128(a), _mm256_extractf128_pd(a, 1));
   double s = _mm_cvtsd_f64(_mm_add_sd(h, _mm_unpackhi_pd(h, h)));
 #pragma GCC unroll 4
-  for (int i = 4 * kV; i < K; ++i) s += f[i] * z[i];
+  for (int i = 4 * kV; i < R; ++i) s += x[i] * w[i];
   return s;
 }
 
-template <int N, int K>
-void MulFtTOf(const double* Ft, const double* z, double* y) {
-#pragma GCC unroll 4
-  for (int i = 0; i < N; ++i) y[i] = Dot<K>(Ft + i * K, z);
+// Column j of F = [F1 F2] (R rows).
+inline const double* ColumnOf(const double* F1, int c1, const double* F2, int j, int R) {
+  return j < c1 ? F1 + j * R : F2 + (j - c1) * R;
+}
+
+// y_i = F(:, i) . w for i in [0, k), four at a time.
+template <int R>
+__attribute__((always_inline)) inline void DotColumns(const double* F1, int c1, const double* F2,
+                                                      int i0, int k, const double* w, double* y) {
+  int i = i0;
+  for (; i + 3 < k; i += 4) {
+    _mm256_storeu_pd(y + i, Dot4<R>(ColumnOf(F1, c1, F2, i, R), ColumnOf(F1, c1, F2, i + 1, R),
+                                    ColumnOf(F1, c1, F2, i + 2, R),
+                                    ColumnOf(F1, c1, F2, i + 3, R), w));
+  }
+  for (; i < k; ++i) y[i] = Dot1<R>(ColumnOf(F1, c1, F2, i, R), w);
+}
+
+// G = F^T P F: work = P F (R x k) by columns, then the lower triangle of
+// G by dot products F(:, i) . work(:, j), i >= j, mirrored so that G is
+// exactly symmetric; accumulate adds to G instead.
+template <int R>
+void GramOf(int c1, int c2, const double* P, const double* F1, const double* F2, double* work,
+            double* G, bool accumulate) {
+  const int k = c1 + c2;
+  int j = 0;
+  for (; j + 1 < k; j += 2) {
+    Mul2<R>(P, R, nullptr, 0, ColumnOf(F1, c1, F2, j, R), ColumnOf(F1, c1, F2, j + 1, R),
+            work + j * R, work + (j + 1) * R);
+  }
+  if (j < k) Mul1<R>(P, R, nullptr, 0, ColumnOf(F1, c1, F2, j, R), work + j * R);
+  double column[64];
+  for (j = 0; j < k; ++j) {
+    double* g = G + j * k;
+    double* out = accumulate ? column : g;
+    DotColumns<R>(F1, c1, F2, j, k, work + j * R, out);
+    if (accumulate) {
+      for (int i = j; i < k; ++i) g[i] += column[i];
+    }
+  }
+  for (j = 1; j < k; ++j) {
+    for (int i = 0; i < j; ++i) G[i + j * k] = G[j + i * k];
+  }
 }
 
 }  // namespace
 
-// The sizes with kernels: (n, n + 2) for the augmented and plain states
-// of two-channel problems (n = 4, 6 of the tests' plant, 20, 22 of the
-// benchmark's) and (2, k) for the output weight of two outputs.
-#define ILC_KERNEL_SIZES(X) \
-  X(4, 6)                   \
-  X(6, 8)                   \
-  X(20, 22)                 \
-  X(22, 24)                 \
-  X(2, 6)                   \
-  X(2, 8)                   \
-  X(2, 22)                  \
-  X(2, 24)
+// The row counts R with kernels (with any column counts c1, c2 whose sum
+// is at most 64): the plain and augmented states of two-channel problems
+// (4, 6 of the tests' plant, 20, 22 of the benchmark's) and p = 1, 2
+// output rows.
+#define ILC_KERNEL_ROWS(X) X(1) X(2) X(4) X(6) X(20) X(22)
 
-bool Gram(int n, int k, const double* P, const double* Ft, double* work, double* G,
-          bool accumulate) {
-#define ILC_CASE(N, K)                                   \
-  if (n == (N) && k == (K)) {                            \
-    GramOf<N, K>(P, Ft, work, G, accumulate);            \
-    return true;                                         \
-  }
-  ILC_KERNEL_SIZES(ILC_CASE)
+bool Gram(int r, int c1, int c2, const double* P, const double* F1, const double* F2,
+          double* work, double* G, bool accumulate) {
+  if (c1 + c2 > 64) return false;
+  switch (r) {
+#define ILC_CASE(R)                                          \
+  case R:                                                    \
+    GramOf<R>(c1, c2, P, F1, F2, work, G, accumulate);       \
+    return true;
+    ILC_KERNEL_ROWS(ILC_CASE)
 #undef ILC_CASE
-  return false;
+    default:
+      return false;
+  }
 }
 
-bool MulFt(int n, int k, const double* Ft, const double* x, double* y) {
-#define ILC_CASE(N, K)          \
-  if (n == (N) && k == (K)) {   \
-    MulFtOf<N, K>(Ft, x, y);    \
-    return true;                \
-  }
-  ILC_KERNEL_SIZES(ILC_CASE)
+bool MulFt(int r, int c1, int c2, const double* F1, const double* F2, const double* x,
+           double* y) {
+  switch (r) {
+#define ILC_CASE(R)                                \
+  case R:                                          \
+    DotColumns<R>(F1, c1, F2, 0, c1 + c2, x, y);   \
+    return true;
+    ILC_KERNEL_ROWS(ILC_CASE)
 #undef ILC_CASE
-  return false;
+    default:
+      return false;
+  }
 }
 
-bool MulFtT(int n, int k, const double* Ft, const double* z, double* y) {
-#define ILC_CASE(N, K)          \
-  if (n == (N) && k == (K)) {   \
-    MulFtTOf<N, K>(Ft, z, y);   \
-    return true;                \
-  }
-  ILC_KERNEL_SIZES(ILC_CASE)
+bool MulF(int r, int c1, int c2, const double* F1, const double* F2, const double* z,
+          double* y) {
+  switch (r) {
+#define ILC_CASE(R)                        \
+  case R:                                  \
+    Mul1<R>(F1, c1, F2, c2, z, y);         \
+    return true;
+    ILC_KERNEL_ROWS(ILC_CASE)
 #undef ILC_CASE
-  return false;
+    default:
+      return false;
+  }
 }
 
-bool Supports(int n, int k) {
-#define ILC_CASE(N, K) \
-  if (n == (N) && k == (K)) return true;
-  ILC_KERNEL_SIZES(ILC_CASE)
+bool Supports(int r) {
+  switch (r) {
+#define ILC_CASE(R) \
+  case R:           \
+    return true;
+    ILC_KERNEL_ROWS(ILC_CASE)
 #undef ILC_CASE
-  return false;
+    default:
+      return false;
+  }
 }
 
 #else  // built without the flags (another compiler or CPU family): none
-bool Gram(int, int, const double*, const double*, double*, double*, bool) { return false; }
-bool MulFt(int, int, const double*, const double*, double*) { return false; }
-bool MulFtT(int, int, const double*, const double*, double*) { return false; }
-bool Supports(int, int) { return false; }
+bool Gram(int, int, int, const double*, const double*, const double*, double*, double*, bool) {
+  return false;
+}
+bool MulFt(int, int, int, const double*, const double*, const double*, double*) { return false; }
+bool MulF(int, int, int, const double*, const double*, const double*, double*) { return false; }
+bool Supports(int) { return false; }
 #endif
 }  // namespace ilc::design::internal::kernels::avx2
