@@ -97,7 +97,7 @@ class Ipm final : public IpmCore {
     gv_.setZero(m);
     vin_.setZero(m);
     // The unconstrained problem must be strictly convex.
-    const Eigen::Index bad = lq_.Factor([](Eigen::Index, VecY&, auto&, auto&, auto&) {});
+    const Eigen::Index bad = lq_.Factor([](Eigen::Index, VecY&, VecX&, MatUX&, MatUU&) {});
     ILC_CHECK_ARGUMENT(bad < 0, "NormOptimalIlc (ipm): the problem is singular at input sample ",
                        bad,
                        ": some input combination changes no weighted error and is not weighted "
@@ -576,7 +576,7 @@ void Ipm<NX, NU, NY>::Solve(const Eigen::Ref<const Eigen::VectorXd>& u,
       W_[r] = ml_[r] * ll_[r] / tl_[r] + mu_[r] * lu_[r] / tu_[r];
     }
     const Eigen::Index n = lq_.n;
-    const Eigen::Index bad = lq_.Factor([&](Eigen::Index t, VecY& wy, auto& Qxx, auto& S, auto& Ruu) {
+    const Eigen::Index bad = lq_.Factor([&](Eigen::Index t, VecY& wy, VecX& qd, MatUX& S, MatUU& Ruu) {
       const Eigen::Index b = row_begin_[static_cast<std::size_t>(t)],
                          end = row_begin_[static_cast<std::size_t>(t + 1)];
       for (Eigen::Index r = b; r < end; ++r) {
@@ -587,7 +587,7 @@ void Ipm<NX, NU, NY>::Solve(const Eigen::Ref<const Eigen::VectorXd>& u,
           case RowKind::kRate1:
             Ruu(row.c, row.c) += w;
             if (augment_) {  // on w + delta
-              Qxx(n + row.c, n + row.c) += w;
+              qd[n + row.c] += w;
               S(row.c, n + row.c) += w;
             }
             break;

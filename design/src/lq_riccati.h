@@ -140,7 +140,9 @@ class LqRiccati {
     kff_.resize(static_cast<std::size_t>(T * m));
     P_.setZero(nx, nx);
     G_.setZero(nk, nk);
-    work_.setZero(std::max(nx, p) * nk);
+    work_.setZero((nx + p) * nk);
+    qd_.setZero(nx);
+    S_.setZero(m, nx);
     Qt_.setZero(p, p);
     wy_.setZero(p);
     r_.setZero(m);
@@ -189,10 +191,10 @@ class LqRiccati {
   Eigen::Map<MatUX> K(Eigen::Index t) { return Eigen::Map<MatUX>(K_.data() + t * m * nx, m, nx); }
   Eigen::Map<MatUU> L(Eigen::Index t) { return Eigen::Map<MatUU>(L_.data() + t * m * m, m, m); }
 
-  /// Backward Riccati sweep. `extra(t, wy, Qxx, S, Ruu)` may add barrier
-  /// terms: wy (VecY, zero on entry) to Qy's diagonal, and directly to the
-  /// stage's blocks (Eigen blocks of the k x k Gram matrix: Qxx nx x nx,
-  /// symmetric terms only, S m x nx, Ruu m x m). Returns -1, or the first
+  /// Backward Riccati sweep. `extra(t, wy, qd, S, Ruu)` may add barrier
+  /// terms (all zero on entry): wy (VecY) to Qy's diagonal, qd (VecX) to
+  /// Qxx's diagonal, S (MatUX) and Ruu (MatUU, symmetric) to the stage's
+  /// blocks. Returns -1, or the first
   /// stage (from the end) whose Ruu + B^T P B is not positive definite
   /// (pivots against the largest diagonal entry, or with per_pivot_test
   /// only positive and finite).
@@ -204,13 +206,13 @@ class LqRiccati {
     for (Eigen::Index t = T - 1; t >= 0; --t) {
       const bool input = HasInput(t);
       const bool output = HasOutput(t);
-      // G = [A B]^T P [A B] (+ [C D]^T Qy~ [C D] below).
-      kernels::Gram(inx, inx, im, P_.data(), F1(t), F2(t), work_.data(), G_.data(), false);
+      // The extras first (they add to Qy~), then
+      // G = [A B]^T P [A B] + [C D]^T Qy~ [C D] and the extras' blocks.
       wy.setZero();
-      auto Qxx = G_.template block<NX, NX>(0, 0, nx, nx);
-      auto S = G_.template block<NU, NX>(nx, 0, m, nx);
-      auto Ruu = G_.template block<NU, NU>(nx, nx, m, m);
-      extra(t, wy, Qxx, S, Ruu);
+      qd_.setZero();
+      S_.setZero();
+      Ruu_.setZero();
+      extra(t, wy, qd_, S_, Ruu_);
       const bool weighted = output || wy.any();
       if (weighted) {
         if (output) {
@@ -219,8 +221,15 @@ class LqRiccati {
           Qt_.setZero();
         }
         Qt_.diagonal() += wy;
-        kernels::Gram(ip, inx, im, Qt_.data(), CD1(t), CD2(t), work_.data(), G_.data(), true);
       }
+      kernels::GramTail(inx, inx, im, P_.data(), F1(t), F2(t), weighted ? ip : 0, Qt_.data(),
+                        CD1(t), CD2(t), work_.data(), G_.data());
+      auto Qxx = G_.template block<NX, NX>(0, 0, nx, nx);
+      auto S = G_.template block<NU, NX>(nx, 0, m, nx);
+      auto Ruu = G_.template block<NU, NU>(nx, nx, m, m);
+      Qxx.diagonal() += qd_;
+      S += S_;
+      Ruu += Ruu_;
       if (input && nw > 0 && !sr_zero) {  // SR on v = w + delta
         Qxx.template bottomRightCorner<NU, NU>(m, m) += SR(t);
         S.template rightCols<NU>(m) += SR(t);
@@ -372,7 +381,9 @@ class LqRiccati {
   std::vector<double> F_, CD_, Qy_, SR_, R_, K_, L_, kff_;
   MatXX P_;
   MatKK G_;
-  Eigen::VectorXd work_;  // max(nx, p) x nk
+  Eigen::VectorXd work_;  // (nx + p) x nk
+  VecX qd_;  // the extras: Qxx's diagonal, S
+  MatUX S_;
   MatUX M_;
   MatUU Ruu_;
   MatYY Qt_;

@@ -33,7 +33,8 @@ class VaryingLawOf final : public VaryingLaw {
   explicit VaryingLawOf(const NormOptimalProblem& pr) : pr_(pr) {
     lq_.Build(pr, /*augment=*/false);
     const Eigen::Index bad = lq_.Factor(
-        [](Eigen::Index, typename Lq::VecY&, auto&, auto&, auto&) {});
+        [](Eigen::Index, typename Lq::VecY&, typename Lq::VecX&, typename Lq::MatUX&,
+           typename Lq::MatUU&) {});
     ILC_CHECK_ARGUMENT(bad < 0, "NormOptimalIlc: the problem is singular at input sample ", bad,
                        ": some input combination changes no weighted error (check Q and the "
                        "model's Markov parameters, e.g. unequal relative degrees per channel) "

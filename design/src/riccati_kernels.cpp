@@ -9,6 +9,8 @@ namespace ilc::design::internal::kernels {
 namespace avx2 {
 bool Gram(int r, int c1, int c2, const double* P, const double* F1, const double* F2,
           double* work, double* G, bool accumulate);
+bool GramTail(int r, int c1, int c2, const double* P, const double* F1, const double* F2, int rt,
+              const double* Pt, const double* T1, const double* T2, double* work, double* G);
 bool MulFt(int r, int c1, int c2, const double* F1, const double* F2, const double* x, double* y);
 bool MulF(int r, int c1, int c2, const double* F1, const double* F2, const double* z, double* y);
 bool Supports(int r);
@@ -53,6 +55,13 @@ void Gram(int r, int c1, int c2, const double* P, const double* F1, const double
   for (int j = 1; j < k; ++j) {
     for (int i = 0; i < j; ++i) g(i, j) = g(j, i);
   }
+}
+
+void GramTail(int r, int c1, int c2, const double* P, const double* F1, const double* F2, int rt,
+              const double* Pt, const double* T1, const double* T2, double* work, double* G) {
+  if (kAvx2 && avx2::GramTail(r, c1, c2, P, F1, F2, rt, Pt, T1, T2, work, G)) return;
+  Gram(r, c1, c2, P, F1, F2, work, G, false);
+  if (rt > 0) Gram(rt, c1, c2, Pt, T1, T2, work, G, true);
 }
 
 void MulFt(int r, int c1, int c2, const double* F1, const double* F2, const double* x, double* y) {

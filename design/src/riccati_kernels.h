@@ -33,6 +33,12 @@ namespace ilc::design::internal::kernels {
 void Gram(int r, int c1, int c2, const double* P, const double* F1, const double* F2,
           double* work, double* G, bool accumulate);
 
+/// G (k x k) = F^T P F + T^T Pt T: as Gram, with a few more rows
+/// T = [T1 T2] (rt x k, rt <= 4; none if rt = 0) weighted by Pt (rt x rt
+/// symmetric), e.g. the output weight [C D]^T Q [C D]. work: (r + rt) x k.
+void GramTail(int r, int c1, int c2, const double* P, const double* F1, const double* F2, int rt,
+              const double* Pt, const double* T1, const double* T2, double* work, double* G);
+
 /// y (c1 + c2) = [F1 F2]^T x, x r entries.
 void MulFt(int r, int c1, int c2, const double* F1, const double* F2, const double* x, double* y);
 

@@ -1,6 +1,6 @@
 // AVX2/FMA stage products for fixed sizes; compiled with -mavx2 -mfma (see
 // design/CMakeLists.txt and riccati_kernels.h for why only this file). No
-// Eigen and nothing with external linkage besides the four entry points of
+// Eigen and nothing with external linkage besides the entry points of
 // namespace avx2, which riccati_kernels.cpp calls only after checking the
 // CPU. Everything else has internal linkage, so no AVX2 code can be shared
 // with (or replace by ODR merging) code compiled for the baseline ISA.
@@ -171,13 +171,87 @@ void GramOf(int c1, int c2, const double* P, const double* F1, const double* F2,
             work + j * R, work + (j + 1) * R);
   }
   if (j < k) Mul1<R>(P, R, nullptr, 0, ColumnOf(F1, c1, F2, j, R), work + j * R);
-  double column[64];
+  if constexpr (R <= 4) {
+    // Few rows (the output weight): G(:, j) += sum_a F(a, :)^T work(a, j)
+    // on the rows i >= j, with F transposed once (k x R).
+    double Ft[64 * R];
+    for (int i = 0; i < k; ++i) {
+      const double* f = ColumnOf(F1, c1, F2, i, R);
+      for (int a = 0; a < R; ++a) Ft[i + a * k] = f[a];
+    }
+    for (j = 0; j < k; ++j) {
+      double* g = G + j * k;
+      if (!accumulate) {
+        for (int i = j; i < k; ++i) g[i] = 0.0;
+      }
+      for (int a = 0; a < R; ++a) {
+        const double w = work[a + j * R];
+        const double* f = Ft + a * k;
+        for (int i = j; i < k; ++i) g[i] += f[i] * w;
+      }
+    }
+  } else {
+    double column[64];
+    for (j = 0; j < k; ++j) {
+      double* g = G + j * k;
+      double* out = accumulate ? column : g;
+      // Groups of four that end at row k: the first may start above the
+      // diagonal (those entries are overwritten by the mirror below).
+      int i0 = k - 4 * ((k - j + 3) / 4);
+      if (i0 < 0) i0 = 0;
+      DotColumns<R>(F1, c1, F2, i0, k, work + j * R, out);
+      if (accumulate) {
+        for (int i = j; i < k; ++i) g[i] += column[i];
+      }
+    }
+  }
+  for (j = 1; j < k; ++j) {
+    for (int i = 0; i < j; ++i) G[i + j * k] = G[j + i * k];
+  }
+}
+
+// G = F^T P F + T^T Pt T with a few tail rows T (rt x k, rt <= 4, the
+// output weight): the tail's products join the dot products of the main
+// rows, so that G is formed in one pass.
+template <int R>
+void GramTailOf(int c1, int c2, const double* P, const double* F1, const double* F2, int rt,
+                const double* Pt, const double* T1, const double* T2, double* work, double* G) {
+  const int k = c1 + c2;
+  int j = 0;
+  for (; j + 1 < k; j += 2) {
+    Mul2<R>(P, R, nullptr, 0, ColumnOf(F1, c1, F2, j, R), ColumnOf(F1, c1, F2, j + 1, R),
+            work + j * R, work + (j + 1) * R);
+  }
+  if (j < k) Mul1<R>(P, R, nullptr, 0, ColumnOf(F1, c1, F2, j, R), work + j * R);
+  // wt = Pt T (rt x k) and T transposed (k x rt).
+  double* wt = work + R * k;
+  double Tt[64 * 4];
+  for (j = 0; j < k; ++j) {
+    const double* t = j < c1 ? T1 + j * rt : T2 + (j - c1) * rt;
+    for (int a = 0; a < rt; ++a) {
+      double acc = 0.0;
+      for (int b = 0; b < rt; ++b) acc += Pt[a + b * rt] * t[b];
+      wt[a + j * rt] = acc;
+      Tt[j + a * k] = t[a];
+    }
+  }
   for (j = 0; j < k; ++j) {
     double* g = G + j * k;
-    double* out = accumulate ? column : g;
-    DotColumns<R>(F1, c1, F2, j, k, work + j * R, out);
-    if (accumulate) {
-      for (int i = j; i < k; ++i) g[i] += column[i];
+    const double* w = work + j * R;
+    int i = k - 4 * ((k - j + 3) / 4);
+    if (i < 0) i = 0;
+    for (; i + 3 < k; i += 4) {
+      __m256d v = Dot4<R>(ColumnOf(F1, c1, F2, i, R), ColumnOf(F1, c1, F2, i + 1, R),
+                          ColumnOf(F1, c1, F2, i + 2, R), ColumnOf(F1, c1, F2, i + 3, R), w);
+      for (int a = 0; a < rt; ++a) {
+        v = _mm256_fmadd_pd(_mm256_loadu_pd(Tt + i + a * k), _mm256_set1_pd(wt[a + j * rt]), v);
+      }
+      _mm256_storeu_pd(g + i, v);
+    }
+    for (; i < k; ++i) {
+      double v = Dot1<R>(ColumnOf(F1, c1, F2, i, R), w);
+      for (int a = 0; a < rt; ++a) v += Tt[i + a * k] * wt[a + j * rt];
+      g[i] = v;
     }
   }
   for (j = 1; j < k; ++j) {
@@ -200,6 +274,21 @@ bool Gram(int r, int c1, int c2, const double* P, const double* F1, const double
 #define ILC_CASE(R)                                          \
   case R:                                                    \
     GramOf<R>(c1, c2, P, F1, F2, work, G, accumulate);       \
+    return true;
+    ILC_KERNEL_ROWS(ILC_CASE)
+#undef ILC_CASE
+    default:
+      return false;
+  }
+}
+
+bool GramTail(int r, int c1, int c2, const double* P, const double* F1, const double* F2, int rt,
+              const double* Pt, const double* T1, const double* T2, double* work, double* G) {
+  if (c1 + c2 > 64 || rt > 4) return false;
+  switch (r) {
+#define ILC_CASE(R)                                                   \
+  case R:                                                             \
+    GramTailOf<R>(c1, c2, P, F1, F2, rt, Pt, T1, T2, work, G);        \
     return true;
     ILC_KERNEL_ROWS(ILC_CASE)
 #undef ILC_CASE
@@ -250,6 +339,10 @@ bool Supports(int r) {
 
 #else  // built without the flags (another compiler or CPU family): none
 bool Gram(int, int, int, const double*, const double*, const double*, double*, double*, bool) {
+  return false;
+}
+bool GramTail(int, int, int, const double*, const double*, const double*, int, const double*,
+              const double*, const double*, double*, double*) {
   return false;
 }
 bool MulFt(int, int, int, const double*, const double*, const double*, double*) { return false; }
