@@ -147,7 +147,7 @@ class LqRiccati {
     wy_.setZero(p);
     r_.setZero(m);
     v_.setZero(m);
-    M_.setZero(m, nx);
+    Mt_.setZero(nx, m);
     Ruu_.setZero(m, m);
     llt_.compute(MatUU::Identity(m, m));  // sizes the factor once
     pv_.setZero(nx);
@@ -178,6 +178,16 @@ class LqRiccati {
   }
   Eigen::Map<const MatYX> C(Eigen::Index t) const { return Eigen::Map<const MatYX>(CD1(t), p, nx); }
   Eigen::Map<const MatYU> D(Eigen::Index t) const { return Eigen::Map<const MatYU>(CD2(t), p, m); }
+  /// Asks the memory system for stage t's [A B] (LTV: each stage's model
+  /// is a separate allocation, which the hardware prefetchers do not
+  /// follow; the sweeps would wait on memory at every stage).
+  void Prefetch(Eigen::Index t) const {
+    if (lti || t < 0 || t >= T) return;
+    const char* a = reinterpret_cast<const char*>(F1(t));
+    const char* b = reinterpret_cast<const char*>(F2(t));
+    for (Eigen::Index i = 0; i < nx * nx * 8; i += 64) __builtin_prefetch(a + i);
+    for (Eigen::Index i = 0; i < nx * m * 8; i += 64) __builtin_prefetch(b + i);
+  }
   /// Qy at stage t (zero where the output is not weighted).
   Eigen::Map<const MatYY> Qy(Eigen::Index t) const {
     return Eigen::Map<const MatYY>(Qy_.data() + (q_const ? 0 : t) * p * p, p, p);
@@ -188,7 +198,8 @@ class LqRiccati {
   Eigen::Map<const MatUU> R(Eigen::Index t) const {
     return Eigen::Map<const MatUU>(R_.data() + (r_const ? 0 : t) * m * m, m, m);
   }
-  Eigen::Map<MatUX> K(Eigen::Index t) { return Eigen::Map<MatUX>(K_.data() + t * m * nx, m, nx); }
+  /// K_t^T (nx x m): v_t = kff_t + K_t x_t.
+  Eigen::Map<MatXU> KT(Eigen::Index t) { return Eigen::Map<MatXU>(K_.data() + t * m * nx, nx, m); }
   Eigen::Map<MatUU> L(Eigen::Index t) { return Eigen::Map<MatUU>(L_.data() + t * m * m, m, m); }
 
   /// Backward Riccati sweep. `extra(t, wy, qd, S, Ruu)` may add barrier
@@ -204,6 +215,7 @@ class LqRiccati {
     VecY& wy = wy_;
     const int inx = static_cast<int>(nx), im = static_cast<int>(m), ip = static_cast<int>(p);
     for (Eigen::Index t = T - 1; t >= 0; --t) {
+      Prefetch(t - 1);
       const bool input = HasInput(t);
       const bool output = HasOutput(t);
       // The extras first (they add to Qy~), then
@@ -229,10 +241,12 @@ class LqRiccati {
       auto Ruu = G_.template block<NU, NU>(nx, nx, m, m);
       Qxx.diagonal() += qd_;
       S += S_;
+      G_.template block<NX, NU>(0, nx, nx, m) += S_.transpose();
       Ruu += Ruu_;
       if (input && nw > 0 && !sr_zero) {  // SR on v = w + delta
         Qxx.template bottomRightCorner<NU, NU>(m, m) += SR(t);
         S.template rightCols<NU>(m) += SR(t);
+        G_.template block<NU, NU>(n, nx, m, m) += SR(t).transpose();
       }
       if (!input) {
         P_ = Qxx;
@@ -269,24 +283,24 @@ class LqRiccati {
         const double scale = Ruu_.diagonal().cwiseAbs().maxCoeff();
         if (!(scale > 0.0) || !(pivots.minCoeff() * pivots.minCoeff() > 1e-14 * scale)) return t;
       }
-      // M = L^{-1} S, P = Qxx - M^T M, K = -L^{-T} M, row by row (m small).
+      // With St = S^T (G's upper right block, contiguous columns):
+      // Mt = St L^{-T}, P = Qxx - Mt Mt^T, K^T = -Mt L^{-1}, by columns
+      // (m small); P is exactly symmetric (the same products per entry).
+      const auto St = G_.template block<NX, NU>(0, nx, nx, m);
       for (Eigen::Index i = 0; i < m; ++i) {
-        M_.row(i) = S.row(i);
-        for (Eigen::Index j = 0; j < i; ++j) M_.row(i) -= Lf(i, j) * M_.row(j);
-        M_.row(i) /= Lf(i, i);
+        Mt_.col(i) = St.col(i);
+        for (Eigen::Index j = 0; j < i; ++j) Mt_.col(i) -= Lf(i, j) * Mt_.col(j);
+        Mt_.col(i) /= Lf(i, i);
       }
-      for (Eigen::Index j = 0; j < nx; ++j) {
-        for (Eigen::Index i = 0; i < nx; ++i) {
-          double acc = Qxx(i, j);
-          for (Eigen::Index r = 0; r < m; ++r) acc -= M_(r, i) * M_(r, j);
-          P_(i, j) = acc;
-        }
+      P_ = Qxx;
+      for (Eigen::Index r = 0; r < m; ++r) {
+        for (Eigen::Index j = 0; j < nx; ++j) P_.col(j) -= Mt_(j, r) * Mt_.col(r);
       }
-      auto Kt = K(t);
+      auto KTt = KT(t);
       for (Eigen::Index i = m - 1; i >= 0; --i) {
-        Kt.row(i) = -M_.row(i);
-        for (Eigen::Index j = i + 1; j < m; ++j) Kt.row(i) -= Lf(j, i) * Kt.row(j);
-        Kt.row(i) /= Lf(i, i);
+        KTt.col(i) = -Mt_.col(i);
+        for (Eigen::Index j = i + 1; j < m; ++j) KTt.col(i) -= Lf(j, i) * KTt.col(j);
+        KTt.col(i) /= Lf(i, i);
       }
       L(t) = Lf;
     }
@@ -303,14 +317,14 @@ class LqRiccati {
     pv_.setZero();
     VecU& r = r_;
     for (Eigen::Index t = T - 1; t >= 0; --t) {
+      Prefetch(t - 2);
       r.setZero();
       linear(t, pn_, r);  // pn_ = q_t
       kernels::MulFt(inx, inx, im, F1(t), F2(t), pv_.data(), y_.data());  // [A^T pv; B^T pv]
       pn_ += Eigen::Map<const VecX>(y_.data(), nx);
       if (HasInput(t)) {
         rb_ = r + Eigen::Map<const VecU>(y_.data() + nx, m);
-        const auto Kt = K(t);
-        for (Eigen::Index i = 0; i < m; ++i) pn_ += rb_[i] * Kt.row(i).transpose();
+        pn_.noalias() += KT(t) * rb_;
         // kff = -(L L^T)^{-1} rb
         const auto Lt = L(t);
         double* kff = kff_.data() + t * m;
@@ -332,10 +346,11 @@ class LqRiccati {
     xv.setZero();
     VecU& v = v_;
     for (Eigen::Index t = 0; t < T; ++t) {
+      Prefetch(t + 2);
       const bool input = HasInput(t);
       if (input) {
         v = Eigen::Map<const VecU>(kff_.data() + t * m, m);
-        v.noalias() += K(t) * xv;
+        v.noalias() += KT(t).transpose() * xv;
       } else {
         v.setZero();
       }
@@ -359,6 +374,7 @@ class LqRiccati {
     pv_.setZero();
     VecU& gv = r_;
     for (Eigen::Index t = T - 1; t >= 0; --t) {
+      Prefetch(t - 2);
       gv.setZero();
       grad(t, pn_, gv);  // pn_ = gx_t
       kernels::MulFt(inx, inx, im, F1(t), F2(t), pv_.data(), y_.data());
@@ -384,7 +400,7 @@ class LqRiccati {
   Eigen::VectorXd work_;  // (nx + p) x nk
   VecX qd_;  // the extras: Qxx's diagonal, S
   MatUX S_;
-  MatUX M_;
+  MatXU Mt_;
   MatUU Ruu_;
   MatYY Qt_;
   VecY wy_;
