@@ -497,7 +497,14 @@ void Ipm<NX, NU, NY>::Solve(const Eigen::Ref<const Eigen::VectorXd>& u,
   // keeps the previous multipliers (the previous solution is du = 0 in
   // this trial's variables) and pushes less.
   RowValues(X_, V_, &g_);
-  const double push = warm ? 1e-3 : 1e-1;
+  // The warm start's push (and floor on the kept multipliers, relative to
+  // the cold start's) from the benchmark's learning loop at N = 1e3 and 1e4
+  // (a plant 10 % off the model): 1e-3 left the rate-bounded problem badly
+  // centred (25 iterations against 16 cold at N = 1e4); 3e-2 (input
+  // bounds) and 1e-1 (rate bounds, augmented state) took 8-9 and 11-13.
+  const double warm_push = augment_ ? 1e-1 : 3e-2;
+  const double push = warm ? warm_push : 1e-1;
+  const double lfloor = warm_push;
   for (Eigen::Index r = 0; r < rows; ++r) {
     const double width = ml_[r] > 0.0 && mu_[r] > 0.0 ? hi_[r] - lo_[r] : kInf;
     const double floor = push * std::min(std::isfinite(width) ? std::max(width, 1e-12) : kInf,
@@ -505,14 +512,14 @@ void Ipm<NX, NU, NY>::Solve(const Eigen::Ref<const Eigen::VectorXd>& u,
     const double lambda0 = push * scale_d;
     if (ml_[r] > 0.0) {
       tl_[r] = std::max(g_[r] - lo_[r], floor);
-      ll_[r] = warm ? std::max(prev_ll_[r], lambda0 * 1e-3) : lambda0;
+      ll_[r] = warm ? std::max(prev_ll_[r], lambda0 * lfloor) : lambda0;
     } else {
       tl_[r] = 1.0;
       ll_[r] = 0.0;
     }
     if (mu_[r] > 0.0) {
       tu_[r] = std::max(hi_[r] - g_[r], floor);
-      lu_[r] = warm ? std::max(prev_lu_[r], lambda0 * 1e-3) : lambda0;
+      lu_[r] = warm ? std::max(prev_lu_[r], lambda0 * lfloor) : lambda0;
     } else {
       tu_[r] = 1.0;
       lu_[r] = 0.0;
