@@ -125,6 +125,59 @@ __attribute__((always_inline)) inline __m256d Dot4(const double* x0, const doubl
   return sum;
 }
 
+// Horizontal sums of four accumulators: [sum a0, sum a1, sum a2, sum a3].
+__attribute__((always_inline)) inline __m256d Sum4(__m256d a0, __m256d a1, __m256d a2,
+                                                   __m256d a3) {
+  const __m256d h01 = _mm256_hadd_pd(a0, a1);
+  const __m256d h23 = _mm256_hadd_pd(a2, a3);
+  return _mm256_add_pd(_mm256_permute2f128_pd(h01, h23, 0x20),
+                       _mm256_permute2f128_pd(h01, h23, 0x31));
+}
+
+// Dot4 against two vectors w0, w1 at once (the x loads shared, eight
+// independent chains).
+template <int R>
+__attribute__((always_inline)) inline void Dot4x2(const double* x0, const double* x1,
+                                                  const double* x2, const double* x3,
+                                                  const double* w0, const double* w1,
+                                                  __m256d* y0, __m256d* y1) {
+  constexpr int kV = R / 4;
+  __m256d a0 = _mm256_setzero_pd(), a1 = a0, a2 = a0, a3 = a0, b0 = a0, b1 = a0, b2 = a0, b3 = a0;
+#pragma GCC unroll 16
+  for (int i = 0; i < kV; ++i) {
+    const __m256d v = _mm256_loadu_pd(w0 + 4 * i), u = _mm256_loadu_pd(w1 + 4 * i);
+    const __m256d f0 = _mm256_loadu_pd(x0 + 4 * i), f1 = _mm256_loadu_pd(x1 + 4 * i);
+    const __m256d f2 = _mm256_loadu_pd(x2 + 4 * i), f3 = _mm256_loadu_pd(x3 + 4 * i);
+    a0 = _mm256_fmadd_pd(f0, v, a0);
+    a1 = _mm256_fmadd_pd(f1, v, a1);
+    a2 = _mm256_fmadd_pd(f2, v, a2);
+    a3 = _mm256_fmadd_pd(f3, v, a3);
+    b0 = _mm256_fmadd_pd(f0, u, b0);
+    b1 = _mm256_fmadd_pd(f1, u, b1);
+    b2 = _mm256_fmadd_pd(f2, u, b2);
+    b3 = _mm256_fmadd_pd(f3, u, b3);
+  }
+  __m256d s0 = Sum4(a0, a1, a2, a3), s1 = Sum4(b0, b1, b2, b3);
+  if constexpr (R % 4 != 0) {
+    alignas(32) double t0[4] = {0.0, 0.0, 0.0, 0.0}, t1[4] = {0.0, 0.0, 0.0, 0.0};
+#pragma GCC unroll 4
+    for (int i = 4 * kV; i < R; ++i) {
+      t0[0] += x0[i] * w0[i];
+      t0[1] += x1[i] * w0[i];
+      t0[2] += x2[i] * w0[i];
+      t0[3] += x3[i] * w0[i];
+      t1[0] += x0[i] * w1[i];
+      t1[1] += x1[i] * w1[i];
+      t1[2] += x2[i] * w1[i];
+      t1[3] += x3[i] * w1[i];
+    }
+    s0 = _mm256_add_pd(s0, _mm256_load_pd(t0));
+    s1 = _mm256_add_pd(s1, _mm256_load_pd(t1));
+  }
+  *y0 = s0;
+  *y1 = s1;
+}
+
 template <int R>
 __attribute__((always_inline)) inline double Dot1(const double* x, const double* w) {
   constexpr int kV = R / 4;
@@ -235,23 +288,38 @@ void GramTailOf(int c1, int c2, const double* P, const double* F1, const double*
       Tt[j + a * k] = t[a];
     }
   }
-  for (j = 0; j < k; ++j) {
-    double* g = G + j * k;
-    const double* w = work + j * R;
+  // Columns j, j + 1 together; groups of four rows that end at row k (the
+  // first may start above the diagonal: overwritten by the mirror below).
+  for (j = 0; j < k; j += 2) {
+    const int j1 = j + 1 < k ? j + 1 : j;
+    double* g0 = G + j * k;
+    double* g1 = G + j1 * k;
+    const double* w0 = work + j * R;
+    const double* w1 = work + j1 * R;
     int i = k - 4 * ((k - j + 3) / 4);
     if (i < 0) i = 0;
     for (; i + 3 < k; i += 4) {
-      __m256d v = Dot4<R>(ColumnOf(F1, c1, F2, i, R), ColumnOf(F1, c1, F2, i + 1, R),
-                          ColumnOf(F1, c1, F2, i + 2, R), ColumnOf(F1, c1, F2, i + 3, R), w);
+      __m256d v0, v1;
+      Dot4x2<R>(ColumnOf(F1, c1, F2, i, R), ColumnOf(F1, c1, F2, i + 1, R),
+                ColumnOf(F1, c1, F2, i + 2, R), ColumnOf(F1, c1, F2, i + 3, R), w0, w1, &v0,
+                &v1);
       for (int a = 0; a < rt; ++a) {
-        v = _mm256_fmadd_pd(_mm256_loadu_pd(Tt + i + a * k), _mm256_set1_pd(wt[a + j * rt]), v);
+        const __m256d t = _mm256_loadu_pd(Tt + i + a * k);
+        v0 = _mm256_fmadd_pd(t, _mm256_set1_pd(wt[a + j * rt]), v0);
+        v1 = _mm256_fmadd_pd(t, _mm256_set1_pd(wt[a + j1 * rt]), v1);
       }
-      _mm256_storeu_pd(g + i, v);
+      _mm256_storeu_pd(g0 + i, v0);
+      _mm256_storeu_pd(g1 + i, v1);
     }
     for (; i < k; ++i) {
-      double v = Dot1<R>(ColumnOf(F1, c1, F2, i, R), w);
-      for (int a = 0; a < rt; ++a) v += Tt[i + a * k] * wt[a + j * rt];
-      g[i] = v;
+      const double* f = ColumnOf(F1, c1, F2, i, R);
+      double v0 = Dot1<R>(f, w0), v1 = Dot1<R>(f, w1);
+      for (int a = 0; a < rt; ++a) {
+        v0 += Tt[i + a * k] * wt[a + j * rt];
+        v1 += Tt[i + a * k] * wt[a + j1 * rt];
+      }
+      g0[i] = v0;
+      g1[i] = v1;
     }
   }
   for (j = 1; j < k; ++j) {
