@@ -899,6 +899,11 @@ int main(int argc, char** argv) {
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   AddBlasContext();
   benchmark::AddCustomContext("cpu_model", CpuModel());
+#if defined(__GNUC__) && defined(__x86_64__)
+  benchmark::AddCustomContext(
+      "cpu_avx2_fma",
+      __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") ? "yes" : "no");
+#endif
   benchmark::AddCustomContext("eigen", std::to_string(EIGEN_WORLD_VERSION) + "." +
                                            std::to_string(EIGEN_MAJOR_VERSION) + "." +
                                            std::to_string(EIGEN_MINOR_VERSION));

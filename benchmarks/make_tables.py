@@ -78,6 +78,9 @@ def context_table(context, path):
         ("num_cpus", "logical CPUs"),
         ("mhz_per_cpu", "MHz"),
         ("load_avg", "load average at start (1, 5, 15 min)"),
+        ("uptime_before", "uptime before the run"),
+        ("uptime_after", "uptime after the run"),
+        ("cpu_avx2_fma", "AVX2/FMA (the Riccati stage kernels use them if yes)"),
         ("library_build_type", "Google Benchmark build"),
         ("blas_mapped", "BLAS/LAPACK libraries mapped"),
         ("blas_dgemm_from", "dgemm_ (level-3 BLAS) bound to"),
@@ -161,6 +164,10 @@ def target_rows(runs):
             *times(ls), 18e-3 if ricc else None)
         rows[f"{backend} LTV trial" + (" (<= 2 ms)" if ricc else "")] = (
             *times(lt), 2e-3 if ricc else None)
+    s = get(runs, "Setup", "naive-sweep", N, n, m, 1)
+    t = get(runs, "Trial", "naive-sweep", N, n, m, 1)
+    rows["naive fixed-size LTV sweep setup (reference)"] = (*times(s), None)
+    rows["naive fixed-size LTV sweep trial (reference)"] = (*times(t), None)
     for bounds in ("box", "rate"):
         s = get(runs, "Setup", f"ipopt-{bounds}", N, n, m, ltv)
         t = get(runs, "Trial", f"ipopt-{bounds}", N, n, m, ltv)
