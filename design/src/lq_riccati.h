@@ -234,8 +234,8 @@ class LqRiccati {
         }
         Qt_.diagonal() += wy;
       }
-      kernels::GramTail(inx, inx, im, P_.data(), F1(t), F2(t), weighted ? ip : 0, Qt_.data(),
-                        CD1(t), CD2(t), work_.data(), G_.data());
+      kernels::Gram(inx, inx, im, P_.data(), F1(t), F2(t), weighted ? ip : 0, Qt_.data(), CD1(t),
+                    CD2(t), work_.data(), G_.data());
       auto Qxx = G_.template block<NX, NX>(0, 0, nx, nx);
       auto S = G_.template block<NU, NX>(nx, 0, m, nx);
       auto Ruu = G_.template block<NU, NU>(nx, nx, m, m);

@@ -7,10 +7,8 @@
 
 namespace ilc::design::internal::kernels {
 namespace avx2 {
-bool Gram(int r, int c1, int c2, const double* P, const double* F1, const double* F2,
-          double* work, double* G, bool accumulate);
-bool GramTail(int r, int c1, int c2, const double* P, const double* F1, const double* F2, int rt,
-              const double* Pt, const double* T1, const double* T2, double* work, double* G);
+bool Gram(int r, int c1, int c2, const double* P, const double* F1, const double* F2, int rt,
+          const double* Pt, const double* T1, const double* T2, double* work, double* G);
 bool MulFt(int r, int c1, int c2, const double* F1, const double* F2, const double* x, double* y);
 bool MulF(int r, int c1, int c2, const double* F1, const double* F2, const double* z, double* y);
 bool Supports(int r);
@@ -34,11 +32,9 @@ using ConstMap = Eigen::Map<const Eigen::MatrixXd>;
 using ConstVec = Eigen::Map<const Eigen::VectorXd>;
 using Vec = Eigen::Map<Eigen::VectorXd>;
 
-}  // namespace
-
-void Gram(int r, int c1, int c2, const double* P, const double* F1, const double* F2,
-          double* work, double* G, bool accumulate) {
-  if (kAvx2 && avx2::Gram(r, c1, c2, P, F1, F2, work, G, accumulate)) return;
+// G = F^T P F (or += with accumulate) with Eigen's kernels.
+void EigenGram(int r, int c1, int c2, const double* P, const double* F1, const double* F2,
+               double* work, double* G, bool accumulate) {
   const int k = c1 + c2;
   const ConstMap p(P, r, r), f1(F1, r, c1);
   Map w(work, r, k), g(G, k, k);
@@ -57,11 +53,13 @@ void Gram(int r, int c1, int c2, const double* P, const double* F1, const double
   }
 }
 
-void GramTail(int r, int c1, int c2, const double* P, const double* F1, const double* F2, int rt,
-              const double* Pt, const double* T1, const double* T2, double* work, double* G) {
-  if (kAvx2 && avx2::GramTail(r, c1, c2, P, F1, F2, rt, Pt, T1, T2, work, G)) return;
-  Gram(r, c1, c2, P, F1, F2, work, G, false);
-  if (rt > 0) Gram(rt, c1, c2, Pt, T1, T2, work, G, true);
+}  // namespace
+
+void Gram(int r, int c1, int c2, const double* P, const double* F1, const double* F2, int rt,
+          const double* Pt, const double* T1, const double* T2, double* work, double* G) {
+  if (kAvx2 && avx2::Gram(r, c1, c2, P, F1, F2, rt, Pt, T1, T2, work, G)) return;
+  EigenGram(r, c1, c2, P, F1, F2, work, G, false);
+  if (rt > 0) EigenGram(rt, c1, c2, Pt, T1, T2, work, G, true);
 }
 
 void MulFt(int r, int c1, int c2, const double* F1, const double* F2, const double* x, double* y) {

@@ -6,7 +6,8 @@
 // column blocks with leading dimension r each, so that the model matrices
 // of a LiftedSystem are used where they are (F = [A_k B_k], or
 // [C_k D_k] for the output weight) without copying them per stage:
-//   Gram:  G = F^T P F = [A B]^T P [A B]   (k x k, P r x r symmetric),
+//   Gram:  G = F^T P F = [A B]^T P [A B]   (k x k, P r x r symmetric;
+//          the output weight's rows [C D]^T Q [C D] join in the same pass),
 //   MulFt: y = F^T x = [A^T x; B^T x]      (the backward sweeps),
 //   MulF:  y = F z = A z_1 + B z_2         (the forward sweep).
 // Gram dominates the factorisation (r^2 k + r k^2 / 2 multiply-adds per
@@ -27,17 +28,13 @@
 
 namespace ilc::design::internal::kernels {
 
-/// G (k x k, full, exactly symmetric) = F^T P F, or += with accumulate.
-/// P: r x r symmetric; F1: r x c1, F2: r x c2 (F2 unused if c2 = 0);
-/// work: r x k scratch. Column-major; no aliasing.
-void Gram(int r, int c1, int c2, const double* P, const double* F1, const double* F2,
-          double* work, double* G, bool accumulate);
-
-/// G (k x k) = F^T P F + T^T Pt T: as Gram, with a few more rows
-/// T = [T1 T2] (rt x k, rt <= 4; none if rt = 0) weighted by Pt (rt x rt
-/// symmetric), e.g. the output weight [C D]^T Q [C D]. work: (r + rt) x k.
-void GramTail(int r, int c1, int c2, const double* P, const double* F1, const double* F2, int rt,
-              const double* Pt, const double* T1, const double* T2, double* work, double* G);
+/// G (k x k, full, exactly symmetric) = F^T P F + T^T Pt T.
+/// P: r x r symmetric; F = [F1 F2]: F1 r x c1, F2 r x c2 (unused if
+/// c2 = 0); a few more rows T = [T1 T2] (rt x k, rt <= 4; none if rt = 0)
+/// weighted by Pt (rt x rt symmetric), e.g. the output weight
+/// [C D]^T Q [C D]; work: (r + rt) x k scratch. Column-major; no aliasing.
+void Gram(int r, int c1, int c2, const double* P, const double* F1, const double* F2, int rt,
+          const double* Pt, const double* T1, const double* T2, double* work, double* G);
 
 /// y (c1 + c2) = [F1 F2]^T x, x r entries.
 void MulFt(int r, int c1, int c2, const double* F1, const double* F2, const double* x, double* y);

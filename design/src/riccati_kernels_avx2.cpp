@@ -211,63 +211,11 @@ __attribute__((always_inline)) inline void DotColumns(const double* F1, int c1, 
   for (; i < k; ++i) y[i] = Dot1<R>(ColumnOf(F1, c1, F2, i, R), w);
 }
 
-// G = F^T P F: work = P F (R x k) by columns, then the lower triangle of
-// G by dot products F(:, i) . work(:, j), i >= j, mirrored so that G is
-// exactly symmetric; accumulate adds to G instead.
-template <int R>
-void GramOf(int c1, int c2, const double* P, const double* F1, const double* F2, double* work,
-            double* G, bool accumulate) {
-  const int k = c1 + c2;
-  int j = 0;
-  for (; j + 1 < k; j += 2) {
-    Mul2<R>(P, R, nullptr, 0, ColumnOf(F1, c1, F2, j, R), ColumnOf(F1, c1, F2, j + 1, R),
-            work + j * R, work + (j + 1) * R);
-  }
-  if (j < k) Mul1<R>(P, R, nullptr, 0, ColumnOf(F1, c1, F2, j, R), work + j * R);
-  if constexpr (R <= 4) {
-    // Few rows (the output weight): G(:, j) += sum_a F(a, :)^T work(a, j)
-    // on the rows i >= j, with F transposed once (k x R).
-    double Ft[64 * R];
-    for (int i = 0; i < k; ++i) {
-      const double* f = ColumnOf(F1, c1, F2, i, R);
-      for (int a = 0; a < R; ++a) Ft[i + a * k] = f[a];
-    }
-    for (j = 0; j < k; ++j) {
-      double* g = G + j * k;
-      if (!accumulate) {
-        for (int i = j; i < k; ++i) g[i] = 0.0;
-      }
-      for (int a = 0; a < R; ++a) {
-        const double w = work[a + j * R];
-        const double* f = Ft + a * k;
-        for (int i = j; i < k; ++i) g[i] += f[i] * w;
-      }
-    }
-  } else {
-    double column[64];
-    for (j = 0; j < k; ++j) {
-      double* g = G + j * k;
-      double* out = accumulate ? column : g;
-      // Groups of four that end at row k: the first may start above the
-      // diagonal (those entries are overwritten by the mirror below).
-      int i0 = k - 4 * ((k - j + 3) / 4);
-      if (i0 < 0) i0 = 0;
-      DotColumns<R>(F1, c1, F2, i0, k, work + j * R, out);
-      if (accumulate) {
-        for (int i = j; i < k; ++i) g[i] += column[i];
-      }
-    }
-  }
-  for (j = 1; j < k; ++j) {
-    for (int i = 0; i < j; ++i) G[i + j * k] = G[j + i * k];
-  }
-}
-
 // G = F^T P F + T^T Pt T with a few tail rows T (rt x k, rt <= 4, the
 // output weight): the tail's products join the dot products of the main
 // rows, so that G is formed in one pass.
 template <int R>
-void GramTailOf(int c1, int c2, const double* P, const double* F1, const double* F2, int rt,
+void GramOf(int c1, int c2, const double* P, const double* F1, const double* F2, int rt,
                 const double* Pt, const double* T1, const double* T2, double* work, double* G) {
   const int k = c1 + c2;
   int j = 0;
@@ -327,90 +275,56 @@ void GramTailOf(int c1, int c2, const double* P, const double* F1, const double*
   }
 }
 
-}  // namespace
+template <int R>
+struct Rows {
+  static constexpr int value = R;
+};
 
-// The row counts R with kernels (with any column counts c1, c2 whose sum
-// is at most 64): the plain and augmented states of two-channel problems
-// (4, 6 of the tests' plant, 20, 22 of the benchmark's) and p = 1, 2
-// output rows.
-#define ILC_KERNEL_ROWS(X) X(1) X(2) X(4) X(6) X(20) X(22)
-
-bool Gram(int r, int c1, int c2, const double* P, const double* F1, const double* F2,
-          double* work, double* G, bool accumulate) {
-  if (c1 + c2 > 64) return false;
+// Calls f(Rows<R>{}) for the row counts R with kernels: the plain and
+// augmented states of two-channel problems (4, 6 of the tests' plant,
+// 20, 22 of the benchmark's) and p = 1, 2 output rows; false for others.
+template <class F>
+bool WithRows(int r, F&& f) {
   switch (r) {
-#define ILC_CASE(R)                                          \
-  case R:                                                    \
-    GramOf<R>(c1, c2, P, F1, F2, work, G, accumulate);       \
-    return true;
-    ILC_KERNEL_ROWS(ILC_CASE)
-#undef ILC_CASE
-    default:
-      return false;
+    case 1: f(Rows<1>{}); return true;
+    case 2: f(Rows<2>{}); return true;
+    case 4: f(Rows<4>{}); return true;
+    case 6: f(Rows<6>{}); return true;
+    case 20: f(Rows<20>{}); return true;
+    case 22: f(Rows<22>{}); return true;
+    default: return false;
   }
 }
 
-bool GramTail(int r, int c1, int c2, const double* P, const double* F1, const double* F2, int rt,
-              const double* Pt, const double* T1, const double* T2, double* work, double* G) {
+}  // namespace
+
+bool Gram(int r, int c1, int c2, const double* P, const double* F1, const double* F2, int rt,
+          const double* Pt, const double* T1, const double* T2, double* work, double* G) {
   if (c1 + c2 > 64 || rt > 4) return false;
-  switch (r) {
-#define ILC_CASE(R)                                                   \
-  case R:                                                             \
-    GramTailOf<R>(c1, c2, P, F1, F2, rt, Pt, T1, T2, work, G);        \
-    return true;
-    ILC_KERNEL_ROWS(ILC_CASE)
-#undef ILC_CASE
-    default:
-      return false;
-  }
+  return WithRows(r, [&](auto rows) {
+    GramOf<decltype(rows)::value>(c1, c2, P, F1, F2, rt, Pt, T1, T2, work, G);
+  });
 }
 
 bool MulFt(int r, int c1, int c2, const double* F1, const double* F2, const double* x,
            double* y) {
-  switch (r) {
-#define ILC_CASE(R)                                \
-  case R:                                          \
-    DotColumns<R>(F1, c1, F2, 0, c1 + c2, x, y);   \
-    return true;
-    ILC_KERNEL_ROWS(ILC_CASE)
-#undef ILC_CASE
-    default:
-      return false;
-  }
+  return WithRows(r, [&](auto rows) {
+    DotColumns<decltype(rows)::value>(F1, c1, F2, 0, c1 + c2, x, y);
+  });
 }
 
 bool MulF(int r, int c1, int c2, const double* F1, const double* F2, const double* z,
           double* y) {
-  switch (r) {
-#define ILC_CASE(R)                        \
-  case R:                                  \
-    Mul1<R>(F1, c1, F2, c2, z, y);         \
-    return true;
-    ILC_KERNEL_ROWS(ILC_CASE)
-#undef ILC_CASE
-    default:
-      return false;
-  }
+  return WithRows(r, [&](auto rows) { Mul1<decltype(rows)::value>(F1, c1, F2, c2, z, y); });
 }
 
 bool Supports(int r) {
-  switch (r) {
-#define ILC_CASE(R) \
-  case R:           \
-    return true;
-    ILC_KERNEL_ROWS(ILC_CASE)
-#undef ILC_CASE
-    default:
-      return false;
-  }
+  return WithRows(r, [](auto) {});
 }
 
 #else  // built without the flags (another compiler or CPU family): none
-bool Gram(int, int, int, const double*, const double*, const double*, double*, double*, bool) {
-  return false;
-}
-bool GramTail(int, int, int, const double*, const double*, const double*, int, const double*,
-              const double*, const double*, double*, double*) {
+bool Gram(int, int, int, const double*, const double*, const double*, int, const double*,
+          const double*, const double*, double*, double*) {
   return false;
 }
 bool MulFt(int, int, int, const double*, const double*, const double*, double*) { return false; }
