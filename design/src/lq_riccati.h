@@ -25,19 +25,20 @@
 //   S = D^T Qy~ C + (SR on the w columns) + Sextra,
 //   Ruu = D^T Qy~ D + SR + Rextra,
 // where the extras are the barrier terms the caller adds through a
-// callback. Storage per stage: K_t (m x nx), the Cholesky factor of
-// Ruu + B^T P B (m x m); the model is read where the LiftedSystem keeps it
-// (one contiguous matrix per sample), and only the augmented model is
-// stored, as [A_t B_t] (nx x k, k = nx + m) and [C_t D_t] (p x k) per
-// stage (per slot if LTI); nothing is allocated in Factor or Solve. Each
-// stage of Factor forms the
-// Gram matrix G = [A B]^T P [A B] + [C D]^T Qy~ [C D] (k x k) with the
-// dense kernels of riccati_kernels.h (AVX2/FMA where the CPU has it), adds
-// the weights and extras to its blocks and takes the Schur complement of
-// its m x m input block: P_t = Gxx - S^T Ruu^{-1} S. The backward sweeps
-// multiply by [A B]^T (A^T p and B^T p in one product), the forward sweep
-// by [A B]. The small products (m, p wide) are fixed-size Eigen for the sizes
-// dispatched by the callers (NX, NU, NY) and dynamic otherwise.
+// callback. Storage per stage: K_t^T (nx x m) and the Cholesky factor of
+// Ruu + B^T P B (m x m). The model is read where the LiftedSystem keeps it
+// (one contiguous matrix per sample, nothing copied); only the augmented
+// model is stored, as [A_t B_t] (nx x k, k = nx + m) and [C_t D_t] (p x k)
+// per stage (per slot if LTI). Nothing is allocated in Factor or Solve.
+// Each stage of Factor forms the Gram matrix
+//   G = [A B]^T P [A B] + [C D]^T Qy~ [C D]   (k x k)
+// with the dense kernels of riccati_kernels.h (AVX2/FMA where the CPU has
+// it), adds the weights and extras to its blocks and takes the Schur
+// complement of its m x m input block: P_t = Gxx - S^T Ruu^{-1} S. The
+// backward sweeps multiply by [A B]^T (A^T p and B^T p in one product),
+// the forward sweep by [A B]; an LTV sweep prefetches the next stages'
+// models. The small products (m, p wide) are fixed-size Eigen for the
+// sizes dispatched by the callers (NX, NU, NY) and dynamic otherwise.
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
