@@ -281,8 +281,9 @@ struct Rows {
 };
 
 // Calls f(Rows<R>{}) for the row counts R with kernels: the plain and
-// augmented states of two-channel problems (4, 6 of the tests' plant,
-// 20, 22 of the benchmark's) and p = 1, 2 output rows; false for others.
+// augmented states of two-channel problems (4, 6 of the tests' plant;
+// 16, 18 of the robot comparison's model, 20 with its low-pass bank; 20, 22
+// of the benchmark's) and p = 1, 2 output rows; false for others.
 template <class F>
 bool WithRows(int r, F&& f) {
   switch (r) {
@@ -290,6 +291,8 @@ bool WithRows(int r, F&& f) {
     case 2: f(Rows<2>{}); return true;
     case 4: f(Rows<4>{}); return true;
     case 6: f(Rows<6>{}); return true;
+    case 16: f(Rows<16>{}); return true;
+    case 18: f(Rows<18>{}); return true;
     case 20: f(Rows<20>{}); return true;
     case 22: f(Rows<22>{}); return true;
     default: return false;

@@ -1,6 +1,7 @@
-// The Riccati stage products at the sizes with SIMD kernels (n = 20 states
-// and 22 with the rate bounds' augmented state, m = p = 2, the benchmark's
-// sizes) and at a size without them (n = 7, Eigen's kernels): the LTV
+// The Riccati stage products at sizes with SIMD kernels (n = 20 states and
+// 22 with the rate bounds' augmented state, m = p = 2, the benchmark's
+// sizes; n = 16 and 18, the robot comparison's model) and at a size
+// without them (n = 7, Eigen's kernels): the LTV
 // Riccati law against the dense lifted solution, and the interior-point
 // method against Ipopt, on a random stable 20-state model.
 #include <gtest/gtest.h>
@@ -83,7 +84,7 @@ Eigen::VectorXd Solve(NormOptimalBackend backend, const LiftedSystem& sys,
 // The LTV Riccati law equals the dense lifted normal equations to 1e-10 of
 // the largest input change, with and without the SIMD sizes.
 TEST(NormOptimalStageKernels, LtvRiccatiEqualsDenseLifted) {
-  for (const Eigen::Index n : {20, 7}) {
+  for (const Eigen::Index n : {20, 16, 7}) {
     const Eigen::Index N = 150;
     const LiftedSystem sys(RandomLtv(n, N, 11u + static_cast<unsigned>(n)));
     const Eigen::VectorXd u = 0.1 * Eigen::VectorXd::Ones(2 * N);
@@ -98,12 +99,14 @@ TEST(NormOptimalStageKernels, LtvRiccatiEqualsDenseLifted) {
   }
 }
 
-// Box bounds (plain state, 20 rows) and rate bounds (augmented, 22 rows) on
-// the LTV model: the interior-point method and Ipopt agree on u to 1e-6 of
-// its largest entry, and some bounds are active.
-TEST(NormOptimalStageKernels, InteriorPointAgreesWithIpoptAtTwentyStates) {
+// Box bounds (plain state, n rows) and rate bounds (augmented, n + 2 rows)
+// on the LTV model, n = 20 and 16: the interior-point method and Ipopt
+// agree on u to 1e-6 of its largest entry, and some bounds are active.
+class InteriorPointAtKernelSizes : public ::testing::TestWithParam<int> {};
+
+TEST_P(InteriorPointAtKernelSizes, AgreesWithIpopt) {
   const Eigen::Index N = 80;
-  const LiftedSystem sys(RandomLtv(20, N, 5u));
+  const LiftedSystem sys(RandomLtv(GetParam(), N, 5u));
   const Eigen::VectorXd u = Eigen::VectorXd::Zero(2 * N);
   const Eigen::VectorXd e = Reference(N);
   const NormOptimalWeights w = Weights(1e-2);
@@ -126,6 +129,8 @@ TEST(NormOptimalStageKernels, InteriorPointAgreesWithIpoptAtTwentyStates) {
     EXPECT_GT(s.iterations, 0) << what;
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(States, InteriorPointAtKernelSizes, ::testing::Values(20, 16));
 
 }  // namespace
 }  // namespace ilc::design
