@@ -97,7 +97,7 @@ class Ipm final : public IpmCore {
     gv_.setZero(m);
     vin_.setZero(m);
     // The unconstrained problem must be strictly convex.
-    const Eigen::Index bad = lq_.Factor([](Eigen::Index, VecY&, MatXX&, MatUX&, MatUU&) {});
+    const Eigen::Index bad = lq_.Factor([](Eigen::Index, VecY&, VecX&, MatUX&, MatUU&) {});
     ILC_CHECK_ARGUMENT(bad < 0, "NormOptimalIlc (ipm): the problem is singular at input sample ",
                        bad,
                        ": some input combination changes no weighted error and is not weighted "
@@ -497,7 +497,14 @@ void Ipm<NX, NU, NY>::Solve(const Eigen::Ref<const Eigen::VectorXd>& u,
   // keeps the previous multipliers (the previous solution is du = 0 in
   // this trial's variables) and pushes less.
   RowValues(X_, V_, &g_);
-  const double push = warm ? 1e-3 : 1e-1;
+  // The warm start's push (and floor on the kept multipliers, relative to
+  // the cold start's) from the benchmark's learning loop at N = 1e3 and 1e4
+  // (a plant 10 % off the model): 1e-3 left the rate-bounded problem badly
+  // centred (25 iterations against 16 cold at N = 1e4); 3e-2 (input
+  // bounds) and 1e-1 (rate bounds, augmented state) took 8-9 and 11-13.
+  const double warm_push = augment_ ? 1e-1 : 3e-2;
+  const double push = warm ? warm_push : 1e-1;
+  const double lfloor = warm_push;
   for (Eigen::Index r = 0; r < rows; ++r) {
     const double width = ml_[r] > 0.0 && mu_[r] > 0.0 ? hi_[r] - lo_[r] : kInf;
     const double floor = push * std::min(std::isfinite(width) ? std::max(width, 1e-12) : kInf,
@@ -505,14 +512,14 @@ void Ipm<NX, NU, NY>::Solve(const Eigen::Ref<const Eigen::VectorXd>& u,
     const double lambda0 = push * scale_d;
     if (ml_[r] > 0.0) {
       tl_[r] = std::max(g_[r] - lo_[r], floor);
-      ll_[r] = warm ? std::max(prev_ll_[r], lambda0 * 1e-3) : lambda0;
+      ll_[r] = warm ? std::max(prev_ll_[r], lambda0 * lfloor) : lambda0;
     } else {
       tl_[r] = 1.0;
       ll_[r] = 0.0;
     }
     if (mu_[r] > 0.0) {
       tu_[r] = std::max(hi_[r] - g_[r], floor);
-      lu_[r] = warm ? std::max(prev_lu_[r], lambda0 * 1e-3) : lambda0;
+      lu_[r] = warm ? std::max(prev_lu_[r], lambda0 * lfloor) : lambda0;
     } else {
       tu_[r] = 1.0;
       lu_[r] = 0.0;
@@ -576,8 +583,7 @@ void Ipm<NX, NU, NY>::Solve(const Eigen::Ref<const Eigen::VectorXd>& u,
       W_[r] = ml_[r] * ll_[r] / tl_[r] + mu_[r] * lu_[r] / tu_[r];
     }
     const Eigen::Index n = lq_.n;
-    const Eigen::Index bad = lq_.Factor([&](Eigen::Index t, VecY& wy, MatXX& Qxx, MatUX& S,
-                                            MatUU& Ruu) {
+    const Eigen::Index bad = lq_.Factor([&](Eigen::Index t, VecY& wy, VecX& qd, MatUX& S, MatUU& Ruu) {
       const Eigen::Index b = row_begin_[static_cast<std::size_t>(t)],
                          end = row_begin_[static_cast<std::size_t>(t + 1)];
       for (Eigen::Index r = b; r < end; ++r) {
@@ -588,7 +594,7 @@ void Ipm<NX, NU, NY>::Solve(const Eigen::Ref<const Eigen::VectorXd>& u,
           case RowKind::kRate1:
             Ruu(row.c, row.c) += w;
             if (augment_) {  // on w + delta
-              Qxx(n + row.c, n + row.c) += w;
+              qd[n + row.c] += w;
               S(row.c, n + row.c) += w;
             }
             break;

@@ -25,23 +25,36 @@
 //   S = D^T Qy~ C + (SR on the w columns) + Sextra,
 //   Ruu = D^T Qy~ D + SR + Rextra,
 // where the extras are the barrier terms the caller adds through a
-// callback. Storage per stage: K_t (m x nx), the Cholesky factor of
-// Ruu + B^T P B (m x m) and, for the LTV case, A_t, B_t, C_t, D_t; nothing
-// is allocated in Factor or Solve. The kernels are fixed-size Eigen for
-// the sizes dispatched by the callers (NX, NU, NY) and dynamic otherwise.
+// callback. Storage per stage: K_t^T (nx x m) and the Cholesky factor of
+// Ruu + B^T P B (m x m). The model is read where the LiftedSystem keeps it
+// (one contiguous matrix per sample, nothing copied); only the augmented
+// model is stored, as [A_t B_t] (nx x k, k = nx + m) and [C_t D_t] (p x k)
+// per stage (per slot if LTI). Nothing is allocated in Factor or Solve.
+// Each stage of Factor forms the Gram matrix
+//   G = [A B]^T P [A B] + [C D]^T Qy~ [C D]   (k x k)
+// with the dense kernels of riccati_kernels.h (AVX2/FMA where the CPU has
+// it), adds the weights and extras to its blocks and takes the Schur
+// complement of its m x m input block: P_t = Gxx - S^T Ruu^{-1} S. The
+// backward sweeps multiply by [A B]^T (A^T p and B^T p in one product),
+// the forward sweep by [A B]; an LTV sweep prefetches the next stages'
+// models. The small products (m, p wide) are fixed-size Eigen for the
+// sizes dispatched by the callers (NX, NU, NY) and dynamic otherwise.
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
 #include "norm_optimal_internal.h"
+#include "riccati_kernels.h"
 
 namespace ilc::design::internal {
 
 template <int NX, int NU, int NY>
 class LqRiccati {
  public:
+  static constexpr int NK = (NX == Eigen::Dynamic || NU == Eigen::Dynamic) ? Eigen::Dynamic : NX + NU;
   using MatXX = Eigen::Matrix<double, NX, NX>;
   using MatXU = Eigen::Matrix<double, NX, NU>;
   using MatUX = Eigen::Matrix<double, NU, NX>;
@@ -49,11 +62,18 @@ class LqRiccati {
   using MatYX = Eigen::Matrix<double, NY, NX>;
   using MatYU = Eigen::Matrix<double, NY, NU>;
   using MatYY = Eigen::Matrix<double, NY, NY>;
+  using MatKK = Eigen::Matrix<double, NK, NK>;
+  using MatKX = Eigen::Matrix<double, NK, NX>;
+  using MatKY = Eigen::Matrix<double, NK, NY>;
+  using MatXK = Eigen::Matrix<double, NX, NK>;
   using VecX = Eigen::Matrix<double, NX, 1>;
   using VecU = Eigen::Matrix<double, NU, 1>;
   using VecY = Eigen::Matrix<double, NY, 1>;
+  using VecK = Eigen::Matrix<double, NK, 1>;
 
-  /// Copies the model and weights of `pr` into contiguous stage storage.
+  /// Copies the weights of `pr` (and the augmented model) into contiguous
+  /// stage storage; the plain model is read from pr.system, which must
+  /// outlive this object.
   /// augment: add the state w_t = v_{t-1} (m entries).
   void Build(const NormOptimalProblem& pr, bool augment) {
     pr_ = &pr;
@@ -62,33 +82,34 @@ class LqRiccati {
     p = pr.p;
     nw = augment ? m : 0;
     nx = n + nw;
+    nk = nx + m;
     T = pr.N - pr.d;
     const LiftedSystem& sys = pr.system;
     lti = sys.IsTimeInvariant();
-    // LTI: one slot for the stages with an input and, augmented, one for
-    // those without; LTV: one per stage.
-    const Eigen::Index model_slots = lti ? 2 : T;
-    A_.assign(static_cast<std::size_t>(model_slots * nx * nx), 0.0);
-    B_.assign(static_cast<std::size_t>(model_slots * nx * m), 0.0);
-    C_.assign(static_cast<std::size_t>(model_slots * p * nx), 0.0);
-    D_.assign(static_cast<std::size_t>(model_slots * p * m), 0.0);
+    sys_ = &sys;
+    // Augmented: one slot for the stages with an input and one for those
+    // without (LTI), or one per stage (LTV).
+    const Eigen::Index model_slots = nw == 0 ? 0 : lti ? 2 : T;
+    F_.resize(static_cast<std::size_t>(model_slots * nx * nk));
+    CD_.resize(static_cast<std::size_t>(model_slots * p * nk));
     for (Eigen::Index s = 0; s < model_slots; ++s) {
       const Eigen::Index k = lti ? pr.d : pr.d + s;
       const bool input = lti ? s == 0 : pr.HasInput(k);
-      Eigen::Map<Eigen::MatrixXd> A(A_.data() + s * nx * nx, nx, nx);
-      Eigen::Map<Eigen::MatrixXd> B(B_.data() + s * nx * m, nx, m);
-      Eigen::Map<Eigen::MatrixXd> C(C_.data() + s * p * nx, p, nx);
-      Eigen::Map<Eigen::MatrixXd>(D_.data() + s * p * m, p, m) = sys.D(k);
-      A.topLeftCorner(n, n) = sys.A(k);
-      B.topRows(n) = sys.B(k);
-      C.leftCols(n) = sys.C(k);
-      if (nw > 0) {
-        B.bottomRows(m).setIdentity();
-        if (input) {
-          A.topRightCorner(n, m) = sys.B(k);
-          A.bottomRightCorner(m, m).setIdentity();
-          C.rightCols(m) = sys.D(k);
-        }
+      // F = [A_t B_t] with A_t = [A B; 0 I] (input) or [A 0; 0 0], B_t = [B; I];
+      // CD = [C_t D_t] with C_t = [C D] (input) or [C 0].
+      Eigen::Map<Eigen::MatrixXd> F(F_.data() + s * nx * nk, nx, nk);
+      Eigen::Map<Eigen::MatrixXd> CD(CD_.data() + s * p * nk, p, nk);
+      F.setZero();
+      CD.setZero();
+      F.topLeftCorner(n, n) = sys.A(k);
+      F.block(0, nx, n, m) = sys.B(k);
+      F.block(n, nx, m, m).setIdentity();
+      CD.leftCols(n) = sys.C(k);
+      CD.rightCols(m) = sys.D(k);
+      if (input) {
+        F.block(0, n, n, m) = sys.B(k);
+        F.block(n, n, m, m).setIdentity();
+        CD.block(0, n, p, m) = sys.D(k);
       }
     }
     q_const = pr.Q.IsConstant();
@@ -113,28 +134,28 @@ class LqRiccati {
         Eigen::Map<Eigen::MatrixXd>(R_.data() + t * m * m, m, m) = pr.R.At(t);
       }
     }
-    K_.assign(static_cast<std::size_t>(T * m * nx), 0.0);
-    L_.assign(static_cast<std::size_t>(T * m * m), 0.0);
-    kff_.assign(static_cast<std::size_t>(T * m), 0.0);
+    sr_zero = pr.SR.IsZero();
+    r_zero = pr.R.IsZero();
+    K_.resize(static_cast<std::size_t>(T * m * nx));
+    L_.resize(static_cast<std::size_t>(T * m * m));
+    kff_.resize(static_cast<std::size_t>(T * m));
     P_.setZero(nx, nx);
-    Pn_.setZero(nx, nx);
-    PA_.setZero(nx, nx);
-    PB_.setZero(nx, m);
-    Qxx_.setZero(nx, nx);
+    G_.setZero(nk, nk);
+    work_.setZero((nx + p) * nk);
+    qd_.setZero(nx);
     S_.setZero(m, nx);
-    Ruu_.setZero(m, m);
     Qt_.setZero(p, p);
-    QC_.setZero(p, nx);
-    QD_.setZero(p, m);
     wy_.setZero(p);
     r_.setZero(m);
     v_.setZero(m);
-    M_.setZero(m, nx);
+    Mt_.setZero(nx, m);
+    Ruu_.setZero(m, m);
     llt_.compute(MatUU::Identity(m, m));  // sizes the factor once
     pv_.setZero(nx);
     pn_.setZero(nx);
     rb_.setZero(m);
-    xv_.setZero(nx);
+    y_.setZero(nk);
+    z_.setZero(nk);
     xn_.setZero(nx);
   }
 
@@ -142,17 +163,31 @@ class LqRiccati {
   bool HasOutput(Eigen::Index t) const { return pr_->HasOutput(pr_->d + t); }
 
   Eigen::Index Slot(Eigen::Index t) const { return lti ? (HasInput(t) ? 0 : 1) : t; }
-  Eigen::Map<const MatXX> A(Eigen::Index t) const {
-    return Eigen::Map<const MatXX>(A_.data() + Slot(t) * nx * nx, nx, nx);
+  /// The stage's [A_t B_t] as two column blocks (nx x nx, nx x m).
+  const double* F1(Eigen::Index t) const {
+    return nw == 0 ? sys_->A(pr_->d + t).data() : F_.data() + Slot(t) * nx * nk;
   }
-  Eigen::Map<const MatXU> B(Eigen::Index t) const {
-    return Eigen::Map<const MatXU>(B_.data() + Slot(t) * nx * m, nx, m);
+  const double* F2(Eigen::Index t) const {
+    return nw == 0 ? sys_->B(pr_->d + t).data() : F_.data() + Slot(t) * nx * nk + nx * nx;
   }
-  Eigen::Map<const MatYX> C(Eigen::Index t) const {
-    return Eigen::Map<const MatYX>(C_.data() + Slot(t) * p * nx, p, nx);
+  /// The stage's [C_t D_t] as two column blocks (p x nx, p x m).
+  const double* CD1(Eigen::Index t) const {
+    return nw == 0 ? sys_->C(pr_->d + t).data() : CD_.data() + Slot(t) * p * nk;
   }
-  Eigen::Map<const MatYU> D(Eigen::Index t) const {
-    return Eigen::Map<const MatYU>(D_.data() + Slot(t) * p * m, p, m);
+  const double* CD2(Eigen::Index t) const {
+    return nw == 0 ? sys_->D(pr_->d + t).data() : CD_.data() + Slot(t) * p * nk + p * nx;
+  }
+  Eigen::Map<const MatYX> C(Eigen::Index t) const { return Eigen::Map<const MatYX>(CD1(t), p, nx); }
+  Eigen::Map<const MatYU> D(Eigen::Index t) const { return Eigen::Map<const MatYU>(CD2(t), p, m); }
+  /// Asks the memory system for stage t's [A B] (LTV: each stage's model
+  /// is a separate allocation, which the hardware prefetchers do not
+  /// follow; the sweeps would wait on memory at every stage).
+  void Prefetch(Eigen::Index t) const {
+    if (lti || t < 0 || t >= T) return;
+    const char* a = reinterpret_cast<const char*>(F1(t));
+    const char* b = reinterpret_cast<const char*>(F2(t));
+    for (Eigen::Index i = 0; i < nx * nx * 8; i += 64) __builtin_prefetch(a + i);
+    for (Eigen::Index i = 0; i < nx * m * 8; i += 64) __builtin_prefetch(b + i);
   }
   /// Qy at stage t (zero where the output is not weighted).
   Eigen::Map<const MatYY> Qy(Eigen::Index t) const {
@@ -164,93 +199,111 @@ class LqRiccati {
   Eigen::Map<const MatUU> R(Eigen::Index t) const {
     return Eigen::Map<const MatUU>(R_.data() + (r_const ? 0 : t) * m * m, m, m);
   }
-  Eigen::Map<MatUX> K(Eigen::Index t) { return Eigen::Map<MatUX>(K_.data() + t * m * nx, m, nx); }
+  /// K_t^T (nx x m): v_t = kff_t + K_t x_t.
+  Eigen::Map<MatXU> KT(Eigen::Index t) { return Eigen::Map<MatXU>(K_.data() + t * m * nx, nx, m); }
   Eigen::Map<MatUU> L(Eigen::Index t) { return Eigen::Map<MatUU>(L_.data() + t * m * m, m, m); }
 
-  /// Backward Riccati sweep. `extra(t, wy, Qxx, S, Ruu)` may add barrier
-  /// terms: wy (VecY, zero on entry) to Qy's diagonal, and directly to the
-  /// assembled blocks. Returns -1, or the first stage (from the end) whose
-  /// Ruu + B^T P B is not positive definite (pivots against the largest
-  /// diagonal entry, or with per_pivot_test only positive and finite).
+  /// Backward Riccati sweep. `extra(t, wy, qd, S, Ruu)` may add barrier
+  /// terms (all zero on entry): wy (VecY) to Qy's diagonal, qd (VecX) to
+  /// Qxx's diagonal, S (MatUX) and Ruu (MatUU, symmetric) to the stage's
+  /// blocks. Returns -1, or the first
+  /// stage (from the end) whose Ruu + B^T P B is not positive definite
+  /// (pivots against the largest diagonal entry, or with per_pivot_test
+  /// only positive and finite).
   template <class Extra>
   Eigen::Index Factor(Extra&& extra, bool per_pivot_test = false) {
     P_.setZero();
     VecY& wy = wy_;
+    const int inx = static_cast<int>(nx), im = static_cast<int>(m), ip = static_cast<int>(p);
     for (Eigen::Index t = T - 1; t >= 0; --t) {
+      Prefetch(t - 1);
       const bool input = HasInput(t);
       const bool output = HasOutput(t);
+      // The extras first (they add to Qy~), then
+      // G = [A B]^T P [A B] + [C D]^T Qy~ [C D] and the extras' blocks.
       wy.setZero();
-      if (output) {
-        Qt_ = Qy(t);
-      } else {
-        Qt_.setZero();
-      }
-      Qxx_.setZero();
+      qd_.setZero();
       S_.setZero();
       Ruu_.setZero();
-      extra(t, wy, Qxx_, S_, Ruu_);
-      if (input && nw > 0) {  // SR on v = w + delta
-        Qxx_.bottomRightCorner(m, m) += SR(t);
-        S_.rightCols(m) += SR(t);
-      }
-      Qt_.diagonal() += wy;
-      const auto At = A(t);
-      PA_.noalias() = P_ * At;
-      Pn_ = Qxx_;
-      Pn_.noalias() += At.transpose() * PA_;
-      if (output || wy.any()) {
-        QC_.noalias() = Qt_ * C(t);
-        Pn_.noalias() += C(t).transpose() * QC_;
-      }
-      if (input) {
-        const auto Bt = B(t);
-        PB_.noalias() = P_ * Bt;
-        Ruu_ += SR(t);
-        Ruu_.noalias() += Bt.transpose() * PB_;
-        S_.noalias() += PB_.transpose() * At;
-        if (output || wy.any()) {
-          S_.noalias() += D(t).transpose() * QC_;
-          QD_.noalias() = Qt_ * D(t);
-          Ruu_.noalias() += D(t).transpose() * QD_;
-        }
-        llt_.compute(Ruu_);
-        if (per_pivot_test) {
-          // Barrier terms 1e12 times the rest of the stage weight cancel in
-          // the recursion, and rounding can make Ruu + B^T P B indefinite:
-          // a primal regularisation of 1e-12 times its diagonal, growing
-          // 100-fold, restores it (the Newton step changes slightly; the
-          // interior-point method's residuals stay exact).
-          double reg = 1e-12 * Ruu_.diagonal().cwiseAbs().maxCoeff();
-          for (int attempt = 0; attempt < 6; ++attempt) {
-            if (llt_.info() == Eigen::Success && llt_.matrixLLT().diagonal().allFinite() &&
-                llt_.matrixLLT().diagonal().minCoeff() > 0.0) {
-              break;
-            }
-            Ruu_.diagonal().array() += reg;
-            reg *= 100.0;
-            llt_.compute(Ruu_);
-          }
-        }
-        if (llt_.info() != Eigen::Success) return t;
-        // Pivot test: against the largest diagonal entry (singular inputs);
-        // with barrier terms only positive and finite.
-        const auto pivots = llt_.matrixLLT().diagonal();
-        if (per_pivot_test) {
-          if (!(pivots.minCoeff() > 0.0) || !pivots.allFinite()) return t;
+      extra(t, wy, qd_, S_, Ruu_);
+      const bool weighted = output || wy.any();
+      if (weighted) {
+        if (output) {
+          Qt_ = Qy(t);
         } else {
-          const double scale = Ruu_.diagonal().cwiseAbs().maxCoeff();
-          if (!(scale > 0.0) || !(pivots.minCoeff() * pivots.minCoeff() > 1e-14 * scale)) return t;
+          Qt_.setZero();
         }
-        const auto Lf = llt_.matrixL();
-        M_ = S_;
-        Lf.solveInPlace(M_);
-        Pn_.noalias() -= M_.transpose() * M_;
-        auto Kt = K(t);
-        Kt = -M_;
-        llt_.matrixU().solveInPlace(Kt);
-        L(t) = llt_.matrixLLT();
+        Qt_.diagonal() += wy;
       }
-      P_ = 0.5 * (Pn_ + Pn_.transpose());
+      kernels::Gram(inx, inx, im, P_.data(), F1(t), F2(t), weighted ? ip : 0, Qt_.data(), CD1(t),
+                    CD2(t), work_.data(), G_.data());
+      auto Qxx = G_.template block<NX, NX>(0, 0, nx, nx);
+      auto S = G_.template block<NU, NX>(nx, 0, m, nx);
+      auto Ruu = G_.template block<NU, NU>(nx, nx, m, m);
+      Qxx.diagonal() += qd_;
+      S += S_;
+      G_.template block<NX, NU>(0, nx, nx, m) += S_.transpose();
+      Ruu += Ruu_;
+      if (input && nw > 0 && !sr_zero) {  // SR on v = w + delta
+        Qxx.template bottomRightCorner<NU, NU>(m, m) += SR(t);
+        S.template rightCols<NU>(m) += SR(t);
+        G_.template block<NU, NU>(n, nx, m, m) += SR(t).transpose();
+      }
+      if (!input) {
+        P_ = Qxx;
+        continue;
+      }
+      Ruu_ = Ruu;
+      if (!sr_zero) Ruu_ += SR(t);
+      llt_.compute(Ruu_);
+      if (per_pivot_test) {
+        // Barrier terms 1e12 times the rest of the stage weight cancel in
+        // the recursion, and rounding can make Ruu + B^T P B indefinite:
+        // a primal regularisation of 1e-12 times its diagonal, growing
+        // 100-fold, restores it (the Newton step changes slightly; the
+        // interior-point method's residuals stay exact).
+        double reg = 1e-12 * Ruu_.diagonal().cwiseAbs().maxCoeff();
+        for (int attempt = 0; attempt < 6; ++attempt) {
+          if (llt_.info() == Eigen::Success && llt_.matrixLLT().diagonal().allFinite() &&
+              llt_.matrixLLT().diagonal().minCoeff() > 0.0) {
+            break;
+          }
+          Ruu_.diagonal().array() += reg;
+          reg *= 100.0;
+          llt_.compute(Ruu_);
+        }
+      }
+      if (llt_.info() != Eigen::Success) return t;
+      // Pivot test: against the largest diagonal entry (singular inputs);
+      // with barrier terms only positive and finite.
+      const auto& Lf = llt_.matrixLLT();
+      const auto pivots = Lf.diagonal();
+      if (per_pivot_test) {
+        if (!(pivots.minCoeff() > 0.0) || !pivots.allFinite()) return t;
+      } else {
+        const double scale = Ruu_.diagonal().cwiseAbs().maxCoeff();
+        if (!(scale > 0.0) || !(pivots.minCoeff() * pivots.minCoeff() > 1e-14 * scale)) return t;
+      }
+      // With St = S^T (G's upper right block, contiguous columns):
+      // Mt = St L^{-T}, P = Qxx - Mt Mt^T, K^T = -Mt L^{-1}, by columns
+      // (m small); P is exactly symmetric (the same products per entry).
+      const auto St = G_.template block<NX, NU>(0, nx, nx, m);
+      for (Eigen::Index i = 0; i < m; ++i) {
+        Mt_.col(i) = St.col(i);
+        for (Eigen::Index j = 0; j < i; ++j) Mt_.col(i) -= Lf(i, j) * Mt_.col(j);
+        Mt_.col(i) /= Lf(i, i);
+      }
+      P_ = Qxx;
+      for (Eigen::Index r = 0; r < m; ++r) {
+        for (Eigen::Index j = 0; j < nx; ++j) P_.col(j) -= Mt_(j, r) * Mt_.col(r);
+      }
+      auto KTt = KT(t);
+      for (Eigen::Index i = m - 1; i >= 0; --i) {
+        KTt.col(i) = -Mt_.col(i);
+        for (Eigen::Index j = i + 1; j < m; ++j) KTt.col(i) -= Lf(j, i) * KTt.col(j);
+        KTt.col(i) /= Lf(i, i);
+      }
+      L(t) = Lf;
     }
     return -1;
   }
@@ -261,40 +314,53 @@ class LqRiccati {
   /// (v is zero at stages without an input).
   template <class Linear, class Out>
   void Solve(Linear&& linear, Out&& out) {
+    const int inx = static_cast<int>(nx), im = static_cast<int>(m);
     pv_.setZero();
     VecU& r = r_;
     for (Eigen::Index t = T - 1; t >= 0; --t) {
-      const auto At = A(t);
+      Prefetch(t - 2);
       r.setZero();
       linear(t, pn_, r);  // pn_ = q_t
-      pn_.noalias() += At.transpose() * pv_;
+      kernels::MulFt(inx, inx, im, F1(t), F2(t), pv_.data(), y_.data());  // [A^T pv; B^T pv]
+      pn_ += Eigen::Map<const VecX>(y_.data(), nx);
       if (HasInput(t)) {
-        rb_ = r;
-        rb_.noalias() += B(t).transpose() * pv_;
-        pn_.noalias() += K(t).transpose() * rb_;
-        Eigen::Map<VecU> kff(kff_.data() + t * m, m);
+        rb_ = r + Eigen::Map<const VecU>(y_.data() + nx, m);
+        pn_.noalias() += KT(t) * rb_;
+        // kff = -(L L^T)^{-1} rb
         const auto Lt = L(t);
-        kff = -rb_;
-        Lt.template triangularView<Eigen::Lower>().solveInPlace(kff);
-        Lt.template triangularView<Eigen::Lower>().transpose().solveInPlace(kff);
+        double* kff = kff_.data() + t * m;
+        for (Eigen::Index i = 0; i < m; ++i) {
+          double acc = -rb_[i];
+          for (Eigen::Index j = 0; j < i; ++j) acc -= Lt(i, j) * kff[j];
+          kff[i] = acc / Lt(i, i);
+        }
+        for (Eigen::Index i = m - 1; i >= 0; --i) {
+          double acc = kff[i];
+          for (Eigen::Index j = i + 1; j < m; ++j) acc -= Lt(j, i) * kff[j];
+          kff[i] = acc / Lt(i, i);
+        }
       }
       pv_.swap(pn_);
     }
-    xv_.setZero();
+    Eigen::Map<VecX> xv(z_.data(), nx);
+    Eigen::Map<VecU> zv(z_.data() + nx, m);
+    xv.setZero();
     VecU& v = v_;
     for (Eigen::Index t = 0; t < T; ++t) {
+      Prefetch(t + 2);
       const bool input = HasInput(t);
       if (input) {
         v = Eigen::Map<const VecU>(kff_.data() + t * m, m);
-        v.noalias() += K(t) * xv_;
+        v.noalias() += KT(t).transpose() * xv;
       } else {
         v.setZero();
       }
-      out(t, xv_, v);
+      xn_ = xv;
+      out(t, xn_, v);
       if (t + 1 == T) break;
-      xn_.noalias() = A(t) * xv_;
-      if (input) xn_.noalias() += B(t) * v;
-      xv_.swap(xn_);
+      zv = v;
+      kernels::MulF(inx, inx, im, F1(t), F2(t), z_.data(), xn_.data());  // A x + B v
+      xv = xn_;
     }
   }
 
@@ -305,36 +371,43 @@ class LqRiccati {
   /// rho_t = gv_t + B_t^T psi_{t+1}.
   template <class Grad, class Out>
   void Reduce(Grad&& grad, Out&& out) {
+    const int inx = static_cast<int>(nx), im = static_cast<int>(m);
     pv_.setZero();
     VecU& gv = r_;
     for (Eigen::Index t = T - 1; t >= 0; --t) {
+      Prefetch(t - 2);
       gv.setZero();
       grad(t, pn_, gv);  // pn_ = gx_t
+      kernels::MulFt(inx, inx, im, F1(t), F2(t), pv_.data(), y_.data());
       if (HasInput(t)) {
-        gv.noalias() += B(t).transpose() * pv_;
+        gv += Eigen::Map<const VecU>(y_.data() + nx, m);
         out(t, gv);
       }
-      pn_.noalias() += A(t).transpose() * pv_;
+      pn_ += Eigen::Map<const VecX>(y_.data(), nx);
       pv_.swap(pn_);
     }
   }
 
-  Eigen::Index n = 0, m = 0, p = 0, nw = 0, nx = 0, T = 0;
-  bool lti = true, q_const = true, sr_const = true, r_const = true;
+  Eigen::Index n = 0, m = 0, p = 0, nw = 0, nx = 0, nk = 0, T = 0;
+  bool lti = true, q_const = true, sr_const = true, r_const = true, sr_zero = true,
+       r_zero = true;
 
  private:
   const NormOptimalProblem* pr_ = nullptr;
-  std::vector<double> A_, B_, C_, D_, Qy_, SR_, R_, K_, L_, kff_;
-  MatXX P_, Pn_, PA_, Qxx_;
-  MatXU PB_;
-  MatUX S_, M_;
+  const LiftedSystem* sys_ = nullptr;
+  std::vector<double> F_, CD_, Qy_, SR_, R_, K_, L_, kff_;
+  MatXX P_;
+  MatKK G_;
+  Eigen::VectorXd work_;  // (nx + p) x nk
+  VecX qd_;  // the extras: Qxx's diagonal, S
+  MatUX S_;
+  MatXU Mt_;
   MatUU Ruu_;
   MatYY Qt_;
-  MatYX QC_;
-  MatYU QD_;
   VecY wy_;
   Eigen::LLT<MatUU> llt_;
-  VecX pv_, pn_, xv_, xn_;
+  VecX pv_, pn_, xn_;
+  VecK y_, z_;
   VecU rb_, r_, v_;
 };
 

@@ -1,0 +1,79 @@
+// Dispatch of the stage products (riccati_kernels.h): the AVX2/FMA kernels
+// of riccati_kernels_avx2.cpp where the CPU has them and the size is in
+// their table, Eigen's baseline kernels otherwise.
+#include "riccati_kernels.h"
+
+#include <Eigen/Core>
+
+namespace ilc::design::internal::kernels {
+namespace avx2 {
+bool Gram(int r, int c1, int c2, const double* P, const double* F1, const double* F2, int rt,
+          const double* Pt, const double* T1, const double* T2, double* work, double* G);
+bool MulFt(int r, int c1, int c2, const double* F1, const double* F2, const double* x, double* y);
+bool MulF(int r, int c1, int c2, const double* F1, const double* F2, const double* z, double* y);
+bool Supports(int r);
+}  // namespace avx2
+
+namespace {
+
+bool CpuHasAvx2Fma() {
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+  __builtin_cpu_init();
+  return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+#else
+  return false;
+#endif
+}
+
+const bool kAvx2 = CpuHasAvx2Fma();
+
+using Map = Eigen::Map<Eigen::MatrixXd>;
+using ConstMap = Eigen::Map<const Eigen::MatrixXd>;
+using ConstVec = Eigen::Map<const Eigen::VectorXd>;
+using Vec = Eigen::Map<Eigen::VectorXd>;
+
+// G = F^T P F (or += with accumulate) with Eigen's kernels.
+void EigenGram(int r, int c1, int c2, const double* P, const double* F1, const double* F2,
+               double* work, double* G, bool accumulate) {
+  const int k = c1 + c2;
+  const ConstMap p(P, r, r), f1(F1, r, c1);
+  Map w(work, r, k), g(G, k, k);
+  w.leftCols(c1).noalias() = p * f1;
+  if (c2 > 0) w.rightCols(c2).noalias() = p * ConstMap(F2, r, c2);
+  // Lower triangle column by column, then mirrored.
+  for (int j = 0; j < k; ++j) {
+    for (int i = j; i < k; ++i) {
+      const double* fi = i < c1 ? F1 + i * r : F2 + (i - c1) * r;
+      const double v = ConstVec(fi, r).dot(w.col(j));
+      g(i, j) = accumulate ? g(i, j) + v : v;
+    }
+  }
+  for (int j = 1; j < k; ++j) {
+    for (int i = 0; i < j; ++i) g(i, j) = g(j, i);
+  }
+}
+
+}  // namespace
+
+void Gram(int r, int c1, int c2, const double* P, const double* F1, const double* F2, int rt,
+          const double* Pt, const double* T1, const double* T2, double* work, double* G) {
+  if (kAvx2 && avx2::Gram(r, c1, c2, P, F1, F2, rt, Pt, T1, T2, work, G)) return;
+  EigenGram(r, c1, c2, P, F1, F2, work, G, false);
+  if (rt > 0) EigenGram(rt, c1, c2, Pt, T1, T2, work, G, true);
+}
+
+void MulFt(int r, int c1, int c2, const double* F1, const double* F2, const double* x, double* y) {
+  if (kAvx2 && avx2::MulFt(r, c1, c2, F1, F2, x, y)) return;
+  Vec(y, c1).noalias() = ConstMap(F1, r, c1).transpose() * ConstVec(x, r);
+  if (c2 > 0) Vec(y + c1, c2).noalias() = ConstMap(F2, r, c2).transpose() * ConstVec(x, r);
+}
+
+void MulF(int r, int c1, int c2, const double* F1, const double* F2, const double* z, double* y) {
+  if (kAvx2 && avx2::MulF(r, c1, c2, F1, F2, z, y)) return;
+  Vec(y, r).noalias() = ConstMap(F1, r, c1) * ConstVec(z, c1);
+  if (c2 > 0) Vec(y, r).noalias() += ConstMap(F2, r, c2) * ConstVec(z + c1, c2);
+}
+
+bool Accelerated(int r) { return kAvx2 && avx2::Supports(r); }
+
+}  // namespace ilc::design::internal::kernels

@@ -1,0 +1,48 @@
+#pragma once
+// Private to ilc::design: the dense stage products of the LTV Riccati
+// recursion (lq_riccati.h) on raw column-major arrays.
+//
+// A stage's model enters as F = [F1 F2] (r x k, k = c1 + c2), given as two
+// column blocks with leading dimension r each, so that the model matrices
+// of a LiftedSystem are used where they are (F = [A_k B_k], or
+// [C_k D_k] for the output weight) without copying them per stage:
+//   Gram:  G = F^T P F = [A B]^T P [A B]   (k x k, P r x r symmetric;
+//          the output weight's rows [C D]^T Q [C D] join in the same pass),
+//   MulFt: y = F^T x = [A^T x; B^T x]      (the backward sweeps),
+//   MulF:  y = F z = A z_1 + B z_2         (the forward sweep).
+// Gram dominates the factorisation (r^2 k + r k^2 / 2 multiply-adds per
+// stage).
+//
+// SIMD without changing the ABI: the library is built for the baseline
+// x86-64 ISA (SSE2), like the Debian libraries it links (Ceres, Ipopt);
+// compiling whole targets with -mavx2 would change Eigen's alignment and
+// packet types between translation units. Instead riccati_kernels_avx2.cpp
+// alone is compiled with -mavx2 -mfma: it includes no Eigen (and no inline
+// function with external linkage that another translation unit could
+// share), takes and returns only pointers and sizes, and implements the
+// products with AVX2/FMA intrinsics for fixed row counts r (its table:
+// 1, 2, 4, 6, 16, 18, 20, 22). They run only if the CPU reports AVX2 and FMA
+// (checked once at start-up with __builtin_cpu_supports); otherwise, and
+// for every other r, Eigen's baseline kernels run. The two paths agree to
+// rounding (FMA contracts the products; the sums run in another order).
+
+namespace ilc::design::internal::kernels {
+
+/// G (k x k, full, exactly symmetric) = F^T P F + T^T Pt T.
+/// P: r x r symmetric; F = [F1 F2]: F1 r x c1, F2 r x c2 (unused if
+/// c2 = 0); a few more rows T = [T1 T2] (rt x k, rt <= 4; none if rt = 0)
+/// weighted by Pt (rt x rt symmetric), e.g. the output weight
+/// [C D]^T Q [C D]; work: (r + rt) x k scratch. Column-major; no aliasing.
+void Gram(int r, int c1, int c2, const double* P, const double* F1, const double* F2, int rt,
+          const double* Pt, const double* T1, const double* T2, double* work, double* G);
+
+/// y (c1 + c2) = [F1 F2]^T x, x r entries.
+void MulFt(int r, int c1, int c2, const double* F1, const double* F2, const double* x, double* y);
+
+/// y (r) = F1 z[0, c1) + F2 z[c1, c1 + c2).
+void MulF(int r, int c1, int c2, const double* F1, const double* F2, const double* z, double* y);
+
+/// True if the AVX2/FMA kernels run on this CPU for r rows.
+bool Accelerated(int r);
+
+}  // namespace ilc::design::internal::kernels
