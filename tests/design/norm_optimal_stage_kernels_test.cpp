@@ -71,7 +71,7 @@ Eigen::VectorXd Solve(NormOptimalBackend backend, const LiftedSystem& sys,
   options.backend = backend;
   options.ipopt_tolerance = 1e-12;
   options.ipm_tolerance = 1e-12;
-  options.ipopt_numeric_options["bound_relax_factor"] = 0.0;
+  options.ipopt_options["bound_relax_factor"] = "0";
   NormOptimalIlc ilc(options);
   ilc.Setup(sys, w, c);
   Eigen::VectorXd u1;
