@@ -25,12 +25,19 @@ inline std::filesystem::path ExecutablePath() {
   return ec ? std::filesystem::path() : self;
 }
 
+/// Thrown by a command that ran another program (`ilc sweep`) to exit with
+/// that program's code, already reported by it.
+struct ExitStatus {
+  int code = 0;
+};
+
 void RegisterCompareCommand(CLI::App& app);
 void RegisterFilterCommand(CLI::App& app);
 void RegisterIdentifyCommand(CLI::App& app);
 void RegisterLtiCommand(CLI::App& app);
 void RegisterReproducePaperCommand(CLI::App& app);
 void RegisterSimulateCommand(CLI::App& app);
+void RegisterSweepCommand(CLI::App& app);
 void RegisterUpdateCommand(CLI::App& app);
 void RegisterVersionCommand(CLI::App& app);
 

@@ -26,6 +26,7 @@ constexpr Register kCommands[] = {
     ilc::app::RegisterReproducePaperCommand,
     ilc::app::RegisterSimulateCommand,
     ilc::app::RegisterCompareCommand,
+    ilc::app::RegisterSweepCommand,
 };
 
 // "ilc filter" for the subcommand that was running, "ilc" before one was
@@ -89,6 +90,9 @@ int main(int argc, char** argv) {
     std::cerr << name << ": error: " << e.what() << "\n"
               << "Run '" << name << " --help' for usage.\n";
     return ToInt(ExitCode::kBadInput);
+  } catch (const ilc::app::ExitStatus& e) {
+    std::cout.flush();
+    return e.code;
   } catch (const ilc::ComputationError& e) {
     return fail(e, ExitCode::kComputationFailed);
   } catch (const ilc::OutputError& e) {

@@ -12,6 +12,8 @@ packages=(
   libyaml-cpp-dev libcli11-dev nlohmann-json3-dev libmatio-dev
   gnuplot-nox python3-numpy python3-scipy zlib1g-dev ccache
   clang libclang-rt-dev
+  python3-dev python3-pybind11 pybind11-dev python3-distributed python3-pytest
+  python3-matplotlib python3-yaml
 )
 
 as_root() {

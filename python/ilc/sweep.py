@@ -39,7 +39,7 @@ a sweep started again with the same DIR runs only the points without a
 record. Then DIR/table.csv (the swept values and the chosen numbers per
 point) and DIR/sweep.png are written.
 
-Command line: ``python3 -m ilc.sweep SPEC --out DIR [--workers N]
+Command line: ``python3 -m ilc sweep SPEC --out DIR [--workers N]
 [--scheduler ADDRESS]`` (what ``ilc sweep`` runs). Exit codes: 0 every
 point ran, 1 bad input, 2 some point failed (recorded), 3 an output could
 not be written.
@@ -114,16 +114,19 @@ def _split(path):
     return tokens
 
 
-def _lookup(tree, path, what):
+def _lookup(tree, path, what, name=None):
+    """The value at `path` in `tree`; errors name the parameter `name`
+    (default: path)."""
+    name = path if name is None else name
     node = tree
     for token in _split(path):
         if isinstance(token, int):
             if not isinstance(node, list) or not -len(node) <= token < len(node):
-                raise SweepError(f"parameter '{path}': {what} has no entry [{token}] there")
+                raise SweepError(f"parameter '{name}': {what} has no entry [{token}] there")
             node = node[token]
         else:
             if not isinstance(node, dict) or token not in node:
-                raise SweepError(f"parameter '{path}': {what} has no key '{token}'"
+                raise SweepError(f"parameter '{name}': {what} has no key '{token}'"
                                  + (f" (keys: {', '.join(map(str, node))})"
                                     if isinstance(node, dict) else ""))
             node = node[token]
@@ -283,7 +286,7 @@ def plan(spec, spec_dir=None):
 
     def base_value(path):
         if command != "lti" and path.startswith("robot."):
-            return _lookup(robot_tree(), path[len("robot."):], "the robot parameter file")
+            return _lookup(robot_tree(), path[len("robot."):], "the robot parameter file", path)
         if command != "lti":
             tokens = _split(path)
             if len(tokens) != 1 or tokens[0] not in base:
@@ -477,8 +480,9 @@ def _write_atomic(path, text):
         raise
 
 
-def _open_out(p, out):
-    """Creates or reopens DIR; returns the records found there (resume)."""
+def _check_out(p, out):
+    """Checks DIR (missing, empty, or holding this sweep) and returns the
+    records found there (resume). Writes nothing."""
     from . import _core
     marker = os.path.join(out, "sweep.json")
     if os.path.exists(out) and not os.path.isdir(out):
@@ -498,14 +502,6 @@ def _open_out(p, out):
                              f"{existing.get('points')} points, fingerprint "
                              f"{existing.get('fingerprint')}; this one {p.fingerprint}); "
                              "choose another folder")
-    try:
-        os.makedirs(os.path.join(out, "points"), exist_ok=True)
-        if not os.path.isfile(marker):
-            _write_atomic(marker, json.dumps({"fingerprint": p.fingerprint,
-                                              "points": len(p.points), "spec": p.spec},
-                                             indent=1))
-    except OSError as e:
-        raise _core.OutputError(f"--out {out}: {e}") from None
     done = {}
     for i in range(len(p.points)):
         path = os.path.join(out, "points", p.key(i) + ".json")
@@ -516,6 +512,20 @@ def _open_out(p, out):
             except ValueError:
                 pass  # cannot happen with atomic writes; run the point again
     return done
+
+
+def _create_out(p, out):
+    """DIR/points/ and DIR/sweep.json (the sweep's fingerprint)."""
+    from . import _core
+    marker = os.path.join(out, "sweep.json")
+    try:
+        os.makedirs(os.path.join(out, "points"), exist_ok=True)
+        if not os.path.isfile(marker):
+            _write_atomic(marker, json.dumps({"fingerprint": p.fingerprint,
+                                              "points": len(p.points), "spec": p.spec},
+                                             indent=1))
+    except OSError as e:
+        raise _core.OutputError(f"--out {out}: {e}") from None
 
 
 def _record(p, index, status, value):
@@ -687,7 +697,7 @@ def sweep(spec, workers=None, scheduler=None, out=None, progress=None, on_record
     `on_record(record)` are called by the client as records arrive."""
     p = plan(spec)
     out = None if out is None else os.fspath(out)
-    done = _open_out(p, out) if out is not None else {}
+    done = _check_out(p, out) if out is not None else {}
     records = dict(done)
     todo = [i for i in range(len(p.points)) if i not in records]
     failed = sum(1 for r in records.values() if r["status"] != "ok")
@@ -699,6 +709,8 @@ def sweep(spec, workers=None, scheduler=None, out=None, progress=None, on_record
         if own:
             client, cluster = _connect(workers, scheduler)
         try:
+            if out is not None:
+                _create_out(p, out)
             from distributed import as_completed
             futures = {}
             for i in todo:
@@ -718,7 +730,11 @@ def sweep(spec, workers=None, scheduler=None, out=None, progress=None, on_record
                 if out is not None:
                     path = os.path.join(out, "points", p.key(i) + ".json")
                     if not os.path.exists(path):
-                        _write_atomic(path, json.dumps(record, indent=1))
+                        try:
+                            _write_atomic(path, json.dumps(record, indent=1))
+                        except OSError as e:
+                            from . import _core
+                            raise _core.OutputError(f"--out {out}: {path}: {e}") from None
                 records[i] = record
                 failed += status != "ok"
                 if on_record:
@@ -732,8 +748,13 @@ def sweep(spec, workers=None, scheduler=None, out=None, progress=None, on_record
                     cluster.close()
     ordered = [records[i] for i in range(len(p.points))]
     if out is not None:
-        header, lines, params, names = write_table(p, ordered, out)
-        write_plot(p, header, lines, params, names, out)
+        _create_out(p, out)
+        try:
+            header, lines, params, names = write_table(p, ordered, out)
+            write_plot(p, header, lines, params, names, out)
+        except OSError as e:
+            from . import _core
+            raise _core.OutputError(f"--out {out}: {e}") from None
     result = []
     for r in ordered:
         item = {"params": r["params"], "result": r["result"]}
