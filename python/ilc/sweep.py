@@ -186,13 +186,31 @@ def _check_type(path, base_value, value):
 # The plan: the points of a specification
 
 
+def _yaml_loader():
+    """PyYAML's safe loader with YAML 1.2's numbers (1e6, 3.78e6 are floats,
+    as the toolkit's parser reads them; YAML 1.1 wants 3.78e+6)."""
+    import yaml
+
+    class Loader(yaml.SafeLoader):
+        pass
+    Loader.yaml_implicit_resolvers = {
+        k: [r for r in v if r[0] != "tag:yaml.org,2002:float"]
+        for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()}
+    Loader.add_implicit_resolver(
+        "tag:yaml.org,2002:float",
+        re.compile(r"""^(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?
+                    |[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$""", re.X),
+        list("-+0123456789."))
+    return Loader
+
+
 def _load_file(path):
     with open(path, encoding="utf-8") as f:
         text = f.read()
     if path.endswith(".json"):
         return json.loads(text)
     import yaml
-    return yaml.safe_load(text)
+    return yaml.load(text, Loader=_yaml_loader())
 
 
 def _default_robot_file():

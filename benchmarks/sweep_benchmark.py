@@ -1,0 +1,126 @@
+#!/usr/bin/env python3
+"""Overhead and scaling of ilc.sweep on a Dask LocalCluster.
+
+A point is an LTI sandbox run (norm-optimal ILC, Riccati, on the
+non-minimum-phase plant of examples/lti/nmp_norm_optimal.yaml) whose trial
+count is calibrated so that one run takes about --point-seconds (1 s) in
+this process. M points are run
+  - serially in this process (the reference time per point t1),
+  - as a sweep on a LocalCluster of 1 worker process, and of 2,
+with the cluster started before the clock (its start-up is reported
+apart). Overhead per point = (T_sweep,1 - T_serial) / M, as a fraction of
+t1 (target <= 5 %); speed-up = T_sweep,1 / T_sweep,2 (target >= 1.8 on 2
+cores). Writes benchmarks/results/sweep_benchmark.json.
+
+  PYTHONPATH=build/python OPENBLAS_NUM_THREADS=1 /usr/bin/python3 benchmarks/sweep_benchmark.py
+"""
+
+import argparse
+import json
+import os
+import platform
+import sys
+import tempfile
+import time
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+
+import ilc  # noqa: E402
+from ilc.sweep import _connect  # noqa: E402
+
+
+def config(reference, trials):
+    return {
+        "name": "nmp_benchmark",
+        "plant": {"A": [[1.8, -1.14, 0.272], [1, 0, 0], [0, 1, 0]], "B": [[1], [0], [0]],
+                  "C": [[0.5, -0.9, 0.225]], "D": [[0]], "Ts": 0.01},
+        "reference": reference, "reference_inputs": [], "correction_inputs": [0],
+        "trials": trials,
+        "law": {"type": "norm-optimal", "Q": 1, "R": 0, "S": 0.001, "backend": "riccati"},
+    }
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--points", type=int, default=12)
+    parser.add_argument("--point-seconds", type=float, default=1.0)
+    parser.add_argument("--out", default=os.path.join(os.path.dirname(os.path.abspath(__file__)),
+                                                      "results", "sweep_benchmark.json"))
+    args = parser.parse_args()
+
+    folder = tempfile.mkdtemp(prefix="ilc-sweep-benchmark-")
+    reference = os.path.join(folder, "reference.csv")
+    t = np.arange(200) * 0.01
+    s = np.clip((t - 0.5) / 1.0, 0, 1)
+    with open(reference, "w") as f:
+        f.write("t,y\n")
+        for a, b in zip(t, 10 * s**3 - 15 * s**4 + 6 * s**5):
+            f.write(f"{a!r},{b!r}\n")
+
+    # Calibrate the trial count to about point_seconds a run.
+    probe = 1000
+    start = time.perf_counter()
+    ilc.lti(config(reference, probe))
+    per_trial = (time.perf_counter() - start) / probe
+    trials = max(10, int(args.point_seconds / per_trial))
+    base = config(reference, trials)
+    values = [1e-3 * (1 + 0.01 * i) for i in range(args.points)]
+    spec = {"command": "lti", "base": base, "grid": {"law.S": values}}
+
+    start = time.perf_counter()
+    for v in values:
+        c = json.loads(json.dumps(base))
+        c["law"]["S"] = v
+        ilc.lti(c)
+    serial = time.perf_counter() - start
+    t1 = serial / args.points
+
+    results = {}
+    for workers in (1, 2):
+        start = time.perf_counter()
+        client, cluster = _connect(workers, None)
+        client.wait_for_workers(workers)
+        # Import the package on the workers before the clock, as a long sweep would.
+        client.run(lambda: __import__("ilc") and None)
+        startup = time.perf_counter() - start
+        start = time.perf_counter()
+        records = ilc.sweep(spec, client=client)
+        elapsed = time.perf_counter() - start
+        client.close()
+        cluster.close()
+        assert all("error" not in r for r in records)
+        results[workers] = {"startup_s": startup, "sweep_s": elapsed}
+        print(f"{workers} worker(s): cluster start {startup:.2f} s, sweep {elapsed:.2f} s",
+              file=sys.stderr)
+
+    overhead = (results[1]["sweep_s"] - serial) / args.points
+    summary = {
+        "what": "ilc.sweep of LTI sandbox runs on a Dask LocalCluster (one thread per worker)",
+        "machine": {"cpus": os.cpu_count(), "load_average_1_5_15": list(os.getloadavg()),
+                    "python": platform.python_version()},
+        "points": args.points,
+        "trials_per_point": trials,
+        "serial_s": serial,
+        "serial_per_point_s": t1,
+        "sweep_1_worker_s": results[1]["sweep_s"],
+        "sweep_2_workers_s": results[2]["sweep_s"],
+        "cluster_startup_s": {"1": results[1]["startup_s"], "2": results[2]["startup_s"]},
+        "overhead_per_point_s": overhead,
+        "overhead_fraction_of_point": overhead / t1,
+        "speedup_1_to_2_workers": results[1]["sweep_s"] / results[2]["sweep_s"],
+        "targets": {"overhead_fraction_of_point_max": 0.05, "speedup_min": 1.8},
+    }
+    os.makedirs(os.path.dirname(args.out), exist_ok=True)
+    with open(args.out, "w") as f:
+        json.dump(summary, f, indent=1)
+        f.write("\n")
+    print(json.dumps({k: summary[k] for k in ("serial_per_point_s", "overhead_per_point_s",
+                                              "overhead_fraction_of_point",
+                                              "speedup_1_to_2_workers")}, indent=1))
+    print(f"wrote {args.out}", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    main()
