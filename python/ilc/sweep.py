@@ -695,7 +695,7 @@ def _connect(workers, scheduler):
         raise SweepError(f"--workers must be an integer >= 1, got {workers!r}")
     n = workers or os.cpu_count() or 1
     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                           dashboard_address=None, silence_logs=logging.ERROR,
+                           dashboard_address=":0", silence_logs=logging.ERROR,
                            env={"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1",
                                 "PYTHONPATH": os.environ["PYTHONPATH"]})
     return Client(cluster), cluster
