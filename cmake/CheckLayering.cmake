@@ -7,6 +7,7 @@
 #   design/          includes lib/ and itself, never robot/, identification/, studies/
 #   identification/  includes lib/ and itself, never robot/, design/, studies/
 #   studies/         anything but apps/
+#   python/          anything but apps/ (the bindings of `import ilc`)
 # and no library includes a header of apps/ (cli_checks.h, commands.h).
 #   cmake -DROOT=<source folder> -P CheckLayering.cmake
 # Prints every offending line as path:line: include, and fails if any.
@@ -62,6 +63,7 @@ check_folder(design "^ilc/(core|io|plot|design)/" "design/ never includes robot/
 check_folder(identification "^ilc/(core|io|plot|identification)/"
   "identification/ never includes robot/, design/ or studies/")
 check_folder(studies "^ilc/" "studies/ never includes apps/")
+check_folder(python "^ilc/" "python/ binds the libraries and studies/, never apps/")
 
 if(violations GREATER 0)
   message(FATAL_ERROR "CheckLayering: ${violations} include(s) against the direction of dependency")
