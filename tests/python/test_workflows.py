@@ -99,3 +99,48 @@ def test_filter_equals_scipy_and_keeps_other_columns(tmp_path):
         ilc.filter(log, ["a"], lowpass=600.0)
     with pytest.raises(ValueError, match="no column 'c'"):
         ilc.filter(log, ["c"], lowpass=10.0)
+
+
+RIGID_LOG = os.path.join(os.path.dirname(__file__), "..", "identification", "data",
+                         "rigid_drive.csv")
+
+
+def test_identify_dict_recovers_the_rigid_drive(tmp_path):
+    """The reference log of tests/identification/data (made with J = 0.05,
+    d = 0.2, f_c = 0.5, tau_0 = 0.3): estimates within 1 %, and parameters.json
+    as `ilc identify` writes it."""
+    config = {
+        "logs": {"estimation": [os.path.abspath(RIGID_LOG)]},
+        "columns": {"input": {"name": "u", "unit": "N m"},
+                    "outputs": [{"name": "q", "scale": 1.0, "unit": "rad"}]},
+        "model": {"kind": "rigid", "friction_velocity_scale": 0.01},
+        "parameters": {"J": {"value": 0.08, "lower": 0.0}, "d": 0.1, "f_c": {"value": 0.2},
+                       "tau_0": {"value": 0.0, "scale": 1.0}},
+        "estimator": {"method": "output_error", "shooting_interval": 100},
+    }
+    result = ilc.identify(config, out=tmp_path / "id")
+    for name, truth in (("J", 0.05), ("d", 0.2), ("f_c", 0.5), ("tau_0", 0.3)):
+        assert result["parameters"][name]["estimate"] == pytest.approx(truth, rel=0.01), name
+    assert result == read_json(tmp_path / "id" / "parameters.json")
+    assert "fit_rigid_drive" in result.logs
+    config["parameters"]["J"]["lower"] = 1.0
+    with pytest.raises(ValueError, match=r"parameters.J"):
+        ilc.identify(config)
+
+
+def test_update_equals_the_command(tmp_path, ilc_binary):
+    """reproduce_paper's design, a simulated trial, one update: the
+    corrections equal those of `ilc update` on the same files."""
+    ilc.reproduce_paper(iterations=0, out=tmp_path / "design")
+    ilc.simulate(seed=1, out=tmp_path / "trial0")
+    design = tmp_path / "design" / "design.yaml"
+    log = tmp_path / "trial0" / "log.csv"
+    subprocess.run([ilc_binary, "update", "--design", str(design), "--log", str(log), "--out",
+                    str(tmp_path / "cli")], check=True, capture_output=True)
+    result = ilc.update(design, log)
+    expected = ilc._core.read_log(str(tmp_path / "cli" / "corrections.csv"))
+    assert list(result.logs["corrections"]) == list(expected)
+    for name, column in expected.items():
+        np.testing.assert_array_equal(result.logs["corrections"][name], column)
+    assert result.state == read_json(tmp_path / "cli" / "state.json")
+    assert result["trial"] == 0 and len(result["error_rms"]) == 2
