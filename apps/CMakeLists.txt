@@ -22,7 +22,7 @@ target_compile_definitions(ilc PRIVATE ILC_VERSION="${PROJECT_VERSION}")
 install(TARGETS ilc RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 # `ilc sweep` runs the Python package's sweep (python/): the interpreter it
 # was built for and where the package is installed, relative to the prefix.
-if(ILC_PYTHON_DIR)
+if(TARGET ilc_python)
   target_compile_definitions(ilc PRIVATE ILC_PYTHON_EXECUTABLE="${PYTHON_EXECUTABLE}"
     ILC_PYTHON_INSTALL_DIR="${ILC_PYTHON_INSTALL_DIR}")
   add_dependencies(ilc ilc_python)
