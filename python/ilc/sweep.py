@@ -65,28 +65,6 @@ __all__ = ["sweep", "plan", "run_point", "main"]
 COMMANDS = ("lti", "simulate", "reproduce-paper", "compare")
 SPEC_KEYS = ("command", "config", "base", "grid", "samples", "seed", "distributions", "columns")
 
-# The options of the robot commands with their defaults (those of the C++
-# options structs; the robot parameter file is the shipped one).
-OPTIONS = {
-    "simulate": {
-        "params": "", "height": 6.1, "payload": "on", "task": "j6", "seed": 1,
-        "tracker_noise": 20e-6, "link_counts": 0.0, "link_resolution": 0.0, "excite": 0,
-        "corrections": "", "signal": "chirp", "amplitude": 1e-3, "f_min": 0.5, "f_max": 20.0,
-        "duration": 10.0, "ramp": 0.5, "components": 20, "extension": 1.8,
-    },
-    "reproduce-paper": {
-        "params": "", "iterations": 20, "heights": [6.1], "seed": 1, "tracker_noise": 20e-6,
-        "q_cutoff": 2.0, "q_order": 5, "gain": 1.0, "taper_start": 0.0, "taper_end": 0.0,
-    },
-    "compare": {
-        "params": "", "heights": [6.1], "iterations": 20,
-        "methods": ["paper", "norm-optimal", "constrained", "shaping"], "s_weight": 1.0,
-        "r_weight": 0.0, "error_filter": 0.0, "trust_factor": 10.0, "backend": "riccati",
-        "shaper_height": 6.1, "seed": 1, "tracker_noise": 20e-6,
-    },
-}
-
-
 class SweepError(ValueError):
     """Bad input of a sweep (a ValueError): the message names the key,
     the value or the address."""
@@ -281,25 +259,28 @@ def plan(spec, spec_dir=None):
         if "config" in spec:
             raise SweepError(f"sweep specification: 'config' is for lti sweeps; give the "
                              f"options of {command} as 'base'")
-        base = copy.deepcopy(OPTIONS[command])
+        from . import _core
+        defaults = _core.default_options(command)
         given = _plain(spec.get("base", {}))
         if not isinstance(given, dict):
             raise SweepError("sweep specification: 'base' must be a map of options")
         for key, value in given.items():
-            if key not in base:
+            if key not in defaults:
                 raise SweepError(f"sweep specification: base: unknown option '{key}' of "
-                                 f"{command}; expected one of: {', '.join(base)}")
-            _check_type(f"base.{key}", base[key], value)
-            base[key] = value
-        if base["params"]:
-            base["params"] = os.path.join(spec_dir, base["params"])
+                                 f"{command}; expected one of: {', '.join(defaults)}")
+            _check_type(f"base.{key}", defaults[key], value)
+        # Only the options given are passed to the command (the rest keep
+        # the command's defaults); relative files are relative to the spec.
+        base = dict(given)
+        for key in ("params", "corrections"):
+            if base.get(key):
+                base[key] = os.path.join(spec_dir, base[key])
         base_dir = spec_dir
 
     def robot_tree():
         nonlocal robot
         if robot is None:
-            path = base["params"] or _default_robot_file()
-            robot = _load_file(path)
+            robot = _load_file(base.get("params") or _default_robot_file())
         return robot
 
     def base_value(path):
@@ -307,10 +288,10 @@ def plan(spec, spec_dir=None):
             return _lookup(robot_tree(), path[len("robot."):], "the robot parameter file", path)
         if command != "lti":
             tokens = _split(path)
-            if len(tokens) != 1 or tokens[0] not in base:
+            if len(tokens) != 1 or tokens[0] not in defaults:
                 raise SweepError(f"parameter '{path}': {command} has no option '{path}'; "
-                                 f"expected one of: {', '.join(base)}, or robot.<key path>")
-            return base[tokens[0]]
+                                 f"expected one of: {', '.join(defaults)}, or robot.<key path>")
+            return base.get(tokens[0], defaults[tokens[0]])
         return _lookup(base, path, "the base configuration")
 
     # The points.
@@ -455,8 +436,7 @@ def _execute(command, config, base_dir):
         if command == "lti":
             result = ilc.lti(config, base_dir=base_dir)
         else:
-            options = {k: v for k, v in config.items() if not (k in ("params", "corrections")
-                                                               and v == "")}
+            options = config
             function = {"simulate": ilc.simulate, "reproduce-paper": ilc.reproduce_paper,
                         "compare": ilc.compare}[command]
             result = function(**options)

@@ -274,9 +274,66 @@ py::tuple Identify(const std::string& text, const std::string& file, const std::
   return py::make_tuple(ok, report);
 }
 
+// The options of the robot commands with the C++ defaults (what a function
+// uses for a keyword not given), for sweeps to check names and types.
+py::dict DefaultOptions(const std::string& command) {
+  py::dict d;
+  d["params"] = DefaultParameterFile();
+  if (command == "simulate") {
+    const studies::SimulateStudyOptions s;
+    d["height"] = s.height_m;
+    d["payload"] = s.payload ? "on" : "off";
+    d["task"] = studies::TaskName(s.task);
+    d["seed"] = s.sensors.seed;
+    d["tracker_noise"] = s.sensors.tracker_noise_m;
+    d["link_counts"] = s.sensors.link_encoder_counts_per_rev;
+    d["link_resolution"] = s.sensors.link_scale_resolution_m;
+    d["excite"] = s.excite_joint;
+    d["corrections"] = "";
+    d["signal"] = studies::SignalName(s.excitation.signal);
+    d["amplitude"] = s.excitation.amplitude;
+    d["f_min"] = s.excitation.f_min_hz;
+    d["f_max"] = s.excitation.f_max_hz;
+    d["duration"] = s.excitation.duration_s;
+    d["ramp"] = s.excitation.ramp_s;
+    d["components"] = s.excitation.multisine_components;
+    d["extension"] = s.excitation.extension_m;
+  } else if (command == "reproduce-paper") {
+    const studies::ReproducePaperOptions o;
+    d["iterations"] = o.study.iterations;
+    d["heights"] = o.heights;
+    d["seed"] = o.study.simulation.sensors.seed;
+    d["tracker_noise"] = o.study.simulation.sensors.tracker_noise_m;
+    d["q_cutoff"] = o.study.learning.q_filter.cutoff_hz;
+    d["q_order"] = o.study.learning.q_filter.order;
+    d["gain"] = o.study.learning.learning_gain;
+    d["taper_start"] = o.study.learning.taper_start_s;
+    d["taper_end"] = o.study.learning.taper_end_s;
+  } else if (command == "compare") {
+    const studies::ComparisonOptions c;
+    d["heights"] = c.heights;
+    d["iterations"] = c.iterations;
+    d["methods"] = std::vector<std::string>{"paper", "norm-optimal", "constrained", "shaping"};
+    d["s_weight"] = c.norm_optimal.s_weight;
+    d["r_weight"] = c.norm_optimal.r_weight;
+    d["error_filter"] = c.norm_optimal.error_filter_hz;
+    d["trust_factor"] = c.constrained_trust_factor;
+    d["backend"] = std::string(design::ToString(c.norm_optimal.solver.backend));
+    d["shaper_height"] = c.shaper_height_m;
+    d["seed"] = c.simulation.sensors.seed;
+    d["tracker_noise"] = c.simulation.sensors.tracker_noise_m;
+  } else {
+    throw std::invalid_argument("default_options: no options for '" + command +
+                                "'; expected simulate, reproduce-paper or compare");
+  }
+  return d;
+}
+
 }  // namespace
 
 void RegisterWorkflows(py::module_& m) {
+  m.def("default_options", &DefaultOptions, py::arg("command"),
+        "The options of simulate, reproduce-paper or compare with their defaults.");
   m.def(
       "set_install_prefix", [](const std::string& prefix) { InstallPrefix() = prefix; },
       "The prefix whose share/ilc/robots/lcd_robot.yaml is the default parameter file.");

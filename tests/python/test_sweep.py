@@ -182,3 +182,23 @@ def test_ilc_sweep_command(lti_config, tmp_path, ilc_binary):
     bad = subprocess.run([ilc_binary, "sweep", str(path), "--out", str(tmp_path / "b"), "-q"],
                          capture_output=True, text=True)
     assert bad.returncode == 1 and "law.nope" in bad.stderr
+
+
+def test_robot_sweep_point_is_the_simulate_call_on_the_changed_file(cluster):
+    """A simulate sweep over a robot parameter and the seed: each record is
+    ilc.simulate with the options given (the rest at the command's
+    defaults) on a copy of the parameter file holding the drawn value."""
+    from ilc.sweep import _load_file
+    client, _ = cluster
+    spec = {"command": "simulate", "base": {"height": 3.1}, "samples": 2, "seed": 5,
+            "distributions": {"robot.torsion.k3_nm_per_rad": {"scale": [0.9, 1.1]},
+                              "seed": {"integers": [1, 100]}}}
+    records = ilc.sweep(spec, client=client)
+    for record in records:
+        params = record["result"]["options"]["params"]
+        value = record["params"]["robot.torsion.k3_nm_per_rad"]
+        assert _load_file(params)["torsion"]["k3_nm_per_rad"] == value
+        assert abs(value / 3.78e6 - 1) <= 0.1
+        serial = ilc.simulate(height=3.1, seed=record["params"]["seed"], params=params)
+        assert strip_timings(record["result"]) == strip_timings(dict(serial))
+    assert records[0]["result"]["tip_x_rms_mm"] != records[1]["result"]["tip_x_rms_mm"]
