@@ -151,6 +151,9 @@ def _plain(value):
 def _check_type(path, base_value, value):
     base_kind = _kind(base_value)
     kind = _kind(value)
+    # An on/off option (payload) also takes a boolean.
+    if base_value in ("on", "off") and kind == "a boolean":
+        return
     # A one-element list of numbers (heights) also takes a number.
     if base_kind == "a list" and kind == "a number" and all(
             isinstance(v, (int, float)) and not isinstance(v, bool) for v in base_value):
