@@ -107,6 +107,8 @@ def main():
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4))
+    finals = np.concatenate([c[:, -1] for c in laws.values()])
+    bins = np.geomspace(finals.min() / 1.2, finals.max() * 1.2, 60)
     colours = {"paper": "tab:blue", "norm_optimal": "tab:red"}
     labels = {"paper": "paper's serial ILC", "norm_optimal": "norm-optimal ILC"}
     for name, c in laws.items():
@@ -115,7 +117,7 @@ def main():
                           color=colours[name], alpha=0.25)
         left.plot(k, np.median(c, axis=0), color=colours[name],
                   label=f"{labels[name]} (median, 5-95 %)")
-        right.hist(c[:, -1], bins=12, color=colours[name], alpha=0.6, label=labels[name])
+        right.hist(c[:, -1], bins=bins, color=colours[name], alpha=0.7, label=labels[name])
     left.set_yscale("log")
     left.set_xlabel("iteration")
     left.set_ylabel("tip X RMS, mm")
