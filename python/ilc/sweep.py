@@ -488,6 +488,16 @@ def _check_out(p, out):
     marker = os.path.join(out, "sweep.json")
     if os.path.exists(out) and not os.path.isdir(out):
         raise _core.OutputError(f"--out {out} is a file, expected a directory")
+    # The folder must be creatable: its nearest existing ancestor a
+    # writable directory (checked before a cluster is started).
+    ancestor = os.path.dirname(os.path.abspath(out))
+    while not os.path.exists(ancestor):
+        ancestor = os.path.dirname(ancestor)
+    if not os.path.exists(out):
+        if not os.path.isdir(ancestor):
+            raise _core.OutputError(f"--out {out}: {ancestor} is a file, expected a directory")
+        if not os.access(ancestor, os.W_OK | os.X_OK):
+            raise _core.OutputError(f"--out {out}: cannot create it in {ancestor} (no permission)")
     if os.path.isdir(out) and os.listdir(out):
         if not os.path.isfile(marker):
             raise SweepError(f"--out {out} holds files that are not a sweep's; choose another "

@@ -162,21 +162,32 @@ def test_unreachable_scheduler_and_foreign_out_fail_before_any_point(lti_config,
 
 
 def test_ilc_sweep_command(lti_config, tmp_path, ilc_binary):
-    """`ilc sweep` passes the sweep's exit code through: 0, 1 for a spec
-    naming a missing key, 1 for an --out holding another sweep."""
-    spec = lti_spec(lti_config, {"law.S": [1e-3, 2e-3]})
+    """`ilc sweep` passes the sweep's exit code through: 2 when a point
+    failed (recorded, the others ran), 1 for an --out holding another sweep
+    and for a spec naming a missing key, 3 for an --out below a file."""
+    lti_config["law"] = {"type": "gradient", "step": 0.01}
+    lti_config["trials"] = 20
+    spec = lti_spec(lti_config, {"law.step": [0.01, 1e3]})
     path = tmp_path / "spec.json"
     path.write_text(json.dumps(spec))
     out = tmp_path / "out"
     done = subprocess.run([ilc_binary, "sweep", str(path), "--out", str(out), "--workers", "1",
                            "-q"], capture_output=True, text=True)
-    assert done.returncode == 0, done.stderr
+    assert done.returncode == 2, done.stderr
     assert len(os.listdir(out / "points")) == 2
-    spec["grid"]["law.S"] = [5e-3]
+    table = (out / "table.csv").read_text().splitlines()
+    assert table[1].split(",")[1] == "ok" and table[2].split(",")[1] == "failed"
+    assert "diverged" in done.stdout
+    spec["grid"]["law.step"] = [5e-3]
     path.write_text(json.dumps(spec))
     other = subprocess.run([ilc_binary, "sweep", str(path), "--out", str(out), "-q"],
                            capture_output=True, text=True)
     assert other.returncode == 1 and "holds another sweep" in other.stderr
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    unwritable = subprocess.run([ilc_binary, "sweep", str(path), "--out", str(blocker / "o"),
+                                 "-q"], capture_output=True, text=True)
+    assert unwritable.returncode == 3 and "is a file" in unwritable.stderr
     spec["grid"] = {"law.nope": [1]}
     path.write_text(json.dumps(spec))
     bad = subprocess.run([ilc_binary, "sweep", str(path), "--out", str(tmp_path / "b"), "-q"],
