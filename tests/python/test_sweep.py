@@ -38,6 +38,9 @@ def assert_equal_to_serial(spec, records):
 
 def test_grid_records_equal_the_serial_calls(lti_config, cluster):
     client, _ = cluster
+    # One thread per worker process, single-threaded BLAS.
+    assert set(client.nthreads().values()) == {1}
+    assert set(client.run(lambda: os.environ.get("OPENBLAS_NUM_THREADS")).values()) == {"1"}
     spec = lti_spec(lti_config, {"law.S": [1e-3, 1e-2], "trials": [2, 4]})
     records = ilc.sweep(spec, client=client)
     assert [r["params"] for r in records] == [

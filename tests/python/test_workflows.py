@@ -144,3 +144,25 @@ def test_update_equals_the_command(tmp_path, ilc_binary):
         np.testing.assert_array_equal(result.logs["corrections"][name], column)
     assert result.state == read_json(tmp_path / "cli" / "state.json")
     assert result["trial"] == 0 and len(result["error_rms"]) == 2
+
+
+def test_the_gil_is_released_while_a_workflow_runs(lti_config):
+    """A 1 s sandbox run in a thread leaves the interpreter to the main
+    thread: its loop never stalls for the length of the run."""
+    import threading
+    import time
+    lti_config["trials"] = 3000
+    start = time.perf_counter()
+    ilc.lti(lti_config)
+    alone = time.perf_counter() - start
+    lti_config["trials"] = max(3000, int(3000 * 1.0 / alone))
+    worker = threading.Thread(target=ilc.lti, args=(lti_config,))
+    stamps = [time.perf_counter()]
+    worker.start()
+    while worker.is_alive():
+        sum(range(1000))
+        stamps.append(time.perf_counter())
+    worker.join()
+    run = stamps[-1] - stamps[0]
+    assert run > 0.5
+    assert max(b - a for a, b in zip(stamps, stamps[1:])) < 0.5 * run
