@@ -665,7 +665,7 @@ def _package_parent():
     return os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
-def _connect(workers, scheduler):
+def _connect(workers, scheduler, timeout=5.0):
     """(client, cluster or None). Worker processes of a LocalCluster get
     OPENBLAS_NUM_THREADS=1, one thread each and this package on their path."""
     import logging
@@ -679,7 +679,7 @@ def _connect(workers, scheduler):
     from distributed import Client, LocalCluster
     if scheduler is not None:
         try:
-            client = Client(scheduler, timeout="5s")
+            client = Client(scheduler, timeout=f"{timeout}s")
         except Exception as e:
             raise SweepError(f"--scheduler {scheduler}: cannot connect: {e}") from None
         return client, None
@@ -695,7 +695,7 @@ def _connect(workers, scheduler):
 
 
 def sweep(spec, workers=None, scheduler=None, out=None, progress=None, on_record=None,
-          client=None):
+          client=None, connect_timeout=5.0):
     """Runs every point of `spec` (a dict or a JSON/YAML file, see the
     module comment) on Dask and returns one record per point, in point
     order: {"params": {path: value}, "result": summary} (failed points:
@@ -705,7 +705,9 @@ def sweep(spec, workers=None, scheduler=None, out=None, progress=None, on_record
     With `out` the records are written to out/points/ as they arrive, the
     points already recorded there are not run again, and out/table.csv and
     out/sweep.png follow. `progress(done, total, failed)` and
-    `on_record(record)` are called by the client as records arrive."""
+    `on_record(record)` are called by the client as records arrive; a
+    scheduler that does not answer within `connect_timeout` seconds is an
+    error."""
     p = plan(spec)
     out = None if out is None else os.fspath(out)
     done = _check_out(p, out) if out is not None else {}
@@ -718,7 +720,7 @@ def sweep(spec, workers=None, scheduler=None, out=None, progress=None, on_record
         own = client is None
         cluster = None
         if own:
-            client, cluster = _connect(workers, scheduler)
+            client, cluster = _connect(workers, scheduler, connect_timeout)
         try:
             if out is not None:
                 _create_out(p, out)

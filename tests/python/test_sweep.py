@@ -155,7 +155,7 @@ def test_robot_parameters_and_options_are_checked():
 def test_unreachable_scheduler_and_foreign_out_fail_before_any_point(lti_config, tmp_path):
     spec = lti_spec(lti_config, {"law.S": [1e-3]})
     with pytest.raises(SweepError, match=r"tcp://127.0.0.1:9"):
-        ilc.sweep(spec, scheduler="tcp://127.0.0.1:9", out=tmp_path / "a")
+        ilc.sweep(spec, scheduler="tcp://127.0.0.1:9", out=tmp_path / "a", connect_timeout=1)
     assert not (tmp_path / "a").exists()
     other = tmp_path / "other"
     other.mkdir()

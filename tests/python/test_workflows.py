@@ -147,15 +147,15 @@ def test_update_equals_the_command(tmp_path, ilc_binary):
 
 
 def test_the_gil_is_released_while_a_workflow_runs(lti_config):
-    """A 1 s sandbox run in a thread leaves the interpreter to the main
-    thread: its loop never stalls for the length of the run."""
+    """A sandbox run of about 0.6 s in a thread leaves the interpreter to
+    the main thread: its loop never stalls for the length of the run."""
     import threading
     import time
     lti_config["trials"] = 3000
     start = time.perf_counter()
     ilc.lti(lti_config)
     alone = time.perf_counter() - start
-    lti_config["trials"] = max(3000, int(3000 * 1.0 / alone))
+    lti_config["trials"] = max(3000, int(3000 * 0.6 / alone))
     worker = threading.Thread(target=ilc.lti, args=(lti_config,))
     stamps = [time.perf_counter()]
     worker.start()
@@ -164,5 +164,5 @@ def test_the_gil_is_released_while_a_workflow_runs(lti_config):
         stamps.append(time.perf_counter())
     worker.join()
     run = stamps[-1] - stamps[0]
-    assert run > 0.5
+    assert run > 0.3
     assert max(b - a for a, b in zip(stamps, stamps[1:])) < 0.5 * run
