@@ -10,7 +10,9 @@ this process. M points are run
 with the cluster started before the clock (its start-up is reported
 apart). Overhead per point = (T_sweep,1 - T_serial) / M, as a fraction of
 t1 (target <= 5 %); speed-up = T_sweep,1 / T_sweep,2 (target >= 1.8 on 2
-cores). Writes benchmarks/results/sweep_benchmark.json.
+cores). The workers' CPU time over each sweep's wall time says how many
+cores they got: on a machine shared with other work the speed-up is bounded
+by it, not by the sweep. Writes benchmarks/results/sweep_benchmark.json.
 
   PYTHONPATH=build/python OPENBLAS_NUM_THREADS=1 /usr/bin/python3 benchmarks/sweep_benchmark.py
 """
@@ -29,6 +31,12 @@ import numpy as np  # noqa: E402
 
 import ilc  # noqa: E402
 from ilc.sweep import _connect  # noqa: E402
+
+
+def _cpu_seconds():
+    """User + system CPU time of this (worker) process, s."""
+    t = os.times()
+    return t.user + t.system
 
 
 def config(reference, trials):
@@ -69,12 +77,14 @@ def main():
     values = [1e-3 * (1 + 0.01 * i) for i in range(args.points)]
     spec = {"command": "lti", "base": base, "grid": {"law.S": values}}
 
+    cpu_start = _cpu_seconds()
     start = time.perf_counter()
     for v in values:
         c = json.loads(json.dumps(base))
         c["law"]["S"] = v
         ilc.lti(c)
     serial = time.perf_counter() - start
+    serial_cpu = _cpu_seconds() - cpu_start
     t1 = serial / args.points
 
     results = {}
@@ -85,14 +95,20 @@ def main():
         # Import the package on the workers before the clock, as a long sweep would.
         client.run(lambda: __import__("ilc") and None)
         startup = time.perf_counter() - start
+        before = client.run(_cpu_seconds)
+        load_before = os.getloadavg()[0]
         start = time.perf_counter()
         records = ilc.sweep(spec, client=client)
         elapsed = time.perf_counter() - start
+        after = client.run(_cpu_seconds)
+        cpu = sum(after[w] - before[w] for w in after if w in before)
         client.close()
         cluster.close()
         assert all("error" not in r for r in records)
-        results[workers] = {"startup_s": startup, "sweep_s": elapsed}
-        print(f"{workers} worker(s): cluster start {startup:.2f} s, sweep {elapsed:.2f} s",
+        results[workers] = {"startup_s": startup, "sweep_s": elapsed, "worker_cpu_s": cpu,
+                            "cores_obtained": cpu / elapsed, "load_average_1": load_before}
+        print(f"{workers} worker(s): cluster start {startup:.2f} s, sweep {elapsed:.2f} s, "
+              f"worker CPU {cpu:.2f} s ({cpu / elapsed:.2f} cores), load {load_before:.1f}",
               file=sys.stderr)
 
     overhead = (results[1]["sweep_s"] - serial) / args.points
@@ -107,6 +123,13 @@ def main():
         "sweep_1_worker_s": results[1]["sweep_s"],
         "sweep_2_workers_s": results[2]["sweep_s"],
         "cluster_startup_s": {"1": results[1]["startup_s"], "2": results[2]["startup_s"]},
+        "worker_cpu_s": {"1": results[1]["worker_cpu_s"], "2": results[2]["worker_cpu_s"]},
+        # CPU time the workers got per second of the sweep: 2 on an idle
+        # 2-core machine with 2 workers; less when other processes share it.
+        "cores_obtained": {"1": results[1]["cores_obtained"], "2": results[2]["cores_obtained"]},
+        "load_average_1_at_sweep": {"1": results[1]["load_average_1"],
+                                    "2": results[2]["load_average_1"]},
+        "serial_cpu_s": serial_cpu,
         "overhead_per_point_s": overhead,
         "overhead_fraction_of_point": overhead / t1,
         "speedup_1_to_2_workers": results[1]["sweep_s"] / results[2]["sweep_s"],
@@ -118,6 +141,7 @@ def main():
         f.write("\n")
     print(json.dumps({k: summary[k] for k in ("serial_per_point_s", "overhead_per_point_s",
                                               "overhead_fraction_of_point",
+                                              "cores_obtained",
                                               "speedup_1_to_2_workers")}, indent=1))
     print(f"wrote {args.out}", file=sys.stderr)
 
