@@ -14,6 +14,7 @@ files only when ``out=`` is given:
     ilc.reproduce_paper(iterations=20, heights=[6.1], ...)
     ilc.compare(heights=[6.1], iterations=20, ...)
     ilc.sweep(spec, workers=None, scheduler=None, out=None)   on Dask
+    ilc.sweep_plan(spec).points, ilc.sweep_point(spec, params)  its points, one run serially
 
 and the array-level API of the libraries: StateSpace, LiftedSystem,
 NormOptimal, serial_update, butterworth / SosFilter, fit_damped_sinusoid,
@@ -53,7 +54,7 @@ from .workflows import (  # noqa: F401
     simulate,
     update,
 )
-from .sweep import sweep  # noqa: F401
+from .sweep import plan as sweep_plan, run_point as sweep_point, sweep  # noqa: F401
 
 # An installed package (<prefix>/lib/python3*/dist-packages/ilc) finds the
 # robot parameter file installed under <prefix>/share/ilc/robots.
@@ -64,6 +65,7 @@ if _prefix is not None and (_prefix / "share" / "ilc" / "robots" / "lcd_robot.ya
 __all__ = [
     "ComputationError", "OutputError", "Result",
     "lti", "identify", "simulate", "update", "filter", "reproduce_paper", "compare", "sweep",
+    "sweep_plan", "sweep_point",
     "StateSpace", "LiftedSystem", "NormOptimal", "SosFilter", "butterworth", "serial_update",
     "fit_damped_sinusoid", "estimate_modal_model", "lift_ltv", "series",
 ]

@@ -11,7 +11,7 @@ import pytest
 
 import ilc
 from conftest import strip_timings
-from ilc.sweep import SweepError, _connect, plan, run_point
+from ilc.sweep import SweepError, _connect
 
 
 @pytest.fixture(scope="module")
@@ -29,11 +29,11 @@ def lti_spec(config, grid):
 
 
 def assert_equal_to_serial(spec, records):
-    p = plan(spec)
+    p = ilc.sweep_plan(spec)
     assert len(records) == len(p.points)
     for point, record in zip(p.points, records):
         assert record["params"] == point
-        assert strip_timings(record["result"]) == strip_timings(run_point(p, point))
+        assert strip_timings(record["result"]) == strip_timings(ilc.sweep_point(p, point))
 
 
 def test_grid_records_equal_the_serial_calls(lti_config, cluster):
@@ -58,7 +58,7 @@ def test_monte_carlo_draws_are_reproducible(lti_config):
     spec = {"command": "lti", "base": lti_config, "samples": 6, "seed": 4,
             "distributions": {"law.S": {"uniform": [1e-3, 1e-2]},
                               "plant.A[0][0]": {"scale": [0.99, 1.01]}}}
-    first, second = plan(spec).points, plan(copy.deepcopy(spec)).points
+    first, second = ilc.sweep_plan(spec).points, ilc.sweep_plan(copy.deepcopy(spec)).points
     assert first == second and len(first) == 6
     assert all(1e-3 <= p["law.S"] <= 1e-2 for p in first)
     assert all(abs(p["plant.A[0][0]"] / 1.8 - 1) <= 0.01 + 1e-15 for p in first)
@@ -143,11 +143,11 @@ def test_bad_specifications_name_the_key(lti_config, change, message):
 
 def test_robot_parameters_and_options_are_checked():
     with pytest.raises(SweepError, match=r"robot.inertia.link2.izz.*no key 'izz'"):
-        plan({"command": "simulate", "samples": 2,
+        ilc.sweep_plan({"command": "simulate", "samples": 2,
               "distributions": {"robot.inertia.link2.izz": {"scale": [0.9, 1.1]}}})
     with pytest.raises(SweepError, match=r"simulate has no option 'hieght'"):
-        plan({"command": "simulate", "grid": {"hieght": [3.1]}})
-    p = plan({"command": "simulate", "samples": 3, "seed": 1,
+        ilc.sweep_plan({"command": "simulate", "grid": {"hieght": [3.1]}})
+    p = ilc.sweep_plan({"command": "simulate", "samples": 3, "seed": 1,
               "distributions": {"robot.inertia.link2.izz_kgm2": {"scale": [0.9, 1.1]}}})
     assert all(54 <= q["robot.inertia.link2.izz_kgm2"] <= 66 for q in p.points)
 
