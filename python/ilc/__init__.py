@@ -18,7 +18,7 @@ files only when ``out=`` is given:
 
 and the array-level API of the libraries: StateSpace, LiftedSystem,
 NormOptimal, serial_update, butterworth / SosFilter, fit_damped_sinusoid,
-estimate_modal_model, lift_ltv.
+estimate_drive, estimate_modal_model, lift_ltv.
 
 Errors: bad input raises ValueError with the command's message (file,
 line, field); a failed computation raises ilc.ComputationError (a
@@ -38,6 +38,7 @@ from ._core import (  # noqa: F401  (the array-level API)
     SosFilter,
     StateSpace,
     butterworth,
+    estimate_drive,
     estimate_modal_model,
     fit_damped_sinusoid,
     lift_ltv,
@@ -67,5 +68,5 @@ __all__ = [
     "lti", "identify", "simulate", "update", "filter", "reproduce_paper", "compare", "sweep",
     "sweep_plan", "sweep_point",
     "StateSpace", "LiftedSystem", "NormOptimal", "SosFilter", "butterworth", "serial_update",
-    "fit_damped_sinusoid", "estimate_modal_model", "lift_ltv", "series",
+    "fit_damped_sinusoid", "estimate_drive", "estimate_modal_model", "lift_ltv", "series",
 ]

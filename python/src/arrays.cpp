@@ -21,6 +21,9 @@
 #include "ilc/design/serial_ilc.h"
 #include "ilc/design/zpetc.h"
 #include "ilc/identification/damped_sinusoid.h"
+#include "ilc/identification/drive_models.h"
+#include "ilc/identification/equation_error.h"
+#include "ilc/identification/output_error.h"
 #include "ilc/identification/modal_model.h"
 
 namespace ilc::python {
@@ -186,6 +189,50 @@ design::PlantInverseOptions InversionFrom(const std::string& method) {
                                 "'");
   }
   return o;
+}
+
+// A drive model's parameters from a dict {name: initial value, or {value,
+// fixed, lower, upper, scale}}; names not given keep DefaultParameters'.
+identification::ParameterSet DriveParameters(const identification::DriveModelOptions& model,
+                                             const py::dict& given) {
+  identification::ParameterSet set = identification::DefaultParameters(model);
+  for (const auto& [key, value] : given) {
+    const std::string name = py::str(key).cast<std::string>();
+    if (set.IndexOf(name) < 0) {
+      std::string names;
+      for (const auto& spec : set.specs()) names += (names.empty() ? "" : ", ") + spec.name;
+      throw std::invalid_argument("parameters: the model has no parameter '" + name +
+                                  "'; expected one of: " + names);
+    }
+    identification::ParameterSpec& spec = set.at(name);
+    if (py::isinstance<py::dict>(value)) {
+      OptionReader r("parameters." + name, py::reinterpret_borrow<py::dict>(value));
+      r.Get("value", &spec.initial);
+      r.Get("fixed", &spec.fixed);
+      r.Get("lower", &spec.lower);
+      r.Get("upper", &spec.upper);
+      r.Get("scale", &spec.scale);
+      r.Finish();
+    } else {
+      spec.initial = py::cast<double>(value);
+    }
+  }
+  set.Validate();
+  return set;
+}
+
+py::dict EstimatesDict(const identification::EstimatedParameters& e) {
+  py::dict d;
+  for (const identification::ParameterEstimate& p : e.parameters) {
+    py::dict one;
+    one["estimate"] = p.estimate;
+    one["std"] = p.std;
+    one["unit"] = p.unit;
+    one["fixed"] = p.fixed;
+    one["at_bound"] = p.at_bound;
+    d[py::str(p.name)] = one;
+  }
+  return d;
 }
 
 }  // namespace
@@ -453,6 +500,76 @@ void RegisterArrays(py::module_& m) {
       py::arg("frequencies") = 351, py::arg("damping_min") = 0.005, py::arg("damping_max") = 0.2,
       py::arg("dampings") = 30,
       "Grid fit of a damped sinusoid to (t, y) (identification/damped_sinusoid.h).");
+  m.def(
+      "estimate_drive",
+      [](double sample_time, const Eigen::VectorXd& input, const Eigen::MatrixXd& outputs,
+         const std::string& kind, const std::string& load_motion,
+         double friction_velocity_scale, const py::dict& parameters, const std::string& method,
+         int shooting_interval) {
+        identification::DriveModelOptions model;
+        if (kind == "rigid") {
+          model.kind = identification::DriveKind::kRigid;
+        } else if (kind == "two_mass") {
+          model.kind = identification::DriveKind::kTwoMass;
+        } else if (kind == "two_stage") {
+          model.kind = identification::DriveKind::kTwoStage;
+        } else {
+          throw std::invalid_argument("kind must be rigid, two_mass or two_stage, got '" + kind +
+                                      "'");
+        }
+        if (load_motion != "rotary" && load_motion != "linear") {
+          throw std::invalid_argument("load_motion must be rotary or linear, got '" +
+                                      load_motion + "'");
+        }
+        model.load_motion = load_motion == "linear" ? identification::LoadMotion::kLinear
+                                                    : identification::LoadMotion::kRotary;
+        model.friction_velocity_scale = friction_velocity_scale;
+        const identification::ParameterSet set = DriveParameters(model, parameters);
+        std::vector<identification::DriveData> data(1);
+        data[0].name = "data";
+        data[0].sample_time = sample_time;
+        data[0].input = input;
+        data[0].outputs = outputs;
+        identification::EstimatedParameters estimates;
+        std::string termination, report;
+        if (method == "equation_error") {
+          identification::EquationErrorSummary s;
+          {
+            py::gil_scoped_release release;
+            s = identification::EstimateEquationError(model, set, data, {});
+          }
+          estimates = s.result;
+          termination = identification::ToString(s.termination);
+          report = s.BriefReport();
+        } else if (method == "output_error") {
+          identification::OutputErrorOptions o;
+          o.shooting_interval = shooting_interval;
+          identification::OutputErrorSummary s;
+          {
+            py::gil_scoped_release release;
+            s = identification::EstimateOutputError(model, set, data, o);
+          }
+          estimates = s.result;
+          termination = identification::ToString(s.termination);
+          report = s.BriefReport();
+        } else {
+          throw std::invalid_argument("method must be equation_error or output_error, got '" +
+                                      method + "'");
+        }
+        py::dict d;
+        d["parameters"] = EstimatesDict(estimates);
+        d["termination"] = termination;
+        d["report"] = report;
+        return d;
+      },
+      py::arg("sample_time"), py::arg("input"), py::arg("outputs"), py::arg("kind") = "rigid",
+      py::arg("load_motion") = "rotary", py::arg("friction_velocity_scale") = 1e-3,
+      py::arg("parameters") = py::dict(), py::arg("method") = "output_error",
+      py::arg("shooting_interval") = 100,
+      "Grey-box drive parameters from one experiment on arrays (identification/"
+      "equation_error.h, output_error.h): input (N, the drive torque), outputs (N x outputs "
+      "of the model, e.g. the position); parameters: {name: initial or {value, fixed, lower, "
+      "upper, scale}}.");
   m.def(
       "estimate_modal_model",
       [](const RefMat& x, const RefMat& y, double sample_time) {

@@ -137,3 +137,22 @@ def test_bad_sizes_are_value_errors_naming_the_matrix():
         ilc.StateSpace(np.eye(2), np.ones((3, 1)), np.ones((1, 2)), np.zeros((1, 1)), 0.01)
     with pytest.raises(ValueError, match="backend"):
         ilc.NormOptimal("newton")
+
+
+@pytest.mark.parametrize("method, tolerance", [("equation_error", 0.01), ("output_error", 1e-3)])
+def test_drive_estimators_on_arrays_recover_the_rigid_drive(method, tolerance):
+    """tests/identification/data/rigid_drive.csv was made with J = 0.05,
+    d = 0.2, f_c = 0.5, tau_0 = 0.3 (make_drive_data.py)."""
+    import os
+    log = ilc._core.read_log(os.path.join(os.path.dirname(__file__), "..", "identification",
+                                          "data", "rigid_drive.csv"))
+    result = ilc.estimate_drive(log["t"][1] - log["t"][0], log["u"], log["q"][:, None],
+                                kind="rigid", friction_velocity_scale=0.01,
+                                parameters={"J": {"value": 0.08, "lower": 0.0}, "d": 0.1,
+                                            "f_c": 0.2},
+                                method=method)
+    assert result["termination"] == "converged"
+    for name, truth in (("J", 0.05), ("d", 0.2), ("f_c", 0.5), ("tau_0", 0.3)):
+        assert result["parameters"][name]["estimate"] == pytest.approx(truth, rel=tolerance)
+    with pytest.raises(ValueError, match="no parameter 'Jx'"):
+        ilc.estimate_drive(0.001, log["u"], log["q"][:, None], parameters={"Jx": 1.0})
