@@ -95,6 +95,14 @@ def main():
         # Import the package on the workers before the clock, as a long sweep would.
         client.run(lambda: __import__("ilc") and None)
         startup = time.perf_counter() - start
+        if workers == 1:
+            # The sweep's own cost per point, nearly free of the point's work:
+            # 40 runs of 2 trials (about 1 ms each) through the same path.
+            tiny = {"command": "lti", "base": config(reference, 2),
+                    "grid": {"law.S": [1e-3 * (1 + 0.01 * i) for i in range(40)]}}
+            start = time.perf_counter()
+            ilc.sweep(tiny, client=client)
+            tiny_per_point = (time.perf_counter() - start) / 40
         before = client.run(_cpu_seconds)
         load_before = os.getloadavg()[0]
         start = time.perf_counter()
@@ -131,6 +139,11 @@ def main():
                                     "2": results[2]["load_average_1"]},
         "serial_cpu_s": serial_cpu,
         "overhead_per_point_s": overhead,
+        # Wall time per point of a sweep of 40 points of about 1 ms: an upper
+        # bound of the per-point cost of the sweep itself (scheduling, moving
+        # the summary, the client's bookkeeping), less sensitive to the load.
+        "tiny_point_sweep_s_per_point": tiny_per_point,
+        "tiny_point_fraction_of_point": tiny_per_point / t1,
         "overhead_fraction_of_point": overhead / t1,
         "speedup_1_to_2_workers": results[1]["sweep_s"] / results[2]["sweep_s"],
         "targets": {"overhead_fraction_of_point_max": 0.05, "speedup_min": 1.8},
@@ -141,6 +154,7 @@ def main():
         f.write("\n")
     print(json.dumps({k: summary[k] for k in ("serial_per_point_s", "overhead_per_point_s",
                                               "overhead_fraction_of_point",
+                                              "tiny_point_sweep_s_per_point",
                                               "cores_obtained",
                                               "speedup_1_to_2_workers")}, indent=1))
     print(f"wrote {args.out}", file=sys.stderr)
