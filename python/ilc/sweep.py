@@ -20,7 +20,8 @@ JSON / YAML file):
       height: {normal: [6.1, 0.05]}                        # N(mean, std)
       seed: {integers: [1, 1000]}                          # an integer in [lo, hi]
     columns:                        # optional: the table's result numbers (default:
-      final_rms: error_rms[-1]      # every top-level number, and the last entry of lists)
+      final_rms: error_rms[-1]      # every top-level number but wall times, and the
+                                    # last entry of lists of numbers)
 
 A parameter is a dotted path into the base configuration (``law.Q[0][0]``
 for an entry of a matrix), an option name of the command (``seed``,
@@ -571,8 +572,8 @@ def _numbers(result, columns):
         return out
     out = {}
     for key, value in result.items():
-        if isinstance(value, bool):
-            continue
+        if isinstance(value, bool) or key.endswith("time_s"):
+            continue  # not a result: a flag, a wall time
         if isinstance(value, (int, float)):
             out[key] = value
         elif (isinstance(value, list) and value
