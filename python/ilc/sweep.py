@@ -672,12 +672,16 @@ def _connect(workers, scheduler, timeout=5.0):
     import logging
     os.environ["OPENBLAS_NUM_THREADS"] = "1"
     os.environ["OMP_NUM_THREADS"] = "1"
+    # Dask's INFO lines (e.g. purging the folders of a stopped sweep's
+    # workers) are not the sweep's progress; read by the worker processes.
+    os.environ.setdefault("DASK_LOGGING__DISTRIBUTED", "warning")
     parent = _package_parent()
     paths = os.environ.get("PYTHONPATH", "").split(os.pathsep) if os.environ.get(
         "PYTHONPATH") else []
     if parent not in paths:
         os.environ["PYTHONPATH"] = os.pathsep.join([parent] + paths)
     from distributed import Client, LocalCluster
+    logging.getLogger("distributed").setLevel(logging.WARNING)
     if scheduler is not None:
         try:
             client = Client(scheduler, timeout=f"{timeout}s")
