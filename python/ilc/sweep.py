@@ -276,7 +276,7 @@ def plan(spec, spec_dir=None):
         # Only the options given are passed to the command (the rest keep
         # the command's defaults); relative files are relative to the spec.
         base = dict(given)
-        for key in ("params", "corrections"):
+        for key in ("params", "corrections", "solver"):
             if base.get(key):
                 base[key] = os.path.join(spec_dir, base[key])
         base_dir = spec_dir

@@ -104,8 +104,8 @@ def reproduce_paper(out=None, **options):
 def compare(out=None, **options):
     """``ilc compare``: norm-optimal ILC against the paper's scheme on the
     simulated robot. Options: heights, iterations, params, methods,
-    s_weight, r_weight, error_filter, trust_factor, backend, shaper_height,
-    seed, tracker_noise."""
+    s_weight, r_weight, error_filter, trust_factor, backend,
+    constrained_backend, solver, shaper_height, seed, tracker_noise."""
     return Result(json.loads(_core.compare(options, _out(out))))
 
 

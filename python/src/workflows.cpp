@@ -224,6 +224,14 @@ std::string Compare(const py::dict& kwargs, const std::string& out) {
   r.GetChoice("backend", {"riccati", "cholmod"}, &backend);
   c.norm_optimal.solver.backend = backend == "cholmod" ? design::NormOptimalBackend::kCholmod
                                                        : design::NormOptimalBackend::kRiccati;
+  std::string constrained = "both";
+  r.GetChoice("constrained_backend", {"both", "ipopt", "ipm"}, &constrained);
+  c.constrained_backend = constrained == "ipm" ? design::NormOptimalBackend::kInteriorPoint
+                                               : design::NormOptimalBackend::kIpopt;
+  c.constrained_cross_check = constrained == "both";
+  std::string solver;
+  r.Get("solver", &solver);
+  w.solver_file = solver;
   r.Get("shaper_height", &c.shaper_height_m);
   r.Get("seed", &c.simulation.sensors.seed);
   r.GetInRange("tracker_noise", 0.0, 1.0, &c.simulation.sensors.tracker_noise_m);
@@ -319,6 +327,8 @@ py::dict DefaultOptions(const std::string& command) {
     d["error_filter"] = c.norm_optimal.error_filter_hz;
     d["trust_factor"] = c.constrained_trust_factor;
     d["backend"] = std::string(design::ToString(c.norm_optimal.solver.backend));
+    d["constrained_backend"] = "both";
+    d["solver"] = "";
     d["shaper_height"] = c.shaper_height_m;
     d["seed"] = c.simulation.sensors.seed;
     d["tracker_noise"] = c.simulation.sensors.tracker_noise_m;
