@@ -4,6 +4,7 @@
 // solver summary), DIR/fit.png and DIR/fit_<log>.csv.
 #include <iostream>
 #include <memory>
+#include <stdexcept>
 #include <string>
 
 #include "commands.h"
@@ -28,10 +29,11 @@ void RunIdentifyCommand(const IdentifyOptions& options) {
   };
   const studies::IdentifyResult r = studies::RunIdentify(config, options.out, progress);
   if (r.Failed()) {
-    throw ComputationError(r.BriefReport() + "; " +
-                           (std::filesystem::path(options.out) / "parameters.json").string() +
-                           " records it (\"failed\": true), no robot export written");
+    // One line; the solvers' reports are in the output folder.
+    throw ComputationError(r.failure + "; parameters.json marked failed, solver output in " +
+                           (std::filesystem::path(options.out) / "solver.log").string());
   }
+  for (const std::string& w : r.warnings) std::cerr << "identify: warning: " << w << "\n";
   std::cout << r.BriefReport() << "\n" << r.result.Table();
   for (const auto& v : r.validation) {
     std::cout << "validation " << v.name << ":";

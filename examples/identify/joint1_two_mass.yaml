@@ -25,7 +25,7 @@ model:
 parameters:
   N: {value: 250, fixed: true}           # rad/m: N1 N2 = 10 x 25
   J_m: 0.0044                            # kg m^2
-  d_m: {value: 1.0e-3, scale: 1.0e-3}    # N m s/rad
+  d_m: {value: 0.0, fixed: true}         # N m s/rad: this log does not determine it (the fit puts it on its bound 0)
   f_mc: 0.26                             # N m
   tau_m: {value: 0.0, fixed: true}
   J_l: 2850                              # kg

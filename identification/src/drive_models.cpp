@@ -64,6 +64,14 @@ bool DriveModelOptions::IsValid(std::string* why) const {
     if (why != nullptr) *why = "motor_output_on_load_side needs an elastic drive model";
     return false;
   }
+  if (!(band_smoothing > 0.0) || !(rate_smoothing > 0.0)) {
+    if (why != nullptr) *why = "band_smoothing and rate_smoothing must be > 0";
+    return false;
+  }
+  if (controller.enabled && kind != DriveKind::kRigid && kind != DriveKind::kTwoMass) {
+    if (why != nullptr) *why = "a closed-loop controller is available for the rigid and two_mass models";
+    return false;
+  }
   if ((kind == DriveKind::kTorsion || kind == DriveKind::kTwoMassTorsion) &&
       load_motion == LoadMotion::kLinear) {
     if (why != nullptr) *why = "the torsion model is rotary: load_motion must be rotary";
@@ -72,20 +80,28 @@ bool DriveModelOptions::IsValid(std::string* why) const {
   return true;
 }
 
+namespace {
+DriveModelOptions OptionsOf(DriveKind kind) {
+  DriveModelOptions o;
+  o.kind = kind;
+  return o;
+}
+}  // namespace
+
 int NumStates(DriveKind kind) {
-  return internal::VisitDriveModel({kind}, [](const auto& m) {
+  return internal::VisitDriveModel(OptionsOf(kind), [](const auto& m) {
     return std::remove_cvref_t<decltype(m)>::kStates;
   });
 }
 
 int NumOutputs(DriveKind kind) {
-  return internal::VisitDriveModel({kind}, [](const auto& m) {
+  return internal::VisitDriveModel(OptionsOf(kind), [](const auto& m) {
     return std::remove_cvref_t<decltype(m)>::kOutputs;
   });
 }
 
 int NumParameters(DriveKind kind) {
-  return internal::VisitDriveModel({kind}, [](const auto& m) {
+  return internal::VisitDriveModel(OptionsOf(kind), [](const auto& m) {
     return std::remove_cvref_t<decltype(m)>::kParameters;
   });
 }
@@ -94,6 +110,7 @@ std::vector<std::string> OutputNames(DriveKind kind) {
   if (kind == DriveKind::kRigid) return {"position"};
   if (kind == DriveKind::kTorsion) return {"hand_yaw"};
   if (kind == DriveKind::kTwoMassTorsion) return {"motor_position", "load_position", "hand_yaw"};
+  if (kind == DriveKind::kTwoMassGear) return {"motor_position", "load_position"};
   return {"motor_position", "load_position"};
 }
 
@@ -111,6 +128,7 @@ ParameterSet DefaultParameters(const DriveModelOptions& options) {
       break;
     case DriveKind::kTwoMass:
     case DriveKind::kTwoMassTorsion:
+    case DriveKind::kTwoMassGear:
       set.Add(Positive("J_m", m.inertia, "motor inertia"));
       set.Add(Positive("d_m", m.viscous, "motor viscous friction", 0.0));
       set.Add(Positive("f_mc", m.torque, "motor Coulomb friction", 0.0));
@@ -129,6 +147,29 @@ ParameterSet DefaultParameters(const DriveModelOptions& options) {
         set.Add(Positive("k_t", "N m/rad", "series torsional stiffness of Joints 3 and 4"));
         set.Add(Positive("d_t", "N m s/rad", "series torsional damping of Joints 3 and 4", 0.0));
         set.Add(Fixed("psi_0", "rad", "offset of the measured hand yaw", 0.0));
+      }
+      if (options.kind == DriveKind::kTwoMassGear) {
+        const bool cubic = options.gear_stiffness == GearStiffness::kCubic;
+        const bool band = options.gear_stiffness == GearStiffness::kBacklash;
+        const bool dahl = options.gear_hysteresis == GearHysteresis::kDahl;
+        const std::string cube = options.load_motion == LoadMotion::kLinear ? "N/m^3" : "N m/rad^3";
+        ParameterSpec k3 = Free("k_3", cube, "cubic stiffness of the gear curve");
+        k3.fixed = !cubic;
+        k3.scale = 1.0;
+        set.Add(k3);
+        ParameterSpec b = Positive("b", l.pos, "half-width of the backlash band", 0.0);
+        b.fixed = !band;
+        set.Add(b);
+        ParameterSpec kb = Positive("k_b", l.stiffness, "stiffness inside the backlash band", 0.0);
+        kb.fixed = !band;
+        set.Add(kb);
+        ParameterSpec kh = Positive("k_h", l.stiffness, "initial stiffness of the Dahl hysteresis", 0.0);
+        kh.fixed = !dahl;
+        set.Add(kh);
+        ParameterSpec fh = Positive("f_h", l.torque, "saturation torque of the Dahl hysteresis", 1.0);
+        fh.fixed = !dahl;
+        fh.lower = 1e-12;
+        set.Add(fh);
       }
       break;
     case DriveKind::kTwoStage:

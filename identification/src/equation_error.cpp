@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "ceres_parameters.h"
+#include "covariance_internal.h"
 #include "ilc/core/errors.h"
 #include "ilc/core/filter.h"
 
@@ -152,6 +153,9 @@ EquationErrorSummary EstimateEquationError(const DriveModelOptions& model,
   ILC_CHECK_ARGUMENT(model.kind != DriveKind::kTorsion && model.kind != DriveKind::kTwoMassTorsion,
                      "equation error is not available for the torsion models; use the "
                      "output-error estimator");
+  ILC_CHECK_ARGUMENT(model.kind != DriveKind::kTwoMassGear && !model.controller.enabled,
+                     "equation error is not available for the two_mass_gear model or a closed-loop "
+                     "log; use the output-error estimator");
   const int P = NumParameters(model.kind);
   ILC_CHECK_ARGUMENT(given.size() == P, "the model has ", P, " parameters, the parameter set ",
                      given.size());
@@ -238,47 +242,16 @@ EquationErrorSummary EstimateEquationError(const DriveModelOptions& model,
 
   EstimatedParameters& res = summary.result;
   res.estimates = p;
-  res.std = Eigen::VectorXd::Zero(P);
   if (options.compute_covariance && !free.empty()) {
-    ceres::Covariance::Options co;
-    co.algorithm_type = ceres::DENSE_SVD;
-    co.null_space_rank = 0;
-    ceres::Covariance cov(co);
-    const std::vector<std::pair<const double*, const double*>> pairs{{z.data(), z.data()}};
-    if (cov.Compute(pairs, &problem)) {
-      Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> cz(P, P);
-      cov.GetCovarianceBlock(z.data(), z.data(), cz.data());
+    Eigen::MatrixXd cz;
+    if (internal::GaussNewtonCovariance(&problem, z.data(), P, ceres::DENSE_SVD, 1, &cz)) {
       // Rows were whitened by the OLS sigma_e; rescale to the final residual.
       const double f = std::pow(summary.residual_rms * std::sqrt(static_cast<double>(rows) / dof) / sigma_e, 2);
       res.covariance = f * (scale.asDiagonal() * cz * scale.asDiagonal());
       res.covariance_ok = res.covariance.allFinite();
     }
   }
-  if (res.covariance_ok) {
-    res.std = res.covariance.diagonal().cwiseMax(0.0).cwiseSqrt();
-    res.correlation = Eigen::MatrixXd::Zero(P, P);
-    for (int i = 0; i < P; ++i) {
-      for (int j = 0; j < P; ++j) {
-        if (res.std[i] > 0.0 && res.std[j] > 0.0) {
-          res.correlation(i, j) = res.covariance(i, j) / (res.std[i] * res.std[j]);
-        }
-      }
-    }
-  } else if (options.compute_covariance) {
-    for (int i : free) res.std[i] = std::numeric_limits<double>::quiet_NaN();
-  }
-  for (int i = 0; i < P; ++i) {
-    const ParameterSpec& s = parameters.at(i);
-    ParameterEstimate pe;
-    pe.name = s.name;
-    pe.unit = s.unit;
-    pe.estimate = p[i];
-    pe.std = res.std[i];
-    pe.fixed = s.fixed;
-    const double tol = 1e-9 * std::max(std::abs(p[i]), s.EffectiveScale());
-    pe.at_bound = !s.fixed && (std::abs(p[i] - s.lower) <= tol || std::abs(p[i] - s.upper) <= tol);
-    res.parameters.push_back(pe);
-  }
+  internal::FinishEstimates(parameters, options.compute_covariance, &res);
   summary.solve_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return summary;

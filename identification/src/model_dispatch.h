@@ -20,6 +20,11 @@ Model ConfiguredModel(const DriveModelOptions& options) {
   if constexpr (requires { m.motor_output_on_load_side; }) {
     m.motor_output_on_load_side = options.motor_output_on_load_side;
   }
+  if constexpr (std::is_base_of_v<GearShape, Model>) {
+    m.band_smoothing = options.band_smoothing;
+    m.rate_smoothing = options.rate_smoothing;
+  }
+  if constexpr (requires { m.gains; }) m.gains = options.controller;
   return m;
 }
 
@@ -37,6 +42,8 @@ decltype(auto) VisitDriveModel(const DriveModelOptions& options, F&& f) {
       return f(ConfiguredModel<TwoMassTorsionDrive>(options));
     case DriveKind::kTorsion:
       return f(ConfiguredModel<TorsionalLinkMode>(options));
+    case DriveKind::kTwoMassGear:
+      return f(ConfiguredModel<TwoMassGearDrive>(options));
   }
   throw std::invalid_argument("unknown drive model kind");
 }

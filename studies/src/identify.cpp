@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "ilc/io/atomic_file.h"
 #include "ilc/core/errors.h"
@@ -122,6 +123,10 @@ OutputErrorOptions ReadOutputError(const ConfigNode& e, int outputs) {
   o.max_iterations = e.Get<int>("max_iterations", o.max_iterations);
   o.function_tolerance = e.Get<double>("function_tolerance", o.function_tolerance);
   o.motor_equation_only = e.Get<bool>("motor_equation_only", false);
+  o.continuity_tolerance = e.Get<double>("continuity_tolerance", o.continuity_tolerance);
+  // The workflow reports the spread over 4 segments unless told otherwise.
+  o.segments = e.Has("segments") ? e.GetInRange<int>("segments", 0, 100) : 4;
+  if (o.segments == 1) throw e["segments"].Error("expected 0 (off) or >= 2 segments, got 1");
   if (e.Has("global")) {
     const ConfigNode g = e["global"];
     g.RequireOnlyKeys({"parameters", "algorithm", "max_evaluations", "shooting_interval"});
@@ -208,6 +213,8 @@ const char* KindName(DriveKind kind) {
       return "torsion";
     case DriveKind::kTwoMassTorsion:
       return "two_mass_torsion";
+    case DriveKind::kTwoMassGear:
+      return "two_mass_gear";
   }
   return "unknown";
 }
@@ -227,6 +234,7 @@ IdentifyConfig ReadIdentifyConfig(const ConfigNode& root) {
                         "robot_export"});
   IdentifyConfig c;
   c.source = root.file();
+  c.output_error.segments = 4;  // the workflow reports the segment spread by default
 
   const ConfigNode logs = root["logs"];
   logs.RequireOnlyKeys({"estimation", "validation"});
@@ -236,14 +244,44 @@ IdentifyConfig ReadIdentifyConfig(const ConfigNode& root) {
 
   const ConfigNode model = root["model"];
   model.RequireOnlyKeys({"kind", "load_motion", "friction_velocity_scale", "friction_law",
-                         "motor_output_on_load_side"});
-  const std::string kind =
-      model.GetChoice("kind", {"rigid", "two_mass", "two_stage", "torsion", "two_mass_torsion"});
-  c.model.kind = kind == "rigid"       ? DriveKind::kRigid
-                 : kind == "two_mass"  ? DriveKind::kTwoMass
-                 : kind == "two_stage" ? DriveKind::kTwoStage
-                 : kind == "torsion"   ? DriveKind::kTorsion
-                                       : DriveKind::kTwoMassTorsion;
+                         "motor_output_on_load_side", "gear", "controller"});
+  const std::string kind = model.GetChoice(
+      "kind", {"rigid", "two_mass", "two_stage", "torsion", "two_mass_torsion", "two_mass_gear"});
+  c.model.kind = kind == "rigid"            ? DriveKind::kRigid
+                 : kind == "two_mass"       ? DriveKind::kTwoMass
+                 : kind == "two_stage"      ? DriveKind::kTwoStage
+                 : kind == "torsion"        ? DriveKind::kTorsion
+                 : kind == "two_mass_gear"  ? DriveKind::kTwoMassGear
+                                            : DriveKind::kTwoMassTorsion;
+  if (model.Has("gear")) {
+    const ConfigNode g = model["gear"];
+    if (c.model.kind != DriveKind::kTwoMassGear) throw g.Error("applies to kind: two_mass_gear only");
+    g.RequireOnlyKeys({"stiffness", "hysteresis", "band_smoothing", "rate_smoothing"});
+    const std::string st = g.GetChoice("stiffness", {"linear", "cubic", "backlash"}, "linear");
+    c.model.gear_stiffness = st == "cubic"      ? GearStiffness::kCubic
+                             : st == "backlash" ? GearStiffness::kBacklash
+                                                : GearStiffness::kLinear;
+    c.model.gear_hysteresis = g.GetChoice("hysteresis", {"none", "dahl"}, "none") == "dahl"
+                                  ? GearHysteresis::kDahl
+                                  : GearHysteresis::kNone;
+    if (g.Has("band_smoothing")) c.model.band_smoothing = g.GetPositive<double>("band_smoothing");
+    if (g.Has("rate_smoothing")) c.model.rate_smoothing = g.GetPositive<double>("rate_smoothing");
+  }
+  if (model.Has("controller")) {
+    const ConfigNode k = model["controller"];
+    k.RequireOnlyKeys({"kind", "kp", "ki", "kd"});
+    const std::string ck = k.GetChoice("kind", {"p", "pi", "pid"});
+    c.model.controller.enabled = true;
+    c.model.controller.kp = k.Get<double>("kp");
+    c.model.controller.ki = ck == "p" ? 0.0 : k.Get<double>("ki");
+    c.model.controller.kd = ck == "pid" ? k.Get<double>("kd") : 0.0;
+    if ((ck == "p" && (k.Has("ki") || k.Has("kd"))) || (ck == "pi" && k.Has("kd"))) {
+      throw k.Error(Concat("a ", ck, " controller takes kp", ck == "pi" ? " and ki" : "", " only"));
+    }
+    if (c.model.kind != DriveKind::kRigid && c.model.kind != DriveKind::kTwoMass) {
+      throw k.Error("a closed-loop controller applies to the rigid and two_mass models");
+    }
+  }
   c.model.load_motion = model.GetChoice("load_motion", {"rotary", "linear"}, "rotary") == "linear"
                             ? LoadMotion::kLinear
                             : LoadMotion::kRotary;
@@ -289,16 +327,22 @@ IdentifyConfig ReadIdentifyConfig(const ConfigNode& root) {
     e.RequireOnlyKeys({"method", "shooting_interval", "continuity_weight", "substeps",
                        "input_hold", "output_noise_std", "loss", "loss_scale", "covariance",
                        "covariance_window", "max_iterations", "function_tolerance",
-                       "motor_equation_only", "global", "equation_error"});
-    const std::string method =
-        e.GetChoice("method", {"output_error", "equation_error", "both"}, "both");
-    c.method = method == "output_error"     ? IdentifyMethod::kOutputError
-               : method == "equation_error" ? IdentifyMethod::kEquationError
-                                            : IdentifyMethod::kBoth;
+                       "motor_equation_only", "global", "equation_error", "continuity_tolerance",
+                       "segments"});
+    const std::string method = e.GetChoice(
+        "method", {"output_error", "prediction_error", "equation_error", "both"}, "both");
+    c.method = method == "output_error" || method == "prediction_error" ? IdentifyMethod::kOutputError
+               : method == "equation_error"                            ? IdentifyMethod::kEquationError
+                                                                       : IdentifyMethod::kBoth;
     c.output_error = ReadOutputError(e, outputs);
+    if (method == "prediction_error") c.output_error.continuity = Continuity::kPenalty;
+    if (c.model.controller.enabled && c.method != IdentifyMethod::kOutputError) {
+      throw e["method"].Error(
+          "a closed-loop log (model.controller) is fitted by output_error or prediction_error");
+    }
     if (c.output_error.motor_equation_only) {
-      if (c.model.kind != DriveKind::kTwoMass) {
-        throw e["motor_equation_only"].Error("applies to the two_mass model only");
+      if (c.model.kind != DriveKind::kTwoMass && c.model.kind != DriveKind::kTwoMassGear) {
+        throw e["motor_equation_only"].Error("applies to the two_mass and two_mass_gear models only");
       }
       // The equation-error start of method `both` fits the same equation.
       c.equation_error.motor_equation_only = true;
@@ -417,6 +461,7 @@ IdentifyResult RunIdentify(const IdentifyConfig& config, const fs::path& out_dir
   const bool ee_possible =
       config.model.kind != DriveKind::kTwoStage && config.model.kind != DriveKind::kTorsion &&
       config.model.kind != DriveKind::kTwoMassTorsion &&
+      config.model.kind != DriveKind::kTwoMassGear && !config.model.controller.enabled &&
       (config.model.kind == DriveKind::kRigid ||
        (start.at(TwoMassDrive::kN).fixed && start.at(TwoMassDrive::kEl).fixed));
   if (config.method == IdentifyMethod::kEquationError ||
@@ -454,8 +499,42 @@ IdentifyResult RunIdentify(const IdentifyConfig& config, const fs::path& out_dir
     }
   }
 
+  // Did the fit fail? One line, what and where.
+  auto first_failure = [&]() -> std::string {
+    const char* who = result.ran_output_error ? "output error" : "equation error";
+    const Termination t = result.ran_output_error ? result.output_error.termination
+                                                  : result.equation_error.termination;
+    const std::string& msg =
+        result.ran_output_error ? result.output_error.message : result.equation_error.message;
+    if (t == Termination::kFailure) return Concat(who, ": solver failure: ", msg);
+    if (!result.result.estimates.allFinite()) return Concat(who, ": non-finite estimates");
+    if (result.ran_output_error) {
+      for (const ExperimentFit& f : result.output_error.fit) {
+        if (!f.predicted.allFinite()) return Concat(who, ": non-finite residuals on log ", f.name);
+      }
+    }
+    if (!result.result.covariance_ok) {
+      const std::string why = result.ran_output_error ? result.output_error.ceres.covariance_message
+                                                      : std::string();
+      return Concat(who, ": covariance is singular or NaN",
+                    why.empty() ? std::string() : " (" + why + ")");
+    }
+    for (const ParameterEstimate& pe : result.result.parameters) {
+      if (pe.at_bound) {
+        return Concat(who, ": parameter '", pe.name, "' = ", pe.estimate, " ", pe.unit,
+                      " is at its bound (config parameters.", pe.name, ")");
+      }
+    }
+    return {};
+  };
+  result.failure = first_failure();
+  if (result.ran_output_error) result.warnings = result.output_error.warnings;
+
   // parameters.json
   json j;
+  j["status"] = result.failure.empty() ? "ok" : "failed";
+  if (!result.failure.empty()) j["failure"] = result.failure;
+  j["warnings"] = result.warnings;
   j["config"] = config.source.string();
   j["model"] = {{"kind", KindName(config.model.kind)},
                 {"load_motion", config.model.load_motion == LoadMotion::kLinear ? "linear" : "rotary"},
@@ -512,7 +591,33 @@ IdentifyResult RunIdentify(const IdentifyConfig& config, const fs::path& out_dir
                               {"solve_time_s", s.solve_time_s},
                               {"covariance_time_s", s.covariance_time_s},
                               {"covariance_message", s.ceres.covariance_message},
-                              {"ceres_brief_report", s.ceres.brief_report}};
+                              {"ceres_brief_report", s.ceres.brief_report},
+                              {"method", config.output_error.continuity == Continuity::kEnforced
+                                             ? "output_error"
+                                             : "prediction_error"},
+                              {"shooting_interval", config.output_error.shooting_interval},
+                              {"continuity_met", s.continuity_met},
+                              {"max_defect_sigma", s.max_defect}};
+    json cont = json::array();
+    for (const auto& c : s.continuation) {
+      cont.push_back({{"weight", c.weight}, {"max_defect_sigma", c.max_defect},
+                      {"iterations", c.iterations}, {"cost", c.cost}});
+    }
+    solver["output_error"]["continuation"] = cont;
+    if (s.segment_std.size() == result.result.estimates.size()) {
+      json seg = json::object();
+      for (std::size_t i = 0; i < result.result.parameters.size(); ++i) {
+        if (result.result.parameters[i].fixed) continue;
+        std::vector<double> v;
+        for (Eigen::Index g = 0; g < s.segment_estimates.rows(); ++g) {
+          v.push_back(s.segment_estimates(g, static_cast<Eigen::Index>(i)));
+        }
+        seg[result.result.parameters[i].name] = {
+            {"std", NumberOrNull(s.segment_std[static_cast<Eigen::Index>(i)])}, {"estimates", v}};
+      }
+      solver["output_error"]["segments"] = {{"count", s.segment_estimates.rows()},
+                                            {"parameters", seg}};
+    }
     if (s.global.run) {
       solver["global"] = {{"algorithm", s.global.algorithm},
                           {"nlopt_result", s.global.nlopt_result},
@@ -545,7 +650,8 @@ IdentifyResult RunIdentify(const IdentifyConfig& config, const fs::path& out_dir
                      : config.model.motor_output_on_load_side
                          ? 1.0
                          : 1.0 / (config.model.kind == DriveKind::kTwoMass ||
-                                          config.model.kind == DriveKind::kTwoMassTorsion
+                                          config.model.kind == DriveKind::kTwoMassTorsion ||
+                                          config.model.kind == DriveKind::kTwoMassGear
                                       ? result.result.estimates[TwoMassDrive::kN]
                                       : result.result.estimates[TwoStageDrive::kN1] *
                                             result.result.estimates[TwoStageDrive::kN2]);
@@ -589,10 +695,16 @@ IdentifyResult RunIdentify(const IdentifyConfig& config, const fs::path& out_dir
                   result.validation[e].predicted, names, config.outputs);
     }
   }
-  if (result.Failed()) {
-    // Estimates that are not usable are not exported.
-    j["failed"] = true;
-  } else if (!config.robot_export.empty()) {
+  {
+    // The solvers' internals go to a file, never to the terminal.
+    std::ostringstream log;
+    if (result.ran_equation_error) log << result.equation_error.BriefReport() << "\n\n";
+    if (result.ran_output_error) log << result.output_error.FullReport() << "\n";
+    if (!result.failure.empty()) log << "FAILED: " << result.failure << "\n";
+    WriteFileAtomically(out_dir / "solver.log", log.str());
+    j["solver_log"] = "solver.log";
+  }
+  if (!config.robot_export.empty() && result.failure.empty()) {
     WriteFileAtomically(out_dir / "robot_drive.yaml",
                         RobotDriveParameters(config.model, config.robot_export,
                                              result.result.estimates, result.result.std));
@@ -602,12 +714,7 @@ IdentifyResult RunIdentify(const IdentifyConfig& config, const fs::path& out_dir
   return result;
 }
 
-bool IdentifyResult::Failed() const {
-  const Termination t = ran_output_error     ? output_error.termination
-                        : ran_equation_error ? equation_error.termination
-                                             : Termination::kNotRun;
-  return t == Termination::kFailure;
-}
+bool IdentifyResult::Failed() const { return !failure.empty(); }
 
 std::string IdentifyResult::BriefReport() const {
   return ran_output_error ? output_error.BriefReport() : equation_error.BriefReport();

@@ -68,6 +68,9 @@ TEST(RigidDrive, NoiseFreeParametersWithinOnePercent) {
   const DriveData data = LoadRigid();
   OutputErrorOptions o;
   o.shooting_interval = 100;
+  // The free run of the whole log (enforced continuity) accumulates the
+  // RK4 error of the tanh friction at the reversals: 4 steps per sample.
+  o.substeps = 4;
   const OutputErrorSummary s = EstimateOutputError(RigidModel(), RigidStart(), {data}, o);
   ASSERT_EQ(s.termination, Termination::kConverged) << s.FullReport();
   EXPECT_TRUE(ilc::testing::CompareMatrices(s.result.estimates, RigidTruth(), 1e-2,
@@ -97,8 +100,10 @@ TEST(RigidDrive, NoisyTrueValuesWithinThreeSigma) {
     OutputErrorOptions o;
     o.shooting_interval = 200;
     // The friction's tanh switches within ~0.3 ms at the velocity reversals;
-    // one RK4 step per 1 ms sample biases J by 1e-4 relative (5 sigma here).
-    o.substeps = 4;
+    // the free run of the whole 4 s log (enforced continuity) carries the
+    // RK4 error of every reversal: 4 steps per 1 ms sample bias tau_0 by
+    // 8 sigma, 16 by less than 1.
+    o.substeps = 16;
     const OutputErrorSummary s = EstimateOutputError(RigidModel(), RigidStart(), {data}, o);
     ASSERT_EQ(s.termination, Termination::kConverged) << s.FullReport();
     ASSERT_TRUE(s.result.covariance_ok) << s.FullReport();
@@ -141,7 +146,7 @@ SpreadCheck MonteCarloSpread(double a) {
     }
     OutputErrorOptions o;
     o.shooting_interval = 200;
-    o.substeps = 2;
+    o.substeps = 8;  // the free run's RK4 error would colour the residuals
     o.covariance_model = CovarianceModel::kColoredNoise;
     const OutputErrorSummary s = EstimateOutputError(RigidModel(), RigidStart(), {data}, o);
     EXPECT_EQ(s.termination, Termination::kConverged) << s.FullReport();
@@ -182,8 +187,8 @@ TEST(RigidDrive, ColoredNoiseCovarianceMatchesTheMonteCarloSpread) {
 }
 
 // White noise: the coloured-noise covariance matches the spread as well
-// (the Gauss-Newton one counts the continuity rows as noisy: tau_0 +68 %)
-// and keeps a short window.
+// (as does the Gauss-Newton one: with the continuity enforced no defect row
+// is counted as noisy) and keeps a short window.
 TEST(RigidDrive, ColoredNoiseCovarianceOfWhiteNoiseMatchesTheMonteCarloSpread) {
   const SpreadCheck c = MonteCarloSpread(0.0);
   for (int i = 0; i < 4; ++i) {
@@ -381,7 +386,7 @@ TEST(TwoMassMotorEquation, NoiseFreeStiffnessAndDampingRecovered) {
   EXPECT_EQ(s.result.estimates[TwoMassDrive::kJl], 0.5 * kJl);
   // One fitted channel, the motor position; its states are th_m and
   // th_m' - (d_r / (N J_m)) th_l.
-  ASSERT_EQ(s.fit.front().prediction.size(), 1u);
+  ASSERT_EQ(s.fit.front().prediction.size(), 2u);  // motor, deflection against the load encoder
   EXPECT_EQ(s.fit.front().prediction.front().channel, "motor_position");
   EXPECT_LT(s.fit.front().prediction.front().nrmse, 1e-4);
   EXPECT_EQ(s.nodes.front().cols(), 2);
@@ -425,7 +430,7 @@ TEST(TwoMassMotorEquation, OnlyForTheTwoMassModel) {
     (void)EstimateOutputError(RigidModel(), p, {data}, o);
     FAIL() << "expected std::invalid_argument";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("motor_equation_only applies to the two_mass model"),
+    EXPECT_NE(std::string(e.what()).find("motor_equation_only applies to the two_mass and two_mass_gear models"),
               std::string::npos)
         << e.what();
   }

@@ -1,29 +1,25 @@
 // Identification on real, closed-loop, quantized logs: axis 1 of a KUKA
 // KR300 R2500 with motor and link-side encoders (Weigand et al., IROS 2021;
 // ../shared/data/kuka-kr300, read in place, never copied; skipped when
-// absent).
+// absent). Estimated on log A, validated on log B.
 //
-// Model: elastic two-mass drive with the motor position reported on the
-// load side (q_mot is already divided by the gear ratio), gear ratio 256.86
-// and motor inertia 0.00923 kg m^2 fixed at the authors' values. Axis 1
-// turns about the vertical, so there is no gravity: tau_l is fixed at 0;
-// a constant motor-side torque tau_m absorbs the torque measurement offset,
-// and the encoder offset e_l the constant apparent deflection (about
-// 0.08 deg in logs A and B). Estimated on log A, validated on log B.
-//
-// What the real data give (measured once, 2 cores, Ceres 2.1): starting
-// from k_r = 1e6, k_r = 1.34e6 N m/rad (+-1.7 %), a factor 3.4 below the
-// authors' nominal 4.578e6 (their value comes from another model; a
-// static fit of deflection against transmitted torque gives 1.3-1.5e6 on
-// each of logs A, B, C, with strong hysteresis). J_l = 1770 kg m^2.
-// Prediction NRMSE (25-sample shooting, 0.1 s) on log A: positions 4e-4
-// and 1.3e-3, deflection 0.59; on log B: positions 1.4e-3 and 1.5e-3,
-// deflection 0.53. The linear spring explains about half the deflection's
-// variance: the rest is friction and hysteresis inside the gear.
+// Model: the motor equation alone (the link encoder an input, the motor
+// encoder fitted; `motor_equation_only`), its gear TwoMassGearDrive's
+// (examples/identify/kuka_axis1.yaml): a linear spring, or the stiffness
+// curve with a backlash band and a Dahl hysteresis. Gear ratio 256.86 and
+// motor inertia 0.00923 kg m^2 fixed at the authors' values; no gravity on
+// axis 1; the encoder offset e_l free, the motor torque offset tau_m held
+// at 0 (it and e_l both shift the deflection). The drive alone, with the
+// link side a rigid inertia (two_mass), cannot be fitted by output error on
+// these logs: the measured torque of the closed loop drives an integrating
+// model whose free run drifts (deflection fit below -600 %), and the
+// controller that would close the loop is not known.
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
+#include <iostream>
 #include <numbers>
 
 #include "ilc/io/log.h"
@@ -37,6 +33,10 @@ namespace fs = std::filesystem;
 fs::path DataDir() {
   if (const char* env = std::getenv("ILC_KUKA_DATA_DIR")) return env;
   return fs::path(ILC_SOURCE_DIR) / ".." / "shared" / "data" / "kuka-kr300";
+}
+
+bool HaveLogs() {
+  return fs::exists(DataDir() / "rec_FF_A_08ms.csv") && fs::exists(DataDir() / "rec_FF_B_08ms.csv");
 }
 
 DriveData LoadAxis1(const std::string& file) {
@@ -53,69 +53,154 @@ DriveData LoadAxis1(const std::string& file) {
   return d;
 }
 
-TEST(KukaAxis1, ElasticModelFromLogAValidatesOnLogB) {
-  if (!fs::exists(DataDir() / "rec_FF_A_08ms.csv") || !fs::exists(DataDir() / "rec_FF_B_08ms.csv")) {
-    GTEST_SKIP() << "KUKA logs not found in " << DataDir();
-  }
-  const DriveData a = LoadAxis1("rec_FF_A_08ms.csv");
-  const DriveData b = LoadAxis1("rec_FF_B_08ms.csv");
-  ASSERT_NEAR(a.sample_time, 0.004, 1e-6);
-
+DriveModelOptions Model(GearStiffness stiffness, GearHysteresis hysteresis) {
   DriveModelOptions m;
-  m.kind = DriveKind::kTwoMass;
+  m.kind = DriveKind::kTwoMassGear;
   m.motor_output_on_load_side = true;
-  m.friction_velocity_scale = 0.005;  // rad/s on the load side
+  m.friction_velocity_scale = 0.005;
+  m.gear_stiffness = stiffness;
+  m.gear_hysteresis = hysteresis;
+  return m;
+}
+
+// As examples/identify/kuka_axis1.yaml.
+ParameterSet Start(const DriveModelOptions& m) {
   ParameterSet p = DefaultParameters(m);
   p.at("N").initial = 256.86;
   p.at("J_m").initial = 0.00923;
   p.at("J_m").fixed = true;
   p.at("d_m").initial = 0.01;
   p.at("f_mc").initial = 1.0;
-  p.at("tau_m").scale = 0.5;
-  p.at("J_l").initial = 1000.0;
-  p.at("d_l").initial = 100.0;
-  p.at("f_lc").initial = 100.0;
-  p.at("tau_l").fixed = true;
-  p.at("k_r").initial = 1e6;
-  p.at("k_r").lower = 1e5;
-  p.at("k_r").upper = 1e8;
+  p.at("tau_m").fixed = true;
+  p.at("k_r").initial = 1.3e6;
   p.at("d_r").initial = 1e3;
-  p.at("d_r").lower = 1.0;
-  p.at("d_r").upper = 1e6;
   p.at("e_l").fixed = false;
   p.at("e_l").scale = 1e-3;
+  p.at("b").initial = 2e-4;
+  p.at("b").scale = 1e-4;
+  p.at("k_b").initial = 3e5;
+  p.at("k_h").initial = 2e6;
+  p.at("f_h").initial = 1000.0;
+  return p;
+}
 
+OutputErrorOptions Options(int K, double w) {
   OutputErrorOptions o;
-  o.shooting_interval = 25;
+  o.motor_equation_only = true;
+  o.shooting_interval = K;
+  o.continuity_weight = w;
   o.substeps = 2;
-  const OutputErrorSummary s = EstimateOutputError(m, p, {a}, o);
-  ASSERT_NE(s.termination, Termination::kFailure) << s.FullReport();
-  ASSERT_TRUE(s.result.covariance_ok) << s.FullReport();
+  return o;
+}
 
-  const double k = s.result.estimates[TwoMassDrive::kKr];
-  const double nominal = 4.578e6;
-  // Honest, loose bounds around what these data give (see the file comment).
-  EXPECT_GT(k, nominal / 5.0) << s.FullReport();
-  EXPECT_LT(k, nominal * 2.0) << s.FullReport();
-  EXPECT_LT(s.result.std[TwoMassDrive::kKr], 0.1 * k);
-  EXPECT_GT(s.result.estimates[TwoMassDrive::kJl], 500.0);
-  EXPECT_LT(s.result.estimates[TwoMassDrive::kJl], 5000.0);
-  // The encoder offset: about -0.083 deg.
-  EXPECT_NEAR(s.result.estimates[TwoMassDrive::kEl], -1.45e-3, 0.3e-3);
+double Fit(const ChannelFit& c) { return 100.0 * (1.0 - c.nrmse); }
 
-  const auto& fa = s.fit.front().prediction;
-  ASSERT_EQ(fa.size(), 3u);
-  EXPECT_LT(fa[0].nrmse, 0.005);
-  EXPECT_LT(fa[1].nrmse, 0.005);
-  EXPECT_LT(fa[2].nrmse, 0.8);
+// The shooting interval (10, 100, 500 samples: 0.04 to 2 s) and the
+// starting weight (1e2 .. 1e6) on real data. Measured: every run ends at a
+// stationary point of the same simulation error, but not the same one: the
+// cost of these logs under a model that does not contain the gear has
+// several minima along the valley where the motor's Coulomb friction
+// trades with the stiffness (k_r 5.8e5 .. 8.9e5 N m/rad with f_mc 1.70 ..
+// 0.81 N m, costs within 0.8 % of each other; the reference K 100, w 1e2
+// has the lowest). The covariance's error bars (k_r +- 4 %) do not cover
+// that; the spread over 4 segments (k_r +- 7e5) does, and the summary warns
+// that the two disagree. Asserted: each run within half the segment spread
+// of the reference, and no run below the reference's cost.
+TEST(KukaAxis1, OutputErrorIndependentOfIntervalAndWeight) {
+  if (!HaveLogs()) GTEST_SKIP() << "KUKA logs not found in " << DataDir();
+  const DriveData a = LoadAxis1("rec_FF_A_08ms.csv");
+  ASSERT_NEAR(a.sample_time, 0.004, 1e-6);
+  const DriveModelOptions m = Model(GearStiffness::kLinear, GearHysteresis::kNone);
+  const ParameterSet p = Start(m);
+  OutputErrorOptions o = Options(100, 1e2);
+  o.segments = 4;
+  const OutputErrorSummary ref = EstimateOutputError(m, p, {a}, o);
+  ASSERT_EQ(ref.termination, Termination::kConverged) << ref.FullReport();
+  ASSERT_TRUE(ref.result.covariance_ok) << ref.FullReport();
+  EXPECT_FALSE(ref.warnings.empty());
+  auto print = [&](const char* what, const OutputErrorSummary& s) {
+    std::cout << "KUKA A " << what << ":";
+    for (const char* n : {"k_r", "d_r", "f_mc", "d_m", "e_l"}) {
+      const int i = p.IndexOf(n);
+      std::cout << " " << n << " " << s.result.estimates[i] << " +- " << s.result.std[i];
+      if (s.segment_std.size() > 0) std::cout << " (segments " << s.segment_std[i] << ")";
+    }
+    std::cout << "; cost " << s.ceres.final_cost << ", " << s.solve_time_s << " s\n";
+  };
+  print("K 100 w 1e2", ref);
+  for (const auto& [K, w] : std::vector<std::pair<int, double>>{{10, 1e2}, {500, 1e2}, {100, 1e4}, {100, 1e6}}) {
+    const OutputErrorSummary s = EstimateOutputError(m, p, {a}, Options(K, w));
+    ASSERT_EQ(s.termination, Termination::kConverged) << s.FullReport();
+    for (int i : p.FreeIndices()) {
+      if (!(ref.result.std[i] > 0.0)) continue;  // held by motor_equation_only
+      EXPECT_LT(std::abs(s.result.estimates[i] - ref.result.estimates[i]), 0.5 * ref.segment_std[i])
+          << p.at(i).name << " K " << K << " w " << w;
+    }
+    EXPECT_GE(s.ceres.final_cost, ref.ceres.final_cost * (1.0 - 1e-6));
+    print((std::string("K ") + std::to_string(K) + " w " + std::to_string(w)).c_str(), s);
+  }
+}
 
-  const ExperimentFit vb = ValidateOutputError(m, s.result.ToParameterSet(p), b, o);
-  ASSERT_EQ(vb.prediction.size(), 3u);
-  EXPECT_LT(vb.prediction[0].nrmse, 0.01);
-  EXPECT_LT(vb.prediction[1].nrmse, 0.01);
-  EXPECT_LT(vb.prediction[2].nrmse, 0.8);
-  std::cout << "KUKA axis 1: k_r = " << k << " N m/rad (nominal " << nominal << "), "
-            << "deflection NRMSE A " << fa[2].nrmse << ", B " << vb.prediction[2].nrmse << "\n";
+// Gear models compared by the validation fit of log B's deflection: the
+// stiffness curve with a backlash band and a Dahl hysteresis explains more
+// of it than the linear spring. The residual (measured - model deflection)
+// on log B, binned by deflection and by link velocity, is printed for
+// docs/identify.md.
+TEST(KukaAxis1, GearModelsComparedByValidationFit) {
+  if (!HaveLogs()) GTEST_SKIP() << "KUKA logs not found in " << DataDir();
+  const DriveData a = LoadAxis1("rec_FF_A_08ms.csv");
+  const DriveData b = LoadAxis1("rec_FF_B_08ms.csv");
+  double fit_b[2] = {0.0, 0.0};
+  int row = 0;
+  for (const auto& [st, hy] : std::vector<std::pair<GearStiffness, GearHysteresis>>{
+           {GearStiffness::kLinear, GearHysteresis::kNone},
+           {GearStiffness::kBacklash, GearHysteresis::kDahl}}) {
+    const DriveModelOptions m = Model(st, hy);
+    const ParameterSet p = Start(m);
+    const OutputErrorOptions o = Options(50, 1e2);
+    const OutputErrorSummary s = EstimateOutputError(m, p, {a}, o);
+    ASSERT_EQ(s.termination, Termination::kConverged) << s.FullReport();
+    const ExperimentFit vb = ValidateOutputError(m, s.result.ToParameterSet(p), b, o);
+    ASSERT_EQ(vb.prediction.size(), 2u);
+    EXPECT_EQ(vb.prediction[1].channel, "deflection");
+    fit_b[row] = Fit(vb.prediction[1]);
+    std::cout << (row == 0 ? "linear" : "backlash + Dahl") << ": deflection fit A "
+              << Fit(s.fit.front().prediction[1]) << " %, B " << fit_b[row] << " %; "
+              << s.solve_time_s << " s\n"
+              << s.result.Table();
+    // Residual on B by deflection and velocity bins.
+    const Eigen::Index n = b.samples();
+    Eigen::VectorXd defl = b.outputs.col(0) - b.outputs.col(1);
+    Eigen::VectorXd res = b.outputs.col(0) - vb.predicted.col(0);
+    Eigen::VectorXd vel(n);
+    for (Eigen::Index k = 0; k < n; ++k) {
+      const Eigen::Index i0 = std::max<Eigen::Index>(0, k - 1), i1 = std::min<Eigen::Index>(n - 1, k + 1);
+      vel[k] = (b.outputs(i1, 1) - b.outputs(i0, 1)) / (static_cast<double>(i1 - i0) * b.sample_time);
+    }
+    auto bins = [&](const Eigen::VectorXd& x, const char* what, const std::vector<double>& edges) {
+      std::cout << "  residual RMS by " << what << ":";
+      for (std::size_t e = 0; e + 1 < edges.size(); ++e) {
+        double ssq = 0.0;
+        int count = 0;
+        for (Eigen::Index k = 0; k < n; ++k) {
+          if (x[k] >= edges[e] && x[k] < edges[e + 1]) {
+            ssq += res[k] * res[k];
+            ++count;
+          }
+        }
+        std::cout << " [" << edges[e] << ", " << edges[e + 1] << "): "
+                  << (count ? std::sqrt(ssq / count) : 0.0) << " rad (" << count << ")";
+      }
+      std::cout << "\n";
+    };
+    bins(defl, "deflection (rad)", {0.0, 5e-4, 1e-3, 1.5e-3, 2e-3, 3e-3});
+    bins(vel, "link velocity (rad/s)", {-1.0, -0.2, -0.05, 0.05, 0.2, 1.0});
+    std::cout << "  deflection RMS about its mean " << std::sqrt((defl.array() - defl.mean()).square().mean())
+              << " rad, residual RMS " << std::sqrt(res.array().square().mean()) << " rad\n";
+    ++row;
+  }
+  EXPECT_GT(fit_b[1], fit_b[0] + 5.0);
+  EXPECT_GT(fit_b[1], 50.0);
 }
 
 }  // namespace

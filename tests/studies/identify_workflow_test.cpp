@@ -54,7 +54,8 @@ std::string RigidConfig(const std::string& parameters = "", const std::string& e
          parameters +
          "estimator:\n"
          "  method: both\n"
-         "  shooting_interval: 100\n" +
+         "  shooting_interval: 100\n"
+         "  substeps: 4\n" +
          extra;
 }
 
@@ -145,8 +146,8 @@ TEST(IdentifyWorkflow, ColoredCovarianceIsReportedAndBadChoicesNamed) {
   EXPECT_THAT(InputErrorOf([&] {
                 ReadIdentifyConfig(Parse(RigidConfig("", "  motor_equation_only: true\n")));
               }),
-              HasSubstr("field 'estimator.motor_equation_only': applies to the two_mass model "
-                        "only"));
+              HasSubstr("field 'estimator.motor_equation_only': applies to the two_mass and "
+                        "two_mass_gear models only"));
 }
 
 // estimator: {motor_equation_only: true} on the two-mass reference log:
@@ -193,9 +194,12 @@ TEST(IdentifyWorkflow, MotorEquationOnlyFitsTheMotorPosition) {
   EXPECT_NEAR(j["parameters"]["J_m"]["estimate"].get<double>(), 4e-3, 4e-6);
   EXPECT_EQ(j["parameters"]["J_l"]["estimate"].get<double>(), 1.0);
   EXPECT_TRUE(j["parameters"]["J_l"]["fixed"].get<bool>());
-  ASSERT_EQ(j["fit"]["estimation"][0]["prediction"].size(), 1u);
+  // The motor position, and the deflection against the measured load.
+  ASSERT_EQ(j["fit"]["estimation"][0]["prediction"].size(), 2u);
   EXPECT_EQ(j["fit"]["estimation"][0]["prediction"][0]["channel"].get<std::string>(),
             "motor_position");
+  EXPECT_EQ(j["fit"]["estimation"][0]["prediction"][1]["channel"].get<std::string>(),
+            "deflection");
   const Log fit = ReadLog(out / "fit_two_mass_drive.csv");
   EXPECT_TRUE(fit.Has("predicted_motor_position"));
   EXPECT_FALSE(fit.Has("predicted_load_position"));
@@ -350,6 +354,99 @@ TEST(RobotExport, TwoStageDriveReadsBackThroughTheRobotParameterReader) {
   EXPECT_DOUBLE_EQ(d.fmc, 0.25 + 0.61 / 5.0);
   EXPECT_DOUBLE_EQ(d.flc, 35.0);
   EXPECT_TRUE(exported["drives"].Has("joint2_std"));
+}
+
+
+// A fit that fails: the stiffness bounded below its true value ends on the
+// bound. parameters.json is written and marked failed with one line naming
+// the parameter and its config key, the solver's report goes to
+// solver.log, and no robot export is written.
+TEST(IdentifyWorkflow, FailedFitIsMarkedAndNotExported) {
+  const fs::path out = TempDir("failed");
+  const std::string config =
+      "logs:\n"
+      "  estimation: " + std::string(ILC_SOURCE_DIR "/tests/identification/data") + "/two_mass_drive.csv\n"
+      "columns:\n"
+      "  input: {name: u, unit: N m}\n"
+      "  outputs:\n"
+      "    - {name: theta_m, unit: rad}\n"
+      "    - {name: theta_l, unit: rad}\n"
+      "model:\n"
+      "  kind: two_mass\n"
+      "  friction_velocity_scale: 0.01\n"
+      "parameters:\n"
+      "  N: {value: 10, fixed: true}\n"
+      "  J_m: 5.0e-3\n"
+      "  d_m: {value: 2.0e-3, scale: 1.0e-3}\n"
+      "  f_mc: 0.01\n"
+      "  tau_m: {value: 0.0, scale: 0.01}\n"
+      "  k_r: {value: 3000, upper: 4000}\n"
+      "  d_r: 5\n"
+      "estimator:\n"
+      "  method: output_error\n"
+      "  shooting_interval: 100\n"
+      "  motor_equation_only: true\n"
+      "  segments: 0\n"
+      "robot_export: {joint: joint2}\n";
+  const IdentifyConfig c = ReadIdentifyConfig(Parse(config));
+  const IdentifyResult r = RunIdentify(c, out, {});
+  EXPECT_THAT(r.failure, HasSubstr("parameter 'k_r' = 4000 N m/rad is at its bound (config "
+                                   "parameters.k_r)"));
+  const nlohmann::json j = nlohmann::json::parse(ReadTextFile(out / "parameters.json"));
+  EXPECT_EQ(j["status"].get<std::string>(), "failed");
+  EXPECT_EQ(j["failure"].get<std::string>(), r.failure);
+  EXPECT_FALSE(fs::exists(out / "robot_drive.yaml"));
+  ASSERT_TRUE(fs::exists(out / "solver.log"));
+  EXPECT_THAT(ReadTextFile(out / "solver.log"), HasSubstr("Solver Summary"));
+  EXPECT_EQ(r.failure.find('\n'), std::string::npos);
+}
+
+// method: prediction_error is the penalised K-step method, named as such in
+// parameters.json; output_error enforces the continuity and reports the
+// continuation and the segment spread (4 segments by default).
+TEST(IdentifyWorkflow, MethodsAndSegmentSpreadAreReported) {
+  const fs::path out = TempDir("methods");
+  const IdentifyConfig pe =
+      ReadIdentifyConfig(Parse(RigidConfig("", "  continuity_weight: 1.0\n")));
+  EXPECT_EQ(pe.output_error.continuity, Continuity::kEnforced);
+  EXPECT_EQ(pe.output_error.segments, 4);
+  std::string text = RigidConfig();
+  text.replace(text.find("method: both"), 12, "method: prediction_error");
+  const IdentifyConfig c = ReadIdentifyConfig(Parse(text));
+  EXPECT_EQ(c.output_error.continuity, Continuity::kPenalty);
+  const IdentifyResult r = RunIdentify(c, out, {});
+  EXPECT_TRUE(r.failure.empty()) << r.failure;
+  const nlohmann::json j = nlohmann::json::parse(ReadTextFile(out / "parameters.json"));
+  EXPECT_EQ(j["status"].get<std::string>(), "ok");
+  EXPECT_EQ(j["solver"]["output_error"]["method"].get<std::string>(), "prediction_error");
+  EXPECT_EQ(j["solver"]["output_error"]["segments"]["count"].get<int>(), 4);
+  EXPECT_GT(j["solver"]["output_error"]["segments"]["parameters"]["J"]["std"].get<double>(), 0.0);
+  EXPECT_THAT(InputErrorOf([&] {
+                ReadIdentifyConfig(Parse(RigidConfig("", "  segments: 1\n")));
+              }),
+              HasSubstr("field 'estimator.segments': expected 0 (off) or >= 2 segments, got 1"));
+}
+
+// The gear and controller blocks of the model: wrong combinations name the
+// key.
+TEST(IdentifyWorkflow, GearAndControllerKeysAreChecked) {
+  std::string gear = RigidConfig();
+  gear.replace(gear.find("  kind: rigid\n"), 14,
+               "  kind: rigid\n  gear: {stiffness: cubic, hysteresis: dahl}\n");
+  EXPECT_THAT(InputErrorOf([&] { ReadIdentifyConfig(Parse(gear)); }),
+              HasSubstr("field 'model.gear': applies to kind: two_mass_gear only"));
+  std::string pid = RigidConfig();
+  pid.replace(pid.find("  kind: rigid\n"), 14,
+              "  kind: rigid\n  controller: {kind: p, kp: 20, ki: 3}\n");
+  EXPECT_THAT(InputErrorOf([&] { ReadIdentifyConfig(Parse(pid)); }),
+              HasSubstr("a p controller takes kp only"));
+  std::string ok = RigidConfig();
+  ok.replace(ok.find("  kind: rigid\n"), 14,
+             "  kind: rigid\n  controller: {kind: pid, kp: 20, ki: 20, kd: 1.4}\n");
+  ok.replace(ok.find("method: both"), 12, "method: output_error");
+  const IdentifyConfig c = ReadIdentifyConfig(Parse(ok));
+  EXPECT_TRUE(c.model.controller.enabled);
+  EXPECT_EQ(c.model.controller.kd, 1.4);
 }
 
 }  // namespace

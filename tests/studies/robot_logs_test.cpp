@@ -461,6 +461,55 @@ TEST(RobotLogs, Joint1MotorEquationOutputErrorWithinThreeSigmaOfEq4) {
   ExpectWithinThreeSigmaOfTheEquivalentDrive(EstimateMotorEquation(run, 1, true), run, "joint 1");
 }
 
+// Output error does not depend on its numerical device: Joint 2's motor
+// equation (default sensors) at shooting intervals 10, 100, 500 samples and
+// starting weights 1e2, 1e4, 1e6 gives the same k_r, d_r and J_m within half
+// a standard deviation of the reference (K 100, w 1e2), each within 3 of
+// them of eq. (4) (d_r: of the equivalent with the intermediate's loss);
+// the reference also reports the spread over 4 segments.
+TEST(RobotLogs, Joint2MotorEquationIndependentOfIntervalAndWeight) {
+  const DriveRun run = RunDrive(2, Joint2Excitation(), true);
+  DriveData d = DriveLog(run.result, 2, false);
+  DriveModelOptions m;
+  m.kind = DriveKind::kTwoMass;
+  m.friction_velocity_scale = 0.5 / run.eq.n_eq;
+  m.friction_law = FrictionLaw::kAlgebraic;
+  ParameterSet p = DriveStart(m, run, 1.1);
+  p.at("N").fixed = true;
+  p.at("e_l").fixed = true;
+  auto estimate = [&](int K, double w, int segments) {
+    OutputErrorOptions o;
+    o.motor_equation_only = true;
+    o.shooting_interval = K;
+    o.continuity_weight = w;
+    o.segments = segments;
+    o.covariance_model = CovarianceModel::kColoredNoise;
+    const OutputErrorSummary s = EstimateOutputError(m, p, {d}, o);
+    EXPECT_EQ(s.termination, Termination::kConverged) << s.FullReport();
+    std::cout << "joint 2 motor equation K " << K << " w " << w << ":";
+    for (int i : {TwoMassDrive::kKr, TwoMassDrive::kDr, TwoMassDrive::kJm}) {
+      std::cout << " " << p.at(i).name << " " << s.result.estimates[i] << " +- " << s.result.std[i];
+      if (s.segment_std.size() > 0) std::cout << " (segments " << s.segment_std[i] << ")";
+    }
+    std::cout << "; " << s.solve_time_s << " s\n";
+    return s;
+  };
+  const OutputErrorSummary ref = estimate(100, 1e2, 4);
+  ASSERT_TRUE(ref.result.covariance_ok);
+  const double truth[] = {run.eq.k_req, EquivalentDampingWithIntermediateLoss(run), run.eq.j_eq};
+  const int idx[] = {TwoMassDrive::kKr, TwoMassDrive::kDr, TwoMassDrive::kJm};
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_LT(std::abs(ref.result.estimates[idx[i]] - truth[i]), 3.0 * ref.result.std[idx[i]]) << i;
+  }
+  for (const auto& [K, w] : std::vector<std::pair<int, double>>{{10, 1e2}, {500, 1e2}, {100, 1e4}, {100, 1e6}}) {
+    const OutputErrorSummary s = estimate(K, w, 0);
+    for (int i : idx) {
+      EXPECT_LT(std::abs(s.result.estimates[i] - ref.result.estimates[i]), 0.5 * ref.result.std[i])
+          << p.at(i).name << " K " << K << " w " << w;
+    }
+  }
+}
+
 // The damping's offset from eq. (4) follows the intermediate's loss: with
 // d_i of Joint 2 x0, x1, x2 the estimate stays within 3 sigma of
 // EquivalentDampingWithIntermediateLoss, whose offset from d_req is 0,

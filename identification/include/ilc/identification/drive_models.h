@@ -71,8 +71,8 @@ struct RigidDrive : SmoothFriction {
   enum Index : int { kJ = 0, kD, kFc, kTau0, kGain };
 
 
-  template <typename T>
-  void Derivative(const T* p, const T* x, double u, T* dx) const {
+  template <typename T, typename U = double>
+  void Derivative(const T* p, const T* x, const U& u, T* dx) const {
     dx[0] = x[1];
     dx[1] = (p[kGain] * u - p[kD] * x[1] - p[kFc] * Sgn(x[1]) -
              p[kTau0]) /
@@ -105,8 +105,8 @@ struct TwoMassDrive : SmoothFriction {
 
   bool motor_output_on_load_side = false;  ///< y[0] = th_m / N instead of th_m
 
-  template <typename T>
-  void Derivative(const T* p, const T* x, double u, T* dx) const {
+  template <typename T, typename U = double>
+  void Derivative(const T* p, const T* x, const U& u, T* dx) const {
     const T& N = p[kN];
     const T tau_s = p[kKr] * (x[0] / N - x[2]) + p[kDr] * (x[1] / N - x[3]);
     dx[0] = x[1];
@@ -317,6 +317,194 @@ struct TwoMassMotorEquation : SmoothFriction {
   }
 };
 
+// ---------------------------------------------------------------------------
+// Nonlinear gears.
+
+/// The gear's torque between the motor and the load side as a function of
+/// the deflection delta = th_m/N - th_l (load-side rad) and its rate:
+///   tau_s = tau_k(delta) + d_r delta' + h
+/// with the stiffness curve
+///   tau_k(delta) = k_b delta + (k_r - k_b) D_b(delta) + k_3 delta^3,
+///   D_b(delta) = delta + (sqrt((delta - b)^2 + eps^2) - sqrt((delta + b)^2 + eps^2)) / 2,
+/// a smoothed dead zone of half-width b (D_b = delta - b sgn(delta) outside
+/// the band, 0 inside, delta itself for b = 0): stiffness k_b inside the
+/// backlash band, k_r outside it, plus a cubic hardening k_3 (Ruderman,
+/// Hoffmann, Bertram, "Modeling and identification of elastic robot
+/// joints with hysteresis and backlash", IEEE TIE 56(10), 2009, use the
+/// same piecewise-linear-with-band curve), and the hysteresis torque h of
+/// a Dahl element (Dahl, "A solid friction model", Aerospace Corp.
+/// TOR-0158, 1968; exponent 1):
+///   h' = k_h (delta' - |delta'| h / f_h),
+/// |v| smoothed as v tanh(v / v_h), v_h = GearShape::rate_smoothing. h rises with
+/// slope k_h after a reversal and saturates at +-f_h: the loop that a
+/// linear spring cannot follow. eps = GearShape::band_smoothing (rad).
+/// k_3 = b = k_h = 0 is the linear spring of TwoMassDrive.
+struct GearShape {
+  double band_smoothing = 1e-6;  ///< eps, load-side rad
+  double rate_smoothing = 1e-5;  ///< v_h, load-side rad/s
+  template <typename T>
+  T Abs(const T& v) const {
+    using std::tanh;
+    return v * tanh(v / rate_smoothing);
+  }
+  template <typename T>
+  T Stiffness(const T* p, int kr, const T& delta) const {
+    using std::sqrt;
+    const T& k_r = p[kr];
+    const T& k_3 = p[kr + 5];
+    const T& b = p[kr + 6];
+    const T& k_b = p[kr + 7];
+    const double e2 = band_smoothing * band_smoothing;
+    const T D = delta + 0.5 * (sqrt((delta - b) * (delta - b) + e2) -
+                               sqrt((delta + b) * (delta + b) + e2));
+    return k_b * delta + (k_r - k_b) * D + k_3 * delta * delta * delta;
+  }
+};
+
+/// TwoMassDrive with the nonlinear gear of GearShape:
+///   J_m th_m'' + d_m th_m' = gain u - f_mc S(th_m'/N) - tau_m - (1/N) tau_s
+///   J_l th_l'' + d_l th_l' = tau_s - f_lc S(th_l') - tau_l
+/// States x = [th_m, th_m', th_l, th_l', h], outputs as TwoMassDrive.
+/// Parameters: the 13 of TwoMassDrive, then k_3 [N m/rad^3], b [rad],
+/// k_b [N m/rad], k_h [N m/rad], f_h [N m].
+struct TwoMassGearDrive : SmoothFriction, GearShape {
+  using Input = double;  ///< the measured input u (drive torque)
+  static constexpr int kStates = 5;
+  static constexpr int kOutputs = 2;
+  static constexpr int kParameters = 18;
+  enum Index : int {
+    kJm = 0, kDm, kFmc, kTaum, kJl, kDl, kFlc, kTaul, kKr, kDr, kN, kGain, kEl,
+    kK3, kB, kKb, kKh, kFh
+  };
+
+  bool motor_output_on_load_side = false;
+
+  template <typename T>
+  void Derivative(const T* p, const T* x, double u, T* dx) const {
+    const T& N = p[kN];
+    const T delta = x[0] / N - x[2];
+    const T rate = x[1] / N - x[3];
+    const T tau_s = Stiffness(p, kKr, delta) + p[kDr] * rate + x[4];
+    dx[0] = x[1];
+    dx[1] = (p[kGain] * u - p[kDm] * x[1] - p[kFmc] * Sgn(T(x[1] / N)) - p[kTaum] - tau_s / N) /
+            p[kJm];
+    dx[2] = x[3];
+    dx[3] = (tau_s - p[kDl] * x[3] - p[kFlc] * Sgn(x[3]) - p[kTaul]) / p[kJl];
+    dx[4] = p[kKh] * (rate - Abs(rate) * x[4] / p[kFh]);
+  }
+  template <typename T>
+  void Output(const T* p, const T* x, T* y) const {
+    y[0] = motor_output_on_load_side ? T(x[0] / p[kN]) : x[0];
+    y[1] = x[2] + p[kEl];
+  }
+};
+
+/// The motor equation of TwoMassGearDrive alone, the measured load
+/// position an input (as TwoMassMotorEquation):
+///   J_m th_m'' + d_m th_m' = gain u - f_mc S(th_m'/N) - tau_m - (1/N) tau_s
+/// with tau_s of GearShape. States x = [th_m, th_m', h], output y = [c th_m].
+/// Parameters: those of TwoMassGearDrive; J_l, d_l, f_lc, tau_l are held.
+struct GearMotorEquation : SmoothFriction, GearShape {
+  using Input = TorqueAndLoadPosition;
+  static constexpr int kStates = 3;
+  static constexpr int kOutputs = 1;
+  static constexpr int kParameters = TwoMassGearDrive::kParameters;
+
+  bool motor_output_on_load_side = false;
+
+  template <typename T>
+  void Derivative(const T* p, const T* x, const Input& u, T* dx) const {
+    using M = TwoMassGearDrive;
+    const T& N = p[M::kN];
+    const T delta = x[0] / N - (u.LoadPosition() - p[M::kEl]);
+    const T rate = x[1] / N - u.LoadVelocity();
+    const T tau_s = Stiffness(p, M::kKr, delta) + p[M::kDr] * rate + x[2];
+    dx[0] = x[1];
+    dx[1] = (p[M::kGain] * u.torque - p[M::kDm] * x[1] - p[M::kFmc] * Sgn(T(x[1] / N)) -
+             p[M::kTaum] - tau_s / N) /
+            p[M::kJm];
+    dx[2] = p[M::kKh] * (rate - Abs(rate) * x[2] / p[M::kFh]);
+  }
+  template <typename T>
+  void Output(const T* p, const T* x, T* y) const {
+    y[0] = motor_output_on_load_side ? T(x[0] / p[TwoMassGearDrive::kN]) : x[0];
+  }
+};
+
+// ---------------------------------------------------------------------------
+// Closed loop with a known controller (DIDIM).
+
+/// A sampled PID position controller, known (not estimated): at every
+/// sample t_k, from the simulated position q and velocity q' of the
+/// controlled output (the model's first output: the motor encoder),
+///   u_k = k_p e_k + k_i I(t_k) + k_d (r'_k - q'(t_k)),  e_k = r_k - q(t_k),
+/// held over [t_k, t_k+1) (a digital drive), with the error integral
+/// I' = r_k - q(t) integrated with the plant. P: k_i = k_d = 0; PI:
+/// k_d = 0; the k_d term is the velocity loop. u is the plant's input (its
+/// `gain` times it is the torque).
+struct PidGains {
+  double kp = 0.0;  ///< input units per output unit
+  double ki = 0.0;  ///< per output unit and second
+  double kd = 0.0;  ///< per output unit per second
+  bool enabled = false;
+};
+
+/// One sample of the controller's reference: r_k and its rate r'_k.
+struct ReferenceSample {
+  double r = 0.0;
+  double rate = 0.0;
+};
+
+/// Plant (RigidDrive or TwoMassDrive) in the closed loop of PidGains,
+/// driven by the reference (the data's input column). The simulation of
+/// the whole log stays bounded for an integrating plant, which is what
+/// makes the output error of closed-loop data well posed (Gautier, Janot,
+/// Vandanjon, "A new closed-loop output error method for parameter
+/// identification of robot dynamics", IEEE TCST 21(2), 2013: DIDIM).
+/// States: the plant's, then I. Outputs and parameters: the plant's.
+template <typename Plant>
+struct ClosedLoop : Plant {
+  using PlantInput = double;
+  using Input = ReferenceSample;
+  static constexpr int kPlantStates = Plant::kStates;
+  static constexpr int kStates = Plant::kStates + 1;
+  static constexpr int kOutputs = Plant::kOutputs;
+  static constexpr int kParameters = Plant::kParameters;
+
+  PidGains gains;
+
+  /// The controlled position and velocity (the first output).
+  template <typename T>
+  void Controlled(const T* p, const T* x, T* q, T* qd) const {
+    T y[Plant::kOutputs];
+    Plant::Output(p, x, y);
+    *q = y[0];
+    if constexpr (Plant::kStates == 4) {  // TwoMassDrive: y[0] = c th_m
+      const T c = this->motor_output_on_load_side ? T(1.0 / p[TwoMassDrive::kN]) : T(1.0);
+      *qd = c * x[1];
+    } else {
+      *qd = x[1];
+    }
+  }
+  template <typename T>
+  T ControllerOutput(const T* p, const T* x, const Input& u) const {
+    T q, qd;
+    Controlled(p, x, &q, &qd);
+    return gains.kp * (u.r - q) + gains.ki * x[kPlantStates] + gains.kd * (u.rate - qd);
+  }
+  template <typename T>
+  void DerivativeHeld(const T* p, const T* x, const Input& u, const T& held, T* dx) const {
+    Plant::Derivative(p, x, held, dx);
+    T q, qd;
+    Controlled(p, x, &q, &qd);
+    dx[kPlantStates] = u.r - q;
+  }
+  template <typename T>
+  void Output(const T* p, const T* x, T* y) const {
+    Plant::Output(p, x, y);
+  }
+};
+
 /// How the input behaves between samples k and k+1.
 enum class InputHold {
   kZeroOrder,  ///< u(t) = u[k] (a drive fed by a digital controller)
@@ -362,10 +550,29 @@ void IntegrateSample(const Model& model, const T* p, const typename Model::Input
                      const typename Model::Input& u_k1, double Ts, int substeps, InputHold hold,
                      Eigen::Matrix<T, Model::kStates, 1>* x) {
   const double h = Ts / substeps;
-  for (int s = 0; s < substeps; ++s) {
-    const double a = static_cast<double>(s) / substeps, b = static_cast<double>(s + 1) / substeps;
-    Rk4Step(model, p, HeldInput(u_k, u_k1, a, hold), HeldInput(u_k, u_k1, 0.5 * (a + b), hold),
-            HeldInput(u_k, u_k1, b, hold), h, x);
+  if constexpr (requires { model.ControllerOutput(p, x->data(), u_k); }) {
+    // A sampled controller: its output from the state at t_k, held.
+    using Vec = Eigen::Matrix<T, Model::kStates, 1>;
+    const T held = model.ControllerOutput(p, x->data(), u_k);
+    Vec k1, k2, k3, k4, tmp;
+    for (int s = 0; s < substeps; ++s) {
+      model.DerivativeHeld(p, x->data(), u_k, held, k1.data());
+      tmp = *x + (0.5 * h) * k1;
+      model.DerivativeHeld(p, tmp.data(), u_k, held, k2.data());
+      tmp = *x + (0.5 * h) * k2;
+      model.DerivativeHeld(p, tmp.data(), u_k, held, k3.data());
+      tmp = *x + h * k3;
+      model.DerivativeHeld(p, tmp.data(), u_k, held, k4.data());
+      *x += (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+    }
+    (void)u_k1;
+    (void)hold;
+  } else {
+    for (int s = 0; s < substeps; ++s) {
+      const double a = static_cast<double>(s) / substeps, b = static_cast<double>(s + 1) / substeps;
+      Rk4Step(model, p, HeldInput(u_k, u_k1, a, hold), HeldInput(u_k, u_k1, 0.5 * (a + b), hold),
+              HeldInput(u_k, u_k1, b, hold), h, x);
+    }
   }
 }
 
@@ -375,7 +582,15 @@ void IntegrateSample(const Model& model, const T* p, const typename Model::Input
 /// kTorsion is the torsional link mode (TorsionalLinkMode), not a drive,
 /// identified with the same estimators.
 /// kTwoMassTorsion is TwoMassTorsionDrive.
-enum class DriveKind { kRigid, kTwoMass, kTwoStage, kTorsion, kTwoMassTorsion };
+/// kTwoMassGear is TwoMassGearDrive (GearMotorEquation with the motor
+/// equation alone).
+enum class DriveKind { kRigid, kTwoMass, kTwoStage, kTorsion, kTwoMassTorsion, kTwoMassGear };
+
+/// kTwoMassGear: which parameters of the stiffness curve are free by
+/// default (GearShape): linear (k_r), cubic (k_r, k_3), backlash (k_r, b,
+/// k_b); and the hysteresis: none or Dahl (k_h, f_h).
+enum class GearStiffness { kLinear, kCubic, kBacklash };
+enum class GearHysteresis { kNone, kDahl };
 enum class LoadMotion { kRotary, kLinear };
 
 /// Which model and its fixed structural choices.
@@ -398,6 +613,20 @@ struct DriveModelOptions {
   /// ratio (an encoder reported on the load side), instead of the motor
   /// angle itself.
   bool motor_output_on_load_side = false;
+
+  /// kTwoMassGear: the gear curve and hysteresis (DefaultParameters frees
+  /// the parameters they use and fixes the others at their neutral
+  /// values), and GearShape's smoothing, load-side rad and rad/s.
+  GearStiffness gear_stiffness = GearStiffness::kLinear;
+  GearHysteresis gear_hysteresis = GearHysteresis::kNone;
+  double band_smoothing = 1e-6;
+  double rate_smoothing = 1e-5;
+
+  /// rigid and two_mass: the log was taken in the closed loop of this
+  /// controller (enabled), the data's input column is its position
+  /// reference, and the output-error estimators simulate the loop
+  /// (ClosedLoop).
+  PidGains controller;
 
   bool IsValid(std::string* why) const;
 };

@@ -101,15 +101,62 @@ enum class CovarianceModel {
   kColoredNoise,  ///< Newey-West sandwich over the residuals' time correlation
 };
 
+/// How the shooting intervals are joined.
+enum class Continuity {
+  /// Output error: the continuity is enforced. The penalty weight w starts
+  /// at continuity_weight and grows by continuation_factor, each solve
+  /// warm-started from the last, until every defect
+  /// |x_j(k_{i+1}; s_i, p) - s_{i+1,j}| / sigma_x_j is below
+  /// continuity_tolerance or max_continuation_solves are done (a
+  /// quadratic-penalty continuation, Nocedal and Wright, Numerical
+  /// Optimization, 2nd ed., sec. 17.1); then the defects are eliminated:
+  /// from that point, each experiment is one interval simulated from its
+  /// first node (single shooting), solved to convergence, and the
+  /// covariance is that problem's. The estimate is the minimiser of the
+  /// simulation error of the whole log, the same for every shooting
+  /// interval and starting weight: the intervals only carry the early
+  /// iterates of a drive that is not stable by itself (docs/identify.md
+  /// argues the choice).
+  kEnforced,
+  /// Prediction error with horizon K = shooting_interval: the defects stay
+  /// a soft penalty of weight continuity_weight, each interval predicts K
+  /// samples from its own estimated state. The estimate depends on K and on
+  /// the weight; it is not the output-error estimate.
+  kPenalty,
+};
+
 /// Options of EstimateOutputError.
 struct OutputErrorOptions {
+  /// Output error (enforced continuity) or the K-step prediction-error
+  /// method (penalised continuity); see Continuity.
+  Continuity continuity = Continuity::kEnforced;
+
+  /// kEnforced: the largest defect allowed at the end, in units of the
+  /// state's noise-equivalent scale sigma_x_j (> 0).
+  double continuity_tolerance = 1e-3;
+
+  /// kEnforced: factor by which the weight grows between solves (> 1) and
+  /// the largest number of solves (>= 1).
+  double continuation_factor = 100.0;
+  int max_continuation_solves = 4;
+
+  /// Spread over disjoint segments: the estimate is repeated on each of
+  /// `segments` equal consecutive parts of every experiment (0 or 1: off;
+  /// else >= 2), started from the whole-log estimate, and
+  /// OutputErrorSummary::segment_std reports the standard deviation of
+  /// the segment estimates divided by sqrt(segments). A warning is raised
+  /// when it and the covariance's standard deviation differ by more than
+  /// a factor 2 for any free parameter.
+  int segments = 0;
+
   /// Shooting interval K, samples (>= 2). Roughly: long enough to span a
   /// good part of the slowest oscillation to be identified, short enough
   /// that a simulation with wrong starting parameters does not drift far.
   int shooting_interval = 50;
 
   /// Weight w of the continuity residuals relative to whitened outputs
-  /// (> 0). Large values approach single shooting.
+  /// (> 0): with kPenalty the weight itself, with kEnforced the first
+  /// weight of the continuation.
   double continuity_weight = 100.0;
 
   /// RK4 steps per sample (>= 1).
@@ -238,6 +285,30 @@ struct OutputErrorSummary {
   Eigen::VectorXd white_noise_std;
 
   std::vector<ExperimentFit> fit;
+
+  /// Continuity (Continuity::kEnforced): one entry per solve, its weight,
+  /// the largest defect after it (units of sigma_x) and its iterations;
+  /// continuity_met when the last defect is within the tolerance.
+  struct ContinuationStep {
+    double weight = 0.0;
+    double max_defect = 0.0;
+    int iterations = 0;
+    double cost = 0.0;
+  };
+  std::vector<ContinuationStep> continuation;
+  bool continuity_met = false;
+  /// Largest defect at the end (units of sigma_x), either continuity.
+  double max_defect = 0.0;
+
+  /// OutputErrorOptions::segments: the estimates on each segment (rows,
+  /// P columns) and their spread (size P, 0 for fixed parameters; empty
+  /// when not run).
+  Eigen::MatrixXd segment_estimates;
+  Eigen::VectorXd segment_std;
+
+  /// Warnings for the user (spread against covariance, continuity not met,
+  /// parameters at a bound, ...), one line each.
+  std::vector<std::string> warnings;
 
   /// Node states per experiment (nodes x NumStates).
   std::vector<Eigen::MatrixXd> nodes;

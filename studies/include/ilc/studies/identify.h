@@ -14,7 +14,10 @@
 //                     says why);
 //   fit_<log>.csv     time, measured and predicted outputs per log;
 //   robot_drive.yaml  (optional, `robot_export`) the identified drive in the
-//                     robot parameter file's format (RobotDriveParameters).
+//                     robot parameter file's format (RobotDriveParameters);
+//                     not written when the fit failed;
+//   solver.log        the solvers' full reports (Ceres, NLopt, continuation,
+//                     segments, warnings).
 
 #include <filesystem>
 #include <functional>
@@ -56,6 +59,8 @@ enum class IdentifyMethod {
   kEquationError,  ///< equation error only
   kBoth,           ///< equation error, whose estimates start the output error
 };
+// The prediction-error method (method: prediction_error) is kOutputError
+// with OutputErrorOptions::continuity = Continuity::kPenalty.
 
 /// Parsed identification configuration.
 struct IdentifyConfig {
@@ -109,19 +114,26 @@ struct IdentifyResult {
   identification::EstimatedParameters result;
   std::vector<identification::ExperimentFit> validation;
   std::string plot_message;  ///< PlotSummary::BriefReport of fit.png
-
-  /// The final estimator (output error if it ran, else equation error)
-  /// failed numerically (Termination::kFailure): its estimates are not
-  /// usable. RunIdentify then marks parameters.json `"failed": true` and
-  /// writes no robot export; `ilc identify` exits 2.
+  /// Empty when the fit is usable; else one line saying what failed and
+  /// where (a solver failure, non-finite estimates or residuals, a
+  /// covariance that could not be computed, a parameter at its bound).
+  /// parameters.json then has "status": "failed" and this line under
+  /// "failure", and no robot export is written.
+  std::string failure;
+  /// Warnings of the output-error summary (spread against covariance, ...).
+  std::vector<std::string> warnings;
+  /// True if `failure` is set: `ilc identify` then exits 2 (the
+  /// computation failed).
   bool Failed() const;
   /// The final estimator's BriefReport().
   std::string BriefReport() const;
 };
 
 /// Runs the configured estimators and writes the outputs listed in the file
-/// comment into out_dir (created if missing). `progress` receives one line
-/// per stage and solver iteration (may be empty).
+/// comment into out_dir (created if missing), and the solvers' full reports
+/// to out_dir/solver.log. `progress` receives one line per stage and solver
+/// iteration (may be empty). A failed fit is reported in
+/// IdentifyResult::failure, not thrown.
 /// @throws ilc::InputError for bad logs (LoadDriveData), std::runtime_error
 ///   naming the path if an output cannot be written.
 IdentifyResult RunIdentify(const IdentifyConfig& config, const std::filesystem::path& out_dir,

@@ -1,0 +1,222 @@
+// Output error with the continuity enforced (Continuity::kEnforced): the
+// estimate is that of the simulation error of the whole log, so it must not
+// depend on the numerical device, the shooting interval K and the starting
+// weight w, and it must equal a single-shooting fit (one interval per log).
+// The prediction-error method (Continuity::kPenalty) is the K-step
+// predictor and does depend on them. Reference data: data/make_drive_data.py
+// (scipy's adaptive integrator under a sampled PD loop).
+
+#include <gtest/gtest.h>
+
+#include <Eigen/QR>
+#include <cmath>
+#include <iostream>
+#include <random>
+
+#include "ilc/io/log.h"
+#include "ilc/identification/output_error.h"
+
+namespace ilc::identification {
+namespace {
+
+DriveData LoadRigid(double sigma, unsigned seed) {
+  const Log log = ReadLog(ILC_TEST_DATA_DIR "/rigid_drive.csv");
+  DriveData d;
+  d.name = "rigid_drive.csv";
+  d.sample_time = log.SampleTime();
+  d.input = log.Column("u");
+  d.outputs = log.Gather({"q"});
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> noise(0.0, sigma);
+  for (Eigen::Index k = 0; k < d.outputs.rows(); ++k) d.outputs(k, 0) += noise(rng);
+  return d;
+}
+
+DriveModelOptions RigidModel() {
+  DriveModelOptions m;
+  m.kind = DriveKind::kRigid;
+  m.friction_velocity_scale = 0.01;
+  return m;
+}
+
+ParameterSet RigidStart() {
+  ParameterSet p = DefaultParameters(RigidModel());
+  p.at("J").initial = 0.08;
+  p.at("d").initial = 0.1;
+  p.at("f_c").initial = 0.2;
+  p.at("tau_0").scale = 1.0;
+  return p;
+}
+
+// Largest |a_i - b_i| / std_i over the free parameters.
+double MaxShiftInStd(const EstimatedParameters& a, const EstimatedParameters& b) {
+  double worst = 0.0;
+  for (std::size_t i = 0; i < a.parameters.size(); ++i) {
+    if (a.parameters[i].fixed) continue;
+    worst = std::max(worst, std::abs(a.parameters[i].estimate - b.parameters[i].estimate) /
+                                a.parameters[i].std);
+  }
+  return worst;
+}
+
+// An integrating plant (a rigid drive driven by its measured closed-loop
+// torque), 4000 samples: K = 10, 100, 500 and w = 1e2, 1e4, 1e6 move no
+// estimate by more than 0.01 of its standard deviation (the bound
+// is 0.5), and the standard deviations agree within 1 %.
+TEST(EnforcedContinuity, RigidDriveEstimateIndependentOfIntervalAndWeight) {
+  const DriveData data = LoadRigid(2e-4, 7u);
+  OutputErrorOptions o;
+  o.substeps = 4;
+  o.shooting_interval = 100;
+  o.continuity_weight = 1e2;
+  const OutputErrorSummary ref = EstimateOutputError(RigidModel(), RigidStart(), {data}, o);
+  ASSERT_EQ(ref.termination, Termination::kConverged) << ref.FullReport();
+  ASSERT_TRUE(ref.continuity_met);
+  ASSERT_TRUE(ref.result.covariance_ok);
+  for (int K : {10, 100, 500}) {
+    for (double w : {1e2, 1e4, 1e6}) {
+      o.shooting_interval = K;
+      o.continuity_weight = w;
+      const OutputErrorSummary s = EstimateOutputError(RigidModel(), RigidStart(), {data}, o);
+      ASSERT_EQ(s.termination, Termination::kConverged) << "K " << K << " w " << w << "\n"
+                                                        << s.FullReport();
+      EXPECT_LT(MaxShiftInStd(ref.result, s.result), 0.01) << "K " << K << " w " << w;
+      for (int i = 0; i < 4; ++i) {
+        EXPECT_NEAR(s.result.std[i], ref.result.std[i], 0.01 * ref.result.std[i]);
+      }
+      std::cout << "rigid K " << K << " w " << w << ":";
+      for (int i = 0; i < 4; ++i) {
+        std::cout << " " << s.result.parameters[static_cast<std::size_t>(i)].name << " "
+                  << s.result.estimates[i] << " +- " << s.result.std[i];
+      }
+      std::cout << "\n";
+    }
+  }
+}
+
+// The same log with the soft penalty (the K-step prediction-error method):
+// its estimate moves with K by more than the half standard deviation that
+// bounds the output error (about 1 here), which is why it is not called
+// output error.
+TEST(PenalisedContinuity, PredictionErrorEstimateDependsOnTheHorizon) {
+  const DriveData data = LoadRigid(2e-4, 7u);
+  OutputErrorOptions o;
+  o.substeps = 4;
+  o.continuity = Continuity::kPenalty;
+  o.continuity_weight = 1.0;
+  o.shooting_interval = 10;
+  const OutputErrorSummary a = EstimateOutputError(RigidModel(), RigidStart(), {data}, o);
+  o.shooting_interval = 500;
+  const OutputErrorSummary b = EstimateOutputError(RigidModel(), RigidStart(), {data}, o);
+  ASSERT_NE(a.termination, Termination::kFailure);
+  ASSERT_NE(b.termination, Termination::kFailure);
+  EXPECT_TRUE(a.continuation.empty());
+  EXPECT_GT(a.max_defect, 1e-2);
+  EXPECT_GT(MaxShiftInStd(a.result, b.result), 0.5);
+}
+
+// Single shooting, independently of the estimator: Gauss-Newton on the
+// residuals of one interval covering the log (OutputErrorResiduals with
+// K = n: no node after the first, no continuity row), started from the
+// estimate `s`, over its free parameters and the initial state. Returns
+// the parameters after `steps` steps.
+Eigen::VectorXd SingleShootingFrom(const DriveModelOptions& m, const OutputErrorSummary& s,
+                                   const DriveData& d, OutputErrorOptions o, int steps) {
+  o.shooting_interval = static_cast<int>(d.samples());
+  Eigen::VectorXd p = s.result.estimates;
+  Eigen::MatrixXd node = s.nodes.front().topRows(1);
+  std::vector<int> free;
+  for (std::size_t i = 0; i < s.result.parameters.size(); ++i) {
+    if (!s.result.parameters[i].fixed) free.push_back(static_cast<int>(i));
+  }
+  const auto S = node.cols();
+  for (int step = 0; step < steps; ++step) {
+    Eigen::MatrixXd J;
+    const std::vector<double> sigma(
+        s.noise_std_used.begin(),
+        s.noise_std_used.begin() + static_cast<std::ptrdiff_t>(s.fit.front().predicted.cols()));
+    const Eigen::VectorXd r = OutputErrorResiduals(m, p, node, d, sigma, o, &J);
+    Eigen::MatrixXd A(J.rows(), static_cast<Eigen::Index>(free.size()) + S);
+    for (std::size_t i = 0; i < free.size(); ++i) A.col(static_cast<Eigen::Index>(i)) = J.col(free[i]);
+    A.rightCols(S) = J.rightCols(S);
+    const Eigen::VectorXd dx = -A.colPivHouseholderQr().solve(r);
+    for (std::size_t i = 0; i < free.size(); ++i) p[free[i]] += dx[static_cast<Eigen::Index>(i)];
+    node.row(0) += dx.tail(S).transpose();
+  }
+  return p;
+}
+
+double MaxShiftInStd(const EstimatedParameters& a, const Eigen::VectorXd& b) {
+  double worst = 0.0;
+  for (std::size_t i = 0; i < a.parameters.size(); ++i) {
+    if (a.parameters[i].fixed) continue;
+    worst = std::max(worst, std::abs(a.parameters[i].estimate - b[static_cast<Eigen::Index>(i)]) /
+                                a.parameters[i].std);
+  }
+  return worst;
+}
+
+// A stable model: the motor equation alone (the load encoder its input) of
+// the scipy two-mass drive, noisy encoders. The multiple-shooting estimate
+// with the continuity enforced is the single-shooting optimum: Gauss-Newton
+// on the single-shooting residuals moves it by less than 0.01 standard
+// deviations (the bound is 0.5).
+TEST(EnforcedContinuity, StableModelEqualsSingleShooting) {
+  const Log log = ReadLog(ILC_TEST_DATA_DIR "/two_mass_drive.csv");
+  DriveData d;
+  d.name = "two_mass_drive.csv";
+  d.sample_time = log.SampleTime();
+  d.input = log.Column("u");
+  d.outputs = log.Gather({"theta_m", "theta_l"});
+  std::mt19937 rng(3u);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  for (Eigen::Index k = 0; k < d.outputs.rows(); ++k) {
+    d.outputs(k, 0) += 2e-5 * noise(rng);
+    d.outputs(k, 1) += 2e-7 * noise(rng);
+  }
+  DriveModelOptions m;
+  m.kind = DriveKind::kTwoMass;
+  m.friction_velocity_scale = 0.01;
+  // make_drive_data.py's drive (J_m 4e-3, d_m 1e-3, f_mc 0.02, k_r 5000,
+  // d_r 10, N 10), starting 20-100 % off; the load's parameters held.
+  ParameterSet p = DefaultParameters(m);
+  p.at("N").initial = 10.0;
+  p.at("J_m").initial = 5e-3;
+  p.at("d_m").initial = 2e-3;
+  p.at("d_m").scale = 1e-3;
+  p.at("f_mc").initial = 0.01;
+  p.at("tau_m").scale = 0.01;
+  p.at("k_r").initial = 4000.0;
+  p.at("d_r").initial = 5.0;
+  OutputErrorOptions o;
+  o.motor_equation_only = true;
+  o.substeps = 2;
+  for (int K : {10, 100, 500}) {
+    o.shooting_interval = K;
+    const OutputErrorSummary s = EstimateOutputError(m, p, {d}, o);
+    ASSERT_EQ(s.termination, Termination::kConverged) << s.FullReport();
+    ASSERT_TRUE(s.result.covariance_ok);
+    const Eigen::VectorXd single = SingleShootingFrom(m, s, d, o, 3);
+    EXPECT_LT(MaxShiftInStd(s.result, single), 0.01) << s.FullReport();
+    EXPECT_NEAR(s.result.estimates[TwoMassDrive::kKr], 5000.0,
+                3.0 * s.result.std[TwoMassDrive::kKr]);
+    std::cout << "motor equation K " << K << ": k_r " << s.result.estimates[TwoMassDrive::kKr]
+              << " +- " << s.result.std[TwoMassDrive::kKr] << ", single shooting "
+              << single[TwoMassDrive::kKr] << "\n";
+  }
+}
+
+// The integrating rigid drive: the same certificate.
+TEST(EnforcedContinuity, RigidDriveEqualsSingleShooting) {
+  const DriveData data = LoadRigid(2e-4, 11u);
+  OutputErrorOptions o;
+  o.substeps = 4;
+  o.shooting_interval = 50;
+  const OutputErrorSummary s = EstimateOutputError(RigidModel(), RigidStart(), {data}, o);
+  ASSERT_EQ(s.termination, Termination::kConverged) << s.FullReport();
+  const Eigen::VectorXd single = SingleShootingFrom(RigidModel(), s, data, o, 3);
+  EXPECT_LT(MaxShiftInStd(s.result, single), 0.01);
+}
+
+}  // namespace
+}  // namespace ilc::identification
