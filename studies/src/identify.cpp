@@ -533,6 +533,7 @@ IdentifyResult RunIdentify(const IdentifyConfig& config, const fs::path& out_dir
   // parameters.json
   json j;
   j["status"] = result.failure.empty() ? "ok" : "failed";
+  j["failed"] = !result.failure.empty();
   if (!result.failure.empty()) j["failure"] = result.failure;
   j["warnings"] = result.warnings;
   j["config"] = config.source.string();

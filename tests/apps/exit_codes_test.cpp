@@ -92,6 +92,7 @@ TEST(ExitCodes, FailedEstimationIsTwoAndWritesOnlyTheFailedSummary) {
   ASSERT_TRUE(fs::exists(out / "parameters.json")) << r.err;
   const auto j = nlohmann::json::parse(ilc::ReadTextFile(out / "parameters.json"));
   EXPECT_EQ(j["status"], "failed");
+  EXPECT_EQ(j["failed"], true);
   EXPECT_EQ(j["solver"]["output_error"]["termination"], "failure");
   EXPECT_FALSE(fs::exists(out / "fit_rigid_drive.csv"));  // no predictions from a failed fit
 }

@@ -117,8 +117,8 @@ struct IdentifyResult {
   /// Empty when the fit is usable; else one line saying what failed and
   /// where (a solver failure, non-finite estimates or residuals, a
   /// covariance that could not be computed, a parameter at its bound).
-  /// parameters.json then has "status": "failed" and this line under
-  /// "failure", and no robot export is written.
+  /// parameters.json then has "status": "failed", "failed": true and this
+  /// line under "failure", and no robot export is written.
   std::string failure;
   /// Warnings of the output-error summary (spread against covariance, ...).
   std::vector<std::string> warnings;
