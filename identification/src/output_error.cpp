@@ -156,17 +156,56 @@ OutputErrorSummary Estimate(const Model& model, const DriveModelOptions& model_o
     path_options.parameter_tolerance = std::max(options.parameter_tolerance, 1e-8);
     path_options.max_num_iterations = std::min(options.max_iterations, 50);
   }
-  for (int solve = 0;; ++solve) {
-    shooting.SetContinuityWeight(weight);
-    ceres::Solve(path_options, &shooting_ceres, &cs);
-    if (solve == 0) initial_cost = cs.initial_cost;
-    const int it0 = iterations;
-    for (const ceres::IterationSummary& it : cs.iterations) {
-      if (solve > 0 && it.iteration == 0) continue;  // the previous solve's end
-      if (solve > 0 || it.iteration > 0) ++iterations;
+  // Enforced continuity: the defects eliminated. From a penalty solve's
+  // end, the same data fitted by one interval per experiment (single
+  // shooting: the nodes after the first are functions of it and of p), so
+  // that the estimate and its covariance are those of the simulation
+  // error itself, whatever the shooting interval and weights were. The
+  // elimination is tried after every penalty solve and accepted when its
+  // simulation error is within kAcceptRatio of the penalised cost, which
+  // (the penalty relaxes the continuity) is at most the smallest
+  // simulation error reachable from there: the penalty's iterate is then
+  // in the simulation error's basin and the continuation stops early.
+  // Otherwise the weight grows and the penalty solve goes on from its own
+  // end (not the trial's). The last solve's elimination is kept as it is.
+  constexpr double kAcceptRatio = 1.01;
+  // A simulation error over a long log of real data has long curved
+  // valleys (friction against stiffness); stop on the gradient, not on a
+  // small relative change of the cost.
+  ceres::Solver::Options final_options = solver_options;
+  final_options.function_tolerance = std::min(options.function_tolerance, 1e-12);
+  final_options.parameter_tolerance = std::min(options.parameter_tolerance, 1e-12);
+  final_options.max_num_iterations = std::max(options.max_iterations, 500);
+  Eigen::Index longest = 0;
+  for (const DriveData& d : experiments) longest = std::max(longest, d.samples());
+  std::unique_ptr<internal::Problem<Model>> single;
+  std::unique_ptr<ceres::Problem> single_ceres;
+  auto record = [&](const ceres::Solver::Summary& run, bool skip_first) {
+    for (const ceres::IterationSummary& it : run.iterations) {
+      if (skip_first && it.iteration == 0) continue;
+      if (!skip_first || it.iteration > 0) ++iterations;
       summary.iteration_records.push_back({iterations, it.cost, it.gradient_max_norm,
                                            it.step_norm, Seconds(t0)});
     }
+  };
+  // Each weight's penalty solve runs in two parts, the first 10 iterations
+  // and the rest, with an elimination tried after each: a far start's
+  // penalty iterate creeps along the continuity (small trust-region steps)
+  // long after it is in the simulation error's basin.
+  int weight_step = 0;
+  bool first_part = true;
+  for (int solve = 0;; ++solve) {
+    shooting.SetContinuityWeight(weight);
+    ceres::Solver::Options part_options = path_options;
+    if (enforce) {
+      part_options.max_num_iterations =
+          first_part ? std::min(path_options.max_num_iterations, 10)
+                     : std::max(path_options.max_num_iterations - 10, 0);
+    }
+    ceres::Solve(part_options, &shooting_ceres, &cs);
+    if (solve == 0) initial_cost = cs.initial_cost;
+    const int it0 = iterations;
+    record(cs, solve > 0);
     summary.max_defect = MaxDefect(shooting, &shooting_ceres, PriorRows(set));
     summary.continuation.push_back({weight, summary.max_defect, iterations - it0, cs.final_cost});
     if (options.progress && enforce) {
@@ -174,57 +213,61 @@ OutputErrorSummary Estimate(const Model& model, const DriveModelOptions& model_o
                               summary.max_defect, " sigma"));
     }
     if (!enforce || FromCeres(cs.termination_type) == Termination::kFailure) break;
-    if (summary.max_defect <= options.continuity_tolerance ||
-        solve + 1 >= options.max_continuation_solves) {
+    const bool weight_done = !first_part || cs.termination_type == ceres::CONVERGENCE ||
+                             part_options.max_num_iterations >= path_options.max_num_iterations;
+    const bool last = summary.max_defect <= options.continuity_tolerance ||
+                      (weight_done && weight_step + 1 >= options.max_continuation_solves);
+    const double penalised = cs.final_cost;
+    auto trial = std::make_unique<internal::Problem<Model>>(
+        model, set, experiments, options, sigma, shooting.Parameters(), static_cast<int>(longest));
+    for (std::size_t e = 0; e < experiments.size(); ++e) {
+      trial->SetNodes(e, shooting.Nodes(e).topRows(1));
+    }
+    auto trial_ceres = std::make_unique<ceres::Problem>();
+    trial->Build(trial_ceres.get(), false);
+    // A trial that is not kept costs at most 50 iterations.
+    ceres::Solver::Options trial_options = final_options;
+    if (!last) trial_options.max_num_iterations = std::min(50, final_options.max_num_iterations);
+    ceres::Solver::Summary ts;
+    ceres::Solve(trial_options, trial_ceres.get(), &ts);
+    const bool usable = FromCeres(ts.termination_type) != Termination::kFailure &&
+                        std::isfinite(ts.final_cost);
+    const bool accept = last || (usable && ts.final_cost <= kAcceptRatio * penalised);
+    if (options.progress) {
+      options.progress(Concat("single shooting from weight ", weight, " (defect ",
+                              summary.max_defect, " sigma): cost ", ts.initial_cost, " -> ",
+                              ts.final_cost, accept ? ", kept" : ", above the penalised cost ",
+                              accept ? "" : Concat(penalised)));
+    }
+    if (accept) {
+      if (!last && ts.termination_type == ceres::NO_CONVERGENCE) {
+        // Kept before converging: solved on to the final tolerances.
+        record(ts, true);
+        ceres::Solve(final_options, trial_ceres.get(), &ts);
+      }
+      record(ts, true);
+      summary.continuation.push_back({0.0, 0.0, static_cast<int>(ts.iterations.size()) - 1,
+                                      ts.final_cost});
+      cs = ts;
+      single = std::move(trial);
+      single_ceres = std::move(trial_ceres);
+      summary.continuity_met = usable;
+      summary.max_defect = 0.0;
       break;
     }
-    weight *= options.continuation_factor;
+    if (weight_done) {
+      weight *= options.continuation_factor;
+      ++weight_step;
+      first_part = true;
+    } else {
+      first_part = false;
+    }
   }
   if (!enforce) summary.continuation.clear();
 
-  // Enforced continuity: the defects eliminated. From the continuation's
-  // end, the same data fitted by one interval per experiment (single
-  // shooting: the nodes after the first are functions of it and of p), so
-  // that the estimate and its covariance are those of the simulation
-  // error itself, whatever the shooting interval and weights were.
-  std::unique_ptr<internal::Problem<Model>> single;
-  ceres::Problem single_ceres;
-  if (enforce && FromCeres(cs.termination_type) != Termination::kFailure) {
-    Eigen::Index longest = 0;
-    for (const DriveData& d : experiments) longest = std::max(longest, d.samples());
-    single = std::make_unique<internal::Problem<Model>>(model, set, experiments, options, sigma,
-                                                        shooting.Parameters(),
-                                                        static_cast<int>(longest));
-    for (std::size_t e = 0; e < experiments.size(); ++e) {
-      single->SetNodes(e, shooting.Nodes(e).topRows(1));
-    }
-    single->Build(&single_ceres, false);
-    const double before = summary.max_defect;
-    // A simulation error over a long log of real data has long curved
-    // valleys (friction against stiffness); stop on the gradient, not on a
-    // small relative change of the cost.
-    ceres::Solver::Options final_options = solver_options;
-    final_options.function_tolerance = std::min(options.function_tolerance, 1e-14);
-    final_options.parameter_tolerance = std::min(options.parameter_tolerance, 1e-14);
-    final_options.max_num_iterations = std::max(options.max_iterations, 500);
-    ceres::Solve(final_options, &single_ceres, &cs);
-    for (const ceres::IterationSummary& it : cs.iterations) {
-      if (it.iteration == 0) continue;
-      summary.iteration_records.push_back({++iterations, it.cost, it.gradient_max_norm,
-                                           it.step_norm, Seconds(t0)});
-    }
-    summary.continuation.push_back({0.0, 0.0, static_cast<int>(cs.iterations.size()) - 1,
-                                    cs.final_cost});
-    summary.continuity_met = FromCeres(cs.termination_type) != Termination::kFailure;
-    summary.max_defect = 0.0;
-    if (options.progress) {
-      options.progress(Concat("single shooting from the continuation's end (defect ", before,
-                              " sigma): cost ", cs.initial_cost, " -> ", cs.final_cost));
-    }
-  }
   summary.solve_time_s = Seconds(t0);
   internal::Problem<Model>& problem = single ? *single : shooting;
-  ceres::Problem& ceres_problem = single ? single_ceres : shooting_ceres;
+  ceres::Problem& ceres_problem = single ? *single_ceres : shooting_ceres;
 
   summary.termination = FromCeres(cs.termination_type);
   summary.message = cs.message;
@@ -542,20 +585,12 @@ ExperimentFit ValidateOutputError(const DriveModelOptions& model, const Paramete
     ceres::Problem shooting_ceres;
     shooting.Build(&shooting_ceres, true);
     ceres::Solver::Summary cs;
-    // Node states with the parameters held; with enforced continuity the
-    // same continuation as the estimate (the fit is then the free run from
-    // the estimated initial state).
-    double weight = options.continuity_weight;
-    for (int solve = 0;; ++solve) {
-      shooting.SetContinuityWeight(weight);
-      ceres::Solve(SolverOptions(options), &shooting_ceres, &cs);
-      if (options.continuity != Continuity::kEnforced ||
-          solve + 1 >= options.max_continuation_solves ||
-          MaxDefect(shooting, &shooting_ceres, 0) <= options.continuity_tolerance) {
-        break;
-      }
-      weight *= options.continuation_factor;
-    }
+    // Node states with the parameters held; with enforced continuity one
+    // penalty solve gives the first node, from which the single-shooting
+    // problem (the initial state its only variable) is solved: the fit is
+    // then the free run from the estimated initial state.
+    shooting.SetContinuityWeight(options.continuity_weight);
+    ceres::Solve(SolverOptions(options), &shooting_ceres, &cs);
     std::unique_ptr<internal::Problem<Model>> single;
     ceres::Problem single_ceres;
     if (options.continuity == Continuity::kEnforced) {

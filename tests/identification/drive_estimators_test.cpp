@@ -383,30 +383,51 @@ TEST(OutputError, ScaledControllerOutputIdentifiesTheGain) {
   EXPECT_NEAR(s.result.estimates[RigidDrive::kFc], 0.5, 5e-3);
 }
 
+// 40 outliers of 200 sigma (1 % of the samples). Each loss is compared
+// with the same loss on the same log without them: the simulation error of
+// this model on this log has a bias of its own (the RK4 discretisation of
+// the smoothed Coulomb friction against the adaptive integrator of the
+// data: f_c -0.3 %, some 40 of its standard deviations), and a loss that
+// weights the ordinary residuals differently moves that bias by several
+// standard deviations, which is not the outliers' doing. Huber and Cauchy
+// must halve the shift of f_c that the outliers cause in least squares,
+// and Cauchy (redescending) keep every free estimate within 3 of its
+// standard deviations of its clean-log value.
 TEST(OutputError, RobustLossResistsOutliers) {
-  DriveData d = Load("rigid_drive.csv", {"q"});
+  DriveData clean = Load("rigid_drive.csv", {"q"});
   std::mt19937 rng(7);
   std::normal_distribution<double> noise(0.0, 1e-4);
-  std::uniform_int_distribution<Eigen::Index> where(0, d.samples() - 1);
-  for (Eigen::Index k = 0; k < d.samples(); ++k) d.outputs(k, 0) += noise(rng);
+  std::uniform_int_distribution<Eigen::Index> where(0, clean.samples() - 1);
+  for (Eigen::Index k = 0; k < clean.samples(); ++k) clean.outputs(k, 0) += noise(rng);
+  DriveData d = clean;
   for (int i = 0; i < 40; ++i) d.outputs(where(rng), 0) += 0.02;  // 1 % of samples, 200 sigma
   OutputErrorOptions o;
   o.shooting_interval = 100;
   o.output_noise_std = {1e-4};
-  const OutputErrorSummary plain = EstimateOutputError(Model(DriveKind::kRigid), RigidStart(), {d}, o);
-  o.loss = RobustLoss::kHuber;
   o.loss_scale = 3.0;
-  const OutputErrorSummary huber = EstimateOutputError(Model(DriveKind::kRigid), RigidStart(), {d}, o);
-  o.loss = RobustLoss::kCauchy;
-  const OutputErrorSummary cauchy = EstimateOutputError(Model(DriveKind::kRigid), RigidStart(), {d}, o);
-  const double fc_plain = std::abs(plain.result.estimates[RigidDrive::kFc] - 0.5);
-  const double fc_huber = std::abs(huber.result.estimates[RigidDrive::kFc] - 0.5);
-  const double fc_cauchy = std::abs(cauchy.result.estimates[RigidDrive::kFc] - 0.5);
-  EXPECT_LT(fc_huber, 0.5 * fc_plain) << plain.result.Table() << huber.result.Table();
-  EXPECT_LT(fc_cauchy, 0.5 * fc_plain) << cauchy.result.Table();
-  EXPECT_LT(fc_cauchy, 5e-3);
-  std::cout << "f_c error with outliers: plain " << fc_plain << ", Huber " << fc_huber
-            << ", Cauchy " << fc_cauchy << "\n";
+  double shift[3] = {0.0, 0.0, 0.0};
+  int row = 0;
+  for (RobustLoss loss : {RobustLoss::kNone, RobustLoss::kHuber, RobustLoss::kCauchy}) {
+    o.loss = loss;
+    const OutputErrorSummary ref =
+        EstimateOutputError(Model(DriveKind::kRigid), RigidStart(), {clean}, o);
+    const OutputErrorSummary s = EstimateOutputError(Model(DriveKind::kRigid), RigidStart(), {d}, o);
+    ASSERT_EQ(ref.termination, Termination::kConverged) << ref.FullReport();
+    ASSERT_NE(s.termination, Termination::kFailure) << s.FullReport();
+    shift[row] = std::abs(s.result.estimates[RigidDrive::kFc] - ref.result.estimates[RigidDrive::kFc]);
+    if (loss == RobustLoss::kCauchy) {
+      for (int j : {RigidDrive::kJ, RigidDrive::kD, RigidDrive::kFc, RigidDrive::kTau0}) {
+        EXPECT_LT(std::abs(s.result.estimates[j] - ref.result.estimates[j]), 3.0 * ref.result.std[j])
+            << s.result.parameters[static_cast<std::size_t>(j)].name << "\n"
+            << ref.result.Table() << s.result.Table();
+      }
+    }
+    ++row;
+  }
+  EXPECT_LT(shift[1], 0.5 * shift[0]);
+  EXPECT_LT(shift[2], 0.5 * shift[0]);
+  std::cout << "f_c shift by the outliers: plain " << shift[0] << ", Huber " << shift[1]
+            << ", Cauchy " << shift[2] << "\n";
 }
 
 }  // namespace

@@ -270,6 +270,14 @@ EquationErrorSummary EstimateJoint2MotorEquation(const DriveRun& run, double low
 // two springs, the carriage and the arms' drives, coupled through the mass
 // matrix, are not in the model: this model does not reach 2 % on k_r; the
 // motor equation alone (below) does.
+// Fitted by the prediction-error method (horizon 100 samples = 0.1 s), not
+// by output error: the log is the closed loop's, the model is driven by the
+// measured motor torque without the position controller (ClosedLoop takes
+// the rigid and two_mass plants only), so the whole-log simulation error of
+// this integrating model that does not contain the plant drifts over the
+// 6 s (measured: its single-shooting solve does not converge in 500
+// iterations, 210 s, k_t +3.3 %). What is tested here is the model
+// structure with the twist, which the K-step predictor sees.
 TEST(RobotLogs, Joint2WithTheTwistOnItsLoad) {
   const DriveRun run = RunDrive(2, Joint2Excitation(), false);
   const DriveData d = DriveLog(run.result, 2, true);
@@ -284,6 +292,7 @@ TEST(RobotLogs, Joint2WithTheTwistOnItsLoad) {
   p.at("k_t").initial = run.torsion.stiffness / 1.1;
   p.at("d_t").initial = run.torsion.damping * 1.1;
   OutputErrorOptions o;
+  o.continuity = Continuity::kPenalty;
   o.shooting_interval = 100;
   o.max_iterations = 40;
   const OutputErrorSummary s = EstimateOutputError(m, p, {d}, o);
