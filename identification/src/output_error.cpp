@@ -91,7 +91,7 @@ Eigen::Index PriorRows(const ParameterSet& set) {
 // of the problem's current point (the continuity rows divided by w).
 template <typename Model>
 double MaxDefect(internal::Problem<Model>& problem, ceres::Problem* ceres_problem,
-                 Eigen::Index priors) {
+                 Eigen::Index priors, double* output_cost = nullptr) {
   ceres::Problem::EvaluateOptions eo;
   eo.parameter_blocks = problem.VariableBlocks();
   eo.apply_loss_function = false;
@@ -100,13 +100,17 @@ double MaxDefect(internal::Problem<Model>& problem, ceres::Problem* ceres_proble
     return std::numeric_limits<double>::infinity();
   }
   const std::vector<internal::ResidualRow> origin = problem.RowOrigins();
-  double worst = 0.0;
+  double worst = 0.0, outputs = 0.0;
   for (std::size_t t = 0; t < origin.size(); ++t) {
-    if (origin[t].sample >= 0) continue;
     const double r = residuals[static_cast<std::size_t>(priors) + t];
+    if (origin[t].sample >= 0) {
+      outputs += 0.5 * r * r;
+      continue;
+    }
     if (!std::isfinite(r)) return std::numeric_limits<double>::infinity();
     worst = std::max(worst, std::abs(r));
   }
+  if (output_cost != nullptr) *output_cost = outputs;
   return worst / problem.continuity_weight();
 }
 
@@ -168,7 +172,9 @@ OutputErrorSummary Estimate(const Model& model, const DriveModelOptions& model_o
   // in the simulation error's basin and the continuation stops early.
   // Otherwise the weight grows and the penalty solve goes on from its own
   // end (not the trial's). The last solve's elimination is kept as it is.
-  constexpr double kAcceptRatio = 1.01;
+  constexpr double kAcceptRatio = 1.01, kNoiseFitRms = 2.0, kOutputRatio = 1.2;
+  double outputs_total = 0.0;
+  for (const DriveData& d : experiments) outputs_total += static_cast<double>(d.samples() * O);
   // A simulation error over a long log of real data has long curved
   // valleys (friction against stiffness); stop on the gradient, not on a
   // small relative change of the cost.
@@ -183,7 +189,7 @@ OutputErrorSummary Estimate(const Model& model, const DriveModelOptions& model_o
   auto record = [&](const ceres::Solver::Summary& run, bool skip_first) {
     for (const ceres::IterationSummary& it : run.iterations) {
       if (skip_first && it.iteration == 0) continue;
-      if (!skip_first || it.iteration > 0) ++iterations;
+      if (it.iteration > 0) ++iterations;
       summary.iteration_records.push_back({iterations, it.cost, it.gradient_max_norm,
                                            it.step_norm, Seconds(t0)});
     }
@@ -201,12 +207,17 @@ OutputErrorSummary Estimate(const Model& model, const DriveModelOptions& model_o
       part_options.max_num_iterations =
           first_part ? std::min(path_options.max_num_iterations, 10)
                      : std::max(path_options.max_num_iterations - 10, 0);
+      // The second part goes on with the first's trust region.
+      if (!first_part && !cs.iterations.empty() && cs.iterations.back().trust_region_radius > 0.0) {
+        part_options.initial_trust_region_radius = cs.iterations.back().trust_region_radius;
+      }
     }
     ceres::Solve(part_options, &shooting_ceres, &cs);
     if (solve == 0) initial_cost = cs.initial_cost;
     const int it0 = iterations;
     record(cs, solve > 0);
-    summary.max_defect = MaxDefect(shooting, &shooting_ceres, PriorRows(set));
+    double output_cost = 0.0;
+    summary.max_defect = MaxDefect(shooting, &shooting_ceres, PriorRows(set), &output_cost);
     summary.continuation.push_back({weight, summary.max_defect, iterations - it0, cs.final_cost});
     if (options.progress && enforce) {
       options.progress(Concat("continuity weight ", weight, ": largest defect ",
@@ -225,14 +236,27 @@ OutputErrorSummary Estimate(const Model& model, const DriveModelOptions& model_o
     }
     auto trial_ceres = std::make_unique<ceres::Problem>();
     trial->Build(trial_ceres.get(), false);
-    // A trial that is not kept costs at most 50 iterations.
+    // A trial that is not kept costs at most 50 iterations, 10 before the
+    // weight's penalty solve has converged.
     ceres::Solver::Options trial_options = final_options;
-    if (!last) trial_options.max_num_iterations = std::min(50, final_options.max_num_iterations);
+    if (!last) {
+      trial_options.max_num_iterations =
+          std::min(weight_done ? 50 : 10, final_options.max_num_iterations);
+    }
     ceres::Solver::Summary ts;
     ceres::Solve(trial_options, trial_ceres.get(), &ts);
     const bool usable = FromCeres(ts.termination_type) != Termination::kFailure &&
                         std::isfinite(ts.final_cost);
-    const bool accept = last || (usable && ts.final_cost <= kAcceptRatio * penalised);
+    // Before a weight's penalty solve has converged its cost bounds nothing:
+    // the elimination is then kept only if it also fits to the noise (RMS
+    // whitened output residual <= kNoiseFitRms), as a model that contains
+    // the system does at the simulation error's minimum, or if joining the
+    // intervals costs the fit little (its simulation error within
+    // kOutputRatio of the penalty iterate's output residuals alone).
+    const bool fits_noise = 2.0 * ts.final_cost <= kNoiseFitRms * kNoiseFitRms * outputs_total ||
+                            ts.final_cost <= kOutputRatio * output_cost;
+    const bool accept = last || (usable && ts.final_cost <= kAcceptRatio * penalised &&
+                                 (weight_done || fits_noise));
     if (options.progress) {
       options.progress(Concat("single shooting from weight ", weight, " (defect ",
                               summary.max_defect, " sigma): cost ", ts.initial_cost, " -> ",

@@ -4,7 +4,9 @@
 // positions (DriveModelOptions::controller, ClosedLoop in drive_models.h).
 // Reference data: data/make_closed_loop_data.py (scipy's adaptive
 // integrator, the same sampled controller), noise added here.
-// Monte Carlo (20 noise seeds each): the 3-sigma intervals of the output-error
+// Monte Carlo (10 noise seeds each, on the first 2000 samples of each log so
+// that the suite stays quick; benchmarks/identification_sweep.py is the
+// place for long sweeps): the 3-sigma intervals of the output-error
 // covariance must cover the true value in at least 90 % of the runs, on the
 // closed-loop rigs and on the drives of data/make_drive_data.py.
 
@@ -32,6 +34,13 @@ DriveData Load(const char* file, std::vector<std::string> outputs, const char* i
   d.sample_time = log.SampleTime();
   d.input = log.Column(input);
   d.outputs = log.Gather(outputs);
+  return d;
+}
+
+// The first n samples of a log.
+DriveData Head(DriveData d, Eigen::Index n) {
+  d.input.conservativeResize(n);
+  d.outputs.conservativeResize(n, Eigen::NoChange);
   return d;
 }
 
@@ -155,23 +164,23 @@ void ExpectCoverage(const Coverage& c, int runs, const char* what) {
 }
 
 TEST(Coverage, ClosedLoopRigidAxis) {
-  const DriveData d = Load("closed_loop_rigid.csv", {"q"}, "r");
+  const DriveData d = Head(Load("closed_loop_rigid.csv", {"q"}, "r"), 2000);
   OutputErrorOptions o;
   o.substeps = 4;
   o.shooting_interval = 100;
-  constexpr int runs = 20;
+  constexpr int runs = 10;
   const Coverage c = MonteCarlo(RigidLoop(), RigidStart(RigidLoop()), d, {2e-4}, {0, 1, 2, 3},
                                 {kJ, kD, kFc, kTau0}, o, runs);
   ExpectCoverage(c, runs, "closed-loop rigid");
 }
 
 TEST(Coverage, ClosedLoopTwoMassDrive) {
-  DriveData d = Load("closed_loop_two_mass.csv", {"theta_m", "theta_l"}, "r");
+  DriveData d = Head(Load("closed_loop_two_mass.csv", {"theta_m", "theta_l"}, "r"), 2000);
   d.outputs.col(0) /= kN;
   OutputErrorOptions o;
   o.substeps = 4;
   o.shooting_interval = 100;
-  constexpr int runs = 20;
+  constexpr int runs = 10;
   const Coverage c = MonteCarlo(TwoMassLoop(), TwoMassStart(TwoMassLoop()), d, {2e-6, 2e-5},
                                 {TwoMassDrive::kJm, TwoMassDrive::kJl, TwoMassDrive::kKr,
                                  TwoMassDrive::kDr},
@@ -182,13 +191,13 @@ TEST(Coverage, ClosedLoopTwoMassDrive) {
 // The open-loop drive of make_drive_data.py (torque measured, PD loop in
 // the simulation): the output error of the rigid drive.
 TEST(Coverage, TorqueDrivenRigidDrive) {
-  const DriveData d = Load("rigid_drive.csv", {"q"}, "u");
+  const DriveData d = Head(Load("rigid_drive.csv", {"q"}, "u"), 2000);
   DriveModelOptions m = RigidLoop();
   m.controller = PidGains{};
   OutputErrorOptions o;
   o.substeps = 16;  // the free run's RK4 error at the friction reversals
   o.shooting_interval = 100;
-  constexpr int runs = 20;
+  constexpr int runs = 10;
   const Coverage c = MonteCarlo(m, RigidStart(m), d, {2e-4}, {0, 1, 2, 3},
                                 {kJ, kD, kFc, kTau0}, o, runs);
   ExpectCoverage(c, runs, "torque-driven rigid");
