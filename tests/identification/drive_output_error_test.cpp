@@ -122,14 +122,20 @@ TEST(RigidDrive, NoisyTrueValuesWithinThreeSigma) {
 // Output noise v_k = a v_{k-1} + sqrt(1 - a^2) sigma w_k over 40
 // realizations: the spread of the estimates (Monte Carlo) against the mean
 // standard deviations of the coloured-noise covariance and of the
-// Gauss-Newton one.
+// Gauss-Newton one. The first 2000 samples of the log, each run started at
+// the true values (what is tested is the error bar, not the basin of
+// attraction), so that the 80 fits stay quick.
 struct SpreadCheck {
   Eigen::Vector4d monte_carlo, colored, white;
   int min_window = 0, max_window = 0;
 };
 
 SpreadCheck MonteCarloSpread(double a) {
-  const DriveData clean = LoadRigid();
+  DriveData clean = LoadRigid();
+  clean.input.conservativeResize(2000);
+  clean.outputs.conservativeResize(2000, Eigen::NoChange);
+  ParameterSet start = RigidStart();
+  for (int i = 0; i < 4; ++i) start.at(i).initial = RigidTruth()[i];
   constexpr double sigma = 2e-4;
   constexpr int runs = 40;
   Eigen::MatrixXd estimates(runs, 4), colored(runs, 4), white(runs, 4);
@@ -148,7 +154,7 @@ SpreadCheck MonteCarloSpread(double a) {
     o.shooting_interval = 200;
     o.substeps = 8;  // the free run's RK4 error would colour the residuals
     o.covariance_model = CovarianceModel::kColoredNoise;
-    const OutputErrorSummary s = EstimateOutputError(RigidModel(), RigidStart(), {data}, o);
+    const OutputErrorSummary s = EstimateOutputError(RigidModel(), start, {data}, o);
     EXPECT_EQ(s.termination, Termination::kConverged) << s.FullReport();
     EXPECT_TRUE(s.result.covariance_ok) << s.FullReport();
     EXPECT_EQ(s.result.std[4], 0.0);  // the fixed gain

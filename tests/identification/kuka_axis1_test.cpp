@@ -103,16 +103,19 @@ double Fit(const ChannelFit& c) { return 100.0 * (1.0 - c.nrmse); }
 // the motor's Coulomb friction trades with the stiffness: K 100 / 10 / 500
 // at w 1e2 and K 100 at w 1e4 / 1e6 gave k_r 9.9e5 / 5.8e5 / 9.0e5 / 6.9e5 /
 // 7.6e5 N m/rad (covariance std 4e4) at costs 6.92e6 / 6.75e6 / 6.75e6 /
-// 6.71e6 / 6.79e6, within 3 % of each other. The bound (half a
+// 6.71e6 / 6.79e6 on the whole log, within 3 % of each other. The bound (half a
 // standard deviation) is not met on these logs; what is asserted is what
 // holds: convergence, costs within 3 % of the lowest, and the summary's
 // warning that the covariance's error bars and the spread over 4 segments
 // disagree, which is what tells the user that the error bars are not to be
 // believed here.
+// The test uses the first 5 s of log A (1250 samples) to stay quick.
 TEST(KukaAxis1, OutputErrorOverIntervalAndWeightWarnsOfItsErrorBars) {
   if (!HaveLogs()) GTEST_SKIP() << "KUKA logs not found in " << DataDir();
-  const DriveData a = LoadAxis1("rec_FF_A_08ms.csv");
+  DriveData a = LoadAxis1("rec_FF_A_08ms.csv");
   ASSERT_NEAR(a.sample_time, 0.004, 1e-6);
+  a.input.conservativeResize(1250);
+  a.outputs.conservativeResize(1250, Eigen::NoChange);
   const DriveModelOptions m = Model(GearStiffness::kLinear, GearHysteresis::kNone);
   const ParameterSet p = Start(m);
   OutputErrorOptions o = Options(100, 1e2);
