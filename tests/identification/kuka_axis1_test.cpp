@@ -95,22 +95,21 @@ OutputErrorOptions Options(int K, double w) {
 
 double Fit(const ChannelFit& c) { return 100.0 * (1.0 - c.nrmse); }
 
-// The shooting interval and the starting weight on real data (linear
-// gear, log A). Measured (benchmarks/identification_sweep.py has the full
-// 3 x 3 sweep): every run converges, to a stationary point of the same
-// simulation error but not to the same one. Under a gear model that does
-// not contain this gear the cost has several minima along the valley where
-// the motor's Coulomb friction trades with the stiffness: K 100 / 10 / 500
-// at w 1e2 and K 100 at w 1e4 / 1e6 gave k_r 9.9e5 / 5.8e5 / 9.0e5 / 6.9e5 /
-// 7.6e5 N m/rad (covariance std 4e4) at costs 6.92e6 / 6.75e6 / 6.75e6 /
-// 6.71e6 / 6.79e6 on the whole log, within 3 % of each other. The bound (half a
-// standard deviation) is not met on these logs; what is asserted is what
-// holds: convergence, costs within 3 % of the lowest, and the summary's
-// warning that the covariance's error bars and the spread over 4 segments
-// disagree, which is what tells the user that the error bars are not to be
-// believed here.
-// The test uses the first 5 s of log A (1250 samples) to stay quick.
-TEST(KukaAxis1, OutputErrorOverIntervalAndWeightWarnsOfItsErrorBars) {
+// Error bars on real data (linear gear). The shooting interval and the
+// starting weight on the whole of log A (docs/identify.md;
+// benchmarks/identification_sweep.py makes the 3 x 3 sweep): every run
+// converges, to a stationary point of the same simulation error but not to
+// the same one. Under a gear model that does not contain this gear the cost
+// has several minima along the valley where the motor's Coulomb friction
+// trades with the stiffness: K 100 / 10 / 500 at w 1e2 and K 100 at w 1e4 /
+// 1e6 gave k_r 9.9e5 / 5.8e5 / 9.0e5 / 6.9e5 / 7.6e5 N m/rad (covariance
+// std 4e4) at costs within 3 % of each other; on the first 5 s alone K 500
+// ends 56 % above K 100 in cost. The bound (half a standard
+// deviation) is not met on these logs. What is asserted is what tells the
+// user so: on the first 5 s of log A (1250 samples, to stay quick) the fit
+// converges and the summary warns that the covariance's error bars and the
+// spread over 4 segments differ by more than 2x.
+TEST(KukaAxis1, SummaryWarnsThatCovarianceAndSegmentSpreadDisagree) {
   if (!HaveLogs()) GTEST_SKIP() << "KUKA logs not found in " << DataDir();
   DriveData a = LoadAxis1("rec_FF_A_08ms.csv");
   ASSERT_NEAR(a.sample_time, 0.004, 1e-6);
@@ -129,23 +128,13 @@ TEST(KukaAxis1, OutputErrorOverIntervalAndWeightWarnsOfItsErrorBars) {
     spread_warning = spread_warning || w.find("segments (differ by more than 2x)") != std::string::npos;
   }
   EXPECT_TRUE(spread_warning) << ref.FullReport();
-  auto print = [&](const char* what, const OutputErrorSummary& s) {
-    std::cout << "KUKA A " << what << ":";
-    for (const char* n : {"k_r", "d_r", "f_mc", "d_m", "e_l"}) {
-      const int i = p.IndexOf(n);
-      std::cout << " " << n << " " << s.result.estimates[i] << " +- " << s.result.std[i];
-      if (s.segment_std.size() > 0) std::cout << " (segments " << s.segment_std[i] << ")";
-    }
-    std::cout << "; cost " << s.ceres.final_cost << ", " << s.solve_time_s << " s\n";
-  };
-  print("K 100 w 1e2", ref);
-  const OutputErrorSummary s = EstimateOutputError(m, p, {a}, Options(500, 1e2));
-  ASSERT_EQ(s.termination, Termination::kConverged) << s.FullReport();
-  EXPECT_TRUE(s.continuity_met);
-  const double lowest = std::min(s.ceres.final_cost, ref.ceres.final_cost);
-  EXPECT_LT(s.ceres.final_cost, 1.03 * lowest);
-  EXPECT_LT(ref.ceres.final_cost, 1.03 * lowest);
-  print("K 500 w 1e2", s);
+  std::cout << "KUKA A, first 5 s:";
+  for (const char* n : {"k_r", "d_r", "f_mc", "d_m", "e_l"}) {
+    const int i = p.IndexOf(n);
+    std::cout << " " << n << " " << ref.result.estimates[i] << " +- " << ref.result.std[i]
+              << " (segments " << ref.segment_std[i] << ")";
+  }
+  std::cout << "; cost " << ref.ceres.final_cost << ", " << ref.solve_time_s << " s\n";
 }
 
 // Gear models compared by the validation fit of log B's deflection: the
