@@ -112,7 +112,12 @@ enum class Continuity {
   /// Optimization, 2nd ed., sec. 17.1); then the defects are eliminated:
   /// from that point, each experiment is one interval simulated from its
   /// first node (single shooting), solved to convergence, and the
-  /// covariance is that problem's. The estimate is the minimiser of the
+  /// covariance is that problem's. The elimination is also tried after
+  /// the first 10 iterations of each weight's penalty solve and at its end,
+  /// and kept early when its simulation error is within 1 % of the
+  /// penalised cost and (before the penalty solve has converged) fits to
+  /// the noise or within 1.2x of the penalty iterate's output residuals;
+  /// else the continuation goes on (docs/identify.md). The estimate is the minimiser of the
   /// simulation error of the whole log, the same for every shooting
   /// interval and starting weight: the intervals only carry the early
   /// iterates of a drive that is not stable by itself (docs/identify.md
