@@ -9,6 +9,7 @@
 #include "ilc/core/errors.h"
 #include "ilc/core/run_errors.h"
 #include "ilc/io/log.h"
+#include "ilc/io/output_folder.h"
 #include "ilc/plot/plot.h"
 
 namespace ilc::studies {
@@ -448,6 +449,13 @@ IdentifyResult RunIdentify(const IdentifyConfig& config, const fs::path& out_dir
   auto say = [&](const std::string& line) {
     if (progress) progress(line);
   };
+  // The folder is replaced whole (after the fit, failed or not); one that
+  // holds the configuration or a log is refused before any work.
+  std::vector<fs::path> inputs{config.source};
+  inputs.insert(inputs.end(), config.estimation_logs.begin(), config.estimation_logs.end());
+  inputs.insert(inputs.end(), config.validation_logs.begin(), config.validation_logs.end());
+  OutputFolder folder(out_dir, inputs, "--out");
+  const fs::path& staging = folder.staging();
   IdentifyResult result;
   std::vector<DriveData> estimation, validation;
   for (const fs::path& p : config.estimation_logs) {
@@ -631,11 +639,6 @@ IdentifyResult RunIdentify(const IdentifyConfig& config, const fs::path& out_dir
   }
   j["solver"] = solver;
 
-  {
-    std::error_code ec;
-    fs::create_directories(out_dir, ec);
-    if (ec) throw OutputError("cannot create --out " + out_dir.string() + ": " + ec.message());
-  }
   // A failed estimation's predictions are not usable (often not finite):
   // parameters.json alone records it.
   if (result.ran_output_error && !result.Failed()) {
@@ -684,15 +687,15 @@ IdentifyResult RunIdentify(const IdentifyConfig& config, const fs::path& out_dir
     figure.height_px = 350 * static_cast<int>(shown.size());
     PlotOptions po;
     po.quiet = true;
-    const PlotSummary ps = RenderFigure(figure, out_dir / "fit.png", po);
+    const PlotSummary ps = RenderFigure(figure, staging / "fit.png", po);
     result.plot_message = ps.BriefReport();
     j["plot"] = {{"file", "fit.png"}, {"status", ToString(ps.status)}, {"message", ps.message}};
     for (std::size_t e = 0; e < estimation.size(); ++e) {
-      WriteFitCsv(out_dir / ("fit_" + SafeStem(config.estimation_logs[e]) + ".csv"), estimation[e],
+      WriteFitCsv(staging / ("fit_" + SafeStem(config.estimation_logs[e]) + ".csv"), estimation[e],
                   result.output_error.fit[e].predicted, names, config.outputs);
     }
     for (std::size_t e = 0; e < validation.size(); ++e) {
-      WriteFitCsv(out_dir / ("fit_" + SafeStem(config.validation_logs[e]) + ".csv"), validation[e],
+      WriteFitCsv(staging / ("fit_" + SafeStem(config.validation_logs[e]) + ".csv"), validation[e],
                   result.validation[e].predicted, names, config.outputs);
     }
   }
@@ -702,16 +705,17 @@ IdentifyResult RunIdentify(const IdentifyConfig& config, const fs::path& out_dir
     if (result.ran_equation_error) log << result.equation_error.BriefReport() << "\n\n";
     if (result.ran_output_error) log << result.output_error.FullReport() << "\n";
     if (!result.failure.empty()) log << "FAILED: " << result.failure << "\n";
-    WriteFileAtomically(out_dir / "solver.log", log.str());
+    WriteFileAtomically(staging / "solver.log", log.str());
     j["solver_log"] = "solver.log";
   }
   if (!config.robot_export.empty() && result.failure.empty()) {
-    WriteFileAtomically(out_dir / "robot_drive.yaml",
+    WriteFileAtomically(staging / "robot_drive.yaml",
                         RobotDriveParameters(config.model, config.robot_export,
                                              result.result.estimates, result.result.std));
     j["robot_export"] = "robot_drive.yaml";
   }
-  WriteJson(out_dir / "parameters.json", j);
+  WriteJson(staging / "parameters.json", j);
+  folder.Commit();
   return result;
 }
 

@@ -62,6 +62,21 @@ TEST(IdentifyCommand, WritesParametersJsonWithEstimatesStdAndUnits) {
   EXPECT_GT(j["parameters"]["J"]["std"].get<double>(), 0.0);
   EXPECT_EQ(j["parameters"]["J"]["unit"].get<std::string>(), "kg m^2");
   EXPECT_TRUE(fs::exists(dir / "out" / "fit_rigid_drive.csv"));
+
+  // Run again into the same folder: replaced whole (a stale file goes).
+  ilc::WriteFileAtomically(dir / "out" / "stale.txt", "an earlier run\n");
+  const auto again =
+      RunIlc({"identify", (dir / "identify.yaml").string(), "--out", (dir / "out").string()}, dir);
+  ASSERT_EQ(again.exit_code, 0) << again.err;
+  EXPECT_FALSE(fs::exists(dir / "out" / "stale.txt"));
+  EXPECT_TRUE(fs::exists(dir / "out" / "parameters.json"));
+  // An --out holding the configuration would remove it: refused, untouched.
+  const std::string config = ilc::ReadTextFile(dir / "identify.yaml");
+  const auto into = RunIlc({"identify", (dir / "identify.yaml").string(), "--out", dir.string()}, dir);
+  EXPECT_EQ(into.exit_code, 1);
+  EXPECT_NE(into.err.find("holds the input " + (dir / "identify.yaml").string()), std::string::npos)
+      << into.err;
+  EXPECT_EQ(ilc::ReadTextFile(dir / "identify.yaml"), config);
   fs::remove_all(dir);
 }
 

@@ -130,8 +130,10 @@ struct IdentifyResult {
 };
 
 /// Runs the configured estimators and writes the outputs listed in the file
-/// comment into out_dir (created if missing), and the solvers' full reports
-/// to out_dir/solver.log. `progress` receives one line per stage and solver
+/// comment into out_dir, and the solvers' full reports to out_dir/solver.log;
+/// out_dir is replaced whole or not at all (ilc/io/output_folder.h), and
+/// one that holds the configuration or a log is refused (std::invalid_argument)
+/// before anything runs. `progress` receives one line per stage and solver
 /// iteration (may be empty). A failed fit is reported in
 /// IdentifyResult::failure, not thrown.
 /// @throws ilc::InputError for bad logs (LoadDriveData), std::runtime_error
