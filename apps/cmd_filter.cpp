@@ -106,6 +106,15 @@ void RunFilter(FilterOptions& options) {
     throw InputError({options.input, 0, ""}, message.str());
   }
   const SosFilter filter = ButterworthLowPass(options.order, options.lowpass_hz, sample_rate);
+  if (options.zero_phase && log.NumSamples() <= filter.DefaultPadLength()) {
+    throw InputError({options.input, 0, ""},
+                     internal::Concat("--zero-phase needs more than ", filter.DefaultPadLength(),
+                                      " samples for an order-", options.order,
+                                      " filter (it extends the log at both ends by that many); "
+                                      "the log has ",
+                                      log.NumSamples(), ". Use a longer log, a lower --order or "
+                                      "no --zero-phase"));
+  }
 
   const Eigen::MatrixXd x = log.Gather(options.columns);
   const Eigen::MatrixXd y = options.zero_phase ? filter.FiltFilt(x) : filter.Filter(x);

@@ -230,6 +230,12 @@ SandboxLaw ParseLaw(const ConfigNode& node, const StateSpace& model,
 Eigen::MatrixXd ReadReference(const ConfigNode& node, double sample_time, Eigen::Index outputs,
                               fs::path* file) {
   *file = node.AsPath();
+  std::error_code ec;
+  if (!fs::is_regular_file(*file, ec)) {
+    throw node.Error("the reference " + file->string() +
+                     (fs::exists(*file, ec) ? " is not a regular file" : " does not exist") +
+                     "; expected a CSV or .mat log");
+  }
   LogReadOptions options;
   options.time_column = "t";
   options.sample_time = sample_time;

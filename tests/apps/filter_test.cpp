@@ -187,6 +187,35 @@ TEST_F(FilterCommand, RefusesAnOutputThatIsNeitherCsvNorMat) {
   }
 }
 
+TEST_F(FilterCommand, ShortLogsAndLongCellsGetMessagesInTheUsersTerms) {
+  ilc::WriteFileAtomically(dir_ / "two.csv", "t,a\n0,1\n0.001,2\n");
+  const auto short_log = RunIlc({"filter", (dir_ / "two.csv").string(), "--out",
+                                 (dir_ / "o.csv").string(), "--columns", "a", "--lowpass", "20",
+                                 "--zero-phase"},
+                                dir_);
+  EXPECT_EQ(short_log.exit_code, 1);
+  EXPECT_THAT(short_log.err, HasSubstr("--zero-phase needs more than 9 samples for an order-2 "
+                                       "filter"));
+  EXPECT_THAT(short_log.err, HasSubstr("the log has 2"));
+  EXPECT_EQ(short_log.err.find("SosFilter"), std::string::npos) << short_log.err;
+  // A 100 kB cell is echoed as its first 60 characters and its length.
+  ilc::WriteFileAtomically(dir_ / "big.csv", "t,a\n0," + std::string(100000, 'x') + "\n");
+  const auto big = RunIlc({"filter", (dir_ / "big.csv").string(), "--out",
+                           (dir_ / "o.csv").string(), "--columns", "a", "--lowpass", "20"},
+                          dir_);
+  EXPECT_EQ(big.exit_code, 1);
+  EXPECT_THAT(big.err, HasSubstr("not a number: '" + std::string(60, 'x') +
+                                 "... (100000 characters)'"));
+  EXPECT_LT(big.err.size(), 400u);
+  // A missing time column names the option's value, not the library's field.
+  const auto time = RunIlc({"filter", input_.string(), "--out", (dir_ / "o.csv").string(),
+                            "--columns", "a", "--lowpass", "20", "--time-column", "tt"},
+                           dir_);
+  EXPECT_EQ(time.exit_code, 1);
+  EXPECT_THAT(time.err, HasSubstr("field 'tt': no such column to read the time from"));
+  EXPECT_EQ(time.err.find("LogReadOptions"), std::string::npos) << time.err;
+}
+
 TEST_F(FilterCommand, RefusesToOverwriteTheInput) {
   const std::string before = ilc::ReadTextFile(input_);
   fs::create_directories(dir_ / "sub");

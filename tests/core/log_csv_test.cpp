@@ -224,8 +224,9 @@ TEST(LogCsvErrors, UnknownColumnsRequestedByOptions) {
   ilc::LogReadOptions time;
   time.time_column = "time";
   EXPECT_TRUE(ReadFails(dir, "c.csv", text,
-                        ": field 'time': no time column (LogReadOptions::time_column; set "
-                        "sample_time if the file has none); available: t, x",
+                        ": field 'time': no such column to read the time from (name the "
+                        "log's time column, or give its sample time if it has none); "
+                        "available: t, x",
                         time));
   ilc::LogReadOptions clash;
   clash.rename = {{"x", "t"}};

@@ -262,6 +262,10 @@ TEST_F(LtiSandboxConfigTest, LawParametersAreChecked) {
                                         "cutoff_hz: 80}\n"));
   EXPECT_THAT(
       q, HasSubstr("field 'law.q_filter.cutoff_hz': cutoff_hz = 80 must be below the Nyquist frequency 50 Hz"));
+  EXPECT_THAT(ErrorOf(Replace(kValid, "reference: ref.csv", "reference: nothere.csv")),
+              HasSubstr("field 'reference': the reference "));
+  EXPECT_THAT(ErrorOf(Replace(kValid, "reference: ref.csv", "reference: nothere.csv")),
+              HasSubstr("nothere.csv does not exist; expected a CSV or .mat log"));
   const std::string missing = ErrorOf(Replace(kValid, "reference: ref.csv\n", ""));
   EXPECT_THAT(missing, HasSubstr("missing required key 'reference'"));
 }

@@ -16,6 +16,16 @@ namespace ilc::log_internal {
 
 namespace {
 
+// A cell or name as echoed in a message: whole up to 80 characters, else
+// its first 60 and its length (a 2 MB cell must not make a 2 MB message).
+std::string Excerpt(std::string_view text) {
+  constexpr std::size_t kMax = 80, kHead = 60;
+  if (text.size() <= kMax) return std::string(text);
+  return std::string(text.substr(0, kHead)) + "... (" + std::to_string(text.size()) +
+         " characters)";
+}
+
+
 std::string_view Trim(std::string_view s) {
   const auto first = s.find_first_not_of(" \t");
   if (first == std::string_view::npos) return {};
@@ -95,7 +105,7 @@ RawTable ReadCsv(const std::string& file) {
     if (open != std::string_view::npos || field.find(']') != std::string_view::npos) {
       if (open == std::string_view::npos || field.back() != ']' ||
           field.find(']') != field.size() - 1) {
-        throw InputError({file, header_line, std::string(field)},
+        throw InputError({file, header_line, Excerpt(field)},
                          "malformed unit: expected 'name[unit]'");
       }
       unit = Trim(field.substr(open + 1, field.size() - open - 2));
@@ -136,7 +146,7 @@ RawTable ReadCsv(const std::string& file) {
       for (std::size_t j = 0; j < columns; ++j) {
         if (fields[j].empty()) continue;
         if (!raw.units[j].empty() && raw.units[j] != fields[j]) {
-          throw InputError({file, number, raw.names[j]}, "unit '" + std::string(fields[j]) +
+          throw InputError({file, number, raw.names[j]}, "unit '" + Excerpt(fields[j]) +
                                                              "' differs from '" + raw.units[j] +
                                                              "' in the header");
         }
@@ -164,15 +174,15 @@ RawTable ReadCsv(const std::string& file) {
       if (plus && !digits.empty() && digits.front() == '-') ec = std::errc::invalid_argument;
       if (ec == std::errc::result_out_of_range) {
         throw InputError({file, number, raw.names[j]},
-                         "number out of range: '" + std::string(field) + "'");
+                         "number out of range: '" + Excerpt(field) + "'");
       }
       if (ec != std::errc() || ptr != digits.data() + digits.size()) {
         throw InputError({file, number, raw.names[j]},
-                         "not a number: '" + std::string(field) + "'");
+                         "not a number: '" + Excerpt(field) + "'");
       }
       if (!std::isfinite(x)) {
         throw InputError({file, number, raw.names[j]},
-                         "not a finite number: '" + std::string(field) + "'");
+                         "not a finite number: '" + Excerpt(field) + "'");
       }
       values.push_back(x);
     }

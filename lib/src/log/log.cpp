@@ -254,8 +254,8 @@ Log ReadLog(const std::filesystem::path& path, const LogReadOptions& options) {
   if (made_time) {
     if (options.sample_time <= 0.0) {
       throw InputError({file, 0, options.time_column},
-                       "no time column (LogReadOptions::time_column; set sample_time if the "
-                       "file has none); available: " +
+                       "no such column to read the time from (name the log's time column, "
+                       "or give its sample time if it has none); available: " +
                            JoinNames(raw.names));
     }
     raw.names.push_back(options.time_column);
