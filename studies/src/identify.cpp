@@ -121,7 +121,8 @@ OutputErrorOptions ReadOutputError(const ConfigNode& e, int outputs) {
         Concat("expected a window >= 0 samples (0: chosen from the data), got ",
                o.covariance_bandwidth));
   }
-  o.max_iterations = e.Get<int>("max_iterations", o.max_iterations);
+  // An iteration costs about 0.1-0.3 s on a KUKA log: 10,000 are hours.
+  if (e.Has("max_iterations")) o.max_iterations = e["max_iterations"].AsInRange(0, 10000);
   o.function_tolerance = e.Get<double>("function_tolerance", o.function_tolerance);
   o.motor_equation_only = e.Get<bool>("motor_equation_only", false);
   o.continuity_tolerance = e.Get<double>("continuity_tolerance", o.continuity_tolerance);

@@ -77,6 +77,17 @@ TEST(IdentifyCommand, WritesParametersJsonWithEstimatesStdAndUnits) {
   EXPECT_NE(into.err.find("holds the input " + (dir / "identify.yaml").string()), std::string::npos)
       << into.err;
   EXPECT_EQ(ilc::ReadTextFile(dir / "identify.yaml"), config);
+  // An iteration limit beyond any use is refused at its key.
+  std::string endless = Config("J: {value: 0.08, lower: 0.0}");
+  endless.replace(endless.find("shooting_interval: 100}"), 23,
+                  "shooting_interval: 100, max_iterations: 1000000000}");
+  ilc::WriteFileAtomically(dir / "endless.yaml", endless);
+  const auto limit =
+      RunIlc({"identify", (dir / "endless.yaml").string(), "--out", (dir / "out2").string()}, dir);
+  EXPECT_EQ(limit.exit_code, 1);
+  EXPECT_NE(limit.err.find("field 'estimator.max_iterations': must be in [0, 10000]"),
+            std::string::npos)
+      << limit.err;
   fs::remove_all(dir);
 }
 
