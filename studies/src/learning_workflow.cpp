@@ -194,7 +194,11 @@ LearningDesign LoadLearningDesign(const fs::path& path) {
   return ParseLearningDesign(ConfigNode::LoadFile(path));
 }
 
-Eigen::MatrixXd ExtractErrors(const LearningDesign& design, const Log& trial_log) {
+namespace {
+
+// The trial log's samples, sampling and error columns against the design.
+// @throws ilc::InputError naming the log and what differs.
+void CheckTrialLog(const LearningDesign& design, const Log& trial_log) {
   LogLayout expected;
   expected.samples = design.samples;
   expected.sample_time = design.sample_time;
@@ -209,7 +213,15 @@ Eigen::MatrixXd ExtractErrors(const LearningDesign& design, const Log& trial_log
         internal::Concat(trial_log.NumSamples(), " samples, expected ", design.samples));
   }
   CheckCompatible(expected, trial_log, options);
-  Eigen::MatrixXd errors = trial_log.Gather(expected.columns);
+}
+
+}  // namespace
+
+Eigen::MatrixXd ExtractErrors(const LearningDesign& design, const Log& trial_log) {
+  CheckTrialLog(design, trial_log);
+  std::vector<std::string> columns;
+  for (const LearningChannelSpec& c : design.channels) columns.push_back(c.error_column);
+  Eigen::MatrixXd errors = trial_log.Gather(columns);
   for (std::size_t i = 0; i < design.channels.size(); ++i) {
     const auto col = static_cast<Eigen::Index>(i);
     if (!errors.col(col).allFinite()) {
@@ -315,7 +327,7 @@ UpdateSummary RunUpdate(const UpdateFiles& files) {
   const Log trial_log = ReadLog(files.log, read);
   // The log is checked against the design (samples, sampling, columns)
   // before anything of the design's size is allocated.
-  ExtractErrors(design, trial_log);
+  CheckTrialLog(design, trial_log);
   LearningState previous;
   if (files.state.empty() || !fs::exists(files.state, ec)) {
     previous = LearningState::Initial(design.Key());
