@@ -31,6 +31,7 @@ struct ExitStatus {
   int code = 0;
 };
 
+void RegisterCalibrateRobotCommand(CLI::App& app);
 void RegisterCompareCommand(CLI::App& app);
 void RegisterFilterCommand(CLI::App& app);
 void RegisterIdentifyCommand(CLI::App& app);

@@ -26,6 +26,7 @@ constexpr Register kCommands[] = {
     ilc::app::RegisterReproducePaperCommand,
     ilc::app::RegisterSimulateCommand,
     ilc::app::RegisterCompareCommand,
+    ilc::app::RegisterCalibrateRobotCommand,
     ilc::app::RegisterSweepCommand,
 };
 
