@@ -780,7 +780,9 @@ Figure SensitivityFigure(const RobotCalibrationResult& r) {
   return f;
 }
 
-// The scalar token that starts at (line, column) of `lines` (1-based).
+// The scalar token that starts at (line, column) of `lines` (1-based),
+// replaced by `value`; a comment after it keeps its column where the line
+// has room (at least one space before it).
 void ReplaceScalar(std::vector<std::string>* lines, std::size_t line, std::size_t column,
                    const std::string& value) {
   std::string& text = (*lines)[line - 1];
@@ -790,7 +792,31 @@ void ReplaceScalar(std::vector<std::string>* lines, std::size_t line, std::size_
          text[end] != ' ' && text[end] != '#' && text[end] != '\t') {
     ++end;
   }
-  text.replace(begin, end - begin, value);
+  std::size_t spaces_end = end;
+  while (spaces_end < text.size() && text[spaces_end] == ' ') ++spaces_end;
+  const bool comment_follows = spaces_end < text.size() && text[spaces_end] == '#' && spaces_end > end;
+  if (comment_follows) {
+    const std::size_t room = spaces_end - begin;
+    const std::size_t pad = room > value.size() ? room - value.size() : 1;
+    text.replace(begin, spaces_end - begin, value + std::string(pad, ' '));
+  } else {
+    text.replace(begin, end - begin, value);
+  }
+}
+
+// %.6g without the exponent's plus sign and leading zeros (4.347e6).
+std::string YamlNumber(double x) {
+  std::string s = Number(x);
+  const std::size_t e = s.find('e');
+  if (e == std::string::npos) return s;
+  std::string mantissa = s.substr(0, e), exponent = s.substr(e + 1);
+  std::string sign;
+  if (!exponent.empty() && (exponent[0] == '+' || exponent[0] == '-')) {
+    if (exponent[0] == '-') sign = "-";
+    exponent = exponent.substr(1);
+  }
+  while (exponent.size() > 1 && exponent[0] == '0') exponent = exponent.substr(1);
+  return mantissa + "e" + sign + exponent;
 }
 
 }  // namespace
@@ -808,7 +834,7 @@ std::string CalibratedParameterFileText(const std::string& source_text,
   std::vector<Edit> edits;
   auto edit = [&](const ConfigNode& node, double before, double after) {
     if (before == after) return;
-    edits.push_back({node.line(), node.column(), Number(after)});
+    edits.push_back({node.line(), node.column(), YamlNumber(after)});
   };
   const ConfigNode torsion = root["torsion"];
   edit(torsion["k3_nm_per_rad"], original.torsion.k3, calibrated.torsion.k3);
