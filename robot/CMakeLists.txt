@@ -9,4 +9,5 @@ ilc_add_library(robot SOURCES ${robot_sources} PUBLIC_LIBS ilc::core ilc::io)
 target_compile_definitions(ilc_robot PRIVATE
   ILC_SOURCE_ROBOT_PARAMETERS="${PROJECT_SOURCE_DIR}/data/robots/lcd_robot.yaml")
 install(FILES ${PROJECT_SOURCE_DIR}/data/robots/lcd_robot.yaml
+  ${PROJECT_SOURCE_DIR}/data/robots/lcd_robot_spec.yaml
   DESTINATION ${CMAKE_INSTALL_DATADIR}/ilc/robots)

@@ -1,3 +1,14 @@
+# CALIBRATED by `ilc calibrate-robot` (docs/calibration.md) from lcd_robot_spec.yaml:
+# the paper's serial ILC at 6.1 m, 20 iterations, fitted to the paper's figs. 8-9 with fig. 4 kept in its band.
+#   torsion_damping_ratio: 0.1 (range [0.02, 0.1], lcd_robot_spec.yaml: 0.0427029)
+#   coulomb_friction_percent: 0.5 (range [0.5, 4], lcd_robot_spec.yaml: 2)
+#   torsion_stiffness_scale: 1.15 (range [0.85, 1.15], lcd_robot_spec.yaml: 1)
+# Values changed: torsion (k3, k4, d3, d4) and drives (fmc_nm, flc) as these imply;
+# every other value is the source file's, with its origin in the comments below.
+# Targets met: not all (see the calibration's summary.json).
+# docs/calibration.md gives the run, the fit and the sensitivity table; the
+# specification's plant before this calibration is lcd_robot_spec.yaml.
+#
 # LCD substrate transfer robot: plant, nominal model, controller and sensors.
 #
 # Read by ilc::robot::LoadRobotParameters / LoadRobotConfig
@@ -46,14 +57,18 @@ torsion:                        # docs/robot.md, Torsion of the vertical links: 
   # 3.1 Hz. Both stiffnesses x1.35 and 1.6 s moves give [-6.3, +1.9] mm,
   # RMS 2.19 mm, spectral peak 0.56 Hz (97 % of the energy below 2 Hz),
   # torsional mode 3.49 Hz with Joint 6 extended, phi_e / (ph3 + ph4)
-  # correlation 0.994; at 1.6 m RMS 0.94 mm (tests/robot/task_test.cpp).
-  k3_nm_per_rad: 3.78e6         # Link 2 twist (Joint 3); 1.16e6 at the top (z3 = 2.25 m)
-  k4_nm_per_rad: 2.565e6        # Link 3 twist (Joint 4); 7.9e5 at the top
+  # correlation 0.994; at 1.6 m RMS 0.94 mm (lcd_robot_spec.yaml).
+  # Then x1.15 more by `ilc calibrate-robot` (torsion_stiffness_scale, range
+  # [0.85, 1.15], ended at its upper edge; docs/calibration.md): fig. 4
+  # [-6.13, +2.19] mm, RMS 1.97 mm, torsional mode 3.68 Hz.
+  k3_nm_per_rad: 4.347e6         # Link 2 twist (Joint 3); 1.34e6 at the top (z3 = 2.25 m)
+  k4_nm_per_rad: 2.94975e6       # Link 3 twist (Joint 4); 9.08e5 at the top
   l0_m: 1.0
-  # About 5 % damping of the first torsional mode at the top
-  # (d = 2 zeta sqrt(k_t I) with I ~ 850 kg m^2 for the start values).
-  d3_nms_per_rad: 2700
-  d4_nms_per_rad: 2200
+  # CALIBRATED: 10 % damping of each twist spring at the top, d = 2 zeta
+  # sqrt(k_t(2.25 m) I) with I = 850 kg m^2 (torsion_damping_ratio, range
+  # [0.02, 0.10], ended at its upper edge; lcd_robot_spec.yaml: about 4.3 %).
+  d3_nms_per_rad: 6743.61
+  d4_nms_per_rad: 5555.08
 
 friction:
   # Coulomb friction f sgn(v) is smoothed as f v / sqrt(v^2 + v_s^2); v_s is this
@@ -66,8 +81,10 @@ friction:
 # derive_drive_parameters.py: k_r1 N2^2 = k_r2 = 2 k_req with k_req giving
 # the locked-motor mode of docs/robot.md, Elastic drives, at the middle of the task (8, 10,
 # 15, 15, 25, 25 Hz), dampers for 4 % damping split the same way, Coulomb
-# friction 2 % and viscous 1 % of a rated motor torque (12, 12, 15, 10, 15,
-# 15 N m) on the motor and load sides, a little viscous loss on the
+# friction 0.5 % (CALIBRATED: coulomb_friction_percent, range [0.5, 4] %,
+# ended at its lower edge; lcd_robot_spec.yaml: 2 %) and viscous 1 % of a
+# rated motor torque (12, 12, 15, 10, 15, 15 N m) on the motor and load sides,
+# a little viscous loss on the
 # intermediate (the plant treats its inertia as negligible; see plant.h).
 drives:
   joint1:                       # carriage along X (prismatic)
@@ -82,8 +99,8 @@ drives:
     dm_nms_per_rad: 4.8e-4
     di_nms_per_rad: 0.024
     dl: 30                      # N s/m
-    fmc_nm: 0.24
-    flc: 60                     # N
+    fmc_nm: 0.06
+    flc: 15                     # N
   joint2:                       # Link 2 yaw (rotary)
     n1: 5
     n2: 30
@@ -96,8 +113,8 @@ drives:
     dm_nms_per_rad: 8.0e-4
     di_nms_per_rad: 0.01
     dl: 18                      # N m s/rad
-    fmc_nm: 0.24
-    flc: 36                     # N m
+    fmc_nm: 0.06
+    flc: 9                      # N m
   joint3:                       # lift of Link 3 (prismatic)
     n1: 3
     n2: 314.16                  # rad/m
@@ -110,8 +127,8 @@ drives:
     dm_nms_per_rad: 5.0e-4
     di_nms_per_rad: 2.25e-3
     dl: 444.1
-    fmc_nm: 0.3
-    flc: 282.7
+    fmc_nm: 0.075
+    flc: 70.686
   joint4:                       # lift of Link 4 (prismatic)
     n1: 3
     n2: 314.16
@@ -124,8 +141,8 @@ drives:
     dm_nms_per_rad: 3.33e-4
     di_nms_per_rad: 1.5e-3
     dl: 296.1
-    fmc_nm: 0.2
-    flc: 188.5
+    fmc_nm: 0.05
+    flc: 47.124
   joint5:                       # upper hand's arm (rotary)
     n1: 4
     n2: 20
@@ -138,8 +155,8 @@ drives:
     dm_nms_per_rad: 6.0e-4
     di_nms_per_rad: 4.8e-3
     dl: 3.84
-    fmc_nm: 0.3
-    flc: 24
+    fmc_nm: 0.075
+    flc: 6
   joint6:                       # lower hand's arm (rotary)
     n1: 4
     n2: 20
@@ -152,5 +169,5 @@ drives:
     dm_nms_per_rad: 6.0e-4
     di_nms_per_rad: 4.8e-3
     dl: 3.84
-    fmc_nm: 0.3
-    flc: 24
+    fmc_nm: 0.075
+    flc: 6

@@ -31,7 +31,8 @@ TEST(CalibrateRobot, ShortRunWritesTheCalibratedParameterFile) {
         "fit: {coulomb_friction_percent: [0.5, 4]}\n"
         "sensitivity: {points: 2, values: {move_s: [1.5, 1.6]}}\n"
         "study: {iterations: 1}\noptimizer: {max_evaluations: 3}\n");
-  const auto r = RunIlc({"calibrate-robot", "--config", (dir / "cal.yaml").string(), "--out",
+  const auto r = RunIlc({"calibrate-robot", "--config", (dir / "cal.yaml").string(), "--params",
+                         ILC_SOURCE_DIR "/data/robots/lcd_robot_spec.yaml", "--out",
                          (dir / "out").string()},
                         dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;

@@ -4,6 +4,7 @@ duplicated when a worker dies, resume, failed points, bad input."""
 import copy
 import json
 import os
+import pathlib
 import signal
 import subprocess
 
@@ -208,11 +209,13 @@ def test_robot_sweep_point_is_the_simulate_call_on_the_changed_file(cluster):
             "distributions": {"robot.torsion.k3_nm_per_rad": {"scale": [0.9, 1.1]},
                               "seed": {"integers": [1, 100]}}}
     records = ilc.sweep(spec, client=client)
+    shipped = pathlib.Path(__file__).resolve().parents[2] / "data" / "robots" / "lcd_robot.yaml"
+    shipped_k3 = _load_file(str(shipped))["torsion"]["k3_nm_per_rad"]
     for record in records:
         params = record["result"]["options"]["params"]
         value = record["params"]["robot.torsion.k3_nm_per_rad"]
         assert _load_file(params)["torsion"]["k3_nm_per_rad"] == value
-        assert abs(value / 3.78e6 - 1) <= 0.1
+        assert abs(value / shipped_k3 - 1) <= 0.1
         serial = ilc.simulate(height=3.1, seed=record["params"]["seed"], params=params)
         assert strip_timings(record["result"]) == strip_timings(dict(serial))
     assert records[0]["result"]["tip_x_rms_mm"] != records[1]["result"]["tip_x_rms_mm"]

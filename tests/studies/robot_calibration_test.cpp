@@ -22,7 +22,8 @@ using namespace ilc::studies;
 using ::testing::HasSubstr;
 using ::testing::Not;
 
-const char* kParams = ILC_SOURCE_DIR "/data/robots/lcd_robot.yaml";
+// The calibration's input: the specification's plant (friction 2 %).
+const char* kParams = ILC_SOURCE_DIR "/data/robots/lcd_robot_spec.yaml";
 
 robot::RobotParameters Shipped() { return robot::LoadRobotParameters(kParams); }
 
@@ -238,7 +239,7 @@ TEST(RobotCalibration, EdgesExcludedStartsAndMissedTargetsAreReported) {
   std::string all;
   for (const std::string& w : r.warnings) all += w + "\n";
   EXPECT_THAT(all, HasSubstr("fit.coulomb_friction_percent: the range [2.5, 4] excludes the value "
-                             "of lcd_robot.yaml, 2"));
+                             "of lcd_robot_spec.yaml, 2"));
   EXPECT_THAT(all, HasSubstr("fit.coulomb_friction_percent: ended at the lower edge of its range "
                              "[2.5, 4] (2.5)"));
   EXPECT_THAT(all, HasSubstr("target rms_last_mm <= 0.22 not reached"));

@@ -113,8 +113,10 @@ TEST(RobotComparisonModel, PredictsTheResponseToANewCorrection) {
   const Eigen::MatrixXd predicted = Simulate(id.model, u);
   for (int p = 0; p < 2; ++p) {
     const double nrmse = (measured.col(p) - predicted.col(p)).norm() / measured.col(p).norm();
-    // Measured with these bumps: about 0.2 (delta') and 0.1 (phi_e).
-    EXPECT_LT(nrmse, p == 0 ? 0.3 : 0.15) << "output " << p;
+    // Measured with these bumps: 0.2 (delta') and 0.17 (phi_e) on the
+    // default plant (0.1 for phi_e on lcd_robot_spec.yaml, whose 2 %
+    // friction and 4.3 % twist damping the 2x2 modal model fits better).
+    EXPECT_LT(nrmse, p == 0 ? 0.3 : 0.2) << "output " << p;
     RecordProperty(p == 0 ? "nrmse_delta_prime" : "nrmse_phi_e", std::to_string(nrmse));
   }
 }
