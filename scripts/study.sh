@@ -67,5 +67,11 @@ fi
 if "$ilc" --help | grep -q "compare"; then
   echo "== robot study: norm-optimal ILC against the paper's scheme"
   "$ilc" compare --out "$out/compare"
+  echo "== robot study: the comparison at three heights on both plants (docs/calibration.md)"
+  "$ilc" compare --heights 6.1,4.6,3.1 --constrained-backend ipm --quiet --out "$out/compare_heights"
+  "$ilc" compare --heights 6.1,4.6,3.1 --constrained-backend ipm --quiet \
+    --params "$root/data/robots/lcd_robot_spec.yaml" --out "$out/compare_heights_spec"
+  python3 "$root/scripts/compare_plants.py" calibrated="$out/compare_heights" \
+    spec="$out/compare_heights_spec" --markdown "$out/compare_plants.md"
 fi
 echo "study written to $out"
