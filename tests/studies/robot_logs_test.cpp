@@ -3,6 +3,10 @@
 // Joints 1 and 2 against eq. (4) of the plant's two-stage drives
 // (MakeEquivalentDrive of data/robots/lcd_robot.yaml), and the torsional
 // link mode against the plant's column stiffnesses (docs/robot.md, Torsion of the vertical links).
+// The values marked "measured" in the comments were taken on the previous
+// default, data/robots/lcd_robot_spec.yaml (4x the Coulomb friction, 4.3 %
+// twist damping); where the calibrated default moved one past an
+// assertion's bound the comment gives both.
 #include <gtest/gtest.h>
 
 #include <algorithm>
