@@ -5,7 +5,7 @@ set(ilc_python_env
   "ILC_BINARY=$<TARGET_FILE:ilc>"
   "OPENBLAS_NUM_THREADS=1"
   "PYTHONDONTWRITEBYTECODE=1")
-foreach(name arrays workflows sweep)
+foreach(name arrays workflows sweep compare_plants)
   add_test(NAME python.${name}
     COMMAND ${PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider
       ${CMAKE_CURRENT_SOURCE_DIR}/test_${name}.py
