@@ -2,9 +2,10 @@
 """Overhead and scaling of ilc.sweep on a Dask LocalCluster.
 
 A point is an LTI sandbox run (norm-optimal ILC, Riccati, on the
-non-minimum-phase plant of examples/lti/nmp_norm_optimal.yaml) whose trial
-count is calibrated so that one run takes about --point-seconds (1 s) in
-this process. M points are run
+non-minimum-phase plant of examples/lti/nmp_norm_optimal.yaml) of 20
+trials whose reference length is calibrated so that one run takes about
+--point-seconds (1 s) in this process: a summary of a few kB, as a robot
+study's or a tuning point's. M points are run
   - serially in this process (the reference time per point t1),
   - as a sweep on a LocalCluster of 1 worker process, and of 2,
 with the cluster started before the clock (its start-up is reported
@@ -12,7 +13,11 @@ apart). Overhead per point = (T_sweep,1 - T_serial) / M, as a fraction of
 t1 (target <= 5 %); speed-up = T_sweep,1 / T_sweep,2 (target >= 1.8 on 2
 cores). The workers' CPU time over each sweep's wall time says how many
 cores they got: on a machine shared with other work the speed-up is bounded
-by it, not by the sweep. Writes benchmarks/results/sweep_benchmark.json.
+by it, not by the sweep. The same is measured for points whose summary is
+large (--heavy: 200 samples and about 18,000 trials a point, a 3.9 MB
+summary.json that the worker parses and the client writes), where moving
+the summary is most of the overhead. Writes
+benchmarks/results/sweep_benchmark.json.
 
   PYTHONPATH=build/python OPENBLAS_NUM_THREADS=1 /usr/bin/python3 benchmarks/sweep_benchmark.py
 """
@@ -54,26 +59,47 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--points", type=int, default=12)
     parser.add_argument("--point-seconds", type=float, default=1.0)
-    parser.add_argument("--out", default=os.path.join(os.path.dirname(os.path.abspath(__file__)),
-                                                      "results", "sweep_benchmark.json"))
+    parser.add_argument("--heavy", action="store_true",
+                        help="points with a 3.9 MB summary (many short trials)")
+    parser.add_argument("--out", default=None,
+                        help="JSON output (default benchmarks/results/sweep_benchmark.json, "
+                        "sweep_benchmark_heavy.json with --heavy)")
     args = parser.parse_args()
+    if args.out is None:
+        args.out = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results",
+                                "sweep_benchmark_heavy.json" if args.heavy else
+                                "sweep_benchmark.json")
 
     folder = tempfile.mkdtemp(prefix="ilc-sweep-benchmark-")
-    reference = os.path.join(folder, "reference.csv")
-    t = np.arange(200) * 0.01
-    s = np.clip((t - 0.5) / 1.0, 0, 1)
-    with open(reference, "w") as f:
-        f.write("t,y\n")
-        for a, b in zip(t, 10 * s**3 - 15 * s**4 + 6 * s**5):
-            f.write(f"{a!r},{b!r}\n")
 
-    # Calibrate the trial count to about point_seconds a run.
-    probe = 1000
-    start = time.perf_counter()
-    ilc.lti(config(reference, probe))
-    per_trial = (time.perf_counter() - start) / probe
-    trials = max(10, int(args.point_seconds / per_trial))
+    def write_reference(samples):
+        path = os.path.join(folder, f"reference_{samples}.csv")
+        t = np.arange(samples) * 0.01
+        s = np.clip((t - 0.5) / (t[-1] - 1.0), 0, 1)
+        with open(path, "w") as f:
+            f.write("t,y\n")
+            for a, b in zip(t, 10 * s**3 - 15 * s**4 + 6 * s**5):
+                f.write(f"{a!r},{b!r}\n")
+        return path
+
+    if args.heavy:
+        # Calibrate the trial count of 200-sample trials to about point_seconds.
+        reference = write_reference(200)
+        probe = 1000
+        start = time.perf_counter()
+        ilc.lti(config(reference, probe))
+        per_trial = (time.perf_counter() - start) / probe
+        trials = max(10, int(args.point_seconds / per_trial))
+    else:
+        # Calibrate the length of 20 trials to about point_seconds.
+        trials = 20
+        probe = 5000
+        start = time.perf_counter()
+        ilc.lti(config(write_reference(probe), trials))
+        per_sample = (time.perf_counter() - start) / probe
+        reference = write_reference(max(200, int(args.point_seconds / per_sample)))
     base = config(reference, trials)
+    samples = sum(1 for _ in open(reference)) - 1
     values = [1e-3 * (1 + 0.01 * i) for i in range(args.points)]
     spec = {"command": "lti", "base": base, "grid": {"law.S": values}}
 
@@ -98,7 +124,7 @@ def main():
         if workers == 1:
             # The sweep's own cost per point, nearly free of the point's work:
             # 40 runs of 2 trials (about 1 ms each) through the same path.
-            tiny = {"command": "lti", "base": config(reference, 2),
+            tiny = {"command": "lti", "base": config(write_reference(200), 2),
                     "grid": {"law.S": [1e-3 * (1 + 0.01 * i) for i in range(40)]}}
             start = time.perf_counter()
             ilc.sweep(tiny, client=client)
@@ -126,6 +152,8 @@ def main():
                     "python": platform.python_version()},
         "points": args.points,
         "trials_per_point": trials,
+        "samples_per_trial": samples,
+        "summary_bytes_per_point": len(json.dumps(records[0]["result"])),
         "serial_s": serial,
         "serial_per_point_s": t1,
         "sweep_1_worker_s": results[1]["sweep_s"],

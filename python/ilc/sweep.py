@@ -666,6 +666,30 @@ def _package_parent():
     return os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
+# Whether the user's environment set glibc's trim threshold (captured before
+# a Nanny of this process can set it, see _keep_malloc_dynamic).
+_USER_MALLOC_TRIM = os.environ.get("MALLOC_TRIM_THRESHOLD_")
+
+
+def _keep_malloc_dynamic():
+    """Dask's Nanny starts worker processes with MALLOC_TRIM_THRESHOLD_=65536
+    (distributed.nanny.pre-spawn-environ, to hand memory back to the OS) and
+    sets it in this process's environment too. Any such setting turns off
+    glibc's dynamic mmap threshold (mallopt(3), M_MMAP_THRESHOLD), so every
+    allocation above 128 kB of a point's C++ run is mapped and unmapped
+    again: page faults on every touch. Measured on an LTI point with 88,584
+    samples a trial: 0.35 s CPU a run without it, 0.65 s with it. The
+    workers of the sweep's own LocalCluster start without it (unless the
+    user's environment sets it); an existing cluster's workers are
+    configured by whoever started them (docs/python.md)."""
+    import dask
+    environ = dict(dask.config.get("distributed.nanny.pre-spawn-environ", default={}) or {})
+    if _USER_MALLOC_TRIM is None:
+        environ.pop("MALLOC_TRIM_THRESHOLD_", None)
+        os.environ.pop("MALLOC_TRIM_THRESHOLD_", None)
+    dask.config.set({"distributed.nanny.pre-spawn-environ": environ})
+
+
 def _connect(workers, scheduler, timeout=5.0):
     """(client, cluster or None). Worker processes of a LocalCluster get
     OPENBLAS_NUM_THREADS=1, one thread each and this package on their path."""
@@ -692,6 +716,7 @@ def _connect(workers, scheduler, timeout=5.0):
                                 or workers < 1):
         raise SweepError(f"--workers must be an integer >= 1, got {workers!r}")
     n = workers or os.cpu_count() or 1
+    _keep_malloc_dynamic()
     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                            dashboard_address=":0", silence_logs=logging.ERROR,
                            env={"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1",

@@ -219,3 +219,20 @@ def test_robot_sweep_point_is_the_simulate_call_on_the_changed_file(cluster):
         serial = ilc.simulate(height=3.1, seed=record["params"]["seed"], params=params)
         assert strip_timings(record["result"]) == strip_timings(dict(serial))
     assert records[0]["result"]["tip_x_rms_mm"] != records[1]["result"]["tip_x_rms_mm"]
+
+
+def test_workers_keep_glibc_dynamic_mmap_threshold(cluster):
+    """Dask's Nanny would start the workers with MALLOC_TRIM_THRESHOLD_=65536
+    (its distributed.nanny.pre-spawn-environ), which turns off glibc's
+    dynamic mmap threshold and nearly doubles a point's CPU time (an LTI
+    point of 88,584 samples a trial: 0.35 -> 0.65 s); the sweep's cluster
+    starts them without it."""
+    import distributed
+    import yaml
+    client, _ = cluster
+    shipped = yaml.safe_load(open(os.path.join(os.path.dirname(distributed.__file__),
+                                               "distributed.yaml")))
+    # What an unmodified Nanny would set (so that this test can fail).
+    assert "MALLOC_TRIM_THRESHOLD_" in shipped["distributed"]["nanny"]["pre-spawn-environ"]
+    values = client.run(lambda: os.environ.get("MALLOC_TRIM_THRESHOLD_"))
+    assert len(values) == 2 and all(v is None for v in values.values())
