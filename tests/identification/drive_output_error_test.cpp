@@ -260,7 +260,7 @@ TEST(TwoMassDrive, NoiseFreeStiffnessAndDampingRecovered) {
 
 // --- Two-stage plant seen as an equivalent two-mass drive (eq. 4) -------------
 
-// Joint 2 of data/robots/lcd_robot.yaml with a 500 kg m^2 load, simulated as
+// Joint 2 of data/robots/lcd_robot_spec.yaml with a 500 kg m^2 load, simulated as
 // the two-stage drive of eqs. (1)-(3); identified with the two-mass model.
 Eigen::VectorXd JointTwoStageTruth() {
   using S = TwoStageDrive;

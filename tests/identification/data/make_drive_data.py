@@ -9,7 +9,7 @@ torque and the positions, noise-free:
   rigid_drive.csv     t, u, q                         (rigid drive with friction)
   two_mass_drive.csv  t, u, theta_m, theta_l          (two-mass drive, eqs. 5-6)
   two_stage_drive.csv t, u, theta_m, theta_l          (two-stage drive, eqs. 1-3,
-                      Joint 2 of data/robots/lcd_robot.yaml with a 500 kg m^2 load)
+                      Joint 2 of data/robots/lcd_robot_spec.yaml with a 500 kg m^2 load)
 
 Models (S(v) = tanh(v / v_s), v_s = 0.01 rad/s on the load side, v_s N on
 the motor side):
@@ -106,7 +106,7 @@ def two_mass():
 
 
 def two_stage():
-    # Joint 2 of data/robots/lcd_robot.yaml; load inertia for the 10 Hz
+    # Joint 2 of data/robots/lcd_robot_spec.yaml; load inertia for the 10 Hz
     # locked-motor mode of the equivalent drive.
     Jm, dm, fmc = 4.0e-3, 8.0e-4, 0.24
     N1, kr1, dr1 = 5.0, 4392.0, 5.592
