@@ -31,6 +31,7 @@
 #include <memory>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
 #include <fstream>
 #include <iostream>
@@ -636,6 +637,36 @@ void BM_NaiveTrial(benchmark::State& state) {
       (u1.head(free) - du.head(free)).cwiseAbs().maxCoeff() / u1.head(free).cwiseAbs().maxCoeff();
 }
 
+// ------------------------------------------------------ bandwidth reference
+
+// What the machine reads from memory: the sum of a buffer of doubles
+// (bytes given), eight independent accumulators so that the loop waits on
+// memory, not on the adds. At 64 MB (larger than any cache here) this is
+// the read bandwidth the LTV trial's sweeps compete for; the counter
+// bytes_per_second (Google Benchmark's SetBytesProcessed) is the measure,
+// and bytes / bytes_per_second the time of one pass. Smaller sizes show
+// the caches.
+void BM_StreamRead(benchmark::State& state) {
+  const auto bytes = static_cast<std::size_t>(state.range(0));
+  const std::size_t count = bytes / sizeof(double);
+  std::vector<double> buffer(count);
+  for (std::size_t i = 0; i < count; ++i) buffer[i] = 1.0 + 1e-9 * static_cast<double>(i % 1000);
+  double total = 0.0;
+  for (auto _ : state) {
+    double a[8] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+    const double* x = buffer.data();
+    for (std::size_t i = 0; i + 8 <= count; i += 8) {
+      for (int j = 0; j < 8; ++j) a[j] += x[i + static_cast<std::size_t>(j)];
+    }
+    total = ((a[0] + a[1]) + (a[2] + a[3])) + ((a[4] + a[5]) + (a[6] + a[7]));
+    benchmark::DoNotOptimize(total);
+  }
+  state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations()) *
+                          static_cast<std::int64_t>(bytes));
+  state.counters["bytes"] = static_cast<double>(bytes);
+  state.counters["sum_error"] = std::abs(total - static_cast<double>(count)) / static_cast<double>(count);
+}
+
 // ------------------------------------------------------------------ grids
 
 // The cross through (n, m) = (20, 2): n in {4, 20, 40} at m = 2 and m in
@@ -712,6 +743,14 @@ void RegisterAll() {
                                             backend),
                c);
     }
+  }
+  // The read bandwidth the LTV trial's sweeps are bound by: 1 MB and 8 MB
+  // (caches), 64 MB (memory, about what the trial reads at N = 1e4).
+  for (const std::int64_t bytes : {1 << 20, 8 << 20, 16 << 20, 32 << 20, 64 << 20}) {
+    benchmark::RegisterBenchmark("Reference/StreamRead", BM_StreamRead)
+        ->Arg(bytes)
+        ->ArgName("bytes")
+        ->Unit(benchmark::kMillisecond);
   }
   // The naive fixed-size sweep beside the LTV Riccati law of the same size.
   for (const Eigen::Index N : {1'000, 10'000, 100'000}) {
