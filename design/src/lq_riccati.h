@@ -179,15 +179,31 @@ class LqRiccati {
   }
   Eigen::Map<const MatYX> C(Eigen::Index t) const { return Eigen::Map<const MatYX>(CD1(t), p, nx); }
   Eigen::Map<const MatYU> D(Eigen::Index t) const { return Eigen::Map<const MatYU>(CD2(t), p, m); }
-  /// Asks the memory system for stage t's [A B] (LTV: each stage's model
-  /// is a separate allocation, which the hardware prefetchers do not
-  /// follow; the sweeps would wait on memory at every stage).
-  void Prefetch(Eigen::Index t) const {
-    if (lti || t < 0 || t >= T) return;
-    const char* a = reinterpret_cast<const char*>(F1(t));
-    const char* b = reinterpret_cast<const char*>(F2(t));
-    for (Eigen::Index i = 0; i < nx * nx * 8; i += 64) __builtin_prefetch(a + i);
-    for (Eigen::Index i = 0; i < nx * m * 8; i += 64) __builtin_prefetch(b + i);
+  /// Asks the memory system for what a sweep reads at stage t: the model
+  /// [A B] always, [C D] with `output`, the gains K_t^T and L_t with
+  /// `gains` (LTV: each stage's model matrix is a separate allocation,
+  /// which the hardware prefetchers do not follow; without this the sweeps
+  /// wait on memory at every stage, a cache miss on C_t alone costing
+  /// about a sixth of a trial).
+  void Prefetch(Eigen::Index t, bool output = false, bool gains = false) const {
+    if (t < 0 || t >= T) return;
+    if (!lti) {
+      Touch(F1(t), nx * nx);
+      Touch(F2(t), nx * m);
+      if (output) {
+        Touch(CD1(t), p * nx);
+        Touch(CD2(t), p * m);
+      }
+    }
+    if (gains) {
+      Touch(K_.data() + t * m * nx, m * nx);
+      Touch(L_.data() + t * m * m, m * m);
+    }
+  }
+  static void Touch(const double* x, Eigen::Index count) {
+    const char* a = reinterpret_cast<const char*>(x);
+    for (Eigen::Index i = 0; i < count * 8; i += 64) __builtin_prefetch(a + i);
+    __builtin_prefetch(a + count * 8 - 1);
   }
   /// Qy at stage t (zero where the output is not weighted).
   Eigen::Map<const MatYY> Qy(Eigen::Index t) const {
@@ -216,7 +232,7 @@ class LqRiccati {
     VecY& wy = wy_;
     const int inx = static_cast<int>(nx), im = static_cast<int>(m), ip = static_cast<int>(p);
     for (Eigen::Index t = T - 1; t >= 0; --t) {
-      Prefetch(t - 1);
+      Prefetch(t - 1, /*output=*/true);
       const bool input = HasInput(t);
       const bool output = HasOutput(t);
       // The extras first (they add to Qy~), then
@@ -318,7 +334,7 @@ class LqRiccati {
     pv_.setZero();
     VecU& r = r_;
     for (Eigen::Index t = T - 1; t >= 0; --t) {
-      Prefetch(t - 2);
+      Prefetch(t - 2, /*output=*/true, /*gains=*/true);
       r.setZero();
       linear(t, pn_, r);  // pn_ = q_t
       kernels::MulFt(inx, inx, im, F1(t), F2(t), pv_.data(), y_.data());  // [A^T pv; B^T pv]
@@ -347,7 +363,7 @@ class LqRiccati {
     xv.setZero();
     VecU& v = v_;
     for (Eigen::Index t = 0; t < T; ++t) {
-      Prefetch(t + 2);
+      Prefetch(t + 2, /*output=*/false, /*gains=*/true);
       const bool input = HasInput(t);
       if (input) {
         v = Eigen::Map<const VecU>(kff_.data() + t * m, m);
