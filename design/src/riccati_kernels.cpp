@@ -55,23 +55,40 @@ void EigenGram(int r, int c1, int c2, const double* P, const double* F1, const d
 
 }  // namespace
 
+namespace generic {
+
 void Gram(int r, int c1, int c2, const double* P, const double* F1, const double* F2, int rt,
           const double* Pt, const double* T1, const double* T2, double* work, double* G) {
-  if (kAvx2 && avx2::Gram(r, c1, c2, P, F1, F2, rt, Pt, T1, T2, work, G)) return;
   EigenGram(r, c1, c2, P, F1, F2, work, G, false);
   if (rt > 0) EigenGram(rt, c1, c2, Pt, T1, T2, work, G, true);
 }
 
 void MulFt(int r, int c1, int c2, const double* F1, const double* F2, const double* x, double* y) {
-  if (kAvx2 && avx2::MulFt(r, c1, c2, F1, F2, x, y)) return;
   Vec(y, c1).noalias() = ConstMap(F1, r, c1).transpose() * ConstVec(x, r);
   if (c2 > 0) Vec(y + c1, c2).noalias() = ConstMap(F2, r, c2).transpose() * ConstVec(x, r);
 }
 
 void MulF(int r, int c1, int c2, const double* F1, const double* F2, const double* z, double* y) {
-  if (kAvx2 && avx2::MulF(r, c1, c2, F1, F2, z, y)) return;
   Vec(y, r).noalias() = ConstMap(F1, r, c1) * ConstVec(z, c1);
   if (c2 > 0) Vec(y, r).noalias() += ConstMap(F2, r, c2) * ConstVec(z + c1, c2);
+}
+
+}  // namespace generic
+
+void Gram(int r, int c1, int c2, const double* P, const double* F1, const double* F2, int rt,
+          const double* Pt, const double* T1, const double* T2, double* work, double* G) {
+  if (kAvx2 && avx2::Gram(r, c1, c2, P, F1, F2, rt, Pt, T1, T2, work, G)) return;
+  generic::Gram(r, c1, c2, P, F1, F2, rt, Pt, T1, T2, work, G);
+}
+
+void MulFt(int r, int c1, int c2, const double* F1, const double* F2, const double* x, double* y) {
+  if (kAvx2 && avx2::MulFt(r, c1, c2, F1, F2, x, y)) return;
+  generic::MulFt(r, c1, c2, F1, F2, x, y);
+}
+
+void MulF(int r, int c1, int c2, const double* F1, const double* F2, const double* z, double* y) {
+  if (kAvx2 && avx2::MulF(r, c1, c2, F1, F2, z, y)) return;
+  generic::MulF(r, c1, c2, F1, F2, z, y);
 }
 
 bool Accelerated(int r) { return kAvx2 && avx2::Supports(r); }

@@ -21,7 +21,7 @@
 // function with external linkage that another translation unit could
 // share), takes and returns only pointers and sizes, and implements the
 // products with AVX2/FMA intrinsics for fixed row counts r (its table:
-// 1, 2, 4, 6, 16, 18, 20, 22). They run only if the CPU reports AVX2 and FMA
+// 1, 2, 4, 6, 16, 18, 20, 22, 24, 26, 28). They run only if the CPU reports AVX2 and FMA
 // (checked once at start-up with __builtin_cpu_supports); otherwise, and
 // for every other r, Eigen's baseline kernels run. The two paths agree to
 // rounding (FMA contracts the products; the sums run in another order).
@@ -44,5 +44,15 @@ void MulF(int r, int c1, int c2, const double* F1, const double* F2, const doubl
 
 /// True if the AVX2/FMA kernels run on this CPU for r rows.
 bool Accelerated(int r);
+
+/// The same products on Eigen's baseline kernels alone, whatever the CPU
+/// and size (what the dispatch above falls back to; for the tests that
+/// compare the two paths).
+namespace generic {
+void Gram(int r, int c1, int c2, const double* P, const double* F1, const double* F2, int rt,
+          const double* Pt, const double* T1, const double* T2, double* work, double* G);
+void MulFt(int r, int c1, int c2, const double* F1, const double* F2, const double* x, double* y);
+void MulF(int r, int c1, int c2, const double* F1, const double* F2, const double* z, double* y);
+}  // namespace generic
 
 }  // namespace ilc::design::internal::kernels

@@ -282,8 +282,10 @@ struct Rows {
 
 // Calls f(Rows<R>{}) for the row counts R with kernels: the plain and
 // augmented states of two-channel problems (4, 6 of the tests' plant;
-// 16, 18 of the robot comparison's model, 20 with its low-pass bank; 20, 22
-// of the benchmark's) and p = 1, 2 output rows; false for others.
+// 16, 18 of the robot comparison's model, 20 with its low-pass bank; 24, 26
+// of the robot's constrained model; 20, 22 of the benchmark's), p = 1, 2
+// output rows, and the packed closed-loop stage matrices of n + 4 rows
+// (20, 24 and 28 for n = 16, 20, 24 at m = p = 2); false for others.
 template <class F>
 bool WithRows(int r, F&& f) {
   switch (r) {
@@ -295,6 +297,9 @@ bool WithRows(int r, F&& f) {
     case 18: f(Rows<18>{}); return true;
     case 20: f(Rows<20>{}); return true;
     case 22: f(Rows<22>{}); return true;
+    case 24: f(Rows<24>{}); return true;
+    case 26: f(Rows<26>{}); return true;
+    case 28: f(Rows<28>{}); return true;
     default: return false;
   }
 }

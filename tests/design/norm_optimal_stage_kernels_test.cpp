@@ -1,7 +1,9 @@
 // The Riccati stage products at sizes with SIMD kernels (n = 20 states and
 // 22 with the rate bounds' augmented state, m = p = 2, the benchmark's
-// sizes; n = 16 and 18, the robot comparison's model) and at a size
-// without them (n = 7, Eigen's kernels): the LTV
+// sizes; n = 16 and 18, the robot comparison's model; n = 24 and 26, the
+// robot's constrained model; the LTV law's packed closed-loop stage
+// matrices of n + 4 rows) and at a size without them (n = 7, Eigen's
+// kernels): the LTV
 // Riccati law against the dense lifted solution, and the interior-point
 // method against Ipopt, on a random stable 20-state model.
 #include <gtest/gtest.h>
@@ -84,7 +86,7 @@ Eigen::VectorXd Solve(NormOptimalBackend backend, const LiftedSystem& sys,
 // The LTV Riccati law equals the dense lifted normal equations to 1e-10 of
 // the largest input change, with and without the SIMD sizes.
 TEST(NormOptimalStageKernels, LtvRiccatiEqualsDenseLifted) {
-  for (const Eigen::Index n : {20, 16, 7}) {
+  for (const Eigen::Index n : {20, 16, 24, 7}) {
     const Eigen::Index N = 150;
     const LiftedSystem sys(RandomLtv(n, N, 11u + static_cast<unsigned>(n)));
     const Eigen::VectorXd u = 0.1 * Eigen::VectorXd::Ones(2 * N);
@@ -100,7 +102,7 @@ TEST(NormOptimalStageKernels, LtvRiccatiEqualsDenseLifted) {
 }
 
 // Box bounds (plain state, n rows) and rate bounds (augmented, n + 2 rows)
-// on the LTV model, n = 20 and 16: the interior-point method and Ipopt
+// on the LTV model, n = 20, 16 and 24: the interior-point method and Ipopt
 // agree on u to 1e-6 of its largest entry, and some bounds are active.
 class InteriorPointAtKernelSizes : public ::testing::TestWithParam<int> {};
 
@@ -130,7 +132,7 @@ TEST_P(InteriorPointAtKernelSizes, AgreesWithIpopt) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(States, InteriorPointAtKernelSizes, ::testing::Values(20, 16));
+INSTANTIATE_TEST_SUITE_P(States, InteriorPointAtKernelSizes, ::testing::Values(20, 16, 24));
 
 }  // namespace
 }  // namespace ilc::design

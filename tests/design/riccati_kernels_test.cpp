@@ -1,0 +1,77 @@
+// The dense stage products of the LTV Riccati recursion (riccati_kernels.h)
+// at every row count of the SIMD table, against Eigen's baseline path on
+// the same seeded random data: G = F^T P F + T^T Pt T, F^T x and F z agree
+// to 1e-12 of their scale. Includes the robot's constrained model (24
+// states, 26 with the rate bounds' augmented state) and the packed
+// closed-loop stage matrices of n + p + m rows (24, 28 for n = 20, 24).
+#include <gtest/gtest.h>
+
+#include <Eigen/Core>
+#include <random>
+#include <vector>
+
+#include "riccati_kernels.h"
+
+namespace ilc::design::internal::kernels {
+namespace {
+
+Eigen::MatrixXd Random(Eigen::Index r, Eigen::Index c, std::mt19937* rng) {
+  std::normal_distribution<double> normal;
+  Eigen::MatrixXd M(r, c);
+  for (Eigen::Index j = 0; j < c; ++j) {
+    for (Eigen::Index i = 0; i < r; ++i) M(i, j) = normal(*rng);
+  }
+  return M;
+}
+
+class StageKernels : public ::testing::TestWithParam<int> {};
+
+TEST_P(StageKernels, EqualEigensPath) {
+  const int r = GetParam();
+  std::mt19937 rng(1234u + static_cast<unsigned>(r));
+  for (const int c2 : {0, 1, 2}) {
+    const int c1 = r, k = c1 + c2, rt = 2;
+    const Eigen::MatrixXd X = Random(r, r, &rng), Xt = Random(rt, rt, &rng);
+    const Eigen::MatrixXd P = X * X.transpose(), Pt = Xt * Xt.transpose();
+    const Eigen::MatrixXd F1 = Random(r, c1, &rng), F2 = Random(r, c2 > 0 ? c2 : 1, &rng);
+    const Eigen::MatrixXd T1 = Random(rt, c1, &rng), T2 = Random(rt, c2 > 0 ? c2 : 1, &rng);
+    std::vector<double> work(static_cast<std::size_t>((r + rt) * k));
+    Eigen::MatrixXd G(k, k), G0(k, k);
+    Gram(r, c1, c2, P.data(), F1.data(), F2.data(), rt, Pt.data(), T1.data(), T2.data(),
+         work.data(), G.data());
+    generic::Gram(r, c1, c2, P.data(), F1.data(), F2.data(), rt, Pt.data(), T1.data(), T2.data(),
+                  work.data(), G0.data());
+    // And a third method: the dense product written out.
+    Eigen::MatrixXd F(r, k), T(rt, k);
+    F << F1, F2.leftCols(c2);
+    T << T1, T2.leftCols(c2);
+    const Eigen::MatrixXd dense = F.transpose() * P * F + T.transpose() * Pt * T;
+    const double scale = dense.cwiseAbs().maxCoeff();
+    EXPECT_LE((G - G0).cwiseAbs().maxCoeff(), 1e-12 * scale) << "r = " << r << ", c2 = " << c2;
+    EXPECT_LE((G - dense).cwiseAbs().maxCoeff(), 1e-12 * scale) << "r = " << r << ", c2 = " << c2;
+    EXPECT_EQ((G - G.transpose()).cwiseAbs().maxCoeff(), 0.0) << "G not exactly symmetric";
+
+    const Eigen::VectorXd x = Random(r, 1, &rng), z = Random(k, 1, &rng);
+    Eigen::VectorXd y(k), y0(k), w(r), w0(r);
+    MulFt(r, c1, c2, F1.data(), F2.data(), x.data(), y.data());
+    generic::MulFt(r, c1, c2, F1.data(), F2.data(), x.data(), y0.data());
+    EXPECT_LE((y - y0).cwiseAbs().maxCoeff(), 1e-12 * y0.cwiseAbs().maxCoeff()) << "r = " << r;
+    MulF(r, c1, c2, F1.data(), F2.data(), z.data(), w.data());
+    generic::MulF(r, c1, c2, F1.data(), F2.data(), z.data(), w0.data());
+    EXPECT_LE((w - w0).cwiseAbs().maxCoeff(), 1e-12 * w0.cwiseAbs().maxCoeff()) << "r = " << r;
+  }
+#if defined(__GNUC__) && defined(__x86_64__)
+  if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) {
+    EXPECT_TRUE(Accelerated(r)) << "no SIMD kernel for " << r << " rows";
+  }
+#endif
+}
+
+INSTANTIATE_TEST_SUITE_P(Rows, StageKernels,
+                         ::testing::Values(1, 2, 4, 6, 16, 18, 20, 22, 24, 26, 28));
+
+// A size outside the table runs Eigen's path (and says so).
+TEST(StageKernels, OtherSizesAreNotAccelerated) { EXPECT_FALSE(Accelerated(7)); }
+
+}  // namespace
+}  // namespace ilc::design::internal::kernels
