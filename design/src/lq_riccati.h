@@ -39,17 +39,95 @@
 // the forward sweep by [A B]; an LTV sweep prefetches the next stages'
 // models. The small products (m, p wide) are fixed-size Eigen for the
 // sizes dispatched by the callers (NX, NU, NY) and dynamic otherwise.
+//
+// Packed (Build with pack; the unconstrained time-varying law, whose
+// factorisation serves every trial): Factor stores, instead of the gains,
+// one contiguous block per stage with the closed-loop matrix
+//   M_t = [A + B K, B; C + D K, D; K, I]   ((n + p + m) x (n + m))
+// and L_t, in time order (see Pack). A trial (SolvePacked) then reads
+// nothing but these blocks: one product with M_t^T per stage backward and
+// one with M_t forward, both sweeps on the same bytes, and the end of one
+// sweep is the start of the next (what the caches still hold). At
+// N = 1e4, n = 20, m = p = 2: 4256 bytes per stage, 85 MB per trial for
+// the two sweeps, about the 81 MB that the unpacked sweeps read (A, B, K
+// twice, C, D and L once: 8064 bytes per stage, from separate
+// allocations), but as one stream per sweep and with one kernel call per
+// stage on the sweep's critical path; the bound is the machine's read
+// bandwidth (benchmarks/README.md). The blocks cost the setup their first
+// write (42 MB at N = 1e4, see StageBuffer).
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <memory>
+#include <new>
 #include <vector>
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "norm_optimal_internal.h"
 #include "riccati_kernels.h"
 
 namespace ilc::design::internal {
+
+/// A large array of doubles written once per Setup and streamed by every
+/// trial (the closed-loop stage matrices of LqRiccati::Pack). Fresh memory
+/// is expensive to touch first: on the test machine (a virtual machine)
+/// 42 MB (N = 1e4, n = 20) took about 150 ms in 4 kB pages and about 6 ms
+/// in 2 MB pages. So above 4 MB the block is 2 MB aligned and, on Linux,
+/// advised for transparent huge pages (MADV_HUGEPAGE; a hint the kernel
+/// may ignore, with the same results).
+class StageBuffer {
+ public:
+  void Allocate(std::size_t count) {
+    const std::size_t bytes = count * sizeof(double);
+    constexpr std::size_t kHuge = std::size_t{2} << 20;
+    const bool huge = bytes >= 2 * kHuge;
+    const std::size_t align = huge ? kHuge : 64;
+    const std::size_t size = std::max<std::size_t>(align, (bytes + align - 1) / align * align);
+    data_.reset(static_cast<double*>(std::aligned_alloc(align, size)));
+    if (!data_) throw std::bad_alloc();
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+    if (huge) madvise(data_.get(), size, MADV_HUGEPAGE);
+#endif
+  }
+  void Release() { data_.reset(); }
+  /// Copies `count` doubles from `from` to data() + offset with
+  /// non-temporal stores where the ISA has them (SSE2, 16-byte aligned
+  /// destination): the block is written once and read by the next trial,
+  /// so loading its lines into the cache before writing them (a read of
+  /// as many bytes as are written) is wasted. Fence() before the data is
+  /// read.
+  void Stream(std::size_t offset, const double* from, std::size_t count) {
+    double* to = data_.get() + offset;
+    std::size_t i = 0;
+#if defined(__SSE2__)
+    for (; i < count && (reinterpret_cast<std::uintptr_t>(to + i) & 15) != 0; ++i) to[i] = from[i];
+    for (; i + 2 <= count; i += 2) _mm_stream_pd(to + i, _mm_loadu_pd(from + i));
+#endif
+    for (; i < count; ++i) to[i] = from[i];
+  }
+  static void Fence() {
+#if defined(__SSE2__)
+    _mm_sfence();
+#endif
+  }
+  double* data() { return data_.get(); }
+  const double* data() const { return data_.get(); }
+
+ private:
+  struct Free {
+    void operator()(double* p) const { std::free(p); }
+  };
+  std::unique_ptr<double, Free> data_;
+};
 
 template <int NX, int NU, int NY>
 class LqRiccati {
@@ -75,7 +153,9 @@ class LqRiccati {
   /// stage storage; the plain model is read from pr.system, which must
   /// outlive this object.
   /// augment: add the state w_t = v_{t-1} (m entries).
-  void Build(const NormOptimalProblem& pr, bool augment) {
+  /// pack (plain state only): Factor stores the closed-loop stage matrices
+  /// for SolvePacked instead of the gains (see Pack).
+  void Build(const NormOptimalProblem& pr, bool augment, bool pack = false) {
     pr_ = &pr;
     n = pr.n;
     m = pr.m;
@@ -136,8 +216,18 @@ class LqRiccati {
     }
     sr_zero = pr.SR.IsZero();
     r_zero = pr.R.IsZero();
-    K_.resize(static_cast<std::size_t>(T * m * nx));
-    L_.resize(static_cast<std::size_t>(T * m * m));
+    packed = pack && !augment;
+    const Eigen::Index gain_slots = packed ? 1 : T;
+    K_.resize(static_cast<std::size_t>(gain_slots * m * nx));
+    L_.resize(static_cast<std::size_t>(gain_slots * m * m));
+    nr = nx + p + m;
+    stride = nr * nk + m * m;
+    if (packed) {
+      M_.Allocate(static_cast<std::size_t>(T * stride));
+      pack_.setZero(stride);
+    } else {
+      M_.Release();
+    }
     kff_.resize(static_cast<std::size_t>(T * m));
     P_.setZero(nx, nx);
     G_.setZero(nk, nk);
@@ -157,6 +247,8 @@ class LqRiccati {
     y_.setZero(nk);
     z_.setZero(nk);
     xn_.setZero(nx);
+    xb_.setZero(nr);
+    yb_.setZero(nr);
   }
 
   bool HasInput(Eigen::Index t) const { return pr_->HasInput(pr_->d + t); }
@@ -195,7 +287,7 @@ class LqRiccati {
         Touch(CD2(t), p * m);
       }
     }
-    if (gains) {
+    if (gains && !packed) {
       Touch(K_.data() + t * m * nx, m * nx);
       Touch(L_.data() + t * m * m, m * m);
     }
@@ -216,8 +308,15 @@ class LqRiccati {
     return Eigen::Map<const MatUU>(R_.data() + (r_const ? 0 : t) * m * m, m, m);
   }
   /// K_t^T (nx x m): v_t = kff_t + K_t x_t.
-  Eigen::Map<MatXU> KT(Eigen::Index t) { return Eigen::Map<MatXU>(K_.data() + t * m * nx, nx, m); }
-  Eigen::Map<MatUU> L(Eigen::Index t) { return Eigen::Map<MatUU>(L_.data() + t * m * m, m, m); }
+  /// (Packed: one slot, the stage being factored.)
+  Eigen::Map<MatXU> KT(Eigen::Index t) {
+    return Eigen::Map<MatXU>(K_.data() + (packed ? 0 : t) * m * nx, nx, m);
+  }
+  Eigen::Map<MatUU> L(Eigen::Index t) {
+    return Eigen::Map<MatUU>(L_.data() + (packed ? 0 : t) * m * m, m, m);
+  }
+  /// Packed: stage t's closed-loop matrix M_t (nr x nk) followed by L_t.
+  const double* Stage(Eigen::Index t) const { return M_.data() + t * stride; }
 
   /// Backward Riccati sweep. `extra(t, wy, qd, S, Ruu)` may add barrier
   /// terms (all zero on entry): wy (VecY) to Qy's diagonal, qd (VecX) to
@@ -267,6 +366,7 @@ class LqRiccati {
       }
       if (!input) {
         P_ = Qxx;
+        if (packed) Pack(t, false);
         continue;
       }
       Ruu_ = Ruu;
@@ -320,7 +420,9 @@ class LqRiccati {
         KTt.col(i) /= Lf(i, i);
       }
       L(t) = Lf;
+      if (packed) Pack(t, true);
     }
+    if (packed) StageBuffer::Fence();
     return -1;
   }
 
@@ -380,6 +482,114 @@ class LqRiccati {
     }
   }
 
+  /// Packed: writes stage t's closed-loop matrix (nr x nk, nr = n + p + m,
+  /// nk = n + m), with K_t = 0 at stages without an input,
+  ///   M_t = [A_t + B_t K_t   B_t]
+  ///         [C_t + D_t K_t   D_t]
+  ///         [K_t             I  ]
+  /// and after it L_t (identity without an input). A trial then costs one
+  /// product with M_t^T per stage backward and one with M_t forward, on
+  /// one contiguous block per stage that both sweeps read (see
+  /// SolvePacked); the model and the gains are not read.
+  void Pack(Eigen::Index t, bool input) {
+    double* M = pack_.data();
+    const double* A = F1(t);
+    const double* B = F2(t);
+    const double* Cm = CD1(t);
+    const double* Dm = CD2(t);
+    const auto KTt = KT(t);
+    for (Eigen::Index j = 0; j < nx; ++j) {
+      double* col = M + j * nr;
+      Eigen::Map<VecX> x(col, nx);
+      Eigen::Map<VecY> y(col + nx, p);
+      x = Eigen::Map<const VecX>(A + j * nx, nx);
+      y = Eigen::Map<const VecY>(Cm + j * p, p);
+      for (Eigen::Index r = 0; r < m; ++r) {
+        const double k = input ? KTt(j, r) : 0.0;
+        x += k * Eigen::Map<const VecX>(B + r * nx, nx);
+        y += k * Eigen::Map<const VecY>(Dm + r * p, p);
+        col[nx + p + r] = k;
+      }
+    }
+    for (Eigen::Index r = 0; r < m; ++r) {
+      double* col = M + (nx + r) * nr;
+      Eigen::Map<VecX>(col, nx) = Eigen::Map<const VecX>(B + r * nx, nx);
+      Eigen::Map<VecY>(col + nx, p) = Eigen::Map<const VecY>(Dm + r * p, p);
+      for (Eigen::Index i = 0; i < m; ++i) col[nx + p + i] = i == r ? 1.0 : 0.0;
+    }
+    Eigen::Map<MatUU> Lt(M + nr * nk, m, m);
+    if (input) {
+      Lt = L(t);
+    } else {
+      Lt.setIdentity();
+    }
+    M_.Stream(static_cast<std::size_t>(t * stride), M, static_cast<std::size_t>(stride));
+  }
+
+  /// Solve on the packed stage matrices (Build with pack, then Factor), for
+  /// linear terms of the form q_t = C_t^T w_t, r_t = D_t^T w_t + z_t:
+  /// `weights(t, w, z)` sets w (p, e.g. -Qy e) and z (m, e.g. R u; only
+  /// read at stages with an input), both zero on entry; `out(t, x, v)` as
+  /// in Solve. Backward, with b = [p_{t+1}; w_t; z_t] (nr),
+  ///   M_t^T b = [A^T p + q + K^T (r + B^T p); r + B^T p] = [p_t; rb_t],
+  /// kff_t = -(L L^T)^{-1} rb_t; forward, M_t [x_t; kff_t] = [x_{t+1};
+  /// C x_t + D v_t; v_t] with v_t = kff_t + K_t x_t. The same solution as
+  /// Solve, up to rounding.
+  template <class Weights, class Out>
+  void SolvePacked(Weights&& weights, Out&& out) {
+    const int inr = static_cast<int>(nr), ink = static_cast<int>(nk);
+    double* b = xb_.data();
+    double* y = yb_.data();
+    Eigen::Map<VecX> pv(b, nx);
+    Eigen::Map<VecY> w(b + nx, p);
+    Eigen::Map<VecU> z(b + nx + p, m);
+    pv.setZero();
+    const Eigen::Index ahead = 2 * stride;  // doubles: two stages ahead
+    for (Eigen::Index t = T - 1; t >= 0; --t) {
+      const double* M = Stage(t);
+      if (t >= 2) Touch(M - ahead, stride);
+      w.setZero();
+      z.setZero();
+      const bool input = HasInput(t);
+      weights(t, w, z);
+      if (!input) z.setZero();
+      kernels::MulFt(inr, ink, 0, M, nullptr, b, y);  // [p_t; rb_t]
+      pv = Eigen::Map<const VecX>(y, nx);
+      double* kff = kff_.data() + t * m;
+      if (input) {
+        const Eigen::Map<const MatUU> Lt(M + nr * nk, m, m);
+        const double* rb = y + nx;
+        for (Eigen::Index i = 0; i < m; ++i) {
+          double acc = -rb[i];
+          for (Eigen::Index j = 0; j < i; ++j) acc -= Lt(i, j) * kff[j];
+          kff[i] = acc / Lt(i, i);
+        }
+        for (Eigen::Index i = m - 1; i >= 0; --i) {
+          double acc = kff[i];
+          for (Eigen::Index j = i + 1; j < m; ++j) acc -= Lt(j, i) * kff[j];
+          kff[i] = acc / Lt(i, i);
+        }
+      } else {
+        for (Eigen::Index i = 0; i < m; ++i) kff[i] = 0.0;
+      }
+    }
+    // Forward: b = [x_t; kff_t] (nk), y = M_t b = [x_{t+1}; dy_t; v_t].
+    Eigen::Map<VecX> xv(b, nx);
+    Eigen::Map<VecU> kv(b + nx, m);
+    xv.setZero();
+    VecU& v = v_;
+    for (Eigen::Index t = 0; t < T; ++t) {
+      const double* M = Stage(t);
+      if (t + 2 < T) Touch(M + ahead, stride);
+      kv = Eigen::Map<const VecU>(kff_.data() + t * m, m);
+      kernels::MulF(inr, ink, 0, M, nullptr, b, y);
+      v = Eigen::Map<const VecU>(y + nx + p, m);
+      xn_ = xv;
+      out(t, xn_, v);
+      xv = Eigen::Map<const VecX>(y, nx);
+    }
+  }
+
   /// Reduced gradient: given the gradient (gx_t, gv_t) of a function of the
   /// stage variables, returns through out(t, rho) the gradient with
   /// respect to v_t of the same function with the states eliminated by the
@@ -405,6 +615,8 @@ class LqRiccati {
   }
 
   Eigen::Index n = 0, m = 0, p = 0, nw = 0, nx = 0, nk = 0, T = 0;
+  Eigen::Index nr = 0, stride = 0;  // packed: M_t's rows, doubles per stage
+  bool packed = false;
   bool lti = true, q_const = true, sr_const = true, r_const = true, sr_zero = true,
        r_zero = true;
 
@@ -412,6 +624,7 @@ class LqRiccati {
   const NormOptimalProblem* pr_ = nullptr;
   const LiftedSystem* sys_ = nullptr;
   std::vector<double> F_, CD_, Qy_, SR_, R_, K_, L_, kff_;
+  StageBuffer M_;  // packed: T stages of M_t and L_t
   MatXX P_;
   MatKK G_;
   Eigen::VectorXd work_;  // (nx + p) x nk
@@ -424,6 +637,8 @@ class LqRiccati {
   Eigen::LLT<MatUU> llt_;
   VecX pv_, pn_, xn_;
   VecK y_, z_;
+  Eigen::VectorXd xb_, yb_;  // packed sweeps (nr)
+  Eigen::VectorXd pack_;     // one stage of M_ (stride)
   VecU rb_, r_, v_;
 };
 

@@ -3,7 +3,7 @@
 // one forward simulation. LTI models with constant weights use the
 // stationary gain; LTV models and time-varying weights the contiguous,
 // fixed-size stage kernels of lq_riccati.h (shared with the interior-point
-// backend).
+// backend), with the closed-loop stage matrices packed for the trials.
 #include <Eigen/Cholesky>
 #include <cmath>
 #include <memory>
@@ -31,7 +31,7 @@ class VaryingLawOf final : public VaryingLaw {
 
  public:
   explicit VaryingLawOf(const NormOptimalProblem& pr) : pr_(pr) {
-    lq_.Build(pr, /*augment=*/false);
+    lq_.Build(pr, /*augment=*/false, /*pack=*/true);
     const Eigen::Index bad = lq_.Factor(
         [](Eigen::Index, typename Lq::VecY&, typename Lq::VecX&, typename Lq::MatUX&,
            typename Lq::MatUU&) {});
@@ -39,24 +39,17 @@ class VaryingLawOf final : public VaryingLaw {
                        ": some input combination changes no weighted error (check Q and the "
                        "model's Markov parameters, e.g. unequal relative degrees per channel) "
                        "and is not weighted by S or R; add S or R");
-    qe_.setZero(pr.p);
   }
 
   void Solve(const Eigen::Ref<const Eigen::VectorXd>& u, const Eigen::Ref<const Eigen::VectorXd>& e,
              Eigen::VectorXd* du) override {
     const Eigen::Index m = pr_.m, p = pr_.p, d = pr_.d;
     du->resize(pr_.free_inputs * m);
-    // q_t = -C^T Q e_k, r_t = -D^T Q e_k + R u_i.
-    lq_.Solve(
-        [&](Eigen::Index t, typename Lq::VecX& q, typename Lq::VecU& r) {
-          if (lq_.HasOutput(t)) {
-            qe_.noalias() = lq_.Qy(t) * e.segment((d + t) * p, p);
-            q.noalias() = -lq_.C(t).transpose() * qe_;
-            if (lq_.HasInput(t)) r.noalias() = -lq_.D(t).transpose() * qe_;
-          } else {
-            q.setZero();
-          }
-          if (lq_.HasInput(t)) r.noalias() += lq_.R(t) * u.segment(t * m, m);
+    // q_t = -C^T Q e_k, r_t = -D^T Q e_k + R u_i: w_t = -Q e_k, z_t = R u_i.
+    lq_.SolvePacked(
+        [&](Eigen::Index t, auto& w, auto& z) {
+          if (lq_.HasOutput(t)) w.noalias() = -(lq_.Qy(t) * e.segment((d + t) * p, p));
+          if (!lq_.r_zero && lq_.HasInput(t)) z.noalias() = lq_.R(t) * u.segment(t * m, m);
         },
         [&](Eigen::Index t, const typename Lq::VecX&, const typename Lq::VecU& v) {
           if (t < pr_.free_inputs) du->segment(t * m, m) = v;
@@ -66,7 +59,6 @@ class VaryingLawOf final : public VaryingLaw {
  private:
   const NormOptimalProblem& pr_;
   Lq lq_;
-  typename Lq::VecY qe_;
 };
 
 std::unique_ptr<VaryingLaw> MakeVaryingLaw(const NormOptimalProblem& pr) {
