@@ -27,6 +27,7 @@ NAME = re.compile(
 TO_SECONDS = {"ns": 1e-9, "us": 1e-6, "ms": 1e-3, "s": 1.0}
 TARGET = (10000, 20, 2, 0)  # N, n, m, ltv of the targets
 BEGIN, END = "<!-- tables:begin -->", "<!-- tables:end -->"
+STREAM = re.compile(r"Reference/StreamRead/bytes:(?P<bytes>\d+)$")
 
 
 def load(path):
@@ -36,6 +37,15 @@ def load(path):
     runs = {}
     for b in data["benchmarks"]:
         if b.get("run_type") == "aggregate":
+            continue
+        stream = STREAM.match(b["name"])
+        if stream and "bytes_per_second" in b:
+            # Read bandwidth reference: key ("StreamRead", "reference", bytes, 0, 0, 0).
+            key = ("StreamRead", "reference", int(stream["bytes"]), 0, 0, 0)
+            runs.setdefault(key, []).append(
+                {"error": False, "seconds": b["real_time"] * TO_SECONDS[b["time_unit"]],
+                 "cpu": b["cpu_time"] * TO_SECONDS[b["time_unit"]],
+                 "bytes_per_second": b["bytes_per_second"]})
             continue
         match = NAME.match(b["name"])
         if not match:
@@ -54,6 +64,8 @@ def load(path):
         best = dict(records[0])
         best["seconds"] = statistics.median(r["seconds"] for r in records)
         best["cpu"] = statistics.median(r["cpu"] for r in records)
+        if "bytes_per_second" in best:
+            best["bytes_per_second"] = statistics.median(r["bytes_per_second"] for r in records)
         out[key] = best
     return data["context"], out
 
@@ -205,6 +217,34 @@ def cpu_ratio_lines(runs_list, paths):
     return lines
 
 
+def bandwidth_lines(runs_list, paths):
+    """The LTV trial against the read bandwidth of the same run (Reference/StreamRead, 64 MiB)."""
+    N, n, m, _ = TARGET
+    p = m
+    # Bytes the two sweeps read: one closed-loop block per stage,
+    # (n + p + m) x (n + m) and L (m x m), doubles, read backward and forward.
+    packed = 2 * N * ((n + p + m) * (n + m) + m * m) * 8
+    floor = 2 * N * n * n * 8  # any two-sweep layout reads an n x n block per stage twice
+    lines = []
+    for runs, path in zip(runs_list, paths):
+        stream = runs.get(("StreamRead", "reference", 64 << 20, 0, 0, 0))
+        trial = get(runs, "Trial", "riccati", N, n, m, 1)
+        if not stream or not trial:
+            continue
+        bw = stream["bytes_per_second"]
+        bound = packed / bw
+        lines.append(
+            f"- {os.path.basename(path)}, LTV trial against the read bandwidth: a 64 MiB sum "
+            f"(Reference/StreamRead) reads {bw / 1e9:.3g} GB/s; the trial's two sweeps read "
+            f"{packed / 1e6:.3g} MB of closed-loop stage blocks (2 N ((n + p + m)(n + m) + m^2) x 8 B), "
+            f"so at least {ms(bound)} ms at that bandwidth; measured {ms(trial['cpu'])} ms of CPU "
+            f"({bound / trial['cpu'] * 100:.0f} % of the bandwidth's speed). The 2 ms target needs "
+            f"{packed / 2e-3 / 1e9:.3g} GB/s for this layout, and even the floor of any layout "
+            f"that reads the n x n transition block once per sweep ({floor / 1e6:.3g} MB) takes "
+            f"{ms(floor / bw)} ms here.")
+    return lines
+
+
 def pair(wall, cpu):
     return "-" if wall is None else f"{ms(wall)} / {ms(cpu)}"
 
@@ -234,6 +274,9 @@ def targets_table(runs_list, paths):
     ratio = cpu_ratio_lines(runs_list, paths)
     if ratio:
         lines += [""] + ratio
+    bandwidth = bandwidth_lines(runs_list, paths)
+    if bandwidth:
+        lines += [""] + bandwidth
     # Speed-up against the dense lifted solve, extrapolated from its largest N.
     for runs, path in zip(runs_list, paths):
         d = dense_extrapolation(runs, N, n, m, ltv)
