@@ -426,6 +426,21 @@ class LqRiccati {
     return -1;
   }
 
+  /// kff = -(L L^T)^{-1} rb for the lower factor L (m x m, column-major):
+  /// the stage's feed-forward input.
+  static void FeedForward(const double* L, const double* rb, Eigen::Index m, double* kff) {
+    for (Eigen::Index i = 0; i < m; ++i) {
+      double acc = -rb[i];
+      for (Eigen::Index j = 0; j < i; ++j) acc -= L[i + j * m] * kff[j];
+      kff[i] = acc / L[i + i * m];
+    }
+    for (Eigen::Index i = m - 1; i >= 0; --i) {
+      double acc = kff[i];
+      for (Eigen::Index j = i + 1; j < m; ++j) acc -= L[j + i * m] * kff[j];
+      kff[i] = acc / L[i + i * m];
+    }
+  }
+
   /// Solves the factored LQ problem for the linear terms, given stage by
   /// stage: `linear(t, q, r)` sets q (nx) and r (m, only if the stage has
   /// an input); then `out(t, x, v)` receives the solution in time order
@@ -444,19 +459,7 @@ class LqRiccati {
       if (HasInput(t)) {
         rb_ = r + Eigen::Map<const VecU>(y_.data() + nx, m);
         pn_.noalias() += KT(t) * rb_;
-        // kff = -(L L^T)^{-1} rb
-        const auto Lt = L(t);
-        double* kff = kff_.data() + t * m;
-        for (Eigen::Index i = 0; i < m; ++i) {
-          double acc = -rb_[i];
-          for (Eigen::Index j = 0; j < i; ++j) acc -= Lt(i, j) * kff[j];
-          kff[i] = acc / Lt(i, i);
-        }
-        for (Eigen::Index i = m - 1; i >= 0; --i) {
-          double acc = kff[i];
-          for (Eigen::Index j = i + 1; j < m; ++j) acc -= Lt(j, i) * kff[j];
-          kff[i] = acc / Lt(i, i);
-        }
+        FeedForward(L(t).data(), rb_.data(), m, kff_.data() + t * m);
       }
       pv_.swap(pn_);
     }
@@ -557,18 +560,7 @@ class LqRiccati {
       pv = Eigen::Map<const VecX>(y, nx);
       double* kff = kff_.data() + t * m;
       if (input) {
-        const Eigen::Map<const MatUU> Lt(M + nr * nk, m, m);
-        const double* rb = y + nx;
-        for (Eigen::Index i = 0; i < m; ++i) {
-          double acc = -rb[i];
-          for (Eigen::Index j = 0; j < i; ++j) acc -= Lt(i, j) * kff[j];
-          kff[i] = acc / Lt(i, i);
-        }
-        for (Eigen::Index i = m - 1; i >= 0; --i) {
-          double acc = kff[i];
-          for (Eigen::Index j = i + 1; j < m; ++j) acc -= Lt(j, i) * kff[j];
-          kff[i] = acc / Lt(i, i);
-        }
+        FeedForward(M + nr * nk, y + nx, m, kff);
       } else {
         for (Eigen::Index i = 0; i < m; ++i) kff[i] = 0.0;
       }
