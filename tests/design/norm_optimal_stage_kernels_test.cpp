@@ -101,6 +101,44 @@ TEST(NormOptimalStageKernels, LtvRiccatiEqualsDenseLifted) {
   }
 }
 
+// The packed closed-loop stage blocks [A + B K, B; C + D K, D; K, I] carry
+// every term of the trial: a direct feed-through D_k != 0 (relative degree
+// 0), R != 0 (the u_j term) and an output weight that varies per sample,
+// at n = 20 (the blocks' 24 rows on the SIMD kernels) and n = 7 (Eigen's
+// path): the LTV law equals the dense lifted solution to 1e-10.
+TEST(NormOptimalStageKernels, PackedLtvLawWithFeedThroughAndPerSampleWeights) {
+  for (const Eigen::Index n : {20, 7}) {
+    const Eigen::Index N = 120;
+    LtvSystem ltv = RandomLtv(n, N, 29u + static_cast<unsigned>(n));
+    for (Eigen::Index k = 0; k < N; ++k) {
+      const double phase = 2.0 * M_PI * static_cast<double>(k) / static_cast<double>(N);
+      Eigen::Matrix2d D;
+      D << 0.3 + 0.1 * std::sin(phase), 0.05, -0.02, 0.2;
+      ltv.D[static_cast<std::size_t>(k)] = D;
+    }
+    const LiftedSystem sys(ltv);
+    ASSERT_EQ(sys.shift(), 0) << "D != 0: every output sample sees the input";
+    const Eigen::VectorXd u = 0.05 * Eigen::VectorXd::LinSpaced(2 * N, -1.0, 1.0);
+    Eigen::VectorXd y;
+    sys.Apply(u, &y);
+    const Eigen::VectorXd e = Reference(N) - y;
+    NormOptimalWeights w;
+    Eigen::MatrixXd q(2, N);
+    for (Eigen::Index k = 0; k < N; ++k) {
+      q(0, k) = 1.0 + 0.5 * std::cos(0.1 * static_cast<double>(k));
+      q(1, k) = 2.0 - 0.5 * std::sin(0.07 * static_cast<double>(k));
+    }
+    w.Q = Weight::DiagonalPerSample(q);
+    w.S = Weight::Diagonal(Eigen::Vector2d(1e-3, 2e-3));
+    w.R = Weight::Diagonal(Eigen::Vector2d(0.05, 0.02));
+    const Eigen::VectorXd dense = Solve(NormOptimalBackend::kDenseReference, sys, w, {}, u, e);
+    const Eigen::VectorXd riccati = Solve(NormOptimalBackend::kRiccati, sys, w, {}, u, e);
+    const double scale = (dense - u).cwiseAbs().maxCoeff();
+    ASSERT_GT(scale, 0.0);
+    EXPECT_LE((riccati - dense).cwiseAbs().maxCoeff(), 1e-10 * scale) << "n = " << n;
+  }
+}
+
 // Box bounds (plain state, n rows) and rate bounds (augmented, n + 2 rows)
 // on the LTV model, n = 20, 16 and 24: the interior-point method and Ipopt
 // agree on u to 1e-6 of its largest entry, and some bounds are active.
