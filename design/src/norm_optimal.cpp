@@ -154,6 +154,10 @@ bool NormOptimalOptions::IsValid(std::string* why) const {
                 ::ilc::internal::Concat("riccati_stationary_tolerance must lie in [0, 1e-6], got ",
                                         riccati_stationary_tolerance));
   }
+  if (riccati_pack_min_bytes < -1) {
+    return Fail(why, ::ilc::internal::Concat("riccati_pack_min_bytes must be >= -1, got ",
+                                             riccati_pack_min_bytes));
+  }
   if (!(cholmod_penalty > 0.0) || !std::isfinite(cholmod_penalty)) {
     return Fail(why, ::ilc::internal::Concat("cholmod_penalty must be > 0, got ", cholmod_penalty));
   }

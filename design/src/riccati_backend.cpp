@@ -3,7 +3,8 @@
 // one forward simulation. LTI models with constant weights use the
 // stationary gain; LTV models and time-varying weights the contiguous,
 // fixed-size stage kernels of lq_riccati.h (shared with the interior-point
-// backend), with the closed-loop stage matrices packed for the trials.
+// backend), with the closed-loop stage matrices packed for the trials
+// when they outgrow the caches (NormOptimalOptions::riccati_pack_min_bytes).
 #include <Eigen/Cholesky>
 #include <cmath>
 #include <memory>
@@ -30,8 +31,13 @@ class VaryingLawOf final : public VaryingLaw {
   using Lq = LqRiccati<NX, NU, NY>;
 
  public:
-  explicit VaryingLawOf(const NormOptimalProblem& pr) : pr_(pr) {
-    lq_.Build(pr, /*augment=*/false, /*pack=*/true);
+  /// pack_min_bytes: NormOptimalOptions::riccati_pack_min_bytes.
+  VaryingLawOf(const NormOptimalProblem& pr, Eigen::Index pack_min_bytes) : pr_(pr) {
+    const Eigen::Index k = pr.n + pr.m;
+    const Eigen::Index bytes =
+        (pr.N - pr.d) * ((pr.n + pr.p + pr.m) * k + pr.m * pr.m) *
+        static_cast<Eigen::Index>(sizeof(double));
+    lq_.Build(pr, /*augment=*/false, /*pack=*/pack_min_bytes >= 0 && bytes >= pack_min_bytes);
     const Eigen::Index bad = lq_.Factor(
         [](Eigen::Index, typename Lq::VecY&, typename Lq::VecX&, typename Lq::MatUX&,
            typename Lq::MatUU&) {});
@@ -39,13 +45,32 @@ class VaryingLawOf final : public VaryingLaw {
                        ": some input combination changes no weighted error (check Q and the "
                        "model's Markov parameters, e.g. unequal relative degrees per channel) "
                        "and is not weighted by S or R; add S or R");
+    qe_.setZero(pr.p);
   }
 
   void Solve(const Eigen::Ref<const Eigen::VectorXd>& u, const Eigen::Ref<const Eigen::VectorXd>& e,
              Eigen::VectorXd* du) override {
     const Eigen::Index m = pr_.m, p = pr_.p, d = pr_.d;
     du->resize(pr_.free_inputs * m);
-    // q_t = -C^T Q e_k, r_t = -D^T Q e_k + R u_i: w_t = -Q e_k, z_t = R u_i.
+    if (!lq_.packed) {
+      // q_t = -C^T Q e_k, r_t = -D^T Q e_k + R u_i.
+      lq_.Solve(
+          [&](Eigen::Index t, typename Lq::VecX& q, typename Lq::VecU& r) {
+            if (lq_.HasOutput(t)) {
+              qe_.noalias() = lq_.Qy(t) * e.segment((d + t) * p, p);
+              q.noalias() = -lq_.C(t).transpose() * qe_;
+              if (lq_.HasInput(t)) r.noalias() = -lq_.D(t).transpose() * qe_;
+            } else {
+              q.setZero();
+            }
+            if (lq_.HasInput(t)) r.noalias() += lq_.R(t) * u.segment(t * m, m);
+          },
+          [&](Eigen::Index t, const typename Lq::VecX&, const typename Lq::VecU& v) {
+            if (t < pr_.free_inputs) du->segment(t * m, m) = v;
+          });
+      return;
+    }
+    // The same terms as w_t = -Q e_k, z_t = R u_i.
     lq_.SolvePacked(
         [&](Eigen::Index t, auto& w, auto& z) {
           if (lq_.HasOutput(t)) w.noalias() = -(lq_.Qy(t) * e.segment((d + t) * p, p));
@@ -59,14 +84,17 @@ class VaryingLawOf final : public VaryingLaw {
  private:
   const NormOptimalProblem& pr_;
   Lq lq_;
+  typename Lq::VecY qe_;
 };
 
-std::unique_ptr<VaryingLaw> MakeVaryingLaw(const NormOptimalProblem& pr) {
+std::unique_ptr<VaryingLaw> MakeVaryingLaw(const NormOptimalProblem& pr,
+                                           Eigen::Index pack_min_bytes) {
   if (pr.m == 2 && pr.p == 2) {
-    if (pr.n == 20) return std::make_unique<VaryingLawOf<20, 2, 2>>(pr);
-    if (pr.n == 4) return std::make_unique<VaryingLawOf<4, 2, 2>>(pr);
+    if (pr.n == 20) return std::make_unique<VaryingLawOf<20, 2, 2>>(pr, pack_min_bytes);
+    if (pr.n == 4) return std::make_unique<VaryingLawOf<4, 2, 2>>(pr, pack_min_bytes);
   }
-  return std::make_unique<VaryingLawOf<Eigen::Dynamic, Eigen::Dynamic, Eigen::Dynamic>>(pr);
+  return std::make_unique<VaryingLawOf<Eigen::Dynamic, Eigen::Dynamic, Eigen::Dynamic>>(
+      pr, pack_min_bytes);
 }
 
 class RiccatiBackend final : public Backend {
@@ -106,7 +134,7 @@ void RiccatiBackend::Setup(const NormOptimalProblem& pr, NormOptimalSetupSummary
   varying_.reset();
   if (!(pr.system.IsTimeInvariant() && pr.ConstantWeights())) {
     gains_.clear();
-    varying_ = MakeVaryingLaw(pr);
+    varying_ = MakeVaryingLaw(pr, options_.riccati_pack_min_bytes);
     summary->riccati_stages = pr.N - pr.d;
     return;
   }

@@ -11,6 +11,7 @@
 #include <Eigen/Dense>
 #include <cmath>
 #include <random>
+#include <string>
 
 #include "ilc/design/lifted.h"
 #include "ilc/design/norm_optimal.h"
@@ -68,9 +69,10 @@ NormOptimalWeights Weights(double s) {
 Eigen::VectorXd Solve(NormOptimalBackend backend, const LiftedSystem& sys,
                       const NormOptimalWeights& w, const NormOptimalConstraints& c,
                       const Eigen::VectorXd& u, const Eigen::VectorXd& e,
-                      NormOptimalSummary* summary = nullptr) {
+                      NormOptimalSummary* summary = nullptr, Eigen::Index pack_min_bytes = 0) {
   NormOptimalOptions options;
   options.backend = backend;
+  options.riccati_pack_min_bytes = pack_min_bytes;  // 0: the packed blocks at any N
   options.ipopt_tolerance = 1e-12;
   options.ipm_tolerance = 1e-12;
   options.ipopt_options["bound_relax_factor"] = "0";
@@ -96,8 +98,13 @@ TEST(NormOptimalStageKernels, LtvRiccatiEqualsDenseLifted) {
     const NormOptimalWeights w = Weights(1e-3);
     const Eigen::VectorXd dense = Solve(NormOptimalBackend::kDenseReference, sys, w, {}, u, e);
     const Eigen::VectorXd riccati = Solve(NormOptimalBackend::kRiccati, sys, w, {}, u, e);
+    const Eigen::VectorXd unpacked =
+        Solve(NormOptimalBackend::kRiccati, sys, w, {}, u, e, nullptr, /*pack_min_bytes=*/-1);
     const double scale = (dense - u).cwiseAbs().maxCoeff();
     EXPECT_LE((riccati - dense).cwiseAbs().maxCoeff(), 1e-10 * scale) << "n = " << n;
+    EXPECT_LE((unpacked - dense).cwiseAbs().maxCoeff(), 1e-10 * scale) << "n = " << n;
+    // The packed and the unpacked trials differ by rounding only.
+    EXPECT_LE((riccati - unpacked).cwiseAbs().maxCoeff(), 1e-12 * scale) << "n = " << n;
   }
 }
 
@@ -133,10 +140,26 @@ TEST(NormOptimalStageKernels, PackedLtvLawWithFeedThroughAndPerSampleWeights) {
     w.R = Weight::Diagonal(Eigen::Vector2d(0.05, 0.02));
     const Eigen::VectorXd dense = Solve(NormOptimalBackend::kDenseReference, sys, w, {}, u, e);
     const Eigen::VectorXd riccati = Solve(NormOptimalBackend::kRiccati, sys, w, {}, u, e);
+    const Eigen::VectorXd unpacked =
+        Solve(NormOptimalBackend::kRiccati, sys, w, {}, u, e, nullptr, /*pack_min_bytes=*/-1);
     const double scale = (dense - u).cwiseAbs().maxCoeff();
     ASSERT_GT(scale, 0.0);
     EXPECT_LE((riccati - dense).cwiseAbs().maxCoeff(), 1e-10 * scale) << "n = " << n;
+    EXPECT_LE((riccati - unpacked).cwiseAbs().maxCoeff(), 1e-12 * scale) << "n = " << n;
   }
+}
+
+// The packing threshold: -1 (never) and above are valid, below refused by
+// the option's name.
+TEST(NormOptimalStageKernels, PackThresholdIsValidated) {
+  NormOptimalOptions options;
+  std::string why;
+  EXPECT_TRUE(options.IsValid(&why)) << why;
+  options.riccati_pack_min_bytes = -1;
+  EXPECT_TRUE(options.IsValid(&why)) << why;
+  options.riccati_pack_min_bytes = -2;
+  EXPECT_FALSE(options.IsValid(&why));
+  EXPECT_NE(why.find("riccati_pack_min_bytes"), std::string::npos) << why;
 }
 
 // Box bounds (plain state, n rows) and rate bounds (augmented, n + 2 rows)

@@ -164,6 +164,18 @@ struct NormOptimalOptions {
   /// and the stationary gain is reused for all earlier samples. 0 disables
   /// this. In [0, 1e-6].
   double riccati_stationary_tolerance = 1e-12;
+  /// kRiccati with an LTV model or time-varying weights: Setup stores per
+  /// sample one closed-loop block [A + B K, B; C + D K, D; K, I] and the
+  /// factor L of the input block ((n + p + m)(n + m) + m^2 doubles, 4256
+  /// bytes at n = 20, m = p = 2) if these take at least
+  /// riccati_pack_min_bytes in all; a trial then reads only them, one
+  /// stream per sweep (at N = 1e4, n = 20: about 2.5 against 5 ms per trial
+  /// on the test machine, for about 6 ms more Setup; benchmarks/README.md).
+  /// Below, the trials sweep over the model and the gains, which then stay
+  /// in the caches (the default, 16 MiB, is about where the test machine's
+  /// read bandwidth drops to memory's). The same du up to rounding. 0: always;
+  /// -1: never (less memory: 3.7 MB instead of 45 MB at N = 1e4). >= -1.
+  Eigen::Index riccati_pack_min_bytes = Eigen::Index{16} << 20;
 
   /// kCholmod: dual regularisation rho = cholmod_penalty * (largest diagonal
   /// of the Hessian); > 0. Larger converges in fewer refinement steps but
