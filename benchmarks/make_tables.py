@@ -238,7 +238,8 @@ def bandwidth_lines(runs_list, paths):
             f"(Reference/StreamRead) reads {bw / 1e9:.3g} GB/s; the trial's two sweeps read "
             f"{packed / 1e6:.3g} MB of closed-loop stage blocks (2 N ((n + p + m)(n + m) + m^2) x 8 B), "
             f"so at least {ms(bound)} ms at that bandwidth; measured {ms(trial['cpu'])} ms of CPU "
-            f"({bound / trial['cpu'] * 100:.0f} % of the bandwidth's speed). The 2 ms target needs "
+            f"({bound / trial['cpu'] * 100:.0f} % of the bandwidth's speed; above 100 % where "
+            f"the caches still hold the end of one sweep when the next begins). The 2 ms target needs "
             f"{packed / 2e-3 / 1e9:.3g} GB/s for this layout, and even the floor of any layout "
             f"that reads the n x n transition block once per sweep ({floor / 1e6:.3g} MB) takes "
             f"{ms(floor / bw)} ms here.")

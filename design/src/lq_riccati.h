@@ -41,7 +41,8 @@
 // sizes dispatched by the callers (NX, NU, NY) and dynamic otherwise.
 //
 // Packed (Build with pack; the unconstrained time-varying law, whose
-// factorisation serves every trial): Factor stores, instead of the gains,
+// factorisation serves every trial, once the blocks take at least
+// NormOptimalOptions::riccati_pack_min_bytes): Factor stores, instead of the gains,
 // one contiguous block per stage with the closed-loop matrix
 //   M_t = [A + B K, B; C + D K, D; K, I]   ((n + p + m) x (n + m))
 // and L_t, in time order (see Pack). A trial (SolvePacked) then reads
