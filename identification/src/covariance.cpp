@@ -25,6 +25,53 @@ bool GaussNewtonCovariance(ceres::Problem* problem, const double* z, int P,
   return cov_z->allFinite();
 }
 
+bool NullSpaceCovariance(const ceres::CRSMatrix& jacobian, const std::vector<int>& free, int P,
+                         Eigen::MatrixXd* cov_z, int* null_dimension) {
+  const Eigen::Index cols = jacobian.num_cols;
+  const auto pf = static_cast<Eigen::Index>(free.size());
+  if (cols < pf || pf == 0) return false;
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(cols, cols);
+  {
+    Eigen::MatrixXd J = Eigen::MatrixXd::Zero(jacobian.num_rows, cols);
+    for (int row = 0; row < jacobian.num_rows; ++row) {
+      for (int q = jacobian.rows[static_cast<std::size_t>(row)];
+           q < jacobian.rows[static_cast<std::size_t>(row) + 1]; ++q) {
+        J(row, jacobian.cols[static_cast<std::size_t>(q)]) = jacobian.values[static_cast<std::size_t>(q)];
+      }
+    }
+    H.selfadjointView<Eigen::Lower>().rankUpdate(J.transpose());
+    H = H.selfadjointView<Eigen::Lower>();
+  }
+  if (!H.allFinite()) return false;
+  Eigen::VectorXd d = H.diagonal().cwiseMax(0.0).cwiseSqrt();
+  for (Eigen::Index j = 0; j < cols; ++j) d[j] = d[j] > 0.0 ? 1.0 / d[j] : 1.0;
+  const Eigen::MatrixXd Hs = d.asDiagonal() * H * d.asDiagonal();
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(Hs);
+  if (eig.info() != Eigen::Success) return false;
+  const Eigen::VectorXd& lambda = eig.eigenvalues();
+  const double largest = lambda.cwiseAbs().maxCoeff();
+  if (!(largest > 0.0)) return false;
+  Eigen::VectorXd inv = Eigen::VectorXd::Zero(cols);
+  int nulls = 0;
+  for (Eigen::Index k = 0; k < cols; ++k) {
+    if (lambda[k] > 1e-12 * largest) {
+      inv[k] = 1.0 / lambda[k];
+      continue;
+    }
+    ++nulls;
+    if (eig.eigenvectors().col(k).head(pf).norm() > 1e-6) return false;
+  }
+  const Eigen::MatrixXd V = eig.eigenvectors().topRows(pf);
+  const Eigen::MatrixXd c = d.head(pf).asDiagonal() * (V * inv.asDiagonal() * V.transpose()) *
+                            d.head(pf).asDiagonal();
+  cov_z->setZero(P, P);
+  for (Eigen::Index a = 0; a < pf; ++a) {
+    for (Eigen::Index b = 0; b < pf; ++b) (*cov_z)(free[static_cast<std::size_t>(a)], free[static_cast<std::size_t>(b)]) = c(a, b);
+  }
+  if (null_dimension != nullptr) *null_dimension = nulls;
+  return cov_z->allFinite();
+}
+
 std::vector<double> AutoregressiveAutocovariance(const std::vector<double>& acov, Eigen::Index n,
                                                  int max_order, int max_lag) {
   const double g0 = acov.front();

@@ -32,6 +32,18 @@ bool GaussNewtonCovariance(ceres::Problem* problem, const double* z, int P,
                            ceres::CovarianceAlgorithmType algorithm, int num_threads,
                            Eigen::MatrixXd* cov_z);
 
+/// The Gauss-Newton covariance of the scaled parameters when J^T J is
+/// singular along nuisance variables only: `jacobian` has the free scaled
+/// parameters' `free.size()` columns first, then the node states. With the
+/// columns scaled to unit norm, the eigenvectors of J^T J whose eigenvalues
+/// are below 1e-12 of the largest are its null space; when each of them
+/// has a parameter part below 1e-6 (an initial state that the data do not
+/// see, e.g. a velocity that decays within a sample) the parameters'
+/// block of the pseudo-inverse is their covariance (P x P, zero for the
+/// fixed ones). False when the null space touches a parameter.
+bool NullSpaceCovariance(const ceres::CRSMatrix& jacobian, const std::vector<int>& free, int P,
+                         Eigen::MatrixXd* cov_z, int* null_dimension);
+
 /// An autoregressive model of one residual channel from its sample
 /// autocovariance acov[0..]: Levinson-Durbin for the orders 0..max_order,
 /// the order by Akaike's criterion n ln(sigma_p^2) + 2 p, and the model's

@@ -4,6 +4,7 @@
 #include <nlopt.hpp>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -77,6 +78,16 @@ bool ColoredCovariance(internal::Problem<Model>& problem, ceres::Problem* ceres_
   for (const DriveData& d : experiments) in.samples.push_back(d.samples());
   in.bandwidth = bandwidth;
   return internal::ColoredNoiseCovariance(in, cov_z, bandwidth_used);
+}
+
+// The Halton sequence's coordinate in base `base` of point `index`: the
+// radical inverse, in [0, 1).
+constexpr std::array<int, 20> kHaltonPrimes{2,  3,  5,  7,  11, 13, 17, 19, 23, 29,
+                                            31, 37, 41, 43, 47, 53, 59, 61, 67, 71};
+double RadicalInverse(int index, int base) {
+  double result = 0.0, f = 1.0 / base;
+  for (int i = index; i > 0; i /= base, f /= base) result += f * (i % base);
+  return result;
 }
 
 // Rows of the prior block AddParameterBlock adds (one per free parameter
@@ -289,6 +300,144 @@ OutputErrorSummary Estimate(const Model& model, const DriveModelOptions& model_o
   }
   if (!enforce) summary.continuation.clear();
 
+  // Active bounds. Ceres' trust-region solver keeps the bounds by
+  // projecting each step onto the box: with a parameter on its bound the
+  // projected steps along the other parameters' valleys shrink and the solve
+  // stops on the parameter tolerance short of the minimum, at a point that
+  // depends on the path (on K and the weight). So an active set: a
+  // parameter that ends on its bound is held there and the single-shooting
+  // problem solved again from that point; a held parameter whose gradient
+  // there points into the box (the cost falls moving it inside) is released
+  // again; until the set does not change. The estimate is then the minimiser
+  // of the simulation error on a face of the box (the parameters on it stay
+  // reported at their bound).
+  // The problems keep a reference to their parameter set: each lives to the end.
+  std::vector<std::unique_ptr<ParameterSet>> held_sets;
+  const ParameterSet* active = &set;
+  if (enforce && single && FromCeres(cs.termination_type) != Termination::kFailure) {
+    std::vector<int> held;
+    for (int round = 0; round < 2 * P; ++round) {
+      const Eigen::VectorXd p = single->Parameters();
+      std::vector<int> next = held;
+      bool changed = false;
+      for (int j : active->FreeIndices()) {
+        const ParameterSpec& sp = active->at(j);
+        const double tol = 1e-9 * std::max(std::abs(p[j]), sp.EffectiveScale());
+        if (std::abs(p[j] - sp.lower) <= tol || std::abs(p[j] - sp.upper) <= tol) {
+          next.push_back(j);
+          changed = true;
+        }
+      }
+      if (!held.empty()) {
+        // The gradient of the simulation error in every free parameter of
+        // the configured set at this point.
+        internal::Problem<Model> full(model, set, experiments, options, sigma, p,
+                                      static_cast<int>(longest));
+        for (std::size_t e = 0; e < experiments.size(); ++e) full.SetNodes(e, single->Nodes(e));
+        ceres::Problem full_ceres;
+        full.Build(&full_ceres, false);
+        ceres::Problem::EvaluateOptions eo;
+        eo.parameter_blocks = {full.z()};
+        std::vector<double> gradient;
+        if (full_ceres.Evaluate(eo, nullptr, nullptr, &gradient, nullptr)) {
+          const std::vector<int> free = set.FreeIndices();
+          for (int j : held) {
+            const auto at = std::find(free.begin(), free.end(), j) - free.begin();
+            const double g = gradient[static_cast<std::size_t>(at)];
+            const bool on_lower = std::abs(p[j] - set.at(j).lower) <= std::abs(p[j] - set.at(j).upper);
+            if ((on_lower && g < 0.0) || (!on_lower && g > 0.0)) {
+              next.erase(std::find(next.begin(), next.end(), j));
+              changed = true;
+            }
+          }
+        }
+      }
+      if (!changed) break;
+      held_sets.push_back(std::make_unique<ParameterSet>(set));
+      ParameterSet& trial_set = *held_sets.back();
+      for (int j : next) trial_set.at(j).fixed = true;
+      auto trial = std::make_unique<internal::Problem<Model>>(
+          model, trial_set, experiments, options, sigma, p, static_cast<int>(longest));
+      for (std::size_t e = 0; e < experiments.size(); ++e) trial->SetNodes(e, single->Nodes(e));
+      auto trial_ceres = std::make_unique<ceres::Problem>();
+      trial->Build(trial_ceres.get(), false);
+      ceres::Solver::Summary ts;
+      ceres::Solve(final_options, trial_ceres.get(), &ts);
+      if (options.progress) {
+        options.progress(Concat("single shooting with ", next.size(),
+                                " parameter(s) held on their bound: cost ", ts.initial_cost,
+                                " -> ", ts.final_cost));
+      }
+      if (FromCeres(ts.termination_type) == Termination::kFailure || !std::isfinite(ts.final_cost) ||
+          ts.final_cost > cs.final_cost) {
+        break;
+      }
+      record(ts, true);
+      summary.continuation.push_back({0.0, 0.0, static_cast<int>(ts.iterations.size()) - 1,
+                                      ts.final_cost});
+      cs = ts;
+      held = next;
+      active = &trial_set;
+      single = std::move(trial);
+      single_ceres = std::move(trial_ceres);
+    }
+    for (int j : held) summary.held_at_bound.push_back(set.at(j).name);
+  }
+
+  // Multi-start (monotonic basin hopping): the single-shooting problem
+  // solved again from starts points spread around the lowest simulation
+  // error found so far (its parameters times factors of a Halton sequence,
+  // its initial states), each improvement the new centre.
+  if (enforce && options.starts > 0 && single &&
+      FromCeres(cs.termination_type) != Termination::kFailure) {
+    auto minimum = [&](const std::string& from, const ceres::Solver::Summary& run,
+                       const Eigen::VectorXd& p) {
+      OutputErrorSummary::LocalMinimum m;
+      m.start = from;
+      m.cost = run.final_cost;
+      m.termination = FromCeres(run.termination_type);
+      m.iterations = static_cast<int>(run.iterations.size()) - 1;
+      m.estimates = p;
+      summary.local_minima.push_back(std::move(m));
+    };
+    minimum("continuation", cs, single->Parameters());
+    const std::vector<int> free = active->FreeIndices();
+    for (int start = 1; start <= options.starts; ++start) {
+      Eigen::VectorXd q = single->Parameters();
+      for (std::size_t f = 0; f < free.size(); ++f) {
+        const int j = free[f];
+        const double h = RadicalInverse(start, kHaltonPrimes[f % kHaltonPrimes.size()]);
+        q[j] = std::clamp(q[j] * std::pow(options.start_spread, 2.0 * h - 1.0), active->at(j).lower,
+                          active->at(j).upper);
+      }
+      auto trial = std::make_unique<internal::Problem<Model>>(
+          model, *active, experiments, options, sigma, q, static_cast<int>(longest));
+      for (std::size_t e = 0; e < experiments.size(); ++e) trial->SetNodes(e, single->Nodes(e));
+      auto trial_ceres = std::make_unique<ceres::Problem>();
+      trial->Build(trial_ceres.get(), false);
+      ceres::Solver::Summary ts;
+      ceres::Solve(final_options, trial_ceres.get(), &ts);
+      const bool usable = FromCeres(ts.termination_type) != Termination::kFailure &&
+                          std::isfinite(ts.final_cost);
+      const std::string from = Concat("start ", start);
+      if (options.progress) {
+        options.progress(Concat("single shooting from ", from, ": cost ", ts.initial_cost, " -> ",
+                                ts.final_cost, " (", ts.iterations.size() - 1, " it.)",
+                                usable && ts.final_cost < cs.final_cost ? ", the lowest" : ""));
+      }
+      if (!usable) continue;
+      minimum(from, ts, trial->Parameters());
+      if (ts.final_cost < cs.final_cost) {
+        iterations += static_cast<int>(ts.iterations.size()) - 1;
+        cs = ts;
+        single = std::move(trial);
+        single_ceres = std::move(trial_ceres);
+      }
+    }
+    std::stable_sort(summary.local_minima.begin(), summary.local_minima.end(),
+                     [](const auto& a, const auto& b) { return a.cost < b.cost; });
+  }
+
   summary.solve_time_s = Seconds(t0);
   internal::Problem<Model>& problem = single ? *single : shooting;
   ceres::Problem& ceres_problem = single ? *single_ceres : shooting_ceres;
@@ -341,7 +490,7 @@ OutputErrorSummary Estimate(const Model& model, const DriveModelOptions& model_o
     summary.residual_rms.push_back(std::sqrt(chan_ssq[static_cast<std::size_t>(c)] /
                                              static_cast<double>(chan_n[static_cast<std::size_t>(c)])));
   }
-  const int n_free = static_cast<int>(set.FreeIndices().size());
+  const int n_free = static_cast<int>(active->FreeIndices().size());
   // Enforced continuity leaves one free initial state per experiment.
   const Eigen::Index free_states =
       options.continuity == Continuity::kEnforced
@@ -362,9 +511,27 @@ OutputErrorSummary Estimate(const Model& model, const DriveModelOptions& model_o
       r.covariance = summary.variance_factor * (s.asDiagonal() * cz * s.asDiagonal());
       r.covariance_ok = r.covariance.allFinite();
     } else {
-      summary.ceres.covariance_message =
-          "covariance not computed: the Jacobian is rank deficient (some free parameters are "
-          "not identifiable from these data; fix them or add priors)";
+      // Single shooting: J^T J may be singular along an initial state alone
+      // (a velocity that decays within a sample when the damping is large).
+      ceres::Problem::EvaluateOptions eo;
+      eo.parameter_blocks = problem.VariableBlocks();
+      std::vector<double> res;
+      ceres::CRSMatrix crs;
+      int nulls = 0;
+      if (single && ceres_problem.Evaluate(eo, nullptr, &res, nullptr, &crs) &&
+          internal::NullSpaceCovariance(crs, active->FreeIndices(), P, &cz, &nulls)) {
+        const Eigen::VectorXd s = problem.Scales();
+        r.covariance = summary.variance_factor * (s.asDiagonal() * cz * s.asDiagonal());
+        r.covariance_ok = r.covariance.allFinite();
+        summary.ceres.covariance_message =
+            Concat("J^T J is singular along ", nulls,
+                   " direction(s) of the initial states alone (states the data do not see); the "
+                   "parameters' covariance is that block of its pseudo-inverse");
+      } else {
+        summary.ceres.covariance_message =
+            "covariance not computed: the Jacobian is rank deficient (some free parameters are "
+            "not identifiable from these data; fix them or add priors)";
+      }
     }
     summary.covariance_time_s = Seconds(tc);
   }
@@ -372,7 +539,7 @@ OutputErrorSummary Estimate(const Model& model, const DriveModelOptions& model_o
     const auto tc = Clock::now();
     summary.white_noise_std = r.covariance.diagonal().cwiseMax(0.0).cwiseSqrt();
     Eigen::MatrixXd cz;
-    if (ColoredCovariance(problem, &ceres_problem, set, experiments, options.covariance_bandwidth,
+    if (ColoredCovariance(problem, &ceres_problem, *active, experiments, options.covariance_bandwidth,
                           &cz, &summary.covariance_bandwidth_used)) {
       const Eigen::VectorXd s = problem.Scales();
       r.covariance = s.asDiagonal() * cz * s.asDiagonal();
@@ -410,6 +577,10 @@ bool OutputErrorOptions::IsValid(std::string* why) const {
     return fail(Concat("max_continuation_solves must be >= 1, got ", max_continuation_solves));
   }
   if (segments < 0) return fail(Concat("segments must be >= 0, got ", segments));
+  if (starts < 0) return fail(Concat("starts must be >= 0, got ", starts));
+  if (!(start_spread > 1.0) || !std::isfinite(start_spread)) {
+    return fail(Concat("start_spread must be finite and > 1, got ", start_spread));
+  }
   for (std::size_t c = 0; c < output_noise_std.size(); ++c) {
     if (!(output_noise_std[c] > 0.0) || !std::isfinite(output_noise_std[c])) {
       return fail(Concat("output_noise_std[", c, "] must be finite and > 0, got ",
@@ -468,6 +639,18 @@ std::string OutputErrorSummary::FullReport() const {
     os << "\n";
   } else {
     os << "prediction error (penalised continuity), largest defect " << max_defect << " sigma\n";
+  }
+  if (!local_minima.empty()) {
+    os << "single-shooting end points (lowest first, the estimate the first):\n";
+    for (const LocalMinimum& m : local_minima) {
+      os << "  " << m.start << ": cost " << m.cost << ", " << ToString(m.termination) << " after "
+         << m.iterations << " it.:";
+      for (Eigen::Index j = 0; j < m.estimates.size(); ++j) {
+        const ParameterEstimate& pe = result.parameters[static_cast<std::size_t>(j)];
+        if (!pe.fixed) os << " " << pe.name << " " << m.estimates[j];
+      }
+      os << "\n";
+    }
   }
   os << "parameters (variance factor " << variance_factor << "):\n" << result.Table();
   if (segment_std.size() == result.estimates.size()) {
@@ -532,8 +715,12 @@ OutputErrorSummary EstimateOutputError(const DriveModelOptions& model,
   const EstimatedParameters& r = summary.result;
   for (const ParameterEstimate& pe : r.parameters) {
     if (pe.at_bound) {
+      const bool held = std::find(summary.held_at_bound.begin(), summary.held_at_bound.end(),
+                                  pe.name) != summary.held_at_bound.end();
       summary.warnings.push_back(Concat("parameter '", pe.name, "' = ", pe.estimate, " ", pe.unit,
-                                        " is at its bound; its std ignores the bound"));
+                                        held ? " is at its bound; held there, the other estimates "
+                                               "and their std are those on the bound"
+                                             : " is at its bound; its std ignores the bound"));
     }
   }
   if (options.segments >= 2 && summary.termination != Termination::kFailure) {
@@ -543,6 +730,7 @@ OutputErrorSummary EstimateOutputError(const DriveModelOptions& model,
     so.segments = 0;
     so.compute_covariance = false;
     so.global.enabled = false;
+    so.starts = 0;
     so.progress = nullptr;
     // Started at the whole-log estimate: one penalty solve to settle the
     // nodes, then the defects eliminated.

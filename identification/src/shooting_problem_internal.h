@@ -309,6 +309,16 @@ class Problem {
         // disturbance torque (k_i I + tau_0 is all the plant sees).
         problem->SetManifold(node(e, 0), new ceres::SubsetManifold(S, {Model::kPlantStates}));
       }
+      if constexpr (requires { Model::kHysteresisState; }) {
+        // Without hysteresis (k_h held at 0) the Dahl state is constant:
+        // held at 0 on every node, else its value is a torque offset that
+        // trades exactly with the encoder offset e_l.
+        if (set_.at(TwoMassGearDrive::kKh).fixed && z_[TwoMassGearDrive::kKh] == 0.0) {
+          for (std::size_t i = 0; i < iv.size(); ++i) {
+            problem->SetManifold(node(e, i), new ceres::SubsetManifold(S, {Model::kHysteresisState}));
+          }
+        }
+      }
     }
   }
 

@@ -129,6 +129,8 @@ OutputErrorOptions ReadOutputError(const ConfigNode& e, int outputs) {
   // The workflow reports the spread over 4 segments unless told otherwise.
   o.segments = e.Has("segments") ? e.GetInRange<int>("segments", 0, 100) : 4;
   if (o.segments == 1) throw e["segments"].Error("expected 0 (off) or >= 2 segments, got 1");
+  if (e.Has("starts")) o.starts = e.GetInRange<int>("starts", 0, 100);
+  o.start_spread = e.Get<double>("start_spread", o.start_spread);
   if (e.Has("global")) {
     const ConfigNode g = e["global"];
     g.RequireOnlyKeys({"parameters", "algorithm", "max_evaluations", "shooting_interval"});
@@ -330,7 +332,7 @@ IdentifyConfig ReadIdentifyConfig(const ConfigNode& root) {
                        "input_hold", "output_noise_std", "loss", "loss_scale", "covariance",
                        "covariance_window", "max_iterations", "function_tolerance",
                        "motor_equation_only", "global", "equation_error", "continuity_tolerance",
-                       "segments"});
+                       "segments", "starts", "start_spread"});
     const std::string method = e.GetChoice(
         "method", {"output_error", "prediction_error", "equation_error", "both"}, "both");
     c.method = method == "output_error" || method == "prediction_error" ? IdentifyMethod::kOutputError
@@ -614,6 +616,20 @@ IdentifyResult RunIdentify(const IdentifyConfig& config, const fs::path& out_dir
                       {"iterations", c.iterations}, {"cost", c.cost}});
     }
     solver["output_error"]["continuation"] = cont;
+    if (!s.local_minima.empty()) {
+      json minima = json::array();
+      for (const auto& m : s.local_minima) {
+        json par = json::object();
+        for (std::size_t i = 0; i < result.result.parameters.size(); ++i) {
+          if (result.result.parameters[i].fixed) continue;
+          par[result.result.parameters[i].name] = NumberOrNull(m.estimates[static_cast<Eigen::Index>(i)]);
+        }
+        minima.push_back({{"start", m.start}, {"cost", m.cost},
+                          {"termination", ToString(m.termination)},
+                          {"iterations", m.iterations}, {"parameters", par}});
+      }
+      solver["output_error"]["local_minima"] = minima;
+    }
     if (s.segment_std.size() == result.result.estimates.size()) {
       json seg = json::object();
       for (std::size_t i = 0; i < result.result.parameters.size(); ++i) {

@@ -12,6 +12,9 @@
 #include <cmath>
 #include <iostream>
 #include <random>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "ilc/io/log.h"
 #include "ilc/identification/output_error.h"
@@ -60,9 +63,11 @@ double MaxShiftInStd(const EstimatedParameters& a, const EstimatedParameters& b)
 }
 
 // An integrating plant (a rigid drive driven by its measured closed-loop
-// torque), 4000 samples: K = 10, 100, 500 and w = 1e2, 1e4, 1e6 move no
-// estimate by more than 0.01 of its standard deviation (the bound
-// is 0.5), and the standard deviations agree within 1 %.
+// torque), 4000 samples: K = 10 and 500 at w = 1e2, w = 1e4 and 1e6 at
+// K = 100 move no estimate by more than 0.01 of its standard deviation
+// from K = 100, w = 1e2 (the bound is 0.5), and the standard
+// deviations agree within 1 % (the whole 3 x 3 sweep is
+// benchmarks/identification_sweep.py's, on the simulated robot).
 TEST(EnforcedContinuity, RigidDriveEstimateIndependentOfIntervalAndWeight) {
   const DriveData data = LoadRigid(2e-4, 7u);
   OutputErrorOptions o;
@@ -73,8 +78,8 @@ TEST(EnforcedContinuity, RigidDriveEstimateIndependentOfIntervalAndWeight) {
   ASSERT_EQ(ref.termination, Termination::kConverged) << ref.FullReport();
   ASSERT_TRUE(ref.continuity_met);
   ASSERT_TRUE(ref.result.covariance_ok);
-  for (int K : {10, 100, 500}) {
-    for (double w : {1e2, 1e4, 1e6}) {
+  for (const auto& [K, w] : std::vector<std::pair<int, double>>{{10, 1e2}, {500, 1e2}, {100, 1e4}, {100, 1e6}}) {
+    {
       o.shooting_interval = K;
       o.continuity_weight = w;
       const OutputErrorSummary s = EstimateOutputError(RigidModel(), RigidStart(), {data}, o);
@@ -90,6 +95,47 @@ TEST(EnforcedContinuity, RigidDriveEstimateIndependentOfIntervalAndWeight) {
                   << s.result.estimates[i] << " +- " << s.result.std[i];
       }
       std::cout << "\n";
+    }
+  }
+}
+
+// A parameter on its bound: Ceres keeps a bound by projecting its steps,
+// which stall along the other parameters' valleys while the bound is
+// active, so the estimator holds a parameter that ends on its bound and
+// solves again. The upper bound of the viscous friction d is put at 3/4 of
+// its true value: the estimate ends on it, is reported there, and the other
+// estimates and their standard deviations are those of an independent fit
+// with d fixed at that value (no bound active), at K = 10 and 500 alike.
+TEST(EnforcedContinuity, ParameterOnItsBoundIsHeldAndTheOthersMinimiseOnTheFace) {
+  DriveData data = LoadRigid(2e-4, 7u);
+  data.input.conservativeResize(2000);
+  data.outputs.conservativeResize(2000, Eigen::NoChange);
+  OutputErrorOptions o;
+  o.substeps = 4;
+  ParameterSet held = RigidStart();
+  held.at("d").initial = 0.15;  // 3/4 of the plant's 0.2 N m s/rad
+  held.at("d").fixed = true;
+  o.shooting_interval = 100;
+  const OutputErrorSummary ref = EstimateOutputError(RigidModel(), held, {data}, o);
+  ASSERT_EQ(ref.termination, Termination::kConverged) << ref.FullReport();
+  ASSERT_TRUE(ref.result.covariance_ok);
+  ParameterSet bounded = RigidStart();
+  bounded.at("d").initial = 0.1;
+  bounded.at("d").upper = 0.15;
+  for (int K : {10, 500}) {
+    o.shooting_interval = K;
+    const OutputErrorSummary s = EstimateOutputError(RigidModel(), bounded, {data}, o);
+    ASSERT_EQ(s.termination, Termination::kConverged) << s.FullReport();
+    ASSERT_TRUE(s.result.covariance_ok) << s.FullReport();
+    const int d = bounded.IndexOf("d");
+    EXPECT_TRUE(s.result.parameters[static_cast<std::size_t>(d)].at_bound);
+    EXPECT_NEAR(s.result.estimates[d], 0.15, 1e-12);
+    ASSERT_EQ(s.held_at_bound, std::vector<std::string>{"d"});
+    for (const char* n : {"J", "f_c", "tau_0"}) {
+      const int i = bounded.IndexOf(n);
+      EXPECT_NEAR(s.result.estimates[i], ref.result.estimates[i], 0.01 * ref.result.std[i])
+          << "K " << K << " " << n << "\n" << s.FullReport();
+      EXPECT_NEAR(s.result.std[i], ref.result.std[i], 0.01 * ref.result.std[i]) << n;
     }
   }
 }

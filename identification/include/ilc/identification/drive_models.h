@@ -370,6 +370,10 @@ struct GearShape {
 struct TwoMassGearDrive : SmoothFriction, GearShape {
   using Input = double;  ///< the measured input u (drive torque)
   static constexpr int kStates = 5;
+  /// The Dahl state h: constant when k_h = 0, and then held at 0 by the
+  /// estimators (free, its initial value would be a torque offset that
+  /// trades with e_l).
+  static constexpr int kHysteresisState = 4;
   static constexpr int kOutputs = 2;
   static constexpr int kParameters = 18;
   enum Index : int {
@@ -407,6 +411,7 @@ struct TwoMassGearDrive : SmoothFriction, GearShape {
 struct GearMotorEquation : SmoothFriction, GearShape {
   using Input = TorqueAndLoadPosition;
   static constexpr int kStates = 3;
+  static constexpr int kHysteresisState = 2;  ///< as TwoMassGearDrive's
   static constexpr int kOutputs = 1;
   static constexpr int kParameters = TwoMassGearDrive::kParameters;
 

@@ -117,7 +117,11 @@ enum class Continuity {
   /// and kept early when its simulation error is within 1 % of the
   /// penalised cost and (before the penalty solve has converged) fits to
   /// the noise or within 1.2x of the penalty iterate's output residuals;
-  /// else the continuation goes on (docs/identify.md). The estimate is the minimiser of the
+  /// else the continuation goes on (docs/identify.md). A free parameter
+  /// that ends on a bound is then held there and the single-shooting
+  /// problem solved again, and released when its gradient points into the
+  /// box (an active set: Ceres' projected steps stall along a valley while
+  /// a bound is active; OutputErrorSummary::held_at_bound). The estimate is the minimiser of the
   /// simulation error of the whole log, the same for every shooting
   /// interval and starting weight: the intervals only carry the early
   /// iterates of a drive that is not stable by itself (docs/identify.md
@@ -153,6 +157,19 @@ struct OutputErrorOptions {
   /// when it and the covariance's standard deviation differ by more than
   /// a factor 2 for any free parameter.
   int segments = 0;
+
+  /// kEnforced: further starts of the final single-shooting solve (>= 0),
+  /// a monotonic basin hopping to look for other local minima of the
+  /// simulation error (a model that does not contain the system can have
+  /// several). Start i multiplies every free parameter of the lowest point
+  /// found so far by start_spread^(2 h_i - 1), h_i the i-th point of a
+  /// Halton sequence (one base per parameter), clamped into the bounds,
+  /// from that point's initial states; a lower end point becomes the new
+  /// centre. OutputErrorSummary::local_minima lists every end point with
+  /// its cost. 0: off.
+  int starts = 0;
+  /// Factor of the starts' spread either side of the centre (> 1).
+  double start_spread = 2.0;
 
   /// Shooting interval K, samples (>= 2). Roughly: long enough to span a
   /// good part of the slowest oscillation to be identified, short enough
@@ -304,6 +321,27 @@ struct OutputErrorSummary {
   bool continuity_met = false;
   /// Largest defect at the end (units of sigma_x), either continuity.
   double max_defect = 0.0;
+
+  /// kEnforced: free parameters that ended on a bound and were held there
+  /// for a last single-shooting solve of the others (Ceres' projected steps
+  /// stall along a valley while a bound is active); they stay reported at
+  /// their bound, with std 0.
+  std::vector<std::string> held_at_bound;
+
+  /// OutputErrorOptions::starts: the end point of every single-shooting
+  /// solve, sorted by cost (lowest first; the estimate is the first): where
+  /// it started ("continuation" = the end of the continuation and active
+  /// bounds, "start 1", ... the spread starts), its simulation
+  /// error (1/2 sum of squared whitened residuals, priors included), its
+  /// termination and iterations, and the parameters (size P, units).
+  struct LocalMinimum {
+    std::string start;
+    double cost = 0.0;
+    Termination termination = Termination::kNotRun;
+    int iterations = 0;
+    Eigen::VectorXd estimates;
+  };
+  std::vector<LocalMinimum> local_minima;
 
   /// OutputErrorOptions::segments: the estimates on each segment (rows,
   /// P columns) and their spread (size P, 0 for fixed parameters; empty
