@@ -8,10 +8,12 @@
 #
 # Motor and link-side encoders (degrees, the motor side already divided by
 # the gear ratio) and the motor torque, 4 ms, logged in the robot's closed
-# loop. The motor equation alone is fitted (the link encoder an input):
-# its gear is a stiffness curve with a backlash band and a Dahl
-# hysteresis. Change model.gear to {stiffness: linear} (or cubic, or
-# hysteresis: none) to compare the gears by the validation fit of log B.
+# loop. The motor equation alone is fitted (the link encoder an input),
+# with a linear gear: its estimate is the same at every shooting interval
+# and weight (docs/identify.md). Change model.gear to {stiffness: backlash,
+# hysteresis: dahl} (or cubic) and give the gear's parameters (b: {value:
+# 2.0e-4, scale: 1.0e-4}, k_b: 3.0e5, k_h: 2.0e6, f_h: 1000) to compare
+# the gears by the validation fit of log B.
 logs:
   estimation: ../../../shared/data/kuka-kr300/rec_FF_A_08ms.csv   # relative to this file
   validation: ../../../shared/data/kuka-kr300/rec_FF_B_08ms.csv
@@ -24,20 +26,19 @@ model:
   kind: two_mass_gear
   friction_velocity_scale: 0.005        # rad/s, link side
   motor_output_on_load_side: true
-  gear: {stiffness: backlash, hysteresis: dahl}
+  gear: {stiffness: linear}
 parameters:
   N: {value: 256.86, fixed: true}       # the authors' gear ratio
   J_m: {value: 0.00923, fixed: true}    # kg m^2, the authors' motor inertia
-  d_m: 0.01                             # N m s/rad; with this gear d_m and f_mc end on
-  f_mc: 1.0                             # N m; their bound 0 (docs/identify.md)
+  # N m s/rad: held at 0. The simulation error's minimum lies at d_m < 0,
+  # a speed-proportional torque the logged torque lacks rather than a
+  # motor friction; free with its bound 0 it ends there (docs/identify.md).
+  d_m: {value: 0.0, fixed: true}
+  f_mc: 1.0                             # N m
   tau_m: {value: 0.0, fixed: true}      # it and e_l both shift the deflection
-  k_r: 1.3e6                            # N m/rad, outside the backlash band
+  k_r: 1.3e6                            # N m/rad
   d_r: 1.0e3                            # N m s/rad
   e_l: {value: 0.0, fixed: false, scale: 1.0e-3}   # rad, link encoder offset
-  b: {value: 2.0e-4, scale: 1.0e-4}     # rad, half-width of the band
-  k_b: 3.0e5                            # N m/rad, inside the band
-  k_h: 2.0e6                            # N m/rad, Dahl stiffness
-  f_h: 1000                             # N m, Dahl saturation torque
 estimator:
   method: output_error
   motor_equation_only: true

@@ -111,7 +111,8 @@ TEST(ClosedLoopOutputError, RigidAxisNoiseFree) {
 }
 
 TEST(ClosedLoopOutputError, TwoMassDriveNoiseFree) {
-  const DriveData d = Load("closed_loop_two_mass.csv", {"theta_m", "theta_l"}, "r");
+  // The first 2000 of its 4000 samples keep the test quick.
+  const DriveData d = Head(Load("closed_loop_two_mass.csv", {"theta_m", "theta_l"}, "r"), 2000);
   // The log's motor angle is th_m; the model reports th_m / N.
   DriveData dl = d;
   dl.outputs.col(0) /= kN;

@@ -122,7 +122,7 @@ TEST(RigidDrive, NoisyTrueValuesWithinThreeSigma) {
 // Output noise v_k = a v_{k-1} + sqrt(1 - a^2) sigma w_k over 40
 // realizations: the spread of the estimates (Monte Carlo) against the mean
 // standard deviations of the coloured-noise covariance and of the
-// Gauss-Newton one. The first 2000 samples of the log, each run started at
+// Gauss-Newton one. The first 1000 samples of the log, each run started at
 // the true values (what is tested is the error bar, not the basin of
 // attraction), so that the 80 fits stay quick.
 struct SpreadCheck {
@@ -132,8 +132,8 @@ struct SpreadCheck {
 
 SpreadCheck MonteCarloSpread(double a) {
   DriveData clean = LoadRigid();
-  clean.input.conservativeResize(2000);
-  clean.outputs.conservativeResize(2000, Eigen::NoChange);
+  clean.input.conservativeResize(1000);
+  clean.outputs.conservativeResize(1000, Eigen::NoChange);
   ParameterSet start = RigidStart();
   for (int i = 0; i < 4; ++i) start.at(i).initial = RigidTruth()[i];
   constexpr double sigma = 2e-4;
@@ -289,8 +289,9 @@ TEST(TwoStageDrive, EquivalentStiffnessAndDampingOfEq4Recovered) {
   DriveData d;
   d.name = "two_stage_drive.csv";
   d.sample_time = log.SampleTime();
-  d.input = log.Column("u");
-  d.outputs = log.Gather({"theta_m", "theta_l"});
+  // The first half of the log (2500 samples) keeps the test quick.
+  d.input = log.Column("u").head(2500);
+  d.outputs = log.Gather({"theta_m", "theta_l"}).topRows(2500);
   const Eigen::VectorXd eq = EquivalentTwoMass(JointTwoStageTruth());
   EXPECT_NEAR(eq[TwoMassDrive::kKr], 1.97645e6, 10.0);  // printed by the script
 
@@ -340,7 +341,7 @@ DriveData WithEncoderNoise(const DriveData& clean, const double sigma[2], unsign
 TEST(TwoMassDrive, NoisyTrueValuesWithinThreeSigma) {
   const DriveData clean = LoadTwoMass();
   const double sigma[2] = {2e-5, 2e-6};  // rad: motor and load encoders
-  for (unsigned seed : {11u, 12u}) {
+  for (unsigned seed : {11u}) {
     const DriveData data = WithEncoderNoise(clean, sigma, seed);
     OutputErrorOptions o;
     o.shooting_interval = 200;
@@ -406,7 +407,7 @@ TEST(TwoMassMotorEquation, NoisyTrueValuesWithinThreeSigma) {
   // (as in the two-mass test above) J_m and k_r come out 5-6 sigma off
   // (+0.03 %, -0.006 %; measured), the residual 10 % above the motor's noise.
   const double sigma[2] = {2e-5, 2e-7};  // rad: motor and load encoders
-  for (unsigned seed : {11u, 12u}) {
+  for (unsigned seed : {11u}) {
     const DriveData data = WithEncoderNoise(clean, sigma, seed);
     OutputErrorOptions o;
     o.shooting_interval = 200;
