@@ -311,6 +311,23 @@ OutputErrorSummary Estimate(const Model& model, const DriveModelOptions& model_o
   // again; until the set does not change. The estimate is then the minimiser
   // of the simulation error on a face of the box (the parameters on it stay
   // reported at their bound).
+  // The single-shooting problem of `ps` at p, every experiment from the
+  // current estimate's initial state, solved to the final tolerances.
+  struct SingleTrial {
+    std::unique_ptr<internal::Problem<Model>> problem;
+    std::unique_ptr<ceres::Problem> ceres;
+    ceres::Solver::Summary run;
+  };
+  auto solve_single = [&](const ParameterSet& ps, const Eigen::VectorXd& p) {
+    SingleTrial t;
+    t.problem = std::make_unique<internal::Problem<Model>>(model, ps, experiments, options, sigma,
+                                                           p, static_cast<int>(longest));
+    for (std::size_t e = 0; e < experiments.size(); ++e) t.problem->SetNodes(e, single->Nodes(e));
+    t.ceres = std::make_unique<ceres::Problem>();
+    t.problem->Build(t.ceres.get(), false);
+    ceres::Solve(final_options, t.ceres.get(), &t.run);
+    return t;
+  };
   // The problems keep a reference to their parameter set: each lives to the end.
   std::vector<std::unique_ptr<ParameterSet>> held_sets;
   const ParameterSet* active = &set;
@@ -356,13 +373,8 @@ OutputErrorSummary Estimate(const Model& model, const DriveModelOptions& model_o
       held_sets.push_back(std::make_unique<ParameterSet>(set));
       ParameterSet& trial_set = *held_sets.back();
       for (int j : next) trial_set.at(j).fixed = true;
-      auto trial = std::make_unique<internal::Problem<Model>>(
-          model, trial_set, experiments, options, sigma, p, static_cast<int>(longest));
-      for (std::size_t e = 0; e < experiments.size(); ++e) trial->SetNodes(e, single->Nodes(e));
-      auto trial_ceres = std::make_unique<ceres::Problem>();
-      trial->Build(trial_ceres.get(), false);
-      ceres::Solver::Summary ts;
-      ceres::Solve(final_options, trial_ceres.get(), &ts);
+      SingleTrial trial = solve_single(trial_set, p);
+      const ceres::Solver::Summary& ts = trial.run;
       if (options.progress) {
         options.progress(Concat("single shooting with ", next.size(),
                                 " parameter(s) held on their bound: cost ", ts.initial_cost,
@@ -378,8 +390,8 @@ OutputErrorSummary Estimate(const Model& model, const DriveModelOptions& model_o
       cs = ts;
       held = next;
       active = &trial_set;
-      single = std::move(trial);
-      single_ceres = std::move(trial_ceres);
+      single = std::move(trial.problem);
+      single_ceres = std::move(trial.ceres);
     }
     for (int j : held) summary.held_at_bound.push_back(set.at(j).name);
   }
@@ -410,28 +422,23 @@ OutputErrorSummary Estimate(const Model& model, const DriveModelOptions& model_o
         q[j] = std::clamp(q[j] * std::pow(options.start_spread, 2.0 * h - 1.0), active->at(j).lower,
                           active->at(j).upper);
       }
-      auto trial = std::make_unique<internal::Problem<Model>>(
-          model, *active, experiments, options, sigma, q, static_cast<int>(longest));
-      for (std::size_t e = 0; e < experiments.size(); ++e) trial->SetNodes(e, single->Nodes(e));
-      auto trial_ceres = std::make_unique<ceres::Problem>();
-      trial->Build(trial_ceres.get(), false);
-      ceres::Solver::Summary ts;
-      ceres::Solve(final_options, trial_ceres.get(), &ts);
+      SingleTrial trial = solve_single(*active, q);
+      const ceres::Solver::Summary& ts = trial.run;
       const bool usable = FromCeres(ts.termination_type) != Termination::kFailure &&
                           std::isfinite(ts.final_cost);
       const std::string from = Concat("start ", start);
       if (options.progress) {
         options.progress(Concat("single shooting from ", from, ": cost ", ts.initial_cost, " -> ",
-                                ts.final_cost, " (", ts.iterations.size() - 1, " it.)",
+                                ts.final_cost, " (", static_cast<int>(ts.iterations.size()) - 1, " it.)",
                                 usable && ts.final_cost < cs.final_cost ? ", the lowest" : ""));
       }
       if (!usable) continue;
-      minimum(from, ts, trial->Parameters());
+      minimum(from, ts, trial.problem->Parameters());
       if (ts.final_cost < cs.final_cost) {
         iterations += static_cast<int>(ts.iterations.size()) - 1;
         cs = ts;
-        single = std::move(trial);
-        single_ceres = std::move(trial_ceres);
+        single = std::move(trial.problem);
+        single_ceres = std::move(trial.ceres);
       }
     }
     std::stable_sort(summary.local_minima.begin(), summary.local_minima.end(),

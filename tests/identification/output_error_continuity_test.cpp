@@ -108,8 +108,8 @@ TEST(EnforcedContinuity, RigidDriveEstimateIndependentOfIntervalAndWeight) {
 // with d fixed at that value (no bound active), at K = 10 and 500 alike.
 TEST(EnforcedContinuity, ParameterOnItsBoundIsHeldAndTheOthersMinimiseOnTheFace) {
   DriveData data = LoadRigid(2e-4, 7u);
-  data.input.conservativeResize(2000);
-  data.outputs.conservativeResize(2000, Eigen::NoChange);
+  data.input.conservativeResize(1000);
+  data.outputs.conservativeResize(1000, Eigen::NoChange);
   OutputErrorOptions o;
   o.substeps = 4;
   ParameterSet held = RigidStart();
@@ -138,6 +138,34 @@ TEST(EnforcedContinuity, ParameterOnItsBoundIsHeldAndTheOthersMinimiseOnTheFace)
       EXPECT_NEAR(s.result.std[i], ref.result.std[i], 0.01 * ref.result.std[i]) << n;
     }
   }
+}
+
+// Starts around the estimate (OutputErrorOptions::starts): on a model that
+// contains the system every start ends at the same minimum, the estimate
+// is the one without starts, and every end point is listed, lowest first.
+TEST(EnforcedContinuity, StartsAroundTheEstimateFindTheSameMinimum) {
+  DriveData data = LoadRigid(2e-4, 7u);
+  data.input.conservativeResize(1000);
+  data.outputs.conservativeResize(1000, Eigen::NoChange);
+  OutputErrorOptions o;
+  o.substeps = 4;
+  o.shooting_interval = 100;
+  const OutputErrorSummary ref = EstimateOutputError(RigidModel(), RigidStart(), {data}, o);
+  ASSERT_EQ(ref.termination, Termination::kConverged) << ref.FullReport();
+  EXPECT_TRUE(ref.local_minima.empty());
+  o.starts = 3;
+  const OutputErrorSummary s = EstimateOutputError(RigidModel(), RigidStart(), {data}, o);
+  ASSERT_EQ(s.termination, Termination::kConverged) << s.FullReport();
+  ASSERT_EQ(s.local_minima.size(), 4u) << s.FullReport();
+  EXPECT_LT(MaxShiftInStd(ref.result, s.result), 0.01) << s.FullReport();
+  for (std::size_t i = 0; i < s.local_minima.size(); ++i) {
+    const auto& m = s.local_minima[i];
+    if (i > 0) {
+      EXPECT_GE(m.cost, s.local_minima[i - 1].cost);
+    }
+    EXPECT_NEAR(m.cost, ref.ceres.final_cost, 1e-6 * ref.ceres.final_cost) << m.start;
+  }
+  EXPECT_EQ(s.local_minima.front().estimates, s.result.estimates);
 }
 
 // The same log with the soft penalty (the K-step prediction-error method):
