@@ -123,7 +123,11 @@ def main():
                 "K (samples) and continuity weight w; the last columns give the largest shift "
                 "of a free parameter from the K 100, w 1e2 run in units of that run's standard "
                 "deviation (the issue's bound is 0.5) and the run's wall time.", ""]
-    results = {}
+    # With --only, the other example's rows are kept from the last run.
+    previous = pathlib.Path(a.table).with_suffix(".json")
+    results = json.loads(previous.read_text()) if a.only and previous.exists() else {}
+    titles = {"kuka_axis1": "KUKA KR300 axis 1, log A (examples/identify/kuka_axis1.yaml)",
+              "joint1_two_mass": "Simulated robot, Joint 1 (examples/identify/joint1_two_mass.yaml)"}
     examples = []
     if a.only in (None, "kuka"):
         examples.append(("KUKA KR300 axis 1, log A (examples/identify/kuka_axis1.yaml)",
@@ -145,7 +149,9 @@ def main():
                       flush=True)
                 cases.append(c)
         results[config.stem] = cases
-        sections.append(table(title, cases))
+    for stem, title in titles.items():
+        if stem in results:
+            sections.append(table(title, results[stem]))
     pathlib.Path(a.table).write_text("\n".join(sections))
     pathlib.Path(a.table).with_suffix(".json").write_text(json.dumps(results, indent=1) + "\n")
     print(f"wrote {a.table}")

@@ -45,3 +45,7 @@ estimator:
   shooting_interval: 50
   substeps: 2
   segments: 4
+  # Four basin-hopping starts around the continuation's end: at K 100 and a
+  # starting weight of 1e4 the continuation alone ends in a local minimum 8 %
+  # above the lowest, which the starts leave (docs/identify.md).
+  starts: 4
