@@ -100,11 +100,13 @@ OutputErrorOptions Options(int K, double w) {
 
 // The numerical device on real data (linear gear, d_m held at 0 as in
 // examples/identify/kuka_axis1.yaml; the first 4 s of log A, 1000 samples,
-// to stay quick). The estimate is the simulation error's minimiser: K = 10
-// and 250 give the same estimate as K = 100 within half a covariance
-// standard deviation (the bound; k_r within 5 %) and the same cost
+// to stay quick). The estimate is the simulation error's minimiser: K = 250
+// gives the same estimate as K = 100 within half a covariance standard
+// deviation (the bound; k_r within 5 %) and the same cost (so does
+// K = 10, about twice as slow; the 3 x 3 sweep of the whole log is
+// benchmarks/results/identification_sweep.md's)
 // (on the first 3 s K = 100 ends in another local minimum, 32 % above in
-// cost, where K = 10 and 250 agree: docs/identify.md), and the spread over 4 segments, which the summary
+// cost, where K = 10 and 250 agree), and the spread over 4 segments, which the summary
 // warns about, is several times the covariance's error bars.
 // benchmarks/identification_sweep.py makes the 3 x 3 sweep on the whole log.
 TEST(KukaAxis1, EstimateIndependentOfIntervalAndWeightAndSpreadWarned) {
@@ -139,7 +141,7 @@ TEST(KukaAxis1, EstimateIndependentOfIntervalAndWeightAndSpreadWarned) {
   };
   print("K 100, w 1e2", ref);
   o.segments = 0;
-  for (const auto& [K, w] : std::vector<std::pair<int, double>>{{10, 1e2}, {250, 1e2}}) {
+  for (const auto& [K, w] : std::vector<std::pair<int, double>>{{250, 1e2}}) {
     o.shooting_interval = K;
     o.continuity_weight = w;
     const OutputErrorSummary s = EstimateOutputError(m, p, {a}, o);
@@ -153,7 +155,7 @@ TEST(KukaAxis1, EstimateIndependentOfIntervalAndWeightAndSpreadWarned) {
     }
     const int kr = p.IndexOf("k_r");
     EXPECT_NEAR(s.result.estimates[kr], ref.result.estimates[kr], 0.05 * ref.result.estimates[kr]);
-    print(K == 10 ? "K 10, w 1e2" : "K 250, w 1e2", s);
+    print("K 250, w 1e2", s);
   }
 }
 
