@@ -51,6 +51,14 @@ ParameterSet RigidStart() {
   return p;
 }
 
+// The first n samples of the noisy log (seed 7), for the quick tests.
+DriveData RigidHead(Eigen::Index n) {
+  DriveData data = LoadRigid(2e-4, 7u);
+  data.input.conservativeResize(n);
+  data.outputs.conservativeResize(n, Eigen::NoChange);
+  return data;
+}
+
 // Largest |a_i - b_i| / std_i over the free parameters.
 double MaxShiftInStd(const EstimatedParameters& a, const EstimatedParameters& b) {
   double worst = 0.0;
@@ -107,9 +115,7 @@ TEST(EnforcedContinuity, RigidDriveEstimateIndependentOfIntervalAndWeight) {
 // estimates and their standard deviations are those of an independent fit
 // with d fixed at that value (no bound active), at K = 10 and 500 alike.
 TEST(EnforcedContinuity, ParameterOnItsBoundIsHeldAndTheOthersMinimiseOnTheFace) {
-  DriveData data = LoadRigid(2e-4, 7u);
-  data.input.conservativeResize(1000);
-  data.outputs.conservativeResize(1000, Eigen::NoChange);
+  const DriveData data = RigidHead(1000);
   OutputErrorOptions o;
   o.substeps = 4;
   ParameterSet held = RigidStart();
@@ -144,9 +150,7 @@ TEST(EnforcedContinuity, ParameterOnItsBoundIsHeldAndTheOthersMinimiseOnTheFace)
 // contains the system every start ends at the same minimum, the estimate
 // is the one without starts, and every end point is listed, lowest first.
 TEST(EnforcedContinuity, StartsAroundTheEstimateFindTheSameMinimum) {
-  DriveData data = LoadRigid(2e-4, 7u);
-  data.input.conservativeResize(1000);
-  data.outputs.conservativeResize(1000, Eigen::NoChange);
+  const DriveData data = RigidHead(1000);
   OutputErrorOptions o;
   o.substeps = 4;
   o.shooting_interval = 100;
