@@ -91,6 +91,9 @@ void RunFilter(FilterOptions& options) {
                                 " is the input file; refusing to overwrite it, choose another "
                                 "output path");
   }
+  if (options.time_column.empty()) {
+    throw std::invalid_argument("--time-column: expected a column name, got an empty string");
+  }
   LogReadOptions read;
   read.time_column = options.time_column;
   Log log = ReadLog(options.input, read);

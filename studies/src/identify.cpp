@@ -301,6 +301,7 @@ IdentifyConfig ReadIdentifyConfig(const ConfigNode& root) {
   const ConfigNode columns = root["columns"];
   columns.RequireOnlyKeys({"time", "input", "outputs"});
   c.time_column = columns.Get("time", "t");
+  if (c.time_column.empty()) throw columns["time"].Error("expected a column name, got \"\"");
   c.input = ReadColumn(columns["input"]);
   for (const ConfigNode& o : columns["outputs"].Elements()) c.outputs.push_back(ReadColumn(o));
   if (static_cast<int>(c.outputs.size()) != outputs) {
@@ -689,7 +690,9 @@ IdentifyResult RunIdentify(const IdentifyConfig& config, const fs::path& out_dir
     PlotOptions po;
     po.quiet = true;
     const PlotSummary ps = RenderFigure(figure, staging / "fit.png", po);
-    result.plot_message = ps.BriefReport();
+    PlotSummary shown_ps = ps;  // reported where the file ends up, not in the staging folder
+    shown_ps.output = folder.target() / "fit.png";
+    result.plot_message = shown_ps.BriefReport();
     j["plot"] = {{"file", "fit.png"}, {"status", ToString(ps.status)}, {"message", ps.message}};
     for (std::size_t e = 0; e < estimation.size(); ++e) {
       WriteFitCsv(staging / ("fit_" + SafeStem(config.estimation_logs[e]) + ".csv"), estimation[e],

@@ -128,6 +128,9 @@ LearningDesign ParseLearningDesign(const ConfigNode& root) {
         kMaxSamples, " are accepted"));
   }
   design.time_column = root.Get("time_column", "t");
+  if (design.time_column.empty()) {
+    throw root["time_column"].Error("expected a column name, got an empty string");
+  }
   design.sampling_tolerance = root.GetInRange<double>("sampling_tolerance", 0.0, 1.0, 1e-6);
   const ConfigNode defaults = root.Has("defaults") ? root["defaults"] : ConfigNode();
   const std::vector<std::string> inherited = {"error_sign",    "unit",          "learning_filter",

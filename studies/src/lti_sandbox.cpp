@@ -2,6 +2,7 @@
 
 #include <Eigen/SparseCore>
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <memory>
@@ -458,6 +459,8 @@ LtiSandboxConfig ParseLtiSandboxConfig(const ConfigNode& root) {
   }
   config.trials = root.GetInRange<int>("trials", 1, 1000000);
   config.law = ParseLaw(root["law"], config.model, config.correction_inputs);
+  config.law_line = root["law"].location().line;
+  config.model_line = root[root.Has("model") ? "model" : "plant"].location().line;
   std::string why;
   if (!config.IsValid(&why)) throw InputError({config.file, 0, ""}, why);
   return config;
@@ -486,6 +489,58 @@ std::vector<std::string> SandboxWarnings(const LtiSandboxConfig& config) {
   }
   return warnings;
 }
+
+namespace {
+
+// A message of the design layer without its leading "Name: " or
+// "Name (backend): " (a class or option-struct name).
+std::string WithoutInternalPrefix(const std::string& text) {
+  std::size_t i = 0;
+  while (i < text.size() && (std::isalnum(static_cast<unsigned char>(text[i])) || text[i] == '_' ||
+                             text[i] == ':' || text[i] == '.')) {
+    ++i;
+  }
+  if (i > 0 && std::isupper(static_cast<unsigned char>(text[0]))) {
+    std::size_t j = i;
+    if (text.compare(j, 2, " (") == 0) {
+      const std::size_t close = text.find(')', j);
+      if (close != std::string::npos) j = close + 1;
+    }
+    if (text.compare(j, 2, ": ") == 0) return text.substr(j + 2);
+  }
+  return text;
+}
+
+InputError LawSetupError(const LtiSandboxConfig& config, const std::string& what) {
+  const SandboxLaw& law = config.law;
+  const bool norm_optimal =
+      law.kind == SandboxLawKind::kNormOptimal || law.kind == SandboxLawKind::kConstrainedNormOptimal;
+  if (what.find("depends on the") != std::string::npos &&
+      what.find("Markov parameters vanish") != std::string::npos) {
+    return InputError({config.file, config.model_line, ""},
+                      internal::Concat("no output of the ", config.samples(),
+                                       "-sample trial depends on the correction inputs (all "
+                                       "Markov parameters C A^k B, D vanish within the trial): "
+                                       "check B, C, D and correction_inputs"));
+  }
+  if (norm_optimal && what.find("singular") != std::string::npos) {
+    const bool unweighted = law.R.isZero(0.0) && law.S.isZero(0.0);
+    const bool no_feedthrough = config.model.D.isZero(0.0);
+    std::string text =
+        unweighted ? std::string("law.R and law.S are 0") +
+                         (no_feedthrough ? " and the plant has no feedthrough (D = 0)" : "") +
+                         ": G^T Q G is singular on this plant (an input changes no weighted error, "
+                         "or nearly none); set law.S or law.R > 0, e.g. S: 1e-6"
+                   : "G^T Q G + S + R is singular on this plant (an input changes no weighted "
+                     "error, or nearly none); increase law.S or law.R";
+    return InputError({config.file, config.law_line, unweighted ? "law.R" : "law"}, text);
+  }
+  return InputError({config.file, config.law_line, "law"},
+                    "cannot set up the " + std::string(ToString(law.kind)) +
+                        " law on the model: " + WithoutInternalPrefix(what));
+}
+
+}  // namespace
 
 std::string LtiSandboxSummary::BriefReport() const {
   std::ostringstream os;
@@ -516,6 +571,7 @@ LtiSandboxResult RunLtiSandbox(const LtiSandboxConfig& config,
   // The law, built once.
   const StateSpace model_c = CorrectionModel(config.model, config.correction_inputs);
   std::unique_ptr<LearningLaw> learning_law;
+  try {
   switch (law.kind) {
     case SandboxLawKind::kNormOptimal:
     case SandboxLawKind::kConstrainedNormOptimal: {
@@ -549,6 +605,11 @@ LtiSandboxResult RunLtiSandbox(const LtiSandboxConfig& config,
       learning_law = std::make_unique<PdLaw>(PdOptions(law));
       summary.lifted_factor = LiftedFactor(config, model_c);
       break;
+  }
+  } catch (const std::invalid_argument& e) {
+    // The configuration parsed, but its law cannot be built on its model:
+    // said in the configuration's keys.
+    throw LawSetupError(config, e.what());
   }
   summary.setup_time_s = Now() - start;
 
@@ -741,7 +802,9 @@ SandboxOutputs WriteSandboxOutputs(const LtiSandboxConfig& config, const LtiSand
   PlotOptions plot_options;
   plot_options.quiet = quiet_plot;
   const PlotSummary plot = RenderFigure(figure, out.plot, plot_options);
-  out.plot_report = plot.BriefReport();
+  PlotSummary shown_plot = plot;  // reported where the file ends up, not in the staging folder
+  shown_plot.output = dir / out.plot.filename();
+  out.plot_report = shown_plot.BriefReport();
 
   nlohmann::json summary = SandboxSummaryJson(config, result);
   summary["plot"] = {{"file", out.plot.filename().string()},

@@ -214,6 +214,13 @@ TEST_F(FilterCommand, ShortLogsAndLongCellsGetMessagesInTheUsersTerms) {
   EXPECT_EQ(time.exit_code, 1);
   EXPECT_THAT(time.err, HasSubstr("field 'tt': no such column to read the time from"));
   EXPECT_EQ(time.err.find("LogReadOptions"), std::string::npos) << time.err;
+  // An empty --time-column is the option's fault, said as such.
+  const auto empty = RunIlc({"filter", input_.string(), "--out", (dir_ / "o.csv").string(),
+                             "--columns", "a", "--lowpass", "20", "--time-column", ""},
+                            dir_);
+  EXPECT_EQ(empty.exit_code, 1);
+  EXPECT_EQ(empty.err, "ilc filter: error: --time-column: expected a column name, got an empty "
+                       "string\n");
 }
 
 TEST_F(FilterCommand, RefusesToOverwriteTheInput) {

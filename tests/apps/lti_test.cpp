@@ -133,4 +133,56 @@ TEST(LtiCommand, BadConfigurationNamesFileLineAndField) {
   fs::remove_all(dir);
 }
 
+// A law the configuration allows but the plant makes impossible is refused
+// in the configuration's keys and line, not in the design layer's names.
+TEST(LtiCommand, SingularPlantIsRefusedInConfigurationKeys) {
+  const fs::path dir = FreshTempDir("lti_singular");
+  fs::copy_file(kExamples / "nmp_reference.csv", dir / "nmp_reference.csv");
+  std::string text = ilc::ReadTextFile(kExamples / "nmp_norm_optimal.yaml");
+  const auto replace = [](std::string s, const std::string& from, const std::string& to) {
+    const std::size_t at = s.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    return at == std::string::npos ? s : s.replace(at, from.size(), to);
+  };
+  // R = S = 0 and D = 0 on the non-minimum-phase plant: G^T Q G is
+  // numerically singular (its zero at 1.5 makes the lifted G's smallest
+  // singular value ~ 1.5^-300).
+  const std::string singular =
+      replace(replace(text, "S: 0.001", "S: 0"), "backend: riccati", "backend: dense-reference");
+  ilc::WriteFileAtomically(dir / "singular.yaml", singular);
+  const auto run = RunIlc(
+      {"lti", (dir / "singular.yaml").string(), "--out", (dir / "out").string(), "-q"}, dir);
+  EXPECT_EQ(run.exit_code, 1) << run.err;
+  // The law block starts on line 18 of the example (its key on 17).
+  EXPECT_THAT(run.err, HasSubstr("singular.yaml:18: field 'law.R': law.R and law.S are 0 and the "
+                                 "plant has no feedthrough (D = 0): G^T Q G is singular"));
+  EXPECT_THAT(run.err, HasSubstr("set law.S or law.R > 0"));
+  for (const char* internal : {"NormOptimalIlc", "LiftedSystem", "::", "Weights"}) {
+    EXPECT_THAT(run.err, ::testing::Not(HasSubstr(internal))) << run.err;
+  }
+  EXPECT_FALSE(fs::exists(dir / "out"));
+
+  // B = 0: no output depends on the input; said with the trial's length
+  // (the reference's 300 samples) and the plant's keys.
+  ilc::WriteFileAtomically(dir / "b0.yaml",
+                           replace(text, "B: [[1], [0], [0]]", "B: [[0], [0], [0]]"));
+  const auto b0 =
+      RunIlc({"lti", (dir / "b0.yaml").string(), "--out", (dir / "out").string(), "-q"}, dir);
+  EXPECT_EQ(b0.exit_code, 1) << b0.err;
+  EXPECT_THAT(b0.err, HasSubstr("no output of the 300-sample trial depends on the correction "
+                                "inputs"));
+  EXPECT_THAT(b0.err, HasSubstr("check B, C, D and correction_inputs"));
+  EXPECT_THAT(b0.err, ::testing::Not(HasSubstr("LiftedSystem"))) << b0.err;
+
+  // A run that works reports its plot where it ends up, not in the staging
+  // folder.
+  ilc::WriteFileAtomically(dir / "ok.yaml", text);
+  const auto ok =
+      RunIlc({"lti", (dir / "ok.yaml").string(), "--out", (dir / "out").string(), "-q"}, dir);
+  ASSERT_EQ(ok.exit_code, 0) << ok.err;
+  EXPECT_THAT(ok.out, HasSubstr("plot " + (dir / "out" / "errors.png").string() + ": "));
+  EXPECT_THAT(ok.out, ::testing::Not(HasSubstr("staging")));
+  fs::remove_all(dir);
+}
+
 }  // namespace

@@ -212,13 +212,13 @@ TEST(LogCsvErrors, UnknownColumnsRequestedByOptions) {
   ilc::LogReadOptions keep;
   keep.columns = {"x", "q"};
   EXPECT_TRUE(ReadFails(dir, "a.csv", text,
-                        ": field 'q': no such column (requested by LogReadOptions::columns); "
+                        ": field 'q': no such column to read; "
                         "available: t, x",
                         keep));
   ilc::LogReadOptions scale;
   scale.scale = {{"y", 2.0}};
   EXPECT_TRUE(ReadFails(dir, "b.csv", text,
-                        ": field 'y': no such column (requested by LogReadOptions::scale); "
+                        ": field 'y': no such column to scale; "
                         "available: t, x",
                         scale));
   ilc::LogReadOptions time;

@@ -161,8 +161,7 @@ TEST(LogMatErrors, NotAMatFileAndUnknownColumns) {
   options.columns = {"z"};
   const std::string v = Data("log_vectors.mat").string();
   EXPECT_TRUE(ThrowsInputError([&] { ilc::ReadLog(v, options); },
-                               v + ": field 'z': no such column (requested by "
-                                   "LogReadOptions::columns); available: t, x, y"));
+                               v + ": field 'z': no such column to read; available: t, x, y"));
 }
 
 TEST(LogMat, ReadsVersion73Files) {

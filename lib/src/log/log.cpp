@@ -241,10 +241,11 @@ Log ReadLog(const std::filesystem::path& path, const LogReadOptions& options) {
     const auto it = std::find(raw.names.begin(), raw.names.end(), name);
     return it == raw.names.end() ? -1 : static_cast<Eigen::Index>(it - raw.names.begin());
   };
-  auto require = [&](const std::string& name, const char* where) {
+  // `what` says what the column was asked for, in the user's terms.
+  auto require = [&](const std::string& name, const char* what) {
     if (index_of(name) < 0) {
-      throw InputError({file, 0, name}, std::string("no such column (requested by ") + where +
-                                            "); available: " + JoinNames(raw.names));
+      throw InputError({file, 0, name}, std::string("no such column") + what +
+                                            "; available: " + JoinNames(raw.names));
     }
   };
 
@@ -266,10 +267,10 @@ Log ReadLog(const std::filesystem::path& path, const LogReadOptions& options) {
     }
     time_index = raw.data.cols() - 1;
   }
-  for (const std::string& c : options.columns) require(c, "LogReadOptions::columns");
-  for (const auto& entry : options.rename) require(entry.first, "LogReadOptions::rename");
-  for (const auto& entry : options.scale) require(entry.first, "LogReadOptions::scale");
-  for (const auto& entry : options.units) require(entry.first, "LogReadOptions::units");
+  for (const std::string& c : options.columns) require(c, " to read");
+  for (const auto& entry : options.rename) require(entry.first, " to rename");
+  for (const auto& entry : options.scale) require(entry.first, " to scale");
+  for (const auto& entry : options.units) require(entry.first, " to give a unit");
 
   std::vector<Eigen::Index> keep;
   if (options.columns.empty()) {

@@ -109,6 +109,10 @@ struct LtiSandboxConfig {
   std::vector<Eigen::Index> correction_inputs;  ///< c >= 1 distinct entries in [0, m)
   SandboxLaw law;
   int trials = 10;  ///< >= 1; trial 0 is uncorrected
+  /// Lines of the `law` key and of the design model's key (`model`, or
+  /// `plant` without one) in `file`, for messages; 0 if built in code.
+  std::size_t law_line = 0;
+  std::size_t model_line = 0;
 
   Eigen::Index samples() const { return reference.rows(); }  ///< N
   Eigen::Index outputs() const { return plant.outputs(); }   ///< p
