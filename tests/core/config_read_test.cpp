@@ -366,3 +366,33 @@ TEST(ConfigRead, CommaAfterTheRootIsASyntaxErrorNotAHang) {
   EXPECT_EQ(ok["a"].Get<std::string>("b"), "x, y]");
   EXPECT_EQ(ok.Get<int>("q"), 3);
 }
+
+TEST(ConfigRead, OverlongValuesAreRefusedAtTheirKey) {
+  // A 10 MB name: refused before the YAML parser reads it, with its line,
+  // key and exact length; the limit itself passes.
+  const std::string big(10'000'000, 'x');
+  const std::string text = "trials: 3\nname: " + big + "\nplant: {Ts: 0.1}\n";
+  EXPECT_EQ(ErrorOf([&] { ConfigNode::Parse(text, "big.yaml"); }),
+            "big.yaml:2: field 'name': a value of 10000000 characters, more than the 4096 a "
+            "configuration key or value may hold");
+  EXPECT_EQ(ErrorOf([&] { ConfigNode::Parse("name: \"" + big + "\"\n", "q.yaml"); }),
+            "q.yaml:1: field 'name': a value of 10000000 characters, more than the 4096 a "
+            "configuration key or value may hold");
+  const std::string at_limit(ConfigNode::kMaxScalarLength, 'y');
+  EXPECT_EQ(ConfigNode::Parse("name: " + at_limit + "\n", "ok.yaml").Get<std::string>("name"),
+            at_limit);
+  // A long value with commas in it (one quoted string) gets past the text
+  // scan and is refused after parsing, at its nested key.
+  std::string commas;
+  for (int i = 0; i < 1000; ++i) commas += "ab, ";  // 4000 characters
+  commas += std::string(200, 'z');                   // 4200
+  EXPECT_EQ(ErrorOf([&] {
+              ConfigNode::Parse("law:\n  type: pd\n  note: \"" + commas + "\"\n", "n.yaml");
+            }),
+            "n.yaml:3: field 'law.note': a value of 4200 characters, more than the 4096 a "
+            "configuration key or value may hold");
+  // So is a long key (an explicit one: YAML caps implicit keys at 1024).
+  EXPECT_EQ(ErrorOf([&] { ConfigNode::Parse("? \"" + commas + "\"\n: 1\n", "k.yaml"); }),
+            "k.yaml:1: a key of 4200 characters, more than the 4096 a configuration key or "
+            "value may hold");
+}

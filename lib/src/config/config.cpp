@@ -154,9 +154,20 @@ std::string JoinList(const std::vector<std::string_view>& items) {
   return out;
 }
 
+std::string TooLong(std::size_t length) {
+  return "a value of " + std::to_string(length) + " characters, more than the " +
+         std::to_string(ConfigNode::kMaxScalarLength) + " a configuration key or value may hold";
+}
+
 // Structural checks the parser does not make: duplicate keys, non-scalar
-// keys, depth and size (yaml-cpp builds cyclic graphs for "&a [*a]").
-void Validate(const YAML::Node& node, const std::string& file, int depth, std::size_t* count) {
+// keys, over-long keys and values, depth and size (yaml-cpp builds cyclic
+// graphs for "&a [*a]"). `path` is the node's key path, for messages.
+void Validate(const YAML::Node& node, const std::string& file, const std::string& path, int depth,
+              std::size_t* count) {
+  if (node.IsScalar() && node.Scalar().size() > ConfigNode::kMaxScalarLength) {
+    const std::size_t line = node.Mark().is_null() ? 0 : Line1(node.Mark());
+    throw InputError({file, line, path}, TooLong(node.Scalar().size()));
+  }
   if (++*count > kMaxNodes) {
     throw InputError({file, 0, ""}, "document has more than 1000000 nodes (recursive aliases?)");
   }
@@ -172,16 +183,25 @@ void Validate(const YAML::Node& node, const std::string& file, int depth, std::s
         throw InputError({file, line, ""},
                          "map keys must be plain names, got " + Describe(it->first));
       }
+      if (it->first.Scalar().size() > ConfigNode::kMaxScalarLength) {
+        throw InputError({file, line, ""}, "a key of " + std::to_string(it->first.Scalar().size()) +
+                                               " characters, more than the " +
+                                               std::to_string(ConfigNode::kMaxScalarLength) +
+                                               " a configuration key or value may hold");
+      }
       const auto [where, inserted] = seen.emplace(it->first.Scalar(), line);
       if (!inserted) {
         throw InputError({file, line, ""}, "duplicate key '" + it->first.Scalar() +
                                                "' (first at line " + std::to_string(where->second) +
                                                ")");
       }
-      Validate(it->second, file, depth + 1, count);
+      Validate(it->second, file, JoinPath(path, it->first.Scalar()), depth + 1, count);
     }
   } else if (node.IsSequence()) {
-    for (const YAML::Node& element : node) Validate(element, file, depth + 1, count);
+    std::size_t i = 0;
+    for (const YAML::Node& element : node) {
+      Validate(element, file, path + "[" + std::to_string(i++) + "]", depth + 1, count);
+    }
   }
 }
 
@@ -328,6 +348,53 @@ void RefuseCommaAfterRoot(const std::string& text, const std::string& file_name)
   }
 }
 
+// A run of more than kMaxScalarLength characters without a line break or
+// a ',' can only be one key or value (a name, a quoted string) that Validate
+// would refuse after yaml-cpp spent about 80 ms per MB on it: refused here,
+// with its line and the key in front of it on that line.
+void RefuseOverlongRuns(const std::string& text, const std::string& file_name) {
+  const std::size_t limit = ConfigNode::kMaxScalarLength;
+  std::size_t line = 1, line_start = 0, run_start = 0;
+  for (std::size_t i = 0; i <= text.size(); ++i) {
+    const bool end = i == text.size();
+    const char c = end ? '\n' : text[i];
+    if (c != '\n' && c != ',') continue;
+    if (i - run_start > limit) {
+      // The key: the plain name before the first ':' of the line, if any.
+      const std::string head = text.substr(line_start, std::min<std::size_t>(i - line_start, 80));
+      std::string key;
+      const std::size_t colon = head.find(':');
+      if (colon != std::string::npos) {
+        std::size_t a = 0, b = colon;
+        while (a < b && (head[a] == ' ' || head[a] == '-' || head[a] == '{' || head[a] == '"')) ++a;
+        while (b > a && (head[b - 1] == ' ' || head[b - 1] == '"')) --b;
+        key = head.substr(a, b - a);
+        const bool plain = !key.empty() && std::all_of(key.begin(), key.end(), [](char k) {
+          return std::isalnum(static_cast<unsigned char>(k)) || k == '_' || k == '-' || k == '.';
+        });
+        if (!plain) key.clear();
+      }
+      // The value's length: after the key's ':' and blanks (and a quote).
+      std::size_t from = run_start;
+      if (!key.empty()) {
+        from = std::max(from, line_start + colon + 1);
+        while (from < i && (text[from] == ' ' || text[from] == '"' || text[from] == '\'')) ++from;
+      }
+      std::size_t to = i;
+      while (to > from && (text[to - 1] == '"' || text[to - 1] == '\'' || text[to - 1] == ' ' ||
+                           text[to - 1] == '\r')) {
+        --to;
+      }
+      if (to - from > limit) throw InputError({file_name, line, key}, TooLong(to - from));
+    }
+    run_start = i + 1;
+    if (c == '\n') {
+      ++line;
+      line_start = i + 1;
+    }
+  }
+}
+
 }  // namespace
 
 ConfigNode ConfigNode::Parse(const std::string& text, const std::string& file_name) {
@@ -344,6 +411,7 @@ ConfigNode ConfigNode::Parse(const std::string& text, const std::string& file_na
                      "NUL byte at column " + std::to_string(column) +
                          ": not a text file (YAML or JSON expected)");
   }
+  RefuseOverlongRuns(text, file_name);
   RefuseCommaAfterRoot(text, file_name);
   std::vector<YAML::Node> documents;
   try {
@@ -362,7 +430,7 @@ ConfigNode ConfigNode::Parse(const std::string& text, const std::string& file_na
   auto handle = std::make_shared<Handle>();
   if (!documents.empty()) handle->node = documents.front();
   std::size_t count = 0;
-  Validate(handle->node, file_name, 0, &count);
+  Validate(handle->node, file_name, "", 0, &count);
   auto document = std::make_shared<Document>();
   document->file = file_name;
   document->directory = fs::path(file_name).parent_path();

@@ -27,8 +27,13 @@ std::string DoubleText(double value) {
 // Would a plain scalar with this text read back as something other than a
 // string (number, bool, null) or be invalid? Then it must be quoted.
 bool NeedsQuotes(const std::string& s) {
-  if (s.empty()) return true;
-  const ConfigNode probe = ConfigNode::Parse("v: " + s, "");
+  if (s.empty() || s.size() > ConfigNode::kMaxScalarLength) return true;
+  ConfigNode probe;
+  try {
+    probe = ConfigNode::Parse("v: " + s, "");
+  } catch (const InputError&) {
+    return true;  // not valid as a plain scalar
+  }
   if (!probe.IsMap() || probe.size() != 1 || !probe.Has("v")) return true;
   const ConfigNode v = probe["v"];
   if (!v.IsScalar() || v.As<std::string>() != s) return true;

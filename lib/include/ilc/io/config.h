@@ -68,8 +68,15 @@ class ConfigNode {
   ///         document in the text, on a key given twice in one map ("duplicate
   ///         key 'gain' (first at line 3)"), on a non-scalar map key and on
   ///         documents nested deeper than 64 levels or with more than 10^6
-  ///         nodes (which recursive or exponential YAML aliases produce).
+  ///         nodes (which recursive or exponential YAML aliases produce),
+  ///         on a key or value longer than kMaxScalarLength characters
+  ///         (named with its line and key; a 10 MB value is refused before
+  ///         the YAML parser reads it).
   static ConfigNode Parse(const std::string& text, const std::string& file_name);
+
+  /// The longest key or value (a name, a path, a number) a document may
+  /// hold, in characters: PATH_MAX on Linux.
+  static constexpr std::size_t kMaxScalarLength = 4096;
 
   // --- What this node is -------------------------------------------------
 
