@@ -21,6 +21,9 @@ struct UpdateOptions {
 void RunUpdateCommand(const UpdateOptions& options) {
   const studies::UpdateSummary summary =
       studies::RunUpdate({options.design, options.log, options.state, options.out});
+  for (const std::string& warning : summary.warnings) {
+    std::cerr << "ilc update: warning: " << warning << "\n";
+  }
   if (!options.quiet) {
     std::cout << summary.BriefReport() << "wrote " << options.out << "/corrections.csv and "
               << options.out << "/state.json (iteration " << summary.trial + 1 << ")\n";

@@ -1,6 +1,7 @@
 #include "design_config.h"
 
 #include <array>
+#include <cctype>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -10,6 +11,23 @@
 #include "ilc/core/errors.h"
 
 namespace ilc::studies {
+
+std::string WithoutApiPrefix(const std::string& text) {
+  std::size_t i = 0;
+  while (i < text.size() && (std::isalnum(static_cast<unsigned char>(text[i])) || text[i] == '_' ||
+                             text[i] == ':' || text[i] == '.')) {
+    ++i;
+  }
+  if (i == 0 || !std::isupper(static_cast<unsigned char>(text[0]))) return text;
+  if (text.compare(i, 2, ": ") == 0) return text.substr(i + 2);
+  if (text.compare(i, 2, " (") == 0) {
+    const std::size_t close = text.find(')', i);
+    if (close != std::string::npos && text.compare(close, 3, "): ") == 0) {
+      return text.substr(i + 2, close - i - 2) + ": " + text.substr(close + 3);
+    }
+  }
+  return text;
+}
 
 using namespace ::ilc::design;
 

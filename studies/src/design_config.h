@@ -13,6 +13,11 @@
 
 namespace ilc::studies {
 
+/// A message of the design layer in the user's terms: without its leading
+/// class or option-struct name ("PlantInverse: x" -> "x",
+/// "PlantInverse (exact inverse): x" -> "exact inverse: x").
+std::string WithoutApiPrefix(const std::string& message);
+
 /// Keys `inversion` [zpetc] | stable_inversion | exact,
 /// `cancellable_zero_radius` in (0, 1] and `extension` [odd_reflection] |
 /// hold | zero of a learning-filter map.

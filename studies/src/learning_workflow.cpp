@@ -84,7 +84,7 @@ PlantInverse ParseLearningFilter(const ConfigNode& node, double sample_time) {
     if (domain == "discrete") return PlantInverse::FromTransferFunction(tf, options);
     return PlantInverse::FromStateSpace(Discretize(ToStateSpace(tf), sample_time), options);
   } catch (const std::invalid_argument& e) {
-    throw node.Error(e.what());
+    throw node.Error(WithoutApiPrefix(e.what()));
   }
 }
 
@@ -178,10 +178,38 @@ LearningDesign ParseLearningDesign(const ConfigNode& root) {
           "taper_start_s + taper_end_s = ", options.taper_start_s + options.taper_end_s,
           " s exceeds the trial's ", duration, " s"));
     }
+    const std::string where = "channel '" + spec.name + "': ";
+    if (options.learning_gain >= 2.0) {
+      design.warnings.push_back(
+          FormatLocation({root.file(), channel["learning_gain"].location().line, ""}) + where +
+          internal::Concat("learning_gain = ", options.learning_gain,
+                           " >= 2: |1 - g| >= 1, so the error does not shrink even with an exact "
+                           "model (0 < g < 2 converges, g = 1 in one trial)"));
+    }
+
     PlantInverse l = ParseLearningFilter(channel["learning_filter"], design.sample_time);
     QFilterOptions default_q;
     QFilter q = channel.Has("q_filter") ? ParseQFilter(channel["q_filter"], design.sample_time)
                                         : QFilter(default_q, design.sample_time);
+    if (options.learning_gain < 2.0) {
+      // On its own learning-filter model P the law's error factor per trial
+      // is |Q (1 - g L P)| (serial_ilc.h); above 1 somewhere it does not
+      // converge monotonically even on that model.
+      const Eigen::VectorXd f = Eigen::VectorXd::LinSpaced(513, 0.0, 0.5 / design.sample_time);
+      const Eigen::VectorXcd qf = q.FrequencyResponse(f);
+      const Eigen::VectorXcd lp = l.FrequencyResponse(f).cwiseProduct(l.ModelFrequencyResponse(f));
+      Eigen::Index worst = 0;
+      const Eigen::VectorXd factor =
+          (qf.array() * (1.0 - options.learning_gain * lp.array())).abs().matrix();
+      const double max_factor = factor.maxCoeff(&worst);
+      if (std::isfinite(max_factor) && max_factor > 1.0 + 1e-6) {
+        design.warnings.push_back(
+            FormatLocation({root.file(), entry.location().line, ""}) + where +
+            internal::Concat("|Q (1 - g L P)| = ", max_factor, " > 1 at ", f(worst),
+                             " Hz on the learning filter's own model P: the error grows there "
+                             "from trial to trial even if the model is exact"));
+      }
+    }
     law.emplace_back(spec.name, std::move(l), std::move(q), options);
     design.channels.push_back(std::move(spec));
   }
@@ -265,7 +293,9 @@ LearningState UpdateLearningState(const LearningDesign& design, const LearningSt
   LearningRecord record;
   record.iteration = previous.iteration;
   record.log = trial_log.source();
+  record.warnings = design.warnings;
   UpdateSummary s;
+  s.warnings = design.warnings;
   s.trial = previous.iteration;
   const auto c = static_cast<Eigen::Index>(design.channels.size());
   s.error_rms.resize(c);

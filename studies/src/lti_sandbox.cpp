@@ -210,7 +210,7 @@ SandboxLaw ParseLaw(const ConfigNode& node, const StateSpace& model,
     try {
       PlantInverse::FromStateSpace(CorrectionModel(model, correction_inputs), law.inversion);
     } catch (const std::invalid_argument& e) {
-      throw node.Error(std::string("cannot invert the design model: ") + e.what());
+      throw node.Error("cannot invert the design model: " + WithoutApiPrefix(e.what()));
     }
   } else if (type == "gradient") {
     law.kind = SandboxLawKind::kGradient;
@@ -492,25 +492,6 @@ std::vector<std::string> SandboxWarnings(const LtiSandboxConfig& config) {
 
 namespace {
 
-// A message of the design layer without its leading "Name: " or
-// "Name (backend): " (a class or option-struct name).
-std::string WithoutInternalPrefix(const std::string& text) {
-  std::size_t i = 0;
-  while (i < text.size() && (std::isalnum(static_cast<unsigned char>(text[i])) || text[i] == '_' ||
-                             text[i] == ':' || text[i] == '.')) {
-    ++i;
-  }
-  if (i > 0 && std::isupper(static_cast<unsigned char>(text[0]))) {
-    std::size_t j = i;
-    if (text.compare(j, 2, " (") == 0) {
-      const std::size_t close = text.find(')', j);
-      if (close != std::string::npos) j = close + 1;
-    }
-    if (text.compare(j, 2, ": ") == 0) return text.substr(j + 2);
-  }
-  return text;
-}
-
 InputError LawSetupError(const LtiSandboxConfig& config, const std::string& what) {
   const SandboxLaw& law = config.law;
   const bool norm_optimal =
@@ -537,7 +518,7 @@ InputError LawSetupError(const LtiSandboxConfig& config, const std::string& what
   }
   return InputError({config.file, config.law_line, "law"},
                     "cannot set up the " + std::string(ToString(law.kind)) +
-                        " law on the model: " + WithoutInternalPrefix(what));
+                        " law on the model: " + WithoutApiPrefix(what));
 }
 
 }  // namespace

@@ -162,4 +162,51 @@ TEST_F(UpdateCommand, RefusesForeignStateAndOverwritingInputs) {
   EXPECT_THAT(r.err, HasSubstr("--out is required"));
 }
 
+// Valid but most likely not meant: said on stderr with the design's line
+// and key, and recorded in the state's history; a design without such a
+// setting writes no warnings at all.
+TEST_F(UpdateCommand, SuspiciousDesignsAreWarnedAbout) {
+  const auto plain = RunIlc({"update", "--design", design_, "--log", trial0_, "--out",
+                             Path("plain")}, dir_);
+  ASSERT_EQ(plain.exit_code, 0) << plain.err;
+  EXPECT_THAT(plain.err, ::testing::Not(HasSubstr("warning")));
+  EXPECT_THAT(ilc::ReadTextFile(Path("plain/state.json")), ::testing::Not(HasSubstr("warnings")));
+
+  std::string gain = kDesign;
+  gain.insert(gain.find("    learning_filter:"), "    learning_gain: 2.5\n");  // line 10
+  std::ofstream(Path("gain.yaml")) << gain;
+  const auto run = RunIlc({"update", "--design", Path("gain.yaml"), "--log", trial0_, "--out",
+                           Path("gain")}, dir_);
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const std::string expected = Path("gain.yaml") + ":10: channel 'x': learning_gain = 2.5 >= 2: "
+                               "|1 - g| >= 1, so the error does not shrink even with an exact model";
+  EXPECT_THAT(run.err, HasSubstr("ilc update: warning: " + expected));
+  const ilc::LearningState state = ilc::ReadLearningState(Path("gain/state.json"));
+  ASSERT_EQ(state.history.size(), 1u);
+  ASSERT_EQ(state.history[0].warnings.size(), 1u);
+  EXPECT_THAT(state.history[0].warnings[0], HasSubstr(expected));
+  // From r_0 = 0 the update is linear in g: r_1 is 2.5 times that of g = 1.
+  const Eigen::VectorXd r1 = ilc::ReadLearningState(Path("plain/state.json")).corrections.col(0);
+  EXPECT_TRUE(ilc::testing::CompareMatrices(state.corrections.col(0), 2.5 * r1,
+                                            1e-12 * r1.cwiseAbs().maxCoeff()));
+
+  // ZPETC of P(z) = (z - 1.5) / (z^2 - 0.9 z + 0.2) without a Q filter:
+  // L P = |e^jw - 1.5|^2 / |1 - 1.5|^2, 25 at Nyquist (500 Hz), so
+  // |1 - L P| = 24 there even on the exact model.
+  std::string nmp = kDesign;
+  nmp.replace(nmp.find("domain: continuous"), 18, "domain: discrete");
+  nmp.replace(nmp.find("numerator: [986.9604401089358]"), 30, "numerator: [1, -1.5]");
+  nmp.replace(nmp.find("denominator: [1, 43.982297150257104, 986.9604401089358]"), 55,
+              "denominator: [1, -0.9, 0.2]");
+  nmp.replace(nmp.find("q_filter: {type: butterworth, order: 5, cutoff_hz: 10}"), 54,
+              "q_filter: {type: none}");
+  std::ofstream(Path("nmp.yaml")) << nmp;
+  const auto zpetc = RunIlc({"update", "--design", Path("nmp.yaml"), "--log", trial0_, "--out",
+                             Path("nmp")}, dir_);
+  ASSERT_EQ(zpetc.exit_code, 0) << zpetc.err;
+  EXPECT_THAT(zpetc.err, HasSubstr("ilc update: warning: " + Path("nmp.yaml") +
+                                   ":5: channel 'x': |Q (1 - g L P)| = 24 > 1 at 500 Hz on the "
+                                   "learning filter's own model P"));
+}
+
 }  // namespace

@@ -191,7 +191,9 @@ TEST(SerialWorkflow, BadDesignFilesNameTheField) {
   nmp.replace(nmp.find("domain: continuous"), 18, "domain: discrete\n      inversion: exact");
   nmp.replace(nmp.find("numerator: [986.9604401089358]"), 30, "numerator: [1, -1.5]");
   EXPECT_THAT(InputErrorOf([&] { ParseLearningDesign(ConfigNode::Parse(nmp, "d.yaml")); }),
-              ::testing::HasSubstr("field 'channels[0].learning_filter': PlantInverse (exact inverse): zero"));
+              ::testing::HasSubstr("field 'channels[0].learning_filter': exact inverse: zero"));
+  EXPECT_THAT(InputErrorOf([&] { ParseLearningDesign(ConfigNode::Parse(nmp, "d.yaml")); }),
+              ::testing::Not(::testing::HasSubstr("PlantInverse")));
   std::string typo = kDesign;
   typo.replace(typo.find("unit: rad"), 9, "units: rad");
   EXPECT_THAT(InputErrorOf([&] { ParseLearningDesign(ConfigNode::Parse(typo, "d.yaml")); }),

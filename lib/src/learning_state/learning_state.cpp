@@ -127,10 +127,12 @@ nlohmann::json LearningStateToJson(const LearningState& state) {
   out["corrections"] = corrections;
   nlohmann::json history = nlohmann::json::array();
   for (const LearningRecord& record : state.history) {
-    history.push_back({{"iteration", record.iteration},
-                       {"error_rms", record.error_rms},
-                       {"error_peak_to_peak", record.error_peak_to_peak},
-                       {"log", record.log}});
+    nlohmann::json entry = {{"iteration", record.iteration},
+                            {"error_rms", record.error_rms},
+                            {"error_peak_to_peak", record.error_peak_to_peak},
+                            {"log", record.log}};
+    if (!record.warnings.empty()) entry["warnings"] = record.warnings;
+    history.push_back(std::move(entry));
   }
   out["history"] = history;
   return out;
@@ -189,13 +191,14 @@ LearningState ReadLearningState(const std::filesystem::path& path) {
 
   if (root.Has("history")) {
     for (const ConfigNode& entry : root["history"].Elements()) {
-      entry.RequireOnlyKeys({"iteration", "error_rms", "error_peak_to_peak", "log"});
+      entry.RequireOnlyKeys({"iteration", "error_rms", "error_peak_to_peak", "log", "warnings"});
       LearningRecord record;
       record.iteration = entry.GetInRange<int>("iteration", 0, 1 << 30);
       record.error_rms = ReadChannelNumbers(entry["error_rms"], state.design.channels);
       record.error_peak_to_peak =
           ReadChannelNumbers(entry["error_peak_to_peak"], state.design.channels);
       record.log = entry.Get("log", "");
+      if (entry.Has("warnings")) record.warnings = entry.Get<std::vector<std::string>>("warnings");
       state.history.push_back(std::move(record));
     }
   }

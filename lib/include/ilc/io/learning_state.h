@@ -25,7 +25,8 @@
 //       {"iteration": 0,               // the trial whose log was learned from
 //        "error_rms": {"joint1": 2.1e-3, "joint2": 1.0e-4},
 //        "error_peak_to_peak": {"joint1": 9e-3, "joint2": 4e-4},
-//        "log": "trial_0.csv"}         // the log file as given
+//        "log": "trial_0.csv",         // the log file as given
+//        "warnings": ["..."]}          // optional: what the design made suspicious
 //     ]
 //   }
 //
@@ -72,6 +73,9 @@ struct LearningRecord {
   std::map<std::string, double> error_rms;           ///< per channel, error units
   std::map<std::string, double> error_peak_to_peak;  ///< per channel
   std::string log;                                   ///< the log learned from
+  /// Valid but most likely not meant in the design at this update (e.g. a
+  /// learning gain >= 2), one sentence each; written only if not empty.
+  std::vector<std::string> warnings;
 };
 
 /// The state between two trials.

@@ -101,6 +101,11 @@ struct LearningDesign {
   double sampling_tolerance = 1e-6;
   std::vector<LearningChannelSpec> channels;
   std::shared_ptr<const design::SerialIlc> law;  ///< one channel per entry of `channels`
+  /// Valid but most likely not meant, one sentence each naming the file,
+  /// line and key: a learning gain >= 2 (|1 - g| >= 1: no convergence even
+  /// on an exact model). Printed by `ilc update` on stderr and recorded in
+  /// the state's history.
+  std::vector<std::string> warnings;
 
   /// name, fingerprint, sample time, samples, channel names.
   LearningDesignKey Key() const;
@@ -133,6 +138,7 @@ struct UpdateSummary {
   Eigen::VectorXd error_peak_to_peak;
   Eigen::VectorXd correction_max_abs;  ///< of r_{j+1}
   Eigen::VectorXd correction_change_rms;  ///< of r_{j+1} - r_j
+  std::vector<std::string> warnings;      ///< the design's (LearningDesign::warnings)
   /// One line per channel.
   std::string BriefReport() const;
 };
