@@ -1,3 +1,4 @@
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -395,4 +396,21 @@ TEST(ConfigRead, OverlongValuesAreRefusedAtTheirKey) {
   EXPECT_EQ(ErrorOf([&] { ConfigNode::Parse("? \"" + commas + "\"\n: 1\n", "k.yaml"); }),
             "k.yaml:1: a key of 4200 characters, more than the 4096 a configuration key or "
             "value may hold");
+}
+
+TEST(ConfigRead, TextThatIsNotUtf8IsRefusedWithLineAndColumn) {
+  // "name: caf\xe9" in Latin-1: 0xE9 starts a 3-byte sequence that ends.
+  EXPECT_EQ(ErrorOf([] { ConfigNode::Parse("trials: 3\nname: caf\xe9\n", "latin1.yaml"); }),
+            "latin1.yaml:2: byte 0xE9 at column 10 is not UTF-8 text (save the file as UTF-8)");
+  EXPECT_EQ(ErrorOf([] { ConfigNode::Parse("a: 1\n\xff\xfe", "bom.yaml"); }),
+            "bom.yaml:2: byte 0xFF at column 1 is not UTF-8 text (save the file as UTF-8)");
+  // An overlong '/' (0xC0 0xAF) and a UTF-16 surrogate (0xED 0xA0 0x80).
+  EXPECT_THAT(ErrorOf([] { ConfigNode::Parse("a: \xc0\xaf\n", "o.yaml"); }),
+              ::testing::HasSubstr("o.yaml:1: byte 0xC0 at column 4"));
+  EXPECT_THAT(ErrorOf([] { ConfigNode::Parse("a: \xed\xa0\x80\n", "s.yaml"); }),
+              ::testing::HasSubstr("s.yaml:1: byte 0xED at column 4"));
+  // UTF-8 of 2, 3 and 4 bytes reads back unchanged.
+  const std::string text = "name: caf\xc3\xa9 \xe2\x82\xac \xf0\x9f\x99\x82\n";
+  EXPECT_EQ(ConfigNode::Parse(text, "ok.yaml").Get<std::string>("name"),
+            "caf\xc3\xa9 \xe2\x82\xac \xf0\x9f\x99\x82");
 }

@@ -6,6 +6,8 @@
 #include <cctype>
 #include <charconv>
 #include <cmath>
+#include <cstdint>
+#include <cstdio>
 #include <fstream>
 #include <limits>
 #include <nlohmann/json.hpp>
@@ -348,6 +350,55 @@ void RefuseCommaAfterRoot(const std::string& text, const std::string& file_name)
   }
 }
 
+// YAML text is Unicode (YAML 1.2, section 5.2; UTF-8 here): a byte that is
+// not part of a valid UTF-8 sequence (a Latin-1 file, a binary file) is
+// refused with its line and column, before it reaches a JSON output.
+void RefuseInvalidUtf8(const std::string& text, const std::string& file_name) {
+  std::size_t line = 1, line_start = 0;
+  const std::size_t n = text.size();
+  for (std::size_t i = 0; i < n;) {
+    const auto c = static_cast<unsigned char>(text[i]);
+    if (c < 0x80) {
+      if (c == '\n') {
+        ++line;
+        line_start = i + 1;
+      }
+      ++i;
+      continue;
+    }
+    std::size_t length = 0;
+    std::uint32_t code = 0;
+    if ((c & 0xE0) == 0xC0) {
+      length = 2;
+      code = c & 0x1F;
+    } else if ((c & 0xF0) == 0xE0) {
+      length = 3;
+      code = c & 0x0F;
+    } else if ((c & 0xF8) == 0xF0) {
+      length = 4;
+      code = c & 0x07;
+    }
+    bool valid = length > 0 && i + length <= n;
+    for (std::size_t k = 1; valid && k < length; ++k) {
+      const auto next = static_cast<unsigned char>(text[i + k]);
+      valid = (next & 0xC0) == 0x80;
+      code = (code << 6) | (next & 0x3F);
+    }
+    // Overlong forms, surrogates and code points above U+10FFFF.
+    static constexpr std::uint32_t kMin[] = {0, 0, 0x80, 0x800, 0x10000};
+    valid = valid && code >= kMin[length] && code <= 0x10FFFF && !(code >= 0xD800 && code <= 0xDFFF);
+    if (!valid) {
+      char hex[8];
+      std::snprintf(hex, sizeof hex, "0x%02X", c);
+      throw InputError({file_name, line, ""},
+                       "byte " + std::string(hex) + " at column " +
+                           std::to_string(i - line_start + 1) +
+                           " is not UTF-8 text (save the file as UTF-8)");
+    }
+    i += length;
+  }
+}
+
 // A run of more than kMaxScalarLength characters without a line break or
 // a ',' can only be one key or value (a name, a quoted string) that Validate
 // would refuse after yaml-cpp spent about 80 ms per MB on it: refused here,
@@ -411,6 +462,7 @@ ConfigNode ConfigNode::Parse(const std::string& text, const std::string& file_na
                      "NUL byte at column " + std::to_string(column) +
                          ": not a text file (YAML or JSON expected)");
   }
+  RefuseInvalidUtf8(text, file_name);
   RefuseOverlongRuns(text, file_name);
   RefuseCommaAfterRoot(text, file_name);
   std::vector<YAML::Node> documents;
