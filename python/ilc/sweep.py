@@ -64,6 +64,10 @@ import numpy as np
 __all__ = ["sweep", "plan", "run_point", "main"]
 
 COMMANDS = ("lti", "simulate", "reproduce-paper", "compare")
+# Points per sweep at most: each point is a record and a row, and the plan
+# is built in memory before any point runs.
+MAX_POINTS = 1_000_000
+
 SPEC_KEYS = ("command", "config", "base", "grid", "samples", "seed", "distributions", "columns")
 
 class SweepError(ValueError):
@@ -319,6 +323,11 @@ def plan(spec, spec_dir=None):
             for v in values:
                 _check_type(path, reference, v)
             axes.append((path, values))
+        count = 1
+        for _, values in axes:
+            count *= len(values)
+        if count > MAX_POINTS:
+            raise SweepError(f"grid: {count} points, more than the {MAX_POINTS} a sweep may have")
         points = [dict(zip([a[0] for a in axes], combo))
                   for combo in itertools.product(*[a[1] for a in axes])]
         normalised = {"grid": {p: v for p, v in axes}}
@@ -327,6 +336,9 @@ def plan(spec, spec_dir=None):
         if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
             raise SweepError(f"sweep specification: 'samples' must be an integer >= 1, got "
                              f"{samples!r}")
+        if samples > MAX_POINTS:
+            raise SweepError(f"sweep specification: 'samples' = {samples} points, more than the "
+                             f"{MAX_POINTS} a sweep may have")
         seed = spec.get("seed", 1)
         if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
             raise SweepError(f"sweep specification: 'seed' must be an integer >= 0, got {seed!r}")

@@ -141,6 +141,21 @@ def test_bad_specifications_name_the_key(lti_config, change, message):
         ilc.sweep(spec)
 
 
+def test_oversized_sweeps_are_refused_before_any_point(lti_config):
+    # 10^9 Monte Carlo points (a hang while drawing them) and a 10^8-point
+    # grid, both refused with the limit; the limit itself is a number the
+    # message states.
+    spec = lti_spec(lti_config, {"law.S": [1e-3]})
+    del spec["grid"]
+    spec.update({"samples": 10**9, "distributions": {"law.S": {"uniform": [0.0, 1.0]}}})
+    with pytest.raises(SweepError, match=r"'samples' = 1000000000 points, more than the 1000000"):
+        ilc.sweep_plan(spec)
+    grid = lti_spec(lti_config, {"law.S": [float(i) for i in range(10000)],
+                                 "trials": list(range(1, 10001))})
+    with pytest.raises(SweepError, match=r"grid: 100000000 points, more than the 1000000"):
+        ilc.sweep_plan(grid)
+
+
 def test_robot_parameters_and_options_are_checked():
     with pytest.raises(SweepError, match=r"robot.inertia.link2.izz.*no key 'izz'"):
         ilc.sweep_plan({"command": "simulate", "samples": 2,
