@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "cli_checks.h"
 #include "commands.h"
 #include "ilc/io/output_folder.h"
 #include "ilc/robot/parameters_io.h"
@@ -86,15 +87,15 @@ void RegisterCompareCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--s-weight", o->run.comparison.norm_optimal.s_weight,
                   "Norm-optimal weight S on the correction change, 1/rad^2")
-      ->check(CLI::PositiveNumber)
+      ->check(Positive("a weight"))
       ->capture_default_str();
   cmd->add_option("--r-weight", o->run.comparison.norm_optimal.r_weight,
                   "Norm-optimal weight R on the correction itself, 1/rad^2")
-      ->check(CLI::NonNegativeNumber)
+      ->check(NonNegative("a weight"))
       ->capture_default_str();
   cmd->add_option("--error-filter", o->run.comparison.norm_optimal.error_filter_hz,
                   "Zero-phase low-pass of the learned error, Hz (0: none)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(NonNegative("a cutoff in Hz"))
       ->capture_default_str();
   cmd->add_option("--trust-factor", o->run.comparison.constrained_trust_factor,
                   "Constrained law: factor on S after a trial that fell short of the model's "
@@ -121,7 +122,7 @@ void RegisterCompareCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--tracker-noise", o->run.comparison.simulation.sensors.tracker_noise_m,
                   "Tracker noise per axis, m")
-      ->check(CLI::NonNegativeNumber)
+      ->check(NonNegative("a noise level in m"))
       ->capture_default_str();
   cmd->add_flag("--quiet,-q", o->quiet, "No progress on stderr");
   cmd->callback([o] { RunCompare(*o); });

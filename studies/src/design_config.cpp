@@ -13,10 +13,17 @@
 namespace ilc::studies {
 
 std::string WithoutApiPrefix(const std::string& text) {
+  // A name: letters, digits, '_', '.' and "::" ("LiftedSystem::Apply").
   std::size_t i = 0;
-  while (i < text.size() && (std::isalnum(static_cast<unsigned char>(text[i])) || text[i] == '_' ||
-                             text[i] == ':' || text[i] == '.')) {
-    ++i;
+  while (i < text.size()) {
+    const auto c = static_cast<unsigned char>(text[i]);
+    if (std::isalnum(c) || c == '_' || c == '.') {
+      ++i;
+    } else if (text.compare(i, 2, "::") == 0) {
+      i += 2;
+    } else {
+      break;
+    }
   }
   if (i == 0 || !std::isupper(static_cast<unsigned char>(text[0]))) return text;
   if (text.compare(i, 2, ": ") == 0) return text.substr(i + 2);

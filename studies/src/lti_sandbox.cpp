@@ -72,9 +72,27 @@ StateSpace ParseStateSpace(const ConfigNode& node) {
   }
   const double ts = node.GetPositive<double>("Ts");
   if (!std::isfinite(ts)) throw node["Ts"].Error("must be finite");
+  // Entries of 1e300 are finite, but products of two overflow: at most
+  // 1e150 in magnitude.
+  for (const char* key : {"A", "B", "C", "D"}) {
+    if (!node.Has(key)) continue;
+    const Eigen::MatrixXd& m = *key == 'A' ? sys.A : *key == 'B' ? sys.B : *key == 'C' ? sys.C : sys.D;
+    for (Eigen::Index i = 0; i < m.rows(); ++i) {
+      for (Eigen::Index j = 0; j < m.cols(); ++j) {
+        if (!(std::abs(m(i, j)) <= 1e150)) {
+          throw node[key].Error(internal::Concat(key, "(", i, ", ", j, ") = ", m(i, j),
+                                                 ": entries must be finite and at most 1e150 "
+                                                 "in magnitude"));
+        }
+      }
+    }
+  }
   if (node.Get("continuous", false)) {
     sys.sample_time = 0.0;
     sys = Discretize(sys, ts);
+    if (!sys.A.allFinite() || !sys.B.allFinite()) {
+      throw node.Error("the continuous model overflows when discretized at Ts; rescale it");
+    }
   } else {
     sys.sample_time = ts;
   }
@@ -233,7 +251,12 @@ Eigen::MatrixXd ReadReference(const ConfigNode& node, double sample_time, Eigen:
   *file = node.AsPath();
   std::error_code ec;
   if (!fs::is_regular_file(*file, ec)) {
-    throw node.Error("the reference " + file->string() +
+    // A long value (a multi-line plain scalar, say) is echoed in part.
+    std::string shown = file->string();
+    if (shown.size() > 120) {
+      shown = shown.substr(0, 100) + "... (" + std::to_string(shown.size()) + " characters)";
+    }
+    throw node.Error("the reference " + shown +
                      (fs::exists(*file, ec) ? " is not a regular file" : " does not exist") +
                      "; expected a CSV or .mat log");
   }

@@ -112,4 +112,19 @@ TEST(Compare, RefusesAHeightOutsideTheRange) {
   EXPECT_FALSE(fs::exists(dir / "out" / "summary.json"));
 }
 
+// CLI11's own range check printed the largest double in full (360
+// characters); the weight, cutoff and noise options say what they expect.
+TEST(Compare, RefusesAZeroWeightInAShortMessage) {
+  const fs::path dir = FreshTempDir("compare_weight");
+  const auto r = RunIlc({"compare", "--s-weight", "0", "--out", (dir / "out").string()}, dir);
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("--s-weight: expected a weight > 0, got '0'"));
+  EXPECT_LT(r.err.size(), 200u) << r.err;
+  const auto noise =
+      RunIlc({"compare", "--tracker-noise", "-1", "--out", (dir / "out").string()}, dir);
+  EXPECT_EQ(noise.exit_code, 1);
+  EXPECT_THAT(noise.err, HasSubstr("--tracker-noise: expected a noise level in m >= 0, got '-1'"));
+  EXPECT_FALSE(fs::exists(dir / "out"));
+}
+
 }  // namespace

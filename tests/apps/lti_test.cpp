@@ -185,4 +185,44 @@ TEST(LtiCommand, SingularPlantIsRefusedInConfigurationKeys) {
   fs::remove_all(dir);
 }
 
+// Hostile values found by tests/hostile/run_hostile.py: refused at their
+// key, in the user's terms, in well under the 30 s they took before.
+TEST(LtiCommand, HostileValuesAreRefusedAtTheirKey) {
+  const fs::path dir = FreshTempDir("lti_hostile");
+  ilc::WriteFileAtomically(dir / "ref.csv", "y\n0\n1\n2\n3\n");
+  const auto run = [&](const std::string& plant, const std::string& rest) {
+    ilc::WriteFileAtomically(dir / "c.yaml", "plant:\n" + plant + "reference_inputs: []\n"
+                                             "correction_inputs: [0]\ntrials: 3\n" + rest);
+    return RunIlc({"lti", (dir / "c.yaml").string(), "--out", (dir / "out").string(), "-q"}, dir);
+  };
+  const std::string law = "reference: ref.csv\nlaw: {type: gradient, step: 0.5}\n";
+  // Line 2 holds A; entry (0, 0) is the one given.
+  for (const char* value : {"-.inf", "1e300"}) {
+    const auto r = run(std::string("  A: [[") + value + "]]\n  B: [[1]]\n  C: [[1]]\n  Ts: 0.1\n",
+                       law);
+    EXPECT_EQ(r.exit_code, 1) << r.err;
+    EXPECT_THAT(r.err, HasSubstr("c.yaml:2: field 'plant.A': A(0, 0) = "));
+    EXPECT_THAT(r.err, HasSubstr(": entries must be finite and at most 1e150 in magnitude"));
+  }
+  // P(z) = 1 / (z - 0.5) - 2 = -2 (z - 1) / (z - 0.5): a zero at z = 1,
+  // which ZPETC cannot invert; said without the class that found it.
+  const auto zero = run("  A: [[0.5]]\n  B: [[1]]\n  C: [[1]]\n  D: [[-2]]\n  Ts: 0.1\n",
+                        "reference: ref.csv\nlaw: {type: plant-inverse}\n");
+  EXPECT_EQ(zero.exit_code, 1) << zero.err;
+  EXPECT_THAT(zero.err, HasSubstr("cannot invert the design model: ZPETC: an uncancelled zero at "
+                                  "z = 1"));
+  EXPECT_THAT(zero.err, ::testing::Not(HasSubstr("PlantInverse")));
+  // A 500-character reference that does not exist is echoed in part.
+  const auto missing = run("  A: [[0.5]]\n  B: [[1]]\n  C: [[1]]\n  Ts: 0.1\n",
+                           "reference: " + std::string(500, 'r') +
+                               "\nlaw: {type: gradient, step: 0.5}\n");
+  EXPECT_EQ(missing.exit_code, 1) << missing.err;
+  // Its first 100 characters and the length of the resolved path.
+  const std::string path = (dir / std::string(500, 'r')).string();
+  EXPECT_THAT(missing.err, HasSubstr(path.substr(0, 100) + "... (" +
+                                     std::to_string(path.size()) + " characters) does not exist"));
+  EXPECT_LT(missing.err.size(), 300u + dir.string().size());
+  fs::remove_all(dir);
+}
+
 }  // namespace

@@ -209,4 +209,19 @@ TEST_F(UpdateCommand, SuspiciousDesignsAreWarnedAbout) {
                                    "learning filter's own model P"));
 }
 
+// Found by tests/hostile/run_hostile.py: a continuous learning-filter model
+// with a numerator of 1e300 crashed (SIGSEGV in an SVD of NaN); now it is
+// refused at its key.
+TEST_F(UpdateCommand, HugeModelCoefficientsAreRefusedNotACrash) {
+  std::string huge = kDesign;
+  huge.replace(huge.find("numerator: [986.9604401089358]"), 30, "numerator: [1e300]");
+  std::ofstream(Path("huge.yaml")) << huge;
+  const auto r = RunIlc({"update", "--design", Path("huge.yaml"), "--log", trial0_, "--out",
+                         Path("next")}, dir_);
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("huge.yaml:11: field 'channels[0].learning_filter': "));
+  EXPECT_THAT(r.err, HasSubstr("too large"));
+  EXPECT_FALSE(fs::exists(Path("next")));
+}
+
 }  // namespace

@@ -91,6 +91,10 @@ Eigen::VectorXcd Zeros(const StateSpace& sys) {
   const Eigen::Index n = sys.states(), m = sys.inputs(), p = sys.outputs();
   Eigen::MatrixXd S(n + p, n + m);
   S << sys.A, sys.B, sys.C, sys.D;
+  // Entries near 1e300 are finite but their norm is not, and the SVDs
+  // below would then work on NaN.
+  ILC_CHECK_ARGUMENT(std::isfinite(S.norm()), "Zeros: the model's entries are too large (the norm ",
+                     "of [A B; C D] overflows a double); rescale the model");
   const double tol = 10.0 * kEps * std::max(S.norm(), 1.0);
 
   Quadruple s{sys.A, sys.B, sys.C, sys.D};
