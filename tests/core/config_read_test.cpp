@@ -414,3 +414,20 @@ TEST(ConfigRead, TextThatIsNotUtf8IsRefusedWithLineAndColumn) {
   EXPECT_EQ(ConfigNode::Parse(text, "ok.yaml").Get<std::string>("name"),
             "caf\xc3\xa9 \xe2\x82\xac \xf0\x9f\x99\x82");
 }
+
+TEST(ConfigRead, CommaAfterARootAnchorOrAliasIsASyntaxErrorNotAHang) {
+  // Found by the configuration fuzzer: yaml-cpp 0.7 loops forever on these
+  // (an anchor named '"', then ",a"); refused with line and column.
+  EXPECT_EQ(ErrorOf([] { ConfigNode::Parse("&\",a\t", "f.yaml"); }),
+            "f.yaml:1: YAML syntax error at column 3: ',' outside a flow collection ([...] or "
+            "{...})");
+  EXPECT_EQ(ErrorOf([] { ConfigNode::Parse("!t , 1", "t.yaml"); }),
+            "t.yaml:1: YAML syntax error at column 4: ',' outside a flow collection ([...] or "
+            "{...})");
+  EXPECT_THAT(ErrorOf([] { ConfigNode::Parse("*a, 1", "a.yaml"); }),
+              ::testing::HasSubstr("a.yaml:1: YAML syntax error at column 3"));
+  // Anchors where a document may hold them still read.
+  const ConfigNode root = ConfigNode::Parse("&top\nx: &v 2\ny: *v\n", "ok.yaml");
+  EXPECT_EQ(root.Get<int>("y"), 2);
+  EXPECT_EQ(ConfigNode::Parse("&a [1, 2]", "l.yaml").As<std::vector<int>>().size(), 2u);
+}

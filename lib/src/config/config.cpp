@@ -12,6 +12,7 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <string_view>
 #include <system_error>
 #include <unordered_map>
 
@@ -297,12 +298,29 @@ void RefuseCommaAfterRoot(const std::string& text, const std::string& file_name)
       }
     }
   };
+  // An anchor, tag or alias token: up to a blank or a flow indicator.
+  const auto skip_token = [&] {
+    ++i;
+    while (i < n && !std::isspace(static_cast<unsigned char>(text[i])) &&
+           std::string_view(",[]{}").find(text[i]) == std::string_view::npos) {
+      ++i;
+    }
+  };
   while (true) {
     skip();
     if (i >= n) return;
+    // Node properties before the root's value ("&a", "!tag"): yaml-cpp
+    // loops on a ',' after them as well ("&\",a").
+    while (i < n && (text[i] == '&' || text[i] == '!')) {
+      skip_token();
+      skip();
+    }
+    if (i >= n) return;
     const char c = text[i];
     if (c == ',') fail();
-    if (c == '[' || c == '{') {
+    if (c == '*') {
+      skip_token();  // an alias as the root: checked as a quoted root is
+    } else if (c == '[' || c == '{') {
       int depth = 0;
       while (i < n) {
         const char d = text[i];
