@@ -232,7 +232,14 @@ def plan(spec, spec_dir=None):
             spec = _load_file(path)
         except Exception as e:  # a syntax error of the file
             raise SweepError(f"sweep specification {path}: {e}") from None
-        spec_dir = os.path.dirname(os.path.abspath(path))
+        # Every fault of the file's content names the file.
+        try:
+            return plan(spec, os.path.dirname(os.path.abspath(path)))
+        except SweepError as e:
+            text = str(e)
+            if text.startswith("sweep specification: "):
+                text = text[len("sweep specification: "):]
+            raise SweepError(f"sweep specification {path}: {text}") from None
     if not isinstance(spec, dict):
         raise SweepError("sweep specification: expected a map with 'command' and 'grid' or "
                          "'samples'")

@@ -156,6 +156,18 @@ def test_oversized_sweeps_are_refused_before_any_point(lti_config):
         ilc.sweep_plan(grid)
 
 
+def test_a_spec_file_at_fault_is_named(tmp_path):
+    # Found by tests/hostile/run_hostile.py: the messages named no file.
+    empty = tmp_path / "empty.yaml"
+    empty.write_text("")
+    with pytest.raises(SweepError, match=r"sweep specification .*empty\.yaml: expected a map"):
+        ilc.sweep_plan(str(empty))
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("command: lti\n")
+    with pytest.raises(SweepError, match=r"sweep specification .*bad\.yaml: an lti sweep needs"):
+        ilc.sweep_plan(str(bad))
+
+
 def test_robot_parameters_and_options_are_checked():
     with pytest.raises(SweepError, match=r"robot.inertia.link2.izz.*no key 'izz'"):
         ilc.sweep_plan({"command": "simulate", "samples": 2,
