@@ -1,8 +1,9 @@
 # libFuzzer harnesses (clang only; scripts/fuzz.sh configures and runs
-# them): the CSV and .mat log readers and the YAML/JSON configuration
-# parser under AddressSanitizer and UndefinedBehaviorSanitizer. Only the
-# sources the readers need are compiled here, instrumented, so that the
-# fuzz build does not rebuild the toolkit.
+# them): the CSV and .mat log readers, the YAML/JSON configuration parser
+# and the validation of each command's configuration (sandbox, learning
+# design, identification) under AddressSanitizer and
+# UndefinedBehaviorSanitizer. Only the sources these need are compiled
+# here, instrumented, so that the fuzz build does not build the commands.
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "ILC_BUILD_FUZZERS needs clang (libFuzzer); configure with "
                       "-DCMAKE_CXX_COMPILER=clang++ or run scripts/fuzz.sh")
@@ -31,3 +32,55 @@ foreach(harness log_csv log_mat config)
   target_link_options(fuzz_${harness} PRIVATE ${fuzz_flags} -fsanitize=fuzzer)
   target_link_libraries(fuzz_${harness} PRIVATE ilc_fuzz_readers)
 endforeach()
+
+# The commands' configuration validation: the LTI sandbox config
+# (`ilc lti`), the learning design (`ilc update`) and the identification
+# config (`ilc identify`), with the design-layer and identification
+# sources they call, instrumented as the readers are.
+file(GLOB fuzz_workflow_sources CONFIGURE_DEPENDS
+  ${PROJECT_SOURCE_DIR}/lib/src/lti/*.cpp
+  ${PROJECT_SOURCE_DIR}/lib/src/filter/*.cpp
+  ${PROJECT_SOURCE_DIR}/lib/src/trajectory/*.cpp
+  ${PROJECT_SOURCE_DIR}/lib/src/plot/*.cpp
+  ${PROJECT_SOURCE_DIR}/lib/src/learning_state/*.cpp
+  ${PROJECT_SOURCE_DIR}/design/src/*.cpp)
+file(GLOB fuzz_core_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/lib/src/core/*.cpp)
+list(REMOVE_ITEM fuzz_core_sources ${PROJECT_SOURCE_DIR}/lib/src/core/errors.cpp)
+add_library(ilc_fuzz_workflows STATIC ${fuzz_workflow_sources} ${fuzz_core_sources}
+  ${PROJECT_SOURCE_DIR}/studies/src/lti_sandbox.cpp
+  ${PROJECT_SOURCE_DIR}/studies/src/design_config.cpp
+  ${PROJECT_SOURCE_DIR}/studies/src/trial_loop.cpp
+  ${PROJECT_SOURCE_DIR}/studies/src/learning_workflow.cpp)
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  set_source_files_properties(${PROJECT_SOURCE_DIR}/design/src/riccati_kernels_avx2.cpp
+    PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
+endif()
+target_include_directories(ilc_fuzz_workflows PUBLIC
+  ${PROJECT_SOURCE_DIR}/design/include ${PROJECT_SOURCE_DIR}/studies/include
+  ${PROJECT_SOURCE_DIR}/identification/include ${PROJECT_SOURCE_DIR}/robot/include)
+target_compile_options(ilc_fuzz_workflows PRIVATE ${fuzz_flags} -fsanitize=fuzzer-no-link
+                       -Wall -Wextra -Wpedantic)
+target_link_libraries(ilc_fuzz_workflows PUBLIC ilc_fuzz_readers
+  PRIVATE SuiteSparse::CHOLMOD PkgConfig::IPOPT NLopt::nlopt)
+
+file(GLOB fuzz_identification_sources CONFIGURE_DEPENDS
+  ${PROJECT_SOURCE_DIR}/identification/src/*.cpp)
+add_library(ilc_fuzz_identify STATIC ${fuzz_identification_sources}
+  ${PROJECT_SOURCE_DIR}/studies/src/identify.cpp)
+target_compile_options(ilc_fuzz_identify PRIVATE ${fuzz_flags} -fsanitize=fuzzer-no-link
+                       -Wall -Wextra -Wpedantic)
+target_link_libraries(ilc_fuzz_identify PUBLIC ilc_fuzz_workflows
+  PRIVATE Ceres::ceres NLopt::nlopt)
+
+foreach(harness sandbox_config design_config)
+  add_executable(fuzz_${harness} fuzz_${harness}.cpp)
+  target_compile_options(fuzz_${harness} PRIVATE ${fuzz_flags} -fsanitize=fuzzer
+                         -Wall -Wextra -Wpedantic)
+  target_link_options(fuzz_${harness} PRIVATE ${fuzz_flags} -fsanitize=fuzzer)
+  target_link_libraries(fuzz_${harness} PRIVATE ilc_fuzz_workflows)
+endforeach()
+add_executable(fuzz_identify_config fuzz_identify_config.cpp)
+target_compile_options(fuzz_identify_config PRIVATE ${fuzz_flags} -fsanitize=fuzzer
+                       -Wall -Wextra -Wpedantic)
+target_link_options(fuzz_identify_config PRIVATE ${fuzz_flags} -fsanitize=fuzzer)
+target_link_libraries(fuzz_identify_config PRIVATE ilc_fuzz_identify)

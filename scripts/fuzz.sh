@@ -3,6 +3,10 @@
 # their own build folder and runs each for a short time on a copy of its
 # committed seed corpus (fuzz/corpus/<harness>/).
 #   scripts/fuzz.sh [SECONDS_PER_HARNESS]   (default 20; 3 harnesses)
+#   ILC_FUZZ_HARNESSES="sandbox_config design_config identify_config" \
+#     scripts/fuzz.sh 20    (the commands' configuration validation: these
+#                            build the design and identification sources
+#                            instrumented, several minutes on 2 cores)
 # Exits non-zero if a harness finds a crash, a sanitizer report or
 # a hang (a hang inside yaml-cpp is reported as a warning, see below); the
 # input that caused it is left in build-fuzz/artifacts/.
@@ -10,7 +14,7 @@ set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 seconds=${1:-20}
 build_dir=$root/build-fuzz
-harnesses=(log_csv log_mat config)
+read -r -a harnesses <<< "${ILC_FUZZ_HARNESSES:-log_csv log_mat config}"
 launcher=()
 if command -v ccache >/dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
 
@@ -23,8 +27,10 @@ for h in "${harnesses[@]}"; do targets+=("fuzz_$h"); done
 echo "fuzz: building ${targets[*]}"
 cmake --build "$build_dir" -j"$(nproc)" --target "${targets[@]}"
 
-# Leaks off as in `scripts/test.sh --sanitize`: matio leaks on some damaged files.
-export ASAN_OPTIONS=abort_on_error=1:detect_leaks=0
+# Leaks on, but for what matio itself loses inside Mat_VarReadNext on a
+# damaged file (fuzz/lsan.supp).
+export ASAN_OPTIONS=abort_on_error=1:detect_leaks=1
+export LSAN_OPTIONS=suppressions=$root/fuzz/lsan.supp:print_suppressions=0
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 mkdir -p "$build_dir/artifacts"
 status=0
@@ -39,8 +45,8 @@ for h in "${harnesses[@]}"; do
       "$corpus" > "$build_dir/$h.log" 2>&1; then
     if [ "$h" = config ] && grep -q "ERROR: libFuzzer: timeout" "$build_dir/$h.log"; then
       # yaml-cpp 0.7 loops forever on some malformed flow text ("[1], 2",
-      # unclosed collections); ConfigNode::Parse refuses the forms found so
-      # far, others remain. Reported, not failed, until the parser is
+      # "&\",a", unclosed collections); ConfigNode::Parse refuses the forms
+      # found so far, others may remain. Reported, not failed, until the parser is
       # replaced or guarded.
       echo "fuzz: $h WARNING: a hang inside yaml-cpp; input in $build_dir/artifacts/"
       grep -E "Test unit written|Base64" "$build_dir/$h.log" | sed "s/^/fuzz: $h /"
