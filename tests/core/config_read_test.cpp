@@ -426,8 +426,23 @@ TEST(ConfigRead, CommaAfterARootAnchorOrAliasIsASyntaxErrorNotAHang) {
             "{...})");
   EXPECT_THAT(ErrorOf([] { ConfigNode::Parse("*a, 1", "a.yaml"); }),
               ::testing::HasSubstr("a.yaml:1: YAML syntax error at column 3"));
+  // An anchor, a plain value, a line that starts with ',' (also found by
+  // the fuzzer; without the anchor yaml-cpp reports it).
+  EXPECT_EQ(ErrorOf([] { ConfigNode::Parse("&l\tfals\t\tR\t\t*\n,\t", "p.yaml"); }),
+            "p.yaml:2: YAML syntax error at column 1: ',' outside a flow collection ([...] or "
+            "{...})");
   // Anchors where a document may hold them still read.
   const ConfigNode root = ConfigNode::Parse("&top\nx: &v 2\ny: *v\n", "ok.yaml");
   EXPECT_EQ(root.Get<int>("y"), 2);
   EXPECT_EQ(ConfigNode::Parse("&a [1, 2]", "l.yaml").As<std::vector<int>>().size(), 2u);
+}
+
+TEST(ConfigRead, LongUnknownKeysAreEchoedInPart) {
+  // A damaged line folded into one 100-character key.
+  const std::string key(100, 'k');
+  EXPECT_EQ(ErrorOf([&] {
+              ConfigNode::Parse(key + ": 1\n", "k.yaml").RequireOnlyKeys({"name"});
+            }),
+            "k.yaml:1: unknown key '" + std::string(60, 'k') +
+                "... (100 characters)'; expected one of: name");
 }

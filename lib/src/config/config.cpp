@@ -311,9 +311,11 @@ void RefuseCommaAfterRoot(const std::string& text, const std::string& file_name)
     if (i >= n) return;
     // Node properties before the root's value ("&a", "!tag"): yaml-cpp
     // loops on a ',' after them as well ("&\",a").
+    bool properties = false;
     while (i < n && (text[i] == '&' || text[i] == '!')) {
       skip_token();
       skip();
+      properties = true;
     }
     if (i >= n) return;
     const char c = text[i];
@@ -340,6 +342,22 @@ void RefuseCommaAfterRoot(const std::string& text, const std::string& file_name)
     } else if (c == '"' || c == '\'') {
       skip_quoted();
     } else {
+      // A plain value after an anchor or tag, then a line that starts
+      // with ',': yaml-cpp loops as well ("&a x\n,").
+      if (properties) {
+        std::size_t at = i, at_line = line, at_line_start = line_start;
+        while ((at = text.find('\n', at)) != std::string::npos) {
+          ++at_line;
+          at_line_start = ++at;
+          while (at < n && (text[at] == ' ' || text[at] == '\t')) ++at;
+          if (at < n && text[at] == ',') {
+            throw InputError({file_name, at_line, ""},
+                             "YAML syntax error at column " + std::to_string(at - at_line_start + 1) +
+                                 ": ',' outside a flow collection ([...] or {...})");
+          }
+          if (text.compare(at_line_start, 3, "---") == 0) break;  // the next document
+        }
+      }
       // A block or plain root: yaml-cpp handles it; the next document, if
       // any, starts after a line "---".
       std::size_t next = text.find("\n---", i);
@@ -602,9 +620,14 @@ void ConfigNode::RequireOnlyKeys(const std::vector<std::string>& allowed) const 
       }
     }
     std::vector<std::string_view> names(allowed.begin(), allowed.end());
+    // A key made of a whole folded line is echoed in part.
+    std::string shown = JoinPath(path_, key);
+    if (shown.size() > 80) {
+      shown = shown.substr(0, 60) + "... (" + std::to_string(shown.size()) + " characters)";
+    }
     throw InputError(
         {document_->file, Line1(it->first.Mark()), ""},
-        "unknown key '" + JoinPath(path_, key) + "'" + hint +
+        "unknown key '" + shown + "'" + hint +
             (names.empty() ? "; this map takes no keys" : "; expected one of: " + JoinList(names)));
   }
 }
