@@ -25,12 +25,17 @@ target_link_libraries(ilc_fuzz_readers
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE yaml-cpp PkgConfig::MATIO ZLIB::ZLIB)
 
-foreach(harness log_csv log_mat config)
+# fuzz_<harness> from fuzz_<harness>.cpp, linked with `library`.
+function(ilc_fuzz_harness harness library)
   add_executable(fuzz_${harness} fuzz_${harness}.cpp)
   target_compile_options(fuzz_${harness} PRIVATE ${fuzz_flags} -fsanitize=fuzzer
                          -Wall -Wextra -Wpedantic)
   target_link_options(fuzz_${harness} PRIVATE ${fuzz_flags} -fsanitize=fuzzer)
-  target_link_libraries(fuzz_${harness} PRIVATE ilc_fuzz_readers)
+  target_link_libraries(fuzz_${harness} PRIVATE ${library})
+endfunction()
+
+foreach(harness log_csv log_mat config)
+  ilc_fuzz_harness(${harness} ilc_fuzz_readers)
 endforeach()
 
 # The commands' configuration validation: the LTI sandbox config
@@ -72,15 +77,6 @@ target_compile_options(ilc_fuzz_identify PRIVATE ${fuzz_flags} -fsanitize=fuzzer
 target_link_libraries(ilc_fuzz_identify PUBLIC ilc_fuzz_workflows
   PRIVATE Ceres::ceres NLopt::nlopt)
 
-foreach(harness sandbox_config design_config)
-  add_executable(fuzz_${harness} fuzz_${harness}.cpp)
-  target_compile_options(fuzz_${harness} PRIVATE ${fuzz_flags} -fsanitize=fuzzer
-                         -Wall -Wextra -Wpedantic)
-  target_link_options(fuzz_${harness} PRIVATE ${fuzz_flags} -fsanitize=fuzzer)
-  target_link_libraries(fuzz_${harness} PRIVATE ilc_fuzz_workflows)
-endforeach()
-add_executable(fuzz_identify_config fuzz_identify_config.cpp)
-target_compile_options(fuzz_identify_config PRIVATE ${fuzz_flags} -fsanitize=fuzzer
-                       -Wall -Wextra -Wpedantic)
-target_link_options(fuzz_identify_config PRIVATE ${fuzz_flags} -fsanitize=fuzzer)
-target_link_libraries(fuzz_identify_config PRIVATE ilc_fuzz_identify)
+ilc_fuzz_harness(sandbox_config ilc_fuzz_workflows)
+ilc_fuzz_harness(design_config ilc_fuzz_workflows)
+ilc_fuzz_harness(identify_config ilc_fuzz_identify)
