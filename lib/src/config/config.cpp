@@ -298,11 +298,11 @@ void RefuseCommaAfterRoot(const std::string& text, const std::string& file_name)
       }
     }
   };
-  // An anchor, tag or alias token: up to a blank or a flow indicator.
+  // An anchor, tag or alias token: up to a YAML blank or line break (not
+  // any isspace: "\v" is part of an anchor's name) or a flow indicator.
   const auto skip_token = [&] {
     ++i;
-    while (i < n && !std::isspace(static_cast<unsigned char>(text[i])) &&
-           std::string_view(",[]{}").find(text[i]) == std::string_view::npos) {
+    while (i < n && std::string_view(" \t\r\n,[]{}").find(text[i]) == std::string_view::npos) {
       ++i;
     }
   };
