@@ -428,6 +428,8 @@ TEST(ConfigRead, CommaAfterARootAnchorOrAliasIsASyntaxErrorNotAHang) {
               ::testing::HasSubstr("a.yaml:1: YAML syntax error at column 3"));
   // An anchor, a plain value, a line that starts with ',' (also found by
   // the fuzzer; without the anchor yaml-cpp reports it).
+  EXPECT_THAT(ErrorOf([] { ConfigNode::Parse("&l\tf = 0.5\n---*\n,\t", "d.yaml"); }),
+              ::testing::HasSubstr("d.yaml:3: YAML syntax error at column 1: ','"));
   EXPECT_THAT(ErrorOf([] { ConfigNode::Parse("&\v\"&\",aa\t~\t", "v.yaml"); }),
               ::testing::HasSubstr("v.yaml:1: YAML syntax error at column 6: ','"));
   EXPECT_EQ(ErrorOf([] { ConfigNode::Parse("&l\tfals\t\tR\t\t*\n,\t", "p.yaml"); }),

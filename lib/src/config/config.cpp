@@ -355,7 +355,11 @@ void RefuseCommaAfterRoot(const std::string& text, const std::string& file_name)
                              "YAML syntax error at column " + std::to_string(at - at_line_start + 1) +
                                  ": ',' outside a flow collection ([...] or {...})");
           }
-          if (text.compare(at_line_start, 3, "---") == 0) break;  // the next document
+          if (text.compare(at_line_start, 3, "---") == 0 &&
+              (at_line_start + 3 == n ||
+               std::isspace(static_cast<unsigned char>(text[at_line_start + 3])))) {
+            break;  // the next document
+          }
         }
       }
       // A block or plain root: yaml-cpp handles it; the next document, if
