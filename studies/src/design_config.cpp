@@ -1,6 +1,7 @@
 #include "design_config.h"
 
 #include <array>
+#include <cctype>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -10,6 +11,30 @@
 #include "ilc/core/errors.h"
 
 namespace ilc::studies {
+
+std::string WithoutApiPrefix(const std::string& text) {
+  // A name: letters, digits, '_', '.' and "::" ("LiftedSystem::Apply").
+  std::size_t i = 0;
+  while (i < text.size()) {
+    const auto c = static_cast<unsigned char>(text[i]);
+    if (std::isalnum(c) || c == '_' || c == '.') {
+      ++i;
+    } else if (text.compare(i, 2, "::") == 0) {
+      i += 2;
+    } else {
+      break;
+    }
+  }
+  if (i == 0 || !std::isupper(static_cast<unsigned char>(text[0]))) return text;
+  if (text.compare(i, 2, ": ") == 0) return text.substr(i + 2);
+  if (text.compare(i, 2, " (") == 0) {
+    const std::size_t close = text.find(')', i);
+    if (close != std::string::npos && text.compare(close, 3, "): ") == 0) {
+      return text.substr(i + 2, close - i - 2) + ": " + text.substr(close + 3);
+    }
+  }
+  return text;
+}
 
 using namespace ::ilc::design;
 

@@ -2,6 +2,7 @@
 
 #include <Eigen/SparseCore>
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <memory>
@@ -71,9 +72,27 @@ StateSpace ParseStateSpace(const ConfigNode& node) {
   }
   const double ts = node.GetPositive<double>("Ts");
   if (!std::isfinite(ts)) throw node["Ts"].Error("must be finite");
+  // Entries of 1e300 are finite, but products of two overflow: at most
+  // 1e150 in magnitude.
+  for (const char* key : {"A", "B", "C", "D"}) {
+    if (!node.Has(key)) continue;
+    const Eigen::MatrixXd& m = *key == 'A' ? sys.A : *key == 'B' ? sys.B : *key == 'C' ? sys.C : sys.D;
+    for (Eigen::Index i = 0; i < m.rows(); ++i) {
+      for (Eigen::Index j = 0; j < m.cols(); ++j) {
+        if (!(std::abs(m(i, j)) <= 1e150)) {
+          throw node[key].Error(internal::Concat(key, "(", i, ", ", j, ") = ", m(i, j),
+                                                 ": entries must be finite and at most 1e150 "
+                                                 "in magnitude"));
+        }
+      }
+    }
+  }
   if (node.Get("continuous", false)) {
     sys.sample_time = 0.0;
     sys = Discretize(sys, ts);
+    if (!sys.A.allFinite() || !sys.B.allFinite()) {
+      throw node.Error("the continuous model overflows when discretized at Ts; rescale it");
+    }
   } else {
     sys.sample_time = ts;
   }
@@ -209,7 +228,7 @@ SandboxLaw ParseLaw(const ConfigNode& node, const StateSpace& model,
     try {
       PlantInverse::FromStateSpace(CorrectionModel(model, correction_inputs), law.inversion);
     } catch (const std::invalid_argument& e) {
-      throw node.Error(std::string("cannot invert the design model: ") + e.what());
+      throw node.Error("cannot invert the design model: " + WithoutApiPrefix(e.what()));
     }
   } else if (type == "gradient") {
     law.kind = SandboxLawKind::kGradient;
@@ -232,7 +251,12 @@ Eigen::MatrixXd ReadReference(const ConfigNode& node, double sample_time, Eigen:
   *file = node.AsPath();
   std::error_code ec;
   if (!fs::is_regular_file(*file, ec)) {
-    throw node.Error("the reference " + file->string() +
+    // A long value (a multi-line plain scalar, say) is echoed in part.
+    std::string shown = file->string();
+    if (shown.size() > 120) {
+      shown = shown.substr(0, 100) + "... (" + std::to_string(shown.size()) + " characters)";
+    }
+    throw node.Error("the reference " + shown +
                      (fs::exists(*file, ec) ? " is not a regular file" : " does not exist") +
                      "; expected a CSV or .mat log");
   }
@@ -458,6 +482,8 @@ LtiSandboxConfig ParseLtiSandboxConfig(const ConfigNode& root) {
   }
   config.trials = root.GetInRange<int>("trials", 1, 1000000);
   config.law = ParseLaw(root["law"], config.model, config.correction_inputs);
+  config.law_line = root["law"].location().line;
+  config.model_line = root[root.Has("model") ? "model" : "plant"].location().line;
   std::string why;
   if (!config.IsValid(&why)) throw InputError({config.file, 0, ""}, why);
   return config;
@@ -486,6 +512,39 @@ std::vector<std::string> SandboxWarnings(const LtiSandboxConfig& config) {
   }
   return warnings;
 }
+
+namespace {
+
+InputError LawSetupError(const LtiSandboxConfig& config, const std::string& what) {
+  const SandboxLaw& law = config.law;
+  const bool norm_optimal =
+      law.kind == SandboxLawKind::kNormOptimal || law.kind == SandboxLawKind::kConstrainedNormOptimal;
+  if (what.find("depends on the") != std::string::npos &&
+      what.find("Markov parameters vanish") != std::string::npos) {
+    return InputError({config.file, config.model_line, ""},
+                      internal::Concat("no output of the ", config.samples(),
+                                       "-sample trial depends on the correction inputs (all "
+                                       "Markov parameters C A^k B, D vanish within the trial): "
+                                       "check B, C, D and correction_inputs"));
+  }
+  if (norm_optimal && what.find("singular") != std::string::npos) {
+    const bool unweighted = law.R.isZero(0.0) && law.S.isZero(0.0);
+    const bool no_feedthrough = config.model.D.isZero(0.0);
+    std::string text =
+        unweighted ? std::string("law.R and law.S are 0") +
+                         (no_feedthrough ? " and the plant has no feedthrough (D = 0)" : "") +
+                         ": G^T Q G is singular on this plant (an input changes no weighted error, "
+                         "or nearly none); set law.S or law.R > 0, e.g. S: 1e-6"
+                   : "G^T Q G + S + R is singular on this plant (an input changes no weighted "
+                     "error, or nearly none); increase law.S or law.R";
+    return InputError({config.file, config.law_line, unweighted ? "law.R" : "law"}, text);
+  }
+  return InputError({config.file, config.law_line, "law"},
+                    "cannot set up the " + std::string(ToString(law.kind)) +
+                        " law on the model: " + WithoutApiPrefix(what));
+}
+
+}  // namespace
 
 std::string LtiSandboxSummary::BriefReport() const {
   std::ostringstream os;
@@ -516,6 +575,7 @@ LtiSandboxResult RunLtiSandbox(const LtiSandboxConfig& config,
   // The law, built once.
   const StateSpace model_c = CorrectionModel(config.model, config.correction_inputs);
   std::unique_ptr<LearningLaw> learning_law;
+  try {
   switch (law.kind) {
     case SandboxLawKind::kNormOptimal:
     case SandboxLawKind::kConstrainedNormOptimal: {
@@ -549,6 +609,11 @@ LtiSandboxResult RunLtiSandbox(const LtiSandboxConfig& config,
       learning_law = std::make_unique<PdLaw>(PdOptions(law));
       summary.lifted_factor = LiftedFactor(config, model_c);
       break;
+  }
+  } catch (const std::invalid_argument& e) {
+    // The configuration parsed, but its law cannot be built on its model:
+    // said in the configuration's keys.
+    throw LawSetupError(config, e.what());
   }
   summary.setup_time_s = Now() - start;
 
@@ -741,7 +806,9 @@ SandboxOutputs WriteSandboxOutputs(const LtiSandboxConfig& config, const LtiSand
   PlotOptions plot_options;
   plot_options.quiet = quiet_plot;
   const PlotSummary plot = RenderFigure(figure, out.plot, plot_options);
-  out.plot_report = plot.BriefReport();
+  PlotSummary shown_plot = plot;  // reported where the file ends up, not in the staging folder
+  shown_plot.output = dir / out.plot.filename();
+  out.plot_report = shown_plot.BriefReport();
 
   nlohmann::json summary = SandboxSummaryJson(config, result);
   summary["plot"] = {{"file", out.plot.filename().string()},

@@ -1,3 +1,4 @@
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -365,4 +366,87 @@ TEST(ConfigRead, CommaAfterTheRootIsASyntaxErrorNotAHang) {
   const ConfigNode ok = ConfigNode::Parse("a: {b: \"x, y]\", c: [1, 2]}\n\"q\": 3\n", "c.yaml");
   EXPECT_EQ(ok["a"].Get<std::string>("b"), "x, y]");
   EXPECT_EQ(ok.Get<int>("q"), 3);
+}
+
+TEST(ConfigRead, OverlongValuesAreRefusedAtTheirKey) {
+  // A 10 MB name: refused before the YAML parser reads it, with its line,
+  // key and exact length; the limit itself passes.
+  const std::string big(10'000'000, 'x');
+  const std::string text = "trials: 3\nname: " + big + "\nplant: {Ts: 0.1}\n";
+  EXPECT_EQ(ErrorOf([&] { ConfigNode::Parse(text, "big.yaml"); }),
+            "big.yaml:2: field 'name': a value of 10000000 characters, more than the 4096 a "
+            "configuration key or value may hold");
+  EXPECT_EQ(ErrorOf([&] { ConfigNode::Parse("name: \"" + big + "\"\n", "q.yaml"); }),
+            "q.yaml:1: field 'name': a value of 10000000 characters, more than the 4096 a "
+            "configuration key or value may hold");
+  const std::string at_limit(ConfigNode::kMaxScalarLength, 'y');
+  EXPECT_EQ(ConfigNode::Parse("name: " + at_limit + "\n", "ok.yaml").Get<std::string>("name"),
+            at_limit);
+  // A long value with commas in it (one quoted string) gets past the text
+  // scan and is refused after parsing, at its nested key.
+  std::string commas;
+  for (int i = 0; i < 1000; ++i) commas += "ab, ";  // 4000 characters
+  commas += std::string(200, 'z');                   // 4200
+  EXPECT_EQ(ErrorOf([&] {
+              ConfigNode::Parse("law:\n  type: pd\n  note: \"" + commas + "\"\n", "n.yaml");
+            }),
+            "n.yaml:3: field 'law.note': a value of 4200 characters, more than the 4096 a "
+            "configuration key or value may hold");
+  // So is a long key (an explicit one: YAML caps implicit keys at 1024).
+  EXPECT_EQ(ErrorOf([&] { ConfigNode::Parse("? \"" + commas + "\"\n: 1\n", "k.yaml"); }),
+            "k.yaml:1: a key of 4200 characters, more than the 4096 a configuration key or "
+            "value may hold");
+}
+
+TEST(ConfigRead, TextThatIsNotUtf8IsRefusedWithLineAndColumn) {
+  // "name: caf\xe9" in Latin-1: 0xE9 starts a 3-byte sequence that ends.
+  EXPECT_EQ(ErrorOf([] { ConfigNode::Parse("trials: 3\nname: caf\xe9\n", "latin1.yaml"); }),
+            "latin1.yaml:2: byte 0xE9 at column 10 is not UTF-8 text (save the file as UTF-8)");
+  EXPECT_EQ(ErrorOf([] { ConfigNode::Parse("a: 1\n\xff\xfe", "bom.yaml"); }),
+            "bom.yaml:2: byte 0xFF at column 1 is not UTF-8 text (save the file as UTF-8)");
+  // An overlong '/' (0xC0 0xAF) and a UTF-16 surrogate (0xED 0xA0 0x80).
+  EXPECT_THAT(ErrorOf([] { ConfigNode::Parse("a: \xc0\xaf\n", "o.yaml"); }),
+              ::testing::HasSubstr("o.yaml:1: byte 0xC0 at column 4"));
+  EXPECT_THAT(ErrorOf([] { ConfigNode::Parse("a: \xed\xa0\x80\n", "s.yaml"); }),
+              ::testing::HasSubstr("s.yaml:1: byte 0xED at column 4"));
+  // UTF-8 of 2, 3 and 4 bytes reads back unchanged.
+  const std::string text = "name: caf\xc3\xa9 \xe2\x82\xac \xf0\x9f\x99\x82\n";
+  EXPECT_EQ(ConfigNode::Parse(text, "ok.yaml").Get<std::string>("name"),
+            "caf\xc3\xa9 \xe2\x82\xac \xf0\x9f\x99\x82");
+}
+
+TEST(ConfigRead, CommaAfterARootAnchorOrAliasIsASyntaxErrorNotAHang) {
+  // Found by the configuration fuzzer: yaml-cpp 0.7 loops forever on these
+  // (an anchor named '"', then ",a"); refused with line and column.
+  EXPECT_EQ(ErrorOf([] { ConfigNode::Parse("&\",a\t", "f.yaml"); }),
+            "f.yaml:1: YAML syntax error at column 3: ',' outside a flow collection ([...] or "
+            "{...})");
+  EXPECT_EQ(ErrorOf([] { ConfigNode::Parse("!t , 1", "t.yaml"); }),
+            "t.yaml:1: YAML syntax error at column 4: ',' outside a flow collection ([...] or "
+            "{...})");
+  EXPECT_THAT(ErrorOf([] { ConfigNode::Parse("*a, 1", "a.yaml"); }),
+              ::testing::HasSubstr("a.yaml:1: YAML syntax error at column 3"));
+  // An anchor, a plain value, a line that starts with ',' (also found by
+  // the fuzzer; without the anchor yaml-cpp reports it).
+  EXPECT_THAT(ErrorOf([] { ConfigNode::Parse("&l\tf = 0.5\n---*\n,\t", "d.yaml"); }),
+              ::testing::HasSubstr("d.yaml:3: YAML syntax error at column 1: ','"));
+  EXPECT_THAT(ErrorOf([] { ConfigNode::Parse("&\v\"&\",aa\t~\t", "v.yaml"); }),
+              ::testing::HasSubstr("v.yaml:1: YAML syntax error at column 6: ','"));
+  EXPECT_EQ(ErrorOf([] { ConfigNode::Parse("&l\tfals\t\tR\t\t*\n,\t", "p.yaml"); }),
+            "p.yaml:2: YAML syntax error at column 1: ',' outside a flow collection ([...] or "
+            "{...})");
+  // Anchors where a document may hold them still read.
+  const ConfigNode root = ConfigNode::Parse("&top\nx: &v 2\ny: *v\n", "ok.yaml");
+  EXPECT_EQ(root.Get<int>("y"), 2);
+  EXPECT_EQ(ConfigNode::Parse("&a [1, 2]", "l.yaml").As<std::vector<int>>().size(), 2u);
+}
+
+TEST(ConfigRead, LongUnknownKeysAreEchoedInPart) {
+  // A damaged line folded into one 100-character key.
+  const std::string key(100, 'k');
+  EXPECT_EQ(ErrorOf([&] {
+              ConfigNode::Parse(key + ": 1\n", "k.yaml").RequireOnlyKeys({"name"});
+            }),
+            "k.yaml:1: unknown key '" + std::string(60, 'k') +
+                "... (100 characters)'; expected one of: name");
 }

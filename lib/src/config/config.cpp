@@ -6,10 +6,13 @@
 #include <cctype>
 #include <charconv>
 #include <cmath>
+#include <cstdint>
+#include <cstdio>
 #include <fstream>
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <string_view>
 #include <system_error>
 #include <unordered_map>
 
@@ -154,9 +157,20 @@ std::string JoinList(const std::vector<std::string_view>& items) {
   return out;
 }
 
+std::string TooLong(std::size_t length) {
+  return "a value of " + std::to_string(length) + " characters, more than the " +
+         std::to_string(ConfigNode::kMaxScalarLength) + " a configuration key or value may hold";
+}
+
 // Structural checks the parser does not make: duplicate keys, non-scalar
-// keys, depth and size (yaml-cpp builds cyclic graphs for "&a [*a]").
-void Validate(const YAML::Node& node, const std::string& file, int depth, std::size_t* count) {
+// keys, over-long keys and values, depth and size (yaml-cpp builds cyclic
+// graphs for "&a [*a]"). `path` is the node's key path, for messages.
+void Validate(const YAML::Node& node, const std::string& file, const std::string& path, int depth,
+              std::size_t* count) {
+  if (node.IsScalar() && node.Scalar().size() > ConfigNode::kMaxScalarLength) {
+    const std::size_t line = node.Mark().is_null() ? 0 : Line1(node.Mark());
+    throw InputError({file, line, path}, TooLong(node.Scalar().size()));
+  }
   if (++*count > kMaxNodes) {
     throw InputError({file, 0, ""}, "document has more than 1000000 nodes (recursive aliases?)");
   }
@@ -172,16 +186,25 @@ void Validate(const YAML::Node& node, const std::string& file, int depth, std::s
         throw InputError({file, line, ""},
                          "map keys must be plain names, got " + Describe(it->first));
       }
+      if (it->first.Scalar().size() > ConfigNode::kMaxScalarLength) {
+        throw InputError({file, line, ""}, "a key of " + std::to_string(it->first.Scalar().size()) +
+                                               " characters, more than the " +
+                                               std::to_string(ConfigNode::kMaxScalarLength) +
+                                               " a configuration key or value may hold");
+      }
       const auto [where, inserted] = seen.emplace(it->first.Scalar(), line);
       if (!inserted) {
         throw InputError({file, line, ""}, "duplicate key '" + it->first.Scalar() +
                                                "' (first at line " + std::to_string(where->second) +
                                                ")");
       }
-      Validate(it->second, file, depth + 1, count);
+      Validate(it->second, file, JoinPath(path, it->first.Scalar()), depth + 1, count);
     }
   } else if (node.IsSequence()) {
-    for (const YAML::Node& element : node) Validate(element, file, depth + 1, count);
+    std::size_t i = 0;
+    for (const YAML::Node& element : node) {
+      Validate(element, file, path + "[" + std::to_string(i++) + "]", depth + 1, count);
+    }
   }
 }
 
@@ -275,12 +298,31 @@ void RefuseCommaAfterRoot(const std::string& text, const std::string& file_name)
       }
     }
   };
+  // An anchor, tag or alias token: up to a YAML blank or line break (not
+  // any isspace: "\v" is part of an anchor's name) or a flow indicator.
+  const auto skip_token = [&] {
+    ++i;
+    while (i < n && std::string_view(" \t\r\n,[]{}").find(text[i]) == std::string_view::npos) {
+      ++i;
+    }
+  };
   while (true) {
     skip();
     if (i >= n) return;
+    // Node properties before the root's value ("&a", "!tag"): yaml-cpp
+    // loops on a ',' after them as well ("&\",a").
+    bool properties = false;
+    while (i < n && (text[i] == '&' || text[i] == '!')) {
+      skip_token();
+      skip();
+      properties = true;
+    }
+    if (i >= n) return;
     const char c = text[i];
     if (c == ',') fail();
-    if (c == '[' || c == '{') {
+    if (c == '*') {
+      skip_token();  // an alias as the root: checked as a quoted root is
+    } else if (c == '[' || c == '{') {
       int depth = 0;
       while (i < n) {
         const char d = text[i];
@@ -300,6 +342,26 @@ void RefuseCommaAfterRoot(const std::string& text, const std::string& file_name)
     } else if (c == '"' || c == '\'') {
       skip_quoted();
     } else {
+      // A plain value after an anchor or tag, then a line that starts
+      // with ',': yaml-cpp loops as well ("&a x\n,").
+      if (properties) {
+        std::size_t at = i, at_line = line, at_line_start = line_start;
+        while ((at = text.find('\n', at)) != std::string::npos) {
+          ++at_line;
+          at_line_start = ++at;
+          while (at < n && (text[at] == ' ' || text[at] == '\t')) ++at;
+          if (at < n && text[at] == ',') {
+            throw InputError({file_name, at_line, ""},
+                             "YAML syntax error at column " + std::to_string(at - at_line_start + 1) +
+                                 ": ',' outside a flow collection ([...] or {...})");
+          }
+          if (text.compare(at_line_start, 3, "---") == 0 &&
+              (at_line_start + 3 == n ||
+               std::isspace(static_cast<unsigned char>(text[at_line_start + 3])))) {
+            break;  // the next document
+          }
+        }
+      }
       // A block or plain root: yaml-cpp handles it; the next document, if
       // any, starts after a line "---".
       std::size_t next = text.find("\n---", i);
@@ -328,6 +390,102 @@ void RefuseCommaAfterRoot(const std::string& text, const std::string& file_name)
   }
 }
 
+// YAML text is Unicode (YAML 1.2, section 5.2; UTF-8 here): a byte that is
+// not part of a valid UTF-8 sequence (a Latin-1 file, a binary file) is
+// refused with its line and column, before it reaches a JSON output.
+void RefuseInvalidUtf8(const std::string& text, const std::string& file_name) {
+  std::size_t line = 1, line_start = 0;
+  const std::size_t n = text.size();
+  for (std::size_t i = 0; i < n;) {
+    const auto c = static_cast<unsigned char>(text[i]);
+    if (c < 0x80) {
+      if (c == '\n') {
+        ++line;
+        line_start = i + 1;
+      }
+      ++i;
+      continue;
+    }
+    std::size_t length = 0;
+    std::uint32_t code = 0;
+    if ((c & 0xE0) == 0xC0) {
+      length = 2;
+      code = c & 0x1F;
+    } else if ((c & 0xF0) == 0xE0) {
+      length = 3;
+      code = c & 0x0F;
+    } else if ((c & 0xF8) == 0xF0) {
+      length = 4;
+      code = c & 0x07;
+    }
+    bool valid = length > 0 && i + length <= n;
+    for (std::size_t k = 1; valid && k < length; ++k) {
+      const auto next = static_cast<unsigned char>(text[i + k]);
+      valid = (next & 0xC0) == 0x80;
+      code = (code << 6) | (next & 0x3F);
+    }
+    // Overlong forms, surrogates and code points above U+10FFFF.
+    static constexpr std::uint32_t kMin[] = {0, 0, 0x80, 0x800, 0x10000};
+    valid = valid && code >= kMin[length] && code <= 0x10FFFF && !(code >= 0xD800 && code <= 0xDFFF);
+    if (!valid) {
+      char hex[8];
+      std::snprintf(hex, sizeof hex, "0x%02X", c);
+      throw InputError({file_name, line, ""},
+                       "byte " + std::string(hex) + " at column " +
+                           std::to_string(i - line_start + 1) +
+                           " is not UTF-8 text (save the file as UTF-8)");
+    }
+    i += length;
+  }
+}
+
+// A run of more than kMaxScalarLength characters without a line break or
+// a ',' can only be one key or value (a name, a quoted string) that Validate
+// would refuse after yaml-cpp spent about 80 ms per MB on it: refused here,
+// with its line and the key in front of it on that line.
+void RefuseOverlongRuns(const std::string& text, const std::string& file_name) {
+  const std::size_t limit = ConfigNode::kMaxScalarLength;
+  std::size_t line = 1, line_start = 0, run_start = 0;
+  for (std::size_t i = 0; i <= text.size(); ++i) {
+    const bool end = i == text.size();
+    const char c = end ? '\n' : text[i];
+    if (c != '\n' && c != ',') continue;
+    if (i - run_start > limit) {
+      // The key: the plain name before the first ':' of the line, if any.
+      const std::string head = text.substr(line_start, std::min<std::size_t>(i - line_start, 80));
+      std::string key;
+      const std::size_t colon = head.find(':');
+      if (colon != std::string::npos) {
+        std::size_t a = 0, b = colon;
+        while (a < b && (head[a] == ' ' || head[a] == '-' || head[a] == '{' || head[a] == '"')) ++a;
+        while (b > a && (head[b - 1] == ' ' || head[b - 1] == '"')) --b;
+        key = head.substr(a, b - a);
+        const bool plain = !key.empty() && std::all_of(key.begin(), key.end(), [](char k) {
+          return std::isalnum(static_cast<unsigned char>(k)) || k == '_' || k == '-' || k == '.';
+        });
+        if (!plain) key.clear();
+      }
+      // The value's length: after the key's ':' and blanks (and a quote).
+      std::size_t from = run_start;
+      if (!key.empty()) {
+        from = std::max(from, line_start + colon + 1);
+        while (from < i && (text[from] == ' ' || text[from] == '"' || text[from] == '\'')) ++from;
+      }
+      std::size_t to = i;
+      while (to > from && (text[to - 1] == '"' || text[to - 1] == '\'' || text[to - 1] == ' ' ||
+                           text[to - 1] == '\r')) {
+        --to;
+      }
+      if (to - from > limit) throw InputError({file_name, line, key}, TooLong(to - from));
+    }
+    run_start = i + 1;
+    if (c == '\n') {
+      ++line;
+      line_start = i + 1;
+    }
+  }
+}
+
 }  // namespace
 
 ConfigNode ConfigNode::Parse(const std::string& text, const std::string& file_name) {
@@ -344,6 +502,8 @@ ConfigNode ConfigNode::Parse(const std::string& text, const std::string& file_na
                      "NUL byte at column " + std::to_string(column) +
                          ": not a text file (YAML or JSON expected)");
   }
+  RefuseInvalidUtf8(text, file_name);
+  RefuseOverlongRuns(text, file_name);
   RefuseCommaAfterRoot(text, file_name);
   std::vector<YAML::Node> documents;
   try {
@@ -362,7 +522,7 @@ ConfigNode ConfigNode::Parse(const std::string& text, const std::string& file_na
   auto handle = std::make_shared<Handle>();
   if (!documents.empty()) handle->node = documents.front();
   std::size_t count = 0;
-  Validate(handle->node, file_name, 0, &count);
+  Validate(handle->node, file_name, "", 0, &count);
   auto document = std::make_shared<Document>();
   document->file = file_name;
   document->directory = fs::path(file_name).parent_path();
@@ -464,9 +624,14 @@ void ConfigNode::RequireOnlyKeys(const std::vector<std::string>& allowed) const 
       }
     }
     std::vector<std::string_view> names(allowed.begin(), allowed.end());
+    // A key made of a whole folded line is echoed in part.
+    std::string shown = JoinPath(path_, key);
+    if (shown.size() > 80) {
+      shown = shown.substr(0, 60) + "... (" + std::to_string(shown.size()) + " characters)";
+    }
     throw InputError(
         {document_->file, Line1(it->first.Mark()), ""},
-        "unknown key '" + JoinPath(path_, key) + "'" + hint +
+        "unknown key '" + shown + "'" + hint +
             (names.empty() ? "; this map takes no keys" : "; expected one of: " + JoinList(names)));
   }
 }
