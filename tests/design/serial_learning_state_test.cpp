@@ -58,7 +58,7 @@ TEST_F(LearningStateFormat, RoundTripIsExact) {
   state.iteration = 7;
   state.corrections << 0.1, -1.0 / 3.0, 2e-300, 1e300, -0.0, 5.0, 1.0 / 7.0, -2.5e-7;
   state.history.push_back({6, {{"joint1", 0.002}, {"joint2", 1.0 / 3.0}},
-                           {{"joint1", 0.009}, {"joint2", 0.5}}, "trial_6.csv"});
+                           {{"joint1", 0.009}, {"joint2", 0.5}}, "trial_6.csv", {}});
   const fs::path path = dir_ / "sub" / "state.json";
   WriteLearningState(path, state);
   const LearningState back = ReadLearningState(path);
