@@ -435,6 +435,19 @@ TEST(ConfigRead, CommaAfterARootAnchorOrAliasIsASyntaxErrorNotAHang) {
   EXPECT_EQ(ErrorOf([] { ConfigNode::Parse("&l\tfals\t\tR\t\t*\n,\t", "p.yaml"); }),
             "p.yaml:2: YAML syntax error at column 1: ',' outside a flow collection ([...] or "
             "{...})");
+  // A plain scalar root, a comment, a line that starts with ',' (found by
+  // the fuzzer: "6l\t#\t\n,\t"); maps and flow collections with comments
+  // and a scalar root without one read as before.
+  EXPECT_EQ(ErrorOf([] { ConfigNode::Parse("6l\t\t#\t\t\n,\t", "c.yaml"); }),
+            "c.yaml:2: YAML syntax error at column 1: ',' outside a flow collection ([...] or "
+            "{...})");
+  EXPECT_THAT(ErrorOf([] { ConfigNode::Parse("x\n# c\n  , y", "e.yaml"); }),
+              ::testing::HasSubstr("e.yaml:3: YAML syntax error at column 3: ','"));
+  EXPECT_EQ(ConfigNode::Parse("a: [1 # one\n, 2]\n", "m.yaml")["a"].As<std::vector<int>>().size(),
+            2u);
+  EXPECT_THAT(ErrorOf([] { ConfigNode::Parse("a: 1 # c\n,", "n.yaml"); }),
+              ::testing::HasSubstr("n.yaml:2: YAML syntax error at column 1: end of map not found"));
+  EXPECT_EQ(ConfigNode::Parse("x\n, y", "s.yaml").As<std::string>(), "x , y");
   // Anchors where a document may hold them still read.
   const ConfigNode root = ConfigNode::Parse("&top\nx: &v 2\ny: *v\n", "ok.yaml");
   EXPECT_EQ(root.Get<int>("y"), 2);

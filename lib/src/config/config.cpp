@@ -362,6 +362,45 @@ void RefuseCommaAfterRoot(const std::string& text, const std::string& file_name)
           }
         }
       }
+      // A plain scalar as the root (no mapping or sequence on its first
+      // line), a comment, then a line that starts with ',': yaml-cpp loops
+      // too ("x #c\n,", "x\n#c\n,"). A comment ends a plain scalar, so
+      // the ',' would start a node in block context: a syntax error.
+      if (!properties && c != '-' && c != '?') {
+        const std::size_t eol = std::min(text.find('\n', i), n);
+        const std::string_view first(text.data() + i, eol - i);
+        bool mapping = false;
+        for (std::size_t k = 0; k < first.size() && first[k] != '#'; ++k) {
+          if (first[k] == ':' && (k + 1 == first.size() || first[k + 1] == ' ' ||
+                                  first[k + 1] == '\t' || first[k + 1] == '\r')) {
+            mapping = true;
+          }
+        }
+        bool comment = false;
+        std::size_t at = i, at_line = line, at_line_start = line_start;
+        while (!mapping && at < n) {
+          const std::size_t line_end = std::min(text.find('\n', at), n);
+          for (std::size_t k = at; k < line_end; ++k) {
+            if (text[k] == '#' && (k == at_line_start || text[k - 1] == ' ' || text[k - 1] == '\t')) {
+              comment = true;
+              break;
+            }
+          }
+          if (line_end >= n) break;
+          at = line_end + 1;
+          ++at_line;
+          at_line_start = at;
+          std::size_t first_char = at;
+          while (first_char < n && (text[first_char] == ' ' || text[first_char] == '\t')) ++first_char;
+          if (text.compare(at_line_start, 3, "---") == 0) break;  // the next document
+          if (comment && first_char < n && text[first_char] == ',') {
+            throw InputError({file_name, at_line, ""},
+                             "YAML syntax error at column " +
+                                 std::to_string(first_char - at_line_start + 1) +
+                                 ": ',' outside a flow collection ([...] or {...})");
+          }
+        }
+      }
       // A block or plain root: yaml-cpp handles it; the next document, if
       // any, starts after a line "---".
       std::size_t next = text.find("\n---", i);
