@@ -168,11 +168,7 @@ CalibrationMetrics MeasureCalibrationMetrics(const RobotStudyResult& study) {
   m.rms_after_iteration_1_mm = it.size() > 1 ? it[1].summary.tip_x_rms_mm : m.first_rms_mm;
   m.rms_last_mm = it.back().summary.tip_x_rms_mm;
   m.peak_to_peak_reduction_percent = study.peak_to_peak_reduction_percent;
-  double rise = 0.0;
-  for (std::size_t j = 1; j < it.size(); ++j) {
-    rise = std::max(rise, it[j].summary.tip_x_rms_mm / it[j - 1].summary.tip_x_rms_mm - 1.0);
-  }
-  m.max_rms_rise_percent = 100.0 * rise;
+  m.max_rms_rise_percent = study.max_rms_rise_percent;
   m.floor_rms_mm = study.analysis.tip_x_floor_rms_mm;
   m.torsional_mode_hz = it.front().summary.torsional_mode_hz;
   return m;

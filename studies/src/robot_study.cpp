@@ -362,6 +362,13 @@ RobotStudyResult RunRobotStudy(const robot::RobotParameters& plant,
   const double p2p0 = result.iterations.front().tip_x_peak_to_peak_mm;
   const double p2pn = result.iterations.back().tip_x_peak_to_peak_mm;
   result.peak_to_peak_reduction_percent = p2p0 > 0 ? 100.0 * (1.0 - p2pn / p2p0) : 0.0;
+  double rise = 0.0;
+  for (std::size_t j = 1; j < result.iterations.size(); ++j) {
+    rise = std::max(rise, result.iterations[j].summary.tip_x_rms_mm /
+                                  result.iterations[j - 1].summary.tip_x_rms_mm -
+                              1.0);
+  }
+  result.max_rms_rise_percent = 100.0 * rise;
   result.wall_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;
@@ -385,11 +392,7 @@ std::vector<Target> Targets(const RobotStudyResult& r) {
     t.push_back({"tip_x_rms_mm_after_iteration_1", it[1].summary.tip_x_rms_mm, 0.3, true});
   t.push_back({"tip_x_rms_mm_last", it.back().summary.tip_x_rms_mm, 0.2, true});
   t.push_back({"peak_to_peak_reduction_percent", r.peak_to_peak_reduction_percent, 85.6, false});
-  double worst = 0.0;
-  for (std::size_t j = 1; j < it.size(); ++j) {
-    worst = std::max(worst, it[j].summary.tip_x_rms_mm / it[j - 1].summary.tip_x_rms_mm - 1.0);
-  }
-  t.push_back({"max_rms_increase_percent", 100.0 * worst, 5.0, true});
+  t.push_back({"max_rms_increase_percent", r.max_rms_rise_percent, 5.0, true});
   return t;
 }
 

@@ -226,6 +226,9 @@ struct RobotStudyResult {
   LearningState state;                          ///< r_{n+1}, for a next trial
   /// 100 (1 - p2p_n / p2p_0) of the tip X error.
   double peak_to_peak_reduction_percent = 0.0;
+  /// max_j 100 (rms_j / rms_{j-1} - 1) of the tip X RMS, >= 0 (0 when it
+  /// never rises).
+  double max_rms_rise_percent = 0.0;
   double wall_time_s = 0.0;
 };
 
