@@ -295,7 +295,8 @@ class Evaluator {
 
   CalibrationEvaluation Run(const std::vector<CalibrationSetting>& settings,
                             const std::string& phase, RobotStudyResult* study_out = nullptr,
-                            robot::RobotParameters* plant_out = nullptr) {
+                            robot::RobotParameters* plant_out = nullptr,
+                            const CalibrationSetting* varied = nullptr) {
     const auto start = std::chrono::steady_clock::now();
     robot::RobotParameters plant;
     RobotStudyOptions study;
@@ -305,6 +306,10 @@ class Evaluator {
     e.index = static_cast<int>(result_->evaluations.size());
     e.phase = phase;
     for (const CalibrationSetting& s : settings) e.values.push_back(s.x);
+    if (varied) {
+      e.varied = CalibrationValueName(varied->value);
+      e.varied_value = varied->x;
+    }
     e.metrics = MeasureCalibrationMetrics(r);
     e.cost = CalibrationCost(e.metrics, options_.paper, options_.targets);
     e.wall_time_s =
@@ -484,9 +489,8 @@ RobotCalibrationResult RunRobotCalibration(const RobotCalibrationOptions& option
           if (b.value != r.value) s.push_back(b);
         }
         s.push_back({r.value, at});
-        CalibrationEvaluation e = evaluator.Run(s, "sensitivity");
-        result.evaluations.back().varied = CalibrationValueName(r.value);
-        result.evaluations.back().varied_value = at;
+        const CalibrationEvaluation e =
+            evaluator.Run(s, "sensitivity", nullptr, nullptr, &s.back());
         result.sensitivity.push_back({r.value, at, e.metrics});
       }
     }
