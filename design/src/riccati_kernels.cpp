@@ -1,14 +1,13 @@
-// Dispatch of the stage products (riccati_kernels.h): the AVX2/FMA kernels
-// of riccati_kernels_avx2.cpp where the CPU has them and the size is in
-// their table, Eigen's baseline kernels otherwise.
+// Dispatch of the stage products (riccati_kernels.h): the Gram product on
+// AVX-512 (riccati_kernels_avx512.cpp) where the CPU has it and the sizes
+// fit, the AVX2/FMA kernels of riccati_kernels_avx2.cpp where the CPU has
+// them and the size is in their table, Eigen's baseline kernels otherwise.
 #include "riccati_kernels.h"
 
 #include <Eigen/Core>
 
 namespace ilc::design::internal::kernels {
 namespace avx2 {
-bool Gram(int r, int c1, int c2, const double* P, const double* F1, const double* F2, int rt,
-          const double* Pt, const double* T1, const double* T2, double* work, double* G);
 bool MulFt(int r, int c1, int c2, const double* F1, const double* F2, const double* x, double* y);
 bool MulF(int r, int c1, int c2, const double* F1, const double* F2, const double* z, double* y);
 bool Supports(int r);
@@ -25,7 +24,17 @@ bool CpuHasAvx2Fma() {
 #endif
 }
 
+bool CpuHasAvx512() {
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+  __builtin_cpu_init();
+  return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("fma");
+#else
+  return false;
+#endif
+}
+
 const bool kAvx2 = CpuHasAvx2Fma();
+const bool kAvx512 = CpuHasAvx512();
 
 using Map = Eigen::Map<Eigen::MatrixXd>;
 using ConstMap = Eigen::Map<const Eigen::MatrixXd>;
@@ -77,6 +86,7 @@ void MulF(int r, int c1, int c2, const double* F1, const double* F2, const doubl
 
 void Gram(int r, int c1, int c2, const double* P, const double* F1, const double* F2, int rt,
           const double* Pt, const double* T1, const double* T2, double* work, double* G) {
+  if (kAvx512 && avx512::Gram(r, c1, c2, P, F1, F2, rt, Pt, T1, T2, work, G)) return;
   if (kAvx2 && avx2::Gram(r, c1, c2, P, F1, F2, rt, Pt, T1, T2, work, G)) return;
   generic::Gram(r, c1, c2, P, F1, F2, rt, Pt, T1, T2, work, G);
 }
@@ -92,5 +102,9 @@ void MulF(int r, int c1, int c2, const double* F1, const double* F2, const doubl
 }
 
 bool Accelerated(int r) { return kAvx2 && avx2::Supports(r); }
+
+bool Avx2Available() { return kAvx2; }
+
+bool Avx512Available() { return kAvx512; }
 
 }  // namespace ilc::design::internal::kernels

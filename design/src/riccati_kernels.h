@@ -23,7 +23,10 @@
 // products with AVX2/FMA intrinsics for fixed row counts r (its table:
 // 1, 2, 4, 6, 16, 18, 20, 22, 24, 26, 28). They run only if the CPU reports AVX2 and FMA
 // (checked once at start-up with __builtin_cpu_supports); otherwise, and
-// for every other r, Eigen's baseline kernels run. The two paths agree to
+// for every other r, Eigen's baseline kernels run. The Gram product, which
+// dominates the factorisation, has an AVX-512 kernel too
+// (riccati_kernels_avx512.cpp, -mavx512f -mfma, the same rules) for every
+// r and k up to 32, preferred where the CPU has AVX-512F. The two paths agree to
 // rounding (FMA contracts the products; the sums run in another order).
 
 namespace ilc::design::internal::kernels {
@@ -44,6 +47,24 @@ void MulF(int r, int c1, int c2, const double* F1, const double* F2, const doubl
 
 /// True if the AVX2/FMA kernels run on this CPU for r rows.
 bool Accelerated(int r);
+
+/// True if this CPU runs the AVX2/FMA kernels (for the sizes of their
+/// table), and the AVX-512 Gram product (r, k <= 32, rt <= 4), which the
+/// dispatch prefers to the AVX2 one.
+bool Avx2Available();
+bool Avx512Available();
+
+/// The ISA paths themselves, for the tests that compare them: each returns
+/// false (and writes nothing) where it has no kernel for the sizes; call
+/// only if the matching *Available() is true.
+namespace avx2 {
+bool Gram(int r, int c1, int c2, const double* P, const double* F1, const double* F2, int rt,
+          const double* Pt, const double* T1, const double* T2, double* work, double* G);
+}  // namespace avx2
+namespace avx512 {
+bool Gram(int r, int c1, int c2, const double* P, const double* F1, const double* F2, int rt,
+          const double* Pt, const double* T1, const double* T2, double* work, double* G);
+}  // namespace avx512
 
 /// The same products on Eigen's baseline kernels alone, whatever the CPU
 /// and size (what the dispatch above falls back to; for the tests that

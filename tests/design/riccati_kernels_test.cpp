@@ -7,6 +7,8 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
 #include <random>
 #include <vector>
 
@@ -69,6 +71,79 @@ TEST_P(StageKernels, EqualEigensPath) {
 
 INSTANTIATE_TEST_SUITE_P(Rows, StageKernels,
                          ::testing::Values(1, 2, 4, 6, 16, 18, 20, 22, 24, 26, 28));
+
+// The AVX-512 Gram kernel (one kernel for every size, masked registers)
+// at every r and k = r + c2 up to 32 and every tail of 0 .. 4 rows,
+// against Eigen's path and the dense product; and it is the one the
+// dispatch runs on such a CPU (the dispatched G equals it bit for bit).
+TEST(StageKernels, Avx512GramEqualsEigensPathAtEverySize) {
+  if (!Avx512Available()) GTEST_SKIP() << "this CPU has no AVX-512F";
+  std::mt19937 rng(99u);
+  int cases = 0;
+  for (int r = 1; r <= 32; ++r) {
+    for (const int c2 : {0, 1, 2, 5}) {
+      for (const int rt : {0, 1, 2, 4}) {
+        const int c1 = std::min(r, 32 - c2), k = c1 + c2;
+        const Eigen::MatrixXd X = Random(r, r, &rng), Xt = Random(rt, rt, &rng);
+        const Eigen::MatrixXd P = X * X.transpose(), Pt = Xt * Xt.transpose();
+        const Eigen::MatrixXd F1 = Random(r, c1, &rng), F2 = Random(r, c2 > 0 ? c2 : 1, &rng);
+        const Eigen::MatrixXd T1 = Random(rt, c1, &rng), T2 = Random(rt, c2 > 0 ? c2 : 1, &rng);
+        std::vector<double> work(static_cast<std::size_t>((r + rt) * k));
+        // G starts as NaN: every entry must be written.
+        Eigen::MatrixXd G = Eigen::MatrixXd::Constant(k, k, std::nan("")), G0(k, k), Gd(k, k);
+        ASSERT_TRUE(avx512::Gram(r, c1, c2, P.data(), F1.data(), F2.data(), rt, Pt.data(),
+                                 T1.data(), T2.data(), work.data(), G.data()));
+        generic::Gram(r, c1, c2, P.data(), F1.data(), F2.data(), rt, Pt.data(), T1.data(),
+                      T2.data(), work.data(), G0.data());
+        Gram(r, c1, c2, P.data(), F1.data(), F2.data(), rt, Pt.data(), T1.data(), T2.data(),
+             work.data(), Gd.data());
+        Eigen::MatrixXd F(r, k), T(rt, k);
+        F << F1, F2.leftCols(c2);
+        T << T1, T2.leftCols(c2);
+        const Eigen::MatrixXd dense = F.transpose() * P * F + T.transpose() * Pt * T;
+        const double scale = dense.cwiseAbs().maxCoeff();
+        ASSERT_TRUE(G.allFinite()) << "r = " << r << ", k = " << k << ", rt = " << rt;
+        EXPECT_LE((G - G0).cwiseAbs().maxCoeff(), 1e-12 * scale)
+            << "r = " << r << ", k = " << k << ", rt = " << rt;
+        EXPECT_LE((G - dense).cwiseAbs().maxCoeff(), 1e-12 * scale)
+            << "r = " << r << ", k = " << k << ", rt = " << rt;
+        EXPECT_EQ((G - G.transpose()).cwiseAbs().maxCoeff(), 0.0) << "G not exactly symmetric";
+        EXPECT_EQ((Gd - G).cwiseAbs().maxCoeff(), 0.0) << "the dispatch ran another kernel";
+        ++cases;
+      }
+    }
+  }
+  EXPECT_EQ(cases, 32 * 4 * 4);
+  // Sizes past its registers are declined, not computed.
+  std::vector<double> big(40 * 40, 1.0), work(40 * 40), G(40 * 40);
+  EXPECT_FALSE(avx512::Gram(33, 33, 0, big.data(), big.data(), nullptr, 0, nullptr, nullptr,
+                            nullptr, work.data(), G.data()));
+  EXPECT_FALSE(avx512::Gram(20, 20, 13, big.data(), big.data(), big.data(), 0, nullptr, nullptr,
+                            nullptr, work.data(), G.data()));
+  EXPECT_FALSE(avx512::Gram(20, 20, 2, big.data(), big.data(), big.data(), 5, big.data(),
+                            big.data(), big.data(), work.data(), G.data()));
+}
+
+// The AVX2 kernel against the AVX-512 one where both run (the table's
+// sizes): the same G to rounding.
+TEST(StageKernels, Avx2AndAvx512GramAgree) {
+  if (!Avx512Available() || !Avx2Available()) GTEST_SKIP() << "this CPU lacks one of the ISAs";
+  std::mt19937 rng(7u);
+  for (const int r : {4, 16, 20, 22, 24, 28}) {
+    const int c1 = r, c2 = 2, k = c1 + c2, rt = 2;
+    const Eigen::MatrixXd X = Random(r, r, &rng), Xt = Random(rt, rt, &rng);
+    const Eigen::MatrixXd P = X * X.transpose(), Pt = Xt * Xt.transpose();
+    const Eigen::MatrixXd F1 = Random(r, c1, &rng), F2 = Random(r, c2, &rng);
+    const Eigen::MatrixXd T1 = Random(rt, c1, &rng), T2 = Random(rt, c2, &rng);
+    std::vector<double> work(static_cast<std::size_t>((r + rt) * k));
+    Eigen::MatrixXd G2(k, k), G5(k, k);
+    ASSERT_TRUE(avx2::Gram(r, c1, c2, P.data(), F1.data(), F2.data(), rt, Pt.data(), T1.data(),
+                           T2.data(), work.data(), G2.data()));
+    ASSERT_TRUE(avx512::Gram(r, c1, c2, P.data(), F1.data(), F2.data(), rt, Pt.data(),
+                             T1.data(), T2.data(), work.data(), G5.data()));
+    EXPECT_LE((G2 - G5).cwiseAbs().maxCoeff(), 1e-12 * G5.cwiseAbs().maxCoeff()) << "r = " << r;
+  }
+}
 
 // A size outside the table runs Eigen's path (and says so).
 TEST(StageKernels, OtherSizesAreNotAccelerated) { EXPECT_FALSE(Accelerated(7)); }

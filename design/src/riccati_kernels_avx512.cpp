@@ -1,0 +1,167 @@
+// AVX-512 Gram product of the Riccati recursion (riccati_kernels.h);
+// compiled with -mavx512f -mfma (see design/CMakeLists.txt). Like
+// riccati_kernels_avx2.cpp: no Eigen, nothing with external linkage besides
+// the entry point of namespace avx512, which riccati_kernels.cpp calls only
+// after checking the CPU.
+//
+// Unlike the AVX2 file's fixed row counts, one kernel serves every size up
+// to 32 rows and 32 columns: each column is ceil(rows / 8) registers of 8
+// doubles, read from copies padded with zeros to whole, aligned registers
+// and stored under a mask (nothing is read or written past an array;
+// masked loads do not touch the lanes they leave out). The product is formed as
+// two matrix products in the form c += x * b (a column of registers times
+// a broadcast scalar), which has no horizontal sums:
+//   V  = P F          (r x k, by columns of F, vectors along r),
+//   G  = [F; T]^T [V; Pt T]   (k x k, vectors along k, lower triangle by
+//        column groups, then mirrored: G is exactly symmetric),
+// with P and [F; T]^T copied once into padded stack buffers. Multiply-adds per
+// stage at r = 20, k = 22, rt = 2: 1320 + 1012 of 8 lanes, against 8800 +
+// 5060 scalar ones; the AVX2 kernels need 2200 + 1265 of 4 lanes with the
+// dot products' horizontal sums.
+#if defined(__AVX512F__) && defined(__FMA__)
+#include <immintrin.h>
+#define ILC_HAVE_AVX512_KERNELS 1
+#endif
+
+namespace ilc::design::internal::kernels::avx512 {
+#ifdef ILC_HAVE_AVX512_KERNELS
+namespace {
+
+constexpr int kMaxRows = 32;  // r and k
+constexpr int kMaxTail = 4;   // rt
+
+// Lanes of the last of the registers that hold `rows` entries.
+inline __mmask8 TailMask(int rows) {
+  const int last = rows - 8 * ((rows - 1) / 8);
+  return static_cast<__mmask8>((1u << last) - 1u);
+}
+
+// Y(NV registers of rows, columns 0 .. J) = X(same rows, 0 .. L) * B,
+// with column c of B at b[c] (entry l at b[c][l * bs]); X column-major with a
+// leading dimension ldx that is a multiple of 8 and 64-byte aligned
+// columns (every load one aligned line: a 64-byte load off a line boundary
+// costs two), Y with leading dimension ldy, the last register of each of
+// its columns stored under the mask `tail`.
+template <int NV, int J>
+__attribute__((always_inline)) inline void MulBlock(const double* X, int ldx, int L,
+                                                    const double* const* b, int bs,
+                                                    __mmask8 tail, double* Y, int ldy) {
+  __m512d acc[J][NV];
+#pragma GCC unroll 8
+  for (int c = 0; c < J; ++c) {
+#pragma GCC unroll 4
+    for (int v = 0; v < NV; ++v) acc[c][v] = _mm512_setzero_pd();
+  }
+  for (int l = 0; l < L; ++l) {
+    const double* x = X + l * ldx;
+    __m512d xv[NV];
+#pragma GCC unroll 4
+    for (int v = 0; v < NV; ++v) xv[v] = _mm512_load_pd(x + 8 * v);
+#pragma GCC unroll 8
+    for (int c = 0; c < J; ++c) {
+      const __m512d s = _mm512_set1_pd(b[c][l * bs]);
+#pragma GCC unroll 4
+      for (int v = 0; v < NV; ++v) acc[c][v] = _mm512_fmadd_pd(xv[v], s, acc[c][v]);
+    }
+  }
+#pragma GCC unroll 8
+  for (int c = 0; c < J; ++c) {
+    double* y = Y + c * ldy;
+#pragma GCC unroll 4
+    for (int v = 0; v + 1 < NV; ++v) _mm512_storeu_pd(y + 8 * v, acc[c][v]);
+    _mm512_mask_storeu_pd(y + 8 * (NV - 1), tail, acc[c][NV - 1]);
+  }
+}
+
+// MulBlock for a run-time register count nv in 1 .. 4 and J in 1 .. 4.
+template <int J>
+inline void MulBlockJ(int nv, const double* X, int ldx, int L, const double* const* b, int bs,
+                      __mmask8 tail, double* Y, int ldy) {
+  switch (nv) {
+    case 1: MulBlock<1, J>(X, ldx, L, b, bs, tail, Y, ldy); break;
+    case 2: MulBlock<2, J>(X, ldx, L, b, bs, tail, Y, ldy); break;
+    case 3: MulBlock<3, J>(X, ldx, L, b, bs, tail, Y, ldy); break;
+    default: MulBlock<4, J>(X, ldx, L, b, bs, tail, Y, ldy); break;
+  }
+}
+
+inline void Mul(int nv, int J, const double* X, int ldx, int L, const double* const* b, int bs,
+                __mmask8 tail, double* Y, int ldy) {
+  switch (J) {
+    case 1: MulBlockJ<1>(nv, X, ldx, L, b, bs, tail, Y, ldy); break;
+    case 2: MulBlockJ<2>(nv, X, ldx, L, b, bs, tail, Y, ldy); break;
+    case 3: MulBlockJ<3>(nv, X, ldx, L, b, bs, tail, Y, ldy); break;
+    default: MulBlockJ<4>(nv, X, ldx, L, b, bs, tail, Y, ldy); break;
+  }
+}
+
+}  // namespace
+
+bool Gram(int r, int c1, int c2, const double* P, const double* F1, const double* F2, int rt,
+          const double* Pt, const double* T1, const double* T2, double* work, double* G) {
+  const int k = c1 + c2;
+  if (r < 1 || r > kMaxRows || k < 1 || k > kMaxRows || rt < 0 || rt > kMaxTail) return false;
+  const int rr = r + rt;  // rows of [F; T] and of [V; Pt T]
+  const double* columns[kMaxRows];
+  for (int j = 0; j < k; ++j) columns[j] = j < c1 ? F1 + j * r : F2 + (j - c1) * r;
+  // P with its columns padded to whole registers (zeros below row r).
+  const int nv = (r + 7) / 8, ldp = 8 * nv;
+  const __mmask8 tail = TailMask(r);
+  alignas(64) double pp[kMaxRows * kMaxRows];
+  for (int l = 0; l < r; ++l) {
+    for (int v = 0; v + 1 < nv; ++v) _mm512_store_pd(pp + l * ldp + 8 * v, _mm512_loadu_pd(P + l * r + 8 * v));
+    _mm512_store_pd(pp + l * ldp + 8 * (nv - 1), _mm512_maskz_loadu_pd(tail, P + l * r + 8 * (nv - 1)));
+  }
+  // [F; T]^T (k x rr), its columns padded to whole registers: the one pass
+  // over the model's memory (an LTV model streams from memory), in a loop
+  // of independent loads.
+  const int nvk = (k + 7) / 8, ldt = 8 * nvk;
+  alignas(64) double ft[kMaxRows * (kMaxRows + kMaxTail)];
+  for (int l = 0; l < rr; ++l) {
+    _mm512_store_pd(ft + l * ldt + 8 * (nvk - 1), _mm512_setzero_pd());
+  }
+  for (int j = 0; j < k; ++j) {
+    const double* f = columns[j];
+    for (int l = 0; l < r; ++l) ft[j + l * ldt] = f[l];
+    const double* t = j < c1 ? T1 + j * rt : T2 + (j - c1) * rt;
+    for (int a = 0; a < rt; ++a) ft[j + (r + a) * ldt] = t[a];
+  }
+  // V = P F into work ((r + rt) x k, leading dimension rr), four columns at
+  // a time (F's entries read from the transposed copy, in the cache by then).
+  for (int j = 0; j < k; j += 4) {
+    const double* fcols[4] = {ft + j, ft + j + 1, ft + j + 2, ft + j + 3};
+    Mul(nv, k - j < 4 ? k - j : 4, pp, ldp, r, fcols, ldt, tail, work + j * rr, rr);
+  }
+  // Its last rt rows: Pt T.
+  for (int j = 0; j < k; ++j) {
+    const double* t = j < c1 ? T1 + j * rt : T2 + (j - c1) * rt;
+    for (int a = 0; a < rt; ++a) {
+      double acc = 0.0;
+      for (int c = 0; c < rt; ++c) acc += Pt[a + c * rt] * t[c];
+      work[r + a + j * rr] = acc;
+    }
+  }
+  // G's lower triangle: columns j .. j + 3 (within one group of 8 rows)
+  // from row 8 floor(j / 8); what lands above the diagonal is overwritten
+  // by the mirror below.
+  const __mmask8 ktail = TailMask(k);
+  const double* vcols[4];
+  for (int j = 0; j < k; j += 4) {
+    const int J = k - j < 4 ? k - j : 4;
+    for (int c = 0; c < J; ++c) vcols[c] = work + (j + c) * rr;
+    const int v0 = j / 8;
+    Mul(nvk - v0, J, ft + 8 * v0, ldt, rr, vcols, 1, ktail, G + j * k + 8 * v0, k);
+  }
+  for (int j = 1; j < k; ++j) {
+    for (int i = 0; i < j; ++i) G[i + j * k] = G[j + i * k];
+  }
+  return true;
+}
+
+#else  // built without the flags (another compiler or CPU family): none
+bool Gram(int, int, int, const double*, const double*, const double*, int, const double*,
+          const double*, const double*, double*, double*) {
+  return false;
+}
+#endif
+}  // namespace ilc::design::internal::kernels::avx512
