@@ -125,6 +125,7 @@ constexpr SolverKey Key(std::string_view section, std::string_view key) {
 
 constexpr std::array kSolverKeys{
     Key<&NormOptimalOptions::riccati_stationary_tolerance>("riccati", "stationary_tolerance"),
+    Key<&NormOptimalOptions::riccati_pack_min_bytes>("riccati", "pack_min_bytes"),
     Key<&NormOptimalOptions::cholmod_penalty>("cholmod", "penalty"),
     Key<&NormOptimalOptions::cholmod_tolerance>("cholmod", "tolerance"),
     Key<&NormOptimalOptions::cholmod_max_refinements>("cholmod", "max_refinements"),

@@ -153,6 +153,7 @@ TEST_F(LtiSandboxConfigTest, SolverBlockIsReadIntoTheOptions) {
   const std::string law =
       "  type: constrained-norm-optimal\n  Q: [[2]]\n  u_max: 1\n  backend: ipopt\n"
       "  solver:\n    ipm: {tolerance: 1e-8, max_iterations: 7, warm_start: false}\n"
+      "    riccati: {pack_min_bytes: -1}\n"
       "    ipopt: {tolerance: 1e-7, max_iterations: 33, mehrotra: false, linear_solver: mumps,\n"
       "            options: {bound_relax_factor: 0, mu_strategy: monotone, "
       "max_soc: 2}}\n";
@@ -163,6 +164,8 @@ TEST_F(LtiSandboxConfigTest, SolverBlockIsReadIntoTheOptions) {
   EXPECT_EQ(o.ipm_tolerance, 1e-8);
   EXPECT_EQ(o.ipm_max_iterations, 7);
   EXPECT_FALSE(o.ipm_warm_start);
+  EXPECT_EQ(o.riccati_pack_min_bytes, -1);
+  EXPECT_NE(defaults.riccati_pack_min_bytes, -1);
   EXPECT_EQ(o.ipopt_tolerance, 1e-7);
   EXPECT_EQ(o.ipopt_max_iterations, 33);
   EXPECT_FALSE(o.ipopt_mehrotra);
@@ -184,6 +187,9 @@ TEST_F(LtiSandboxConfigTest, SolverBlockIsReadIntoTheOptions) {
                         "got 0.5"));
   EXPECT_THAT(error("    ipm: {max_iterations: 0}\n"),
               HasSubstr("field 'law.solver.ipm.max_iterations': ipm_max_iterations must be >= 1"));
+  EXPECT_THAT(error("    riccati: {pack_min_bytes: -2}\n"),
+              HasSubstr("field 'law.solver.riccati.pack_min_bytes': riccati_pack_min_bytes must "
+                        "be >= -1, got -2"));
   EXPECT_THAT(error("    ipm: {tolerence: 1e-8}\n"),
               HasSubstr("unknown key 'law.solver.ipm.tolerence' (did you mean 'tolerance'?)"));
   EXPECT_THAT(error("    ipopt: {options: {mu_strategy: fast}}\n"),
