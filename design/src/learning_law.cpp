@@ -51,6 +51,21 @@ Eigen::MatrixXd FromSupervector(const Eigen::Ref<const Eigen::VectorXd>& v, Eige
   return Eigen::Map<const Eigen::MatrixXd>(v.data(), channels, samples).transpose();
 }
 
+void ToSupervector(const Eigen::Ref<const Eigen::MatrixXd>& x, Eigen::VectorXd* v) {
+  ILC_CHECK_ARGUMENT(v != nullptr, "ToSupervector: v is null");
+  v->resize(x.size());
+  Eigen::Map<Eigen::MatrixXd>(v->data(), x.cols(), x.rows()) = x.transpose();
+}
+
+void FromSupervector(const Eigen::Ref<const Eigen::VectorXd>& v, Eigen::Index samples,
+                     Eigen::Index channels, Eigen::MatrixXd* x) {
+  ILC_CHECK_ARGUMENT(x != nullptr, "FromSupervector: x is null");
+  ILC_CHECK_ARGUMENT(v.size() == samples * channels, "FromSupervector: ", v.size(),
+                     " entries, expected N c = ", samples, " x ", channels);
+  x->resize(samples, channels);
+  *x = Eigen::Map<const Eigen::MatrixXd>(v.data(), channels, samples).transpose();
+}
+
 const char* ToString(LearningLawSummary::Status status) {
   switch (status) {
     case LearningLawSummary::Status::kNotRun:
@@ -171,11 +186,12 @@ LearningLawSummary NormOptimalLaw::DoUpdate(const Eigen::Ref<const Eigen::Matrix
                                             const Eigen::Ref<const Eigen::MatrixXd>& e_j,
                                             const Eigen::Ref<const Eigen::MatrixXd>& y_j,
                                             Eigen::MatrixXd* u_next) {
-  const Eigen::VectorXd us = ToSupervector(u_j), es = ToSupervector(e_j);
-  const NormOptimalSummary update = NeedsOutput()
-                                        ? ilc_.Update(us, es, ToSupervector(y_j), &u_next_)
-                                        : ilc_.Update(us, es, &u_next_);
-  *u_next = FromSupervector(u_next_, u_j.rows(), u_j.cols());
+  ToSupervector(u_j, &u_);
+  ToSupervector(e_j, &e_);
+  if (NeedsOutput()) ToSupervector(y_j, &y_);
+  const NormOptimalSummary update =
+      NeedsOutput() ? ilc_.Update(u_, e_, y_, &u_next_) : ilc_.Update(u_, e_, &u_next_);
+  FromSupervector(u_next_, u_j.rows(), u_j.cols(), u_next);
   LearningLawSummary s;
   s.status = FromNormOptimal(update.termination);
   s.message = update.message;
@@ -203,9 +219,12 @@ LearningLawSummary GradientLaw::DoUpdate(const Eigen::Ref<const Eigen::MatrixXd>
                                          const Eigen::Ref<const Eigen::MatrixXd>& e_j,
                                          const Eigen::Ref<const Eigen::MatrixXd>& /*y_j*/,
                                          Eigen::MatrixXd* u_next) {
-  model_.ApplyTranspose(ToSupervector(e_j), &gradient_);
+  ToSupervector(e_j, &e_);
+  model_.ApplyTranspose(e_, &gradient_);
   if (u_next->data() != u_j.data()) *u_next = u_j;
-  *u_next += options_.step * FromSupervector(gradient_, u_j.rows(), u_j.cols());
+  *u_next +=
+      options_.step * Eigen::Map<const Eigen::MatrixXd>(gradient_.data(), u_j.cols(), u_j.rows())
+                          .transpose();
   LearningLawSummary s;
   s.status = LearningLawSummary::Status::kUpdated;
   return s;
@@ -245,8 +264,8 @@ LearningLawSummary PdLaw::DoUpdate(const Eigen::Ref<const Eigen::MatrixXd>& u_j,
   if (d >= n) return s;
   const Eigen::Index rows = n - d;
   u->topRows(rows).noalias() += e.middleRows(d, rows) * options_.kp.transpose();
-  u->topRows(rows).noalias() +=
-      (e.middleRows(d, rows) - e.middleRows(d - 1, rows)) * options_.kd.transpose();
+  difference_ = e.middleRows(d, rows) - e.middleRows(d - 1, rows);
+  u->topRows(rows).noalias() += difference_ * options_.kd.transpose();
   return s;
 }
 

@@ -91,6 +91,25 @@ TEST(LearningLaw, SupervectorIsTheRowsStacked) {
   ExpectRefused([&] { FromSupervector(v, 4, 2); }, "expected N c");
 }
 
+TEST(LearningLaw, SupervectorIntoStorageIsTheRowsStackedInPlace) {
+  Eigen::MatrixXd x(3, 2);
+  x << 1, 2, 3, 4, 5, 6;
+  Eigen::VectorXd v(6);
+  const double* v_storage = v.data();
+  ToSupervector(x, &v);
+  EXPECT_TRUE(CompareMatrices(v, Eigen::VectorXd::LinSpaced(6, 1.0, 6.0), 0.0));
+  EXPECT_EQ(v.data(), v_storage);  // written in place, not reallocated
+  Eigen::MatrixXd back(3, 2);
+  const double* back_storage = back.data();
+  FromSupervector(v, 3, 2, &back);
+  EXPECT_TRUE(CompareMatrices(back, x, 0.0));
+  EXPECT_EQ(back.data(), back_storage);
+  Eigen::MatrixXd other;  // empty: resized
+  FromSupervector(v, 2, 3, &other);
+  EXPECT_TRUE(CompareMatrices(other, FromSupervector(v, 2, 3), 0.0));
+  ExpectRefused([&] { FromSupervector(v, 4, 2, &back); }, "expected N c");
+}
+
 TEST(LearningLaw, GradientIsTheDenseTransposeTimesTheError) {
   const Eigen::Index n = 30;
   const StateSpace plant = Mimo();

@@ -53,6 +53,13 @@ Eigen::VectorXd ToSupervector(const Eigen::Ref<const Eigen::MatrixXd>& x);
 /// @throws std::invalid_argument if v.size() != N c.
 Eigen::MatrixXd FromSupervector(const Eigen::Ref<const Eigen::VectorXd>& v, Eigen::Index samples,
                                 Eigen::Index channels);
+/// The same into *v (resized to N c) and *x (resized to samples x
+/// channels): no allocation when they have that size already, as in the
+/// laws' updates from trial to trial. The argument and the result must not
+/// share storage.
+void ToSupervector(const Eigen::Ref<const Eigen::MatrixXd>& x, Eigen::VectorXd* v);
+void FromSupervector(const Eigen::Ref<const Eigen::VectorXd>& v, Eigen::Index samples,
+                     Eigen::Index channels, Eigen::MatrixXd* x);
 
 /// What one Update did.
 struct LearningLawSummary {
@@ -175,7 +182,7 @@ class NormOptimalLaw final : public LearningLaw {
   NormOptimalLawOptions options_;
   NormOptimalIlc ilc_;
   NormOptimalSetupSummary setup_;
-  Eigen::VectorXd u_next_;  // supervector workspace
+  Eigen::VectorXd u_next_, u_, e_, y_;  // supervector workspace, sized at the first update
 };
 
 struct GradientLawOptions {
@@ -206,7 +213,7 @@ class GradientLaw final : public LearningLaw {
  private:
   LiftedSystem model_;
   GradientLawOptions options_;
-  Eigen::VectorXd gradient_;  // G^T e, supervector workspace
+  Eigen::VectorXd e_, gradient_;  // e and G^T e, supervector workspace
 };
 
 struct PdLawOptions {
@@ -239,6 +246,7 @@ class PdLaw final : public LearningLaw {
 
  private:
   PdLawOptions options_;  // kd filled with zeros if given empty
+  Eigen::MatrixXd difference_;  // e[k+d] - e[k+d-1], (N - d) x p workspace
 };
 
 /// The PD law's map e_j -> u_{j+1} - u_j as a sparse (N c) x (N p) matrix
