@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <utility>
+#include <vector>
 
 #include "ilc/core/errors.h"
 
@@ -18,6 +19,38 @@ bool Fail(std::string* why, const std::string& message) {
   if (why != nullptr) *why = message;
   return false;
 }
+
+const StateSpace& DiscretePlant(const StateSpace& plant) {
+  ILC_CHECK_ARGUMENT(plant.sample_time > 0.0, "LtiTrialPlant: the plant must be discrete");
+  return plant;
+}
+
+// Storage of released signals, one pool per role so that a matrix taken
+// back has its role's size already.
+struct SignalPool {
+  std::vector<Eigen::MatrixXd> inputs, errors, outputs;
+  SignalPool() {
+    // A few of each: the loop holds at most three trials' signals at once.
+    inputs.reserve(4);
+    errors.reserve(4);
+    outputs.reserve(4);
+  }
+  static Eigen::MatrixXd Take(std::vector<Eigen::MatrixXd>* pool) {
+    if (pool->empty()) return Eigen::MatrixXd();
+    Eigen::MatrixXd m = std::move(pool->back());
+    pool->pop_back();
+    return m;
+  }
+  static void Give(Eigen::MatrixXd* m, std::vector<Eigen::MatrixXd>* pool) {
+    if (m->size() > 0) pool->push_back(std::move(*m));
+    *m = Eigen::MatrixXd();
+  }
+  void Release(TrialRecord* record) {
+    Give(&record->input, &inputs);
+    Give(&record->error, &errors);
+    Give(&record->output, &outputs);
+  }
+};
 
 }  // namespace
 
@@ -64,11 +97,21 @@ TrialLoopResult RunTrialLoop(design::LearningLaw& law, TrialPlant& plant,
   Eigen::MatrixXd u = initial_input.size() > 0 ? initial_input : Eigen::MatrixXd::Zero(n, c);
   design::LearningLawSummary producing;  // the update that produced u
   std::size_t base = 0;                  // the accepted trial the next update starts from
+  SignalPool pool;  // without keep_signals: storage of the records no longer needed
+  if (!options.keep_signals) {
+    // No record nor update grows a vector during the trials.
+    result.trials.reserve(static_cast<std::size_t>(options.trials));
+    result.updates.reserve(static_cast<std::size_t>(options.trials));
+  }
   for (int j = 0; j < options.trials; ++j) {
     TrialRecord record;
     record.trial = j;
     record.input = std::move(u);
     record.update = std::move(producing);
+    if (!options.keep_signals) {
+      record.error = SignalPool::Take(&pool.errors);
+      record.output = SignalPool::Take(&pool.outputs);
+    }
     const auto trial_start = std::chrono::steady_clock::now();
     plant.Run(j, record.input, &record.error, &record.output);
     record.run_time_s = Seconds(trial_start);
@@ -76,6 +119,7 @@ TrialLoopResult RunTrialLoop(design::LearningLaw& law, TrialPlant& plant,
     if (j > 0 && hooks.accept) record.accepted = hooks.accept(record, result.trials[base]);
     result.trials.push_back(std::move(record));
     const TrialRecord& trial = result.trials.back();
+    const std::size_t previous_base = base;
     if (trial.accepted) base = result.trials.size() - 1;
     if (hooks.on_trial) hooks.on_trial(trial);
     const double norm = trial.error_norm;
@@ -88,8 +132,18 @@ TrialLoopResult RunTrialLoop(design::LearningLaw& law, TrialPlant& plant,
     }
     if (j + 1 == options.trials && !options.update_after_last_trial) break;
 
+    if (!options.keep_signals && j + 1 < options.trials) {
+      // Only the base is needed from here on: release the other one of the
+      // trial just run and the previous base, before the update can take
+      // its storage.
+      const std::size_t latest = result.trials.size() - 1;
+      if (latest != base) pool.Release(&result.trials[latest]);
+      if (previous_base != base && previous_base != latest) {
+        pool.Release(&result.trials[previous_base]);
+      }
+    }
     const TrialRecord& from = result.trials[base];
-    Eigen::MatrixXd next;
+    Eigen::MatrixXd next = options.keep_signals ? Eigen::MatrixXd() : SignalPool::Take(&pool.inputs);
     producing = hooks.learning_error
                     ? law.Update(from.input, hooks.learning_error(from.error), from.output, &next)
                     : law.Update(from.input, from.error, from.output, &next);
@@ -118,8 +172,8 @@ LtiTrialPlant::LtiTrialPlant(StateSpace plant, Eigen::MatrixXd reference,
                              std::vector<Eigen::Index> correction_inputs)
     : plant_(std::move(plant)),
       reference_(std::move(reference)),
-      correction_inputs_(std::move(correction_inputs)) {
-  ILC_CHECK_ARGUMENT(plant_.sample_time > 0.0, "LtiTrialPlant: the plant must be discrete");
+      correction_inputs_(std::move(correction_inputs)),
+      simulator_(DiscretePlant(plant_)) {
   const Eigen::Index m = plant_.inputs(), p = plant_.outputs(), n = reference_.rows();
   ILC_CHECK_ARGUMENT(n >= 1 && reference_.cols() == p, "LtiTrialPlant: the reference is ",
                      reference_.rows(), "x", reference_.cols(), ", expected N x ", p,
@@ -152,7 +206,10 @@ void LtiTrialPlant::Run(int /*trial*/, const Eigen::MatrixXd& input, Eigen::Matr
   for (Eigen::Index l = 0; l < inputs(); ++l) {
     w_.col(correction_inputs_[static_cast<std::size_t>(l)]) += input.col(l);
   }
-  *output = Simulate(plant_, w_);
+  // Into the caller's matrices: no allocation when they have the size.
+  output->resize(samples(), outputs());
+  simulator_.Reset();
+  simulator_.Run(w_, *output);
   *error = reference_ - *output;
 }
 

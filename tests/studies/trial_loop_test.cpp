@@ -11,6 +11,7 @@
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "eigen_compare.h"
 #include "ilc/core/lti.h"
@@ -129,6 +130,61 @@ TEST(TrialLoop, ARejectedTrialIsLearnedFromAgainFromTheAcceptedOne) {
   EXPECT_TRUE(result.trials[2].accepted);
   // Trial 3 starts from trial 2 and differs.
   EXPECT_GT((result.trials[3].input - result.trials[2].input).norm(), 1e-6);
+}
+
+TEST(TrialLoop, WithoutKeptSignalsTheTrialsAreThoseOfTheLoopThatKeepsThem) {
+  const Eigen::Index n = 25;
+  const Eigen::MatrixXd r = Reference(n);
+  TrialLoopOptions options;
+  options.trials = 7;
+  TrialLoopHooks hooks;
+  // Reject trials 2, 3 and 5: updates restart from trials 1, 1 and 4.
+  hooks.accept = [](const TrialRecord& t, const TrialRecord&) {
+    return t.trial != 2 && t.trial != 3 && t.trial != 5;
+  };
+  std::vector<Eigen::MatrixXd> inputs, errors, outputs, bases;
+  const auto run = [&](bool keep) {
+    LtiTrialPlant plant(Plant(), r, {}, {1});
+    GradientLaw law(LiftedSystem(Input1(), n), GradientLawOptions{1.5});
+    options.keep_signals = keep;
+    TrialLoopHooks h = hooks;
+    h.accept = [&](const TrialRecord& t, const TrialRecord& base) {
+      if (!keep) bases.push_back(base.input);  // the base's signals are still there
+      return hooks.accept(t, base);
+    };
+    h.on_trial = [&](const TrialRecord& t) {
+      if (!keep) {
+        inputs.push_back(t.input);
+        errors.push_back(t.error);
+        outputs.push_back(t.output);
+      }
+    };
+    return RunTrialLoop(law, plant, options, h);
+  };
+  const TrialLoopResult kept = run(true), reused = run(false);
+  ASSERT_TRUE(kept.IsCompleted() && reused.IsCompleted());
+  ASSERT_EQ(reused.trials_run(), 7);
+  ASSERT_EQ(inputs.size(), 7u);
+  const std::vector<int> base_of = {0, 1, 1, 1, 4, 4};  // base when trial j + 1 is judged
+  for (std::size_t j = 0; j < 7; ++j) {
+    const TrialRecord& a = kept.trials[j];
+    const TrialRecord& b = reused.trials[j];
+    EXPECT_EQ(a.accepted, b.accepted) << "trial " << j;
+    EXPECT_EQ(a.error_norm, b.error_norm) << "trial " << j;
+    EXPECT_TRUE(CompareMatrices(inputs[j], a.input, 0.0)) << "trial " << j;
+    EXPECT_TRUE(CompareMatrices(errors[j], a.error, 0.0)) << "trial " << j;
+    EXPECT_TRUE(CompareMatrices(outputs[j], a.output, 0.0)) << "trial " << j;
+    if (j < 6) {
+      const auto base = static_cast<std::size_t>(base_of[j]);
+      EXPECT_TRUE(CompareMatrices(bases[j], kept.trials[base].input, 0.0)) << "trial " << j + 1;
+    }
+    // Only the last trial (6) and the one its input was learned from (4)
+    // keep their signals.
+    const bool holds = j == 6 || j == 4;
+    EXPECT_EQ(b.input.size(), holds ? n : 0) << "trial " << j;
+    EXPECT_EQ(b.error.size(), holds ? n : 0) << "trial " << j;
+    EXPECT_EQ(b.output.size(), holds ? n : 0) << "trial " << j;
+  }
 }
 
 TEST(TrialLoop, StopsWhenTheErrorDiverges) {

@@ -29,6 +29,7 @@
 #include <vector>
 
 #include "ilc/core/lti.h"
+#include "ilc/core/lti_simulator.h"
 #include "ilc/design/learning_law.h"
 #include "ilc/robot/simulator.h"
 
@@ -57,7 +58,8 @@ class TrialPlant {
   virtual Eigen::Index inputs() const = 0;   ///< c
   virtual Eigen::Index outputs() const = 0;  ///< p
   /// Runs trial j with u_j (N x c): *error = e_j (N x p), *output = y_j
-  /// (N x p, or 0 x 0 if not measured).
+  /// (N x p, or 0 x 0 if not measured). error and output may hold the
+  /// storage of an earlier trial (TrialLoopOptions::keep_signals).
   virtual void Run(int trial, const Eigen::MatrixXd& input, Eigen::MatrixXd* error,
                    Eigen::MatrixXd* output) = 0;
 };
@@ -76,6 +78,18 @@ struct TrialLoopOptions {
   /// Also update after the last trial, for a trial after this run
   /// (TrialLoopResult::next_input).
   bool update_after_last_trial = false;
+  /// Keep every trial's signals (input, error, output) in
+  /// TrialLoopResult::trials. False: a record holds its signals only while
+  /// the loop needs them (the trial just run and the accepted trial the
+  /// next update starts from); the other records keep their numbers
+  /// (trial, error_norm, accepted, update, run_time_s) with empty signals,
+  /// and the loop reuses their storage for the next trials. With a plant
+  /// and a law that write into matrices of the right size (LtiTrialPlant;
+  /// the laws of learning_law.h but SerialLaw) the trials after the first
+  /// then allocate no signal. At the end the last trial and the accepted trial its input
+  /// was learned from hold their signals. Keep what else is needed in the
+  /// on_trial hook.
+  bool keep_signals = true;
   bool IsValid(std::string* why) const;
 };
 
@@ -147,6 +161,7 @@ class LtiTrialPlant final : public TrialPlant {
   Eigen::MatrixXd reference_;
   std::vector<Eigen::Index> correction_inputs_;
   Eigen::MatrixXd w_reference_, w_;  // N x m plant input: the reference's part, the whole
+  LtiSimulator simulator_;           // of plant_, reset at each trial
 };
 
 /// One trial of the simulated robot per Run; see the file comment.
