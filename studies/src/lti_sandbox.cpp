@@ -625,18 +625,35 @@ LtiSandboxResult RunLtiSandbox(const LtiSandboxConfig& config,
                       config.correction_inputs);
   TrialLoopOptions loop;
   loop.trials = config.trials;
+  // The loop reuses its signals' storage; the history of every trial is
+  // allocated here, before the first trial, and the trials copy into it:
+  // a trial allocates nothing (fresh blocks this large are fresh mappings,
+  // whose page faults cost as much as the trial's arithmetic).
+  loop.keep_signals = false;
+  const auto trials = static_cast<std::size_t>(config.trials);
+  std::vector<Eigen::MatrixXd> error_history(trials), correction_history(trials);
+  for (std::size_t j = 0; j < trials; ++j) {
+    error_history[j].resize(n, p);
+    correction_history[j].resize(n, config.corrections());
+  }
+  result.errors.reserve(trials);
+  result.corrections.reserve(trials);
   TrialLoopHooks hooks;
   hooks.on_trial = [&](const TrialRecord& trial) {
     const int j = trial.trial;
+    const auto slot = static_cast<std::size_t>(j);
     summary.error_norms(j) = trial.error_norm;
     summary.error_rms(j) = trial.error_norm / std::sqrt(static_cast<double>(n * p));
     summary.correction_norms(j) = trial.input.norm();
     summary.trials_run = j + 1;
-    result.errors.push_back(trial.error);
-    result.corrections.push_back(trial.input);
+    result.errors.push_back(std::move(error_history[slot]));
+    result.errors.back() = trial.error;
+    result.corrections.push_back(std::move(correction_history[slot]));
+    result.corrections.back() = trial.input;
     if (on_trial) on_trial(j, result);
   };
   const TrialLoopResult run = RunTrialLoop(*learning_law, plant, loop, hooks);
+  summary.updates.reserve(run.updates.size());
   for (const LearningLawSummary& update : run.updates) {
     if (update.norm_optimal) summary.updates.push_back(*update.norm_optimal);
   }

@@ -41,7 +41,11 @@
 // beyond 1e12 times the first trial's. The laws are the LearningLaw
 // implementations of learning_law.h (SerialLaw, NormOptimalLaw,
 // GradientLaw, PdLaw); the trials run in the trial loop of trial_loop.h
-// with its LtiTrialPlant.
+// with its LtiTrialPlant. The history of the run (LtiSandboxResult's errors
+// and corrections) is allocated before the first trial and the loop reuses
+// its work storage: with the norm-optimal law on the Riccati backend and
+// the PD law a trial after the first allocates nothing, with the gradient
+// law two state-sized vectors (the adjoint simulation).
 
 #include <Eigen/Core>
 #include <filesystem>
