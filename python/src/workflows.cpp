@@ -61,9 +61,11 @@ py::tuple Lti(const std::string& text, const std::string& file, const std::strin
     if (!out.empty()) studies::WriteSandboxOutputs(config, result, out, true);
     json = studies::SandboxSummaryJson(config, result).dump();
   }
+  // Moved into the arrays, not copied: a long run's history is most of its
+  // memory.
   py::list errors, corrections;
-  for (const Eigen::MatrixXd& e : result.errors) errors.append(py::cast(e));
-  for (const Eigen::MatrixXd& u : result.corrections) corrections.append(py::cast(u));
+  for (Eigen::MatrixXd& e : result.errors) errors.append(py::cast(std::move(e)));
+  for (Eigen::MatrixXd& u : result.corrections) corrections.append(py::cast(std::move(u)));
   return py::make_tuple(json, result.summary.IsCompleted(), result.summary.BriefReport(), errors,
                         corrections);
 }
