@@ -126,14 +126,13 @@ void ExpectHistoryIsTheTrials(const LtiSandboxConfig& config, const LtiSandboxRe
   }
 }
 
-TEST(LtiSandboxAllocations, NormOptimalRiccatiTrialsAfterTheFirstAllocateNothing) {
-  if (!bench::HeapCounting()) GTEST_SKIP() << "heap not counted under AddressSanitizer";
-  const LtiSandboxConfig config = NormOptimal(NonMinimumPhase(), 4000, 8);
+// Runs config and expects no heap block between trials after the first
+// (the first update sizes the laws' work vectors, trial 1 the loop's).
+void ExpectNoAllocationAfterTheFirstTrial(const LtiSandboxConfig& config) {
   LtiSandboxResult result;
   const PerTrial counts = Count(config, &result);
   ASSERT_TRUE(result.summary.IsCompleted()) << result.summary.BriefReport();
-  ASSERT_EQ(counts.allocations.size(), 7u);
-  // The first update sizes the law's work vectors, trial 1 the loop's.
+  ASSERT_EQ(counts.allocations.size(), static_cast<std::size_t>(config.trials - 1));
   EXPECT_GT(counts.allocations[0], 0.0);
   for (std::size_t k = 1; k < counts.allocations.size(); ++k) {
     EXPECT_EQ(counts.allocations[k], 0.0) << "update " << k << " and trial " << k + 1;
@@ -142,18 +141,16 @@ TEST(LtiSandboxAllocations, NormOptimalRiccatiTrialsAfterTheFirstAllocateNothing
   ExpectHistoryIsTheTrials(config, result);
 }
 
+TEST(LtiSandboxAllocations, NormOptimalRiccatiTrialsAfterTheFirstAllocateNothing) {
+  if (!bench::HeapCounting()) GTEST_SKIP() << "heap not counted under AddressSanitizer";
+  ExpectNoAllocationAfterTheFirstTrial(NormOptimal(NonMinimumPhase(), 4000, 8));
+}
+
 TEST(LtiSandboxAllocations, MimoWithReferenceInputsTrialsAfterTheFirstAllocateNothing) {
   if (!bench::HeapCounting()) GTEST_SKIP() << "heap not counted under AddressSanitizer";
   LtiSandboxConfig config = NormOptimal(Mimo(), 1500, 6);
   config.reference_inputs = {0, 1};
-  LtiSandboxResult result;
-  const PerTrial counts = Count(config, &result);
-  ASSERT_TRUE(result.summary.IsCompleted()) << result.summary.BriefReport();
-  ASSERT_EQ(counts.allocations.size(), 5u);
-  for (std::size_t k = 1; k < counts.allocations.size(); ++k) {
-    EXPECT_EQ(counts.allocations[k], 0.0) << "update " << k << " and trial " << k + 1;
-  }
-  ExpectHistoryIsTheTrials(config, result);
+  ExpectNoAllocationAfterTheFirstTrial(config);
 }
 
 TEST(LtiSandboxAllocations, PdTrialsAfterTheFirstAllocateNothing) {
@@ -163,14 +160,7 @@ TEST(LtiSandboxAllocations, PdTrialsAfterTheFirstAllocateNothing) {
   config.law.kp = 0.5 * Eigen::MatrixXd::Identity(2, 2);
   config.law.kd = 0.1 * Eigen::MatrixXd::Identity(2, 2);
   config.law.preview = 1;
-  LtiSandboxResult result;
-  const PerTrial counts = Count(config, &result);
-  ASSERT_TRUE(result.summary.IsCompleted()) << result.summary.BriefReport();
-  ASSERT_EQ(counts.allocations.size(), 5u);
-  for (std::size_t k = 1; k < counts.allocations.size(); ++k) {
-    EXPECT_EQ(counts.allocations[k], 0.0) << "update " << k << " and trial " << k + 1;
-  }
-  ExpectHistoryIsTheTrials(config, result);
+  ExpectNoAllocationAfterTheFirstTrial(config);
 }
 
 TEST(LtiSandboxAllocations, GradientTrialsAfterTheFirstAllocateNoSignal) {
