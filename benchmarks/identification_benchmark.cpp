@@ -140,6 +140,67 @@ void BM_KukaAxis1(benchmark::State& state) {
 }
 BENCHMARK(BM_KukaAxis1)->Arg(0)->Arg(1)->Unit(benchmark::kSecond)->Iterations(1);
 
+// examples/identify/kuka_axis1.yaml as `ilc identify` runs it (linear
+// gear, d_m held at 0, K 50, 2 RK4 steps, the log A fit), split into its
+// phases by the arguments {starts, segments, covariance}: the
+// continuation alone {0, 0, 0}, with the covariance {0, 0, 1}, with the
+// example's 4 starts {4, 0, 1}, and the whole fit {4, 4, 1}.
+void BM_KukaExample(benchmark::State& state) {
+  if (!fs::exists(KukaDir() / "rec_FF_A_08ms.csv")) {
+    state.SkipWithError("KUKA logs not found");
+    return;
+  }
+  const DriveData a = KukaAxis1("rec_FF_A_08ms.csv");
+  DriveModelOptions m;
+  m.kind = DriveKind::kTwoMassGear;
+  m.motor_output_on_load_side = true;
+  m.friction_velocity_scale = 0.005;
+  ParameterSet p = DefaultParameters(m);
+  p.at("N").initial = 256.86;
+  p.at("N").fixed = true;
+  p.at("J_m").initial = 0.00923;
+  p.at("J_m").fixed = true;
+  p.at("d_m").initial = 0.0;
+  p.at("d_m").fixed = true;
+  p.at("f_mc").initial = 1.0;
+  p.at("tau_m").initial = 0.0;
+  p.at("tau_m").fixed = true;
+  p.at("k_r").initial = 1.3e6;
+  p.at("d_r").initial = 1e3;
+  p.at("e_l").initial = 0.0;
+  p.at("e_l").fixed = false;
+  p.at("e_l").scale = 1e-3;
+  OutputErrorOptions o;
+  o.motor_equation_only = true;
+  o.shooting_interval = 50;
+  o.substeps = 2;
+  o.starts = static_cast<int>(state.range(0));
+  o.segments = static_cast<int>(state.range(1));
+  o.compute_covariance = state.range(2) != 0;
+  OutputErrorSummary s;
+  for (auto _ : state) s = EstimateOutputError(m, p, {a}, o);
+  state.counters["cost"] = s.ceres.final_cost;
+  state.counters["k_r"] = s.result.estimates[TwoMassDrive::kKr];
+  state.counters["d_r"] = s.result.estimates[TwoMassDrive::kDr];
+  state.counters["f_mc"] = s.result.estimates[TwoMassDrive::kFmc];
+  state.counters["e_l_mrad"] = 1e3 * s.result.estimates[TwoMassDrive::kEl];
+  if (s.result.covariance_ok) {
+    state.counters["k_r_std"] = s.result.std[TwoMassDrive::kKr];
+    state.counters["d_r_std"] = s.result.std[TwoMassDrive::kDr];
+    state.counters["f_mc_std"] = s.result.std[TwoMassDrive::kFmc];
+    state.counters["e_l_std_mrad"] = 1e3 * s.result.std[TwoMassDrive::kEl];
+  }
+  state.counters["iterations"] = s.iterations;
+  state.counters["held_at_bound"] = static_cast<double>(s.held_at_bound.size());
+}
+BENCHMARK(BM_KukaExample)
+    ->Args({0, 0, 0})
+    ->Args({0, 0, 1})
+    ->Args({4, 0, 1})
+    ->Args({4, 4, 1})
+    ->Unit(benchmark::kSecond)
+    ->Iterations(1);
+
 }  // namespace
 
 BENCHMARK_MAIN();
