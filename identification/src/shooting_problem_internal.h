@@ -19,6 +19,7 @@
 
 #include "ceres_parameters.h"
 #include "covariance_internal.h"
+#include "free_column_cost.h"
 #include "ilc/core/errors.h"
 #include "ilc/identification/output_error.h"
 #include "model_dispatch.h"
@@ -288,6 +289,15 @@ class Problem {
     } else {
       internal::AddParameterBlock(set_, Scales(), z_.data(), problem);
     }
+    // The Jacobian's columns the solver uses: the free parameters and the
+    // node states (FreeColumnCost), when they are much fewer than
+    // AutoDiffCostFunction would propagate.
+    std::vector<bool> free(P);
+    int num_free = 0;
+    for (int j = 0; j < P; ++j) {
+      free[static_cast<std::size_t>(j)] = !hold_parameters && !set_.at(j).fixed;
+      num_free += free[static_cast<std::size_t>(j)] ? 1 : 0;
+    }
     for (std::size_t e = 0; e < intervals_.size(); ++e) {
       auto& iv = intervals_[e];
       for (std::size_t i = 0; i < iv.size(); ++i) {
@@ -295,7 +305,22 @@ class Problem {
         using F = IntervalCost<Model>;
         auto* functor = new F(iv[i]);
         const int nr = functor->num_residuals();
-        if (has_next) {
+        const int used = num_free + (has_next ? 2 : 1) * S;
+        const int full = P + (has_next ? 2 : 1) * S;
+        ceres::CostFunction* reduced = nullptr;
+        // Worth it when the Jet is at most 2/3 of the full one.
+        if (used <= 8 && 3 * 8 <= 2 * full) {
+          reduced = new FreeColumnCost<F, P, S, 8>(functor, nr, has_next, free);
+        } else if (used <= 16 && 3 * 16 <= 2 * full) {
+          reduced = new FreeColumnCost<F, P, S, 16>(functor, nr, has_next, free);
+        }
+        if (reduced != nullptr) {
+          if (has_next) {
+            problem->AddResidualBlock(reduced, nullptr, z_.data(), node(e, i), node(e, i + 1));
+          } else {
+            problem->AddResidualBlock(reduced, nullptr, z_.data(), node(e, i));
+          }
+        } else if (has_next) {
           auto* cost = new ceres::AutoDiffCostFunction<F, ceres::DYNAMIC, P, S, S>(functor, nr);
           problem->AddResidualBlock(cost, nullptr, z_.data(), node(e, i), node(e, i + 1));
         } else {
