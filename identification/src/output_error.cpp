@@ -125,10 +125,33 @@ double MaxDefect(internal::Problem<Model>& problem, ceres::Problem* ceres_proble
   return worst / problem.continuity_weight();
 }
 
+// Relative cost above the lowest single-shooting end point within which a
+// start is taken to have reached that minimum (OutputErrorOptions::starts):
+// at the KUKA example's variance factor, 1e-7 of its cost is a step of 0.016
+// of the covariance's standard deviation.
+constexpr double kSameMinimum = 1e-7;
+
+// Stops a solve once its cost lies in (lowest, stop_below]: in the basin of
+// the lowest point found so far, and not below it.
+struct StopInBand final : ceres::IterationCallback {
+  StopInBand(double stop_below, double lowest) : stop_below_(stop_below), lowest_(lowest) {}
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
+    if (s.iteration > 0 && s.cost > lowest_ && s.cost <= stop_below_) {
+      stopped = true;
+      return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
+    }
+    return ceres::SOLVER_CONTINUE;
+  }
+  bool stopped = false;
+
+ private:
+  double stop_below_, lowest_;
+};
+
 template <typename Model>
 OutputErrorSummary Estimate(const Model& model, const DriveModelOptions& model_options,
                             const ParameterSet& set, const std::vector<DriveData>& experiments,
-                            const OutputErrorOptions& options) {
+                            const OutputErrorOptions& options, bool segment_fit = false) {
   constexpr int P = Model::kParameters, S = Model::kStates, O = Model::kOutputs;
   OutputErrorSummary summary;
   bool estimated = false;
@@ -192,7 +215,10 @@ OutputErrorSummary Estimate(const Model& model, const DriveModelOptions& model_o
   ceres::Solver::Options final_options = solver_options;
   final_options.function_tolerance = std::min(options.function_tolerance, 1e-12);
   final_options.parameter_tolerance = std::min(options.parameter_tolerance, 1e-12);
-  final_options.max_num_iterations = std::max(options.max_iterations, 500);
+  // A segment fit of the spread (OutputErrorOptions::segments) only gives
+  // an error bar: it stops at max_iterations.
+  final_options.max_num_iterations =
+      segment_fit ? options.max_iterations : std::max(options.max_iterations, 500);
   Eigen::Index longest = 0;
   for (const DriveData& d : experiments) longest = std::max(longest, d.samples());
   std::unique_ptr<internal::Problem<Model>> single;
@@ -318,14 +344,18 @@ OutputErrorSummary Estimate(const Model& model, const DriveModelOptions& model_o
     std::unique_ptr<ceres::Problem> ceres;
     ceres::Solver::Summary run;
   };
-  auto solve_single = [&](const ParameterSet& ps, const Eigen::VectorXd& p) {
+  auto solve_single = [&](const ParameterSet& ps, const Eigen::VectorXd& p, double stop_below) {
     SingleTrial t;
     t.problem = std::make_unique<internal::Problem<Model>>(model, ps, experiments, options, sigma,
                                                            p, static_cast<int>(longest));
     for (std::size_t e = 0; e < experiments.size(); ++e) t.problem->SetNodes(e, single->Nodes(e));
     t.ceres = std::make_unique<ceres::Problem>();
     t.problem->Build(t.ceres.get(), false);
-    ceres::Solve(final_options, t.ceres.get(), &t.run);
+    StopInBand stop(stop_below, cs.final_cost);
+    ceres::Solver::Options o = final_options;
+    if (stop_below > 0.0) o.callbacks.push_back(&stop);
+    ceres::Solve(o, t.ceres.get(), &t.run);
+    if (stop.stopped) t.run.termination_type = ceres::CONVERGENCE;
     return t;
   };
   // The problems keep a reference to their parameter set: each lives to the end.
@@ -373,7 +403,7 @@ OutputErrorSummary Estimate(const Model& model, const DriveModelOptions& model_o
       held_sets.push_back(std::make_unique<ParameterSet>(set));
       ParameterSet& trial_set = *held_sets.back();
       for (int j : next) trial_set.at(j).fixed = true;
-      SingleTrial trial = solve_single(trial_set, p);
+      SingleTrial trial = solve_single(trial_set, p, 0.0);
       const ceres::Solver::Summary& ts = trial.run;
       if (options.progress) {
         options.progress(Concat("single shooting with ", next.size(),
@@ -422,7 +452,9 @@ OutputErrorSummary Estimate(const Model& model, const DriveModelOptions& model_o
         q[j] = std::clamp(q[j] * std::pow(options.start_spread, 2.0 * h - 1.0), active->at(j).lower,
                           active->at(j).upper);
       }
-      SingleTrial trial = solve_single(*active, q);
+      // A start whose cost comes within kSameMinimum above the lowest is in
+      // its basin: stopped there (it would end at that minimum, not below).
+      SingleTrial trial = solve_single(*active, q, cs.final_cost * (1.0 + kSameMinimum));
       const ceres::Solver::Summary& ts = trial.run;
       const bool usable = FromCeres(ts.termination_type) != Termination::kFailure &&
                           std::isfinite(ts.final_cost);
@@ -430,7 +462,10 @@ OutputErrorSummary Estimate(const Model& model, const DriveModelOptions& model_o
       if (options.progress) {
         options.progress(Concat("single shooting from ", from, ": cost ", ts.initial_cost, " -> ",
                                 ts.final_cost, " (", static_cast<int>(ts.iterations.size()) - 1, " it.)",
-                                usable && ts.final_cost < cs.final_cost ? ", the lowest" : ""));
+                                usable && ts.final_cost < cs.final_cost ? ", the lowest"
+                                : ts.final_cost <= cs.final_cost * (1.0 + kSameMinimum)
+                                    ? ", stopped at the lowest cost"
+                                    : ""));
       }
       if (!usable) continue;
       minimum(from, ts, trial.problem->Parameters());
@@ -766,7 +801,7 @@ OutputErrorSummary EstimateOutputError(const DriveModelOptions& model,
                          " segments leave ", shortest, " samples per segment; at least 10 are needed");
       so.shooting_interval = static_cast<int>(std::min<Eigen::Index>(options.shooting_interval, shortest / 2));
       const OutputErrorSummary ss = VisitOutputErrorModel(model, so, [&](const auto& m) {
-        return Estimate(m, model, start, part, so);
+        return Estimate(m, model, start, part, so, true);
       });
       summary.segment_estimates.row(g) = ss.result.estimates.transpose();
     }

@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/LU>
 #include <Eigen/QR>
 #include <cmath>
 #include <iostream>
@@ -281,6 +282,69 @@ TEST(EnforcedContinuity, StableModelEqualsSingleShooting) {
     std::cout << "motor equation K " << K << ": k_r " << s.result.estimates[TwoMassDrive::kKr]
               << " +- " << s.result.std[TwoMassDrive::kKr] << ", single shooting "
               << single[TwoMassDrive::kKr] << "\n";
+  }
+}
+
+// The estimator's Jacobian carries derivatives along the free parameters
+// and the node states only (13 parameters, 6 free, here); the covariance
+// it gives equals s^2 (A^T A)^-1 with A the free and initial-state columns
+// of OutputErrorResiduals' Jacobian, in which every parameter is free (the
+// full automatic differentiation): standard deviations within 1e-6.
+TEST(EnforcedContinuity, CovarianceFromFreeColumnsEqualsFullJacobian) {
+  const Log log = ReadLog(ILC_TEST_DATA_DIR "/two_mass_drive.csv");
+  DriveData d;
+  d.name = "two_mass_drive.csv";
+  d.sample_time = log.SampleTime();
+  d.input = log.Column("u");
+  d.outputs = log.Gather({"theta_m", "theta_l"});
+  std::mt19937 rng(5u);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  for (Eigen::Index k = 0; k < d.outputs.rows(); ++k) {
+    d.outputs(k, 0) += 2e-5 * noise(rng);
+    d.outputs(k, 1) += 2e-7 * noise(rng);
+  }
+  DriveModelOptions m;
+  m.kind = DriveKind::kTwoMass;
+  m.friction_velocity_scale = 0.01;
+  ParameterSet p = DefaultParameters(m);
+  p.at("N").initial = 10.0;
+  p.at("J_m").initial = 5e-3;
+  p.at("d_m").initial = 2e-3;
+  p.at("d_m").scale = 1e-3;
+  p.at("f_mc").initial = 0.01;
+  p.at("tau_m").scale = 0.01;
+  p.at("k_r").initial = 4000.0;
+  p.at("d_r").initial = 5.0;
+  OutputErrorOptions o;
+  o.motor_equation_only = true;
+  o.substeps = 2;
+  o.shooting_interval = 100;
+  const OutputErrorSummary s = EstimateOutputError(m, p, {d}, o);
+  ASSERT_EQ(s.termination, Termination::kConverged) << s.FullReport();
+  ASSERT_TRUE(s.result.covariance_ok);
+  std::vector<int> free;
+  for (std::size_t i = 0; i < s.result.parameters.size(); ++i) {
+    if (!s.result.parameters[i].fixed) free.push_back(static_cast<int>(i));
+  }
+  ASSERT_EQ(free.size(), 6u);
+  OutputErrorOptions single = o;
+  single.shooting_interval = static_cast<int>(d.samples());
+  Eigen::MatrixXd J;
+  OutputErrorResiduals(m, s.result.estimates, s.nodes.front().topRows(1), d,
+                       {s.noise_std_used.front()}, single, &J);
+  const auto S = s.nodes.front().cols();
+  const auto F = static_cast<Eigen::Index>(free.size());
+  Eigen::MatrixXd A(J.rows(), F + S);
+  for (Eigen::Index i = 0; i < F; ++i) A.col(i) = J.col(free[static_cast<std::size_t>(i)]);
+  A.rightCols(S) = J.rightCols(S);
+  // Columns scaled to unit norm before the inverse (units span 1e-3 to 1e4).
+  const Eigen::VectorXd c = A.colwise().norm().cwiseInverse().transpose();
+  const Eigen::MatrixXd As = A * c.asDiagonal();
+  const Eigen::MatrixXd inv = c.asDiagonal() * (As.transpose() * As).inverse() * c.asDiagonal();
+  const Eigen::MatrixXd cov = s.variance_factor * inv.topLeftCorner(F, F);
+  for (Eigen::Index i = 0; i < F; ++i) {
+    const int j = free[static_cast<std::size_t>(i)];
+    EXPECT_NEAR(s.result.std[j] / std::sqrt(cov(i, i)), 1.0, 1e-6) << s.result.parameters[j].name;
   }
 }
 
