@@ -72,6 +72,10 @@ bool DriveModelOptions::IsValid(std::string* why) const {
     if (why != nullptr) *why = "a closed-loop controller is available for the rigid and two_mass models";
     return false;
   }
+  if (gear_output_friction && kind != DriveKind::kTwoMassGear) {
+    if (why != nullptr) *why = "gear_output_friction applies to the two_mass_gear model";
+    return false;
+  }
   if ((kind == DriveKind::kTorsion || kind == DriveKind::kTwoMassTorsion) &&
       load_motion == LoadMotion::kLinear) {
     if (why != nullptr) *why = "the torsion model is rotary: load_motion must be rotary";

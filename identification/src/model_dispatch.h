@@ -25,6 +25,9 @@ Model ConfiguredModel(const DriveModelOptions& options) {
     m.rate_smoothing = options.rate_smoothing;
   }
   if constexpr (requires { m.gains; }) m.gains = options.controller;
+  if constexpr (requires { m.gear_output_friction; }) {
+    m.gear_output_friction = options.gear_output_friction;
+  }
   return m;
 }
 

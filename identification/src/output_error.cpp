@@ -748,8 +748,11 @@ OutputErrorSummary EstimateOutputError(const DriveModelOptions& model,
   // The motor equation alone does not see the load's parameters: held.
   ParameterSet parameters = given;
   if (options.motor_equation_only) {
-    for (int j : {TwoMassDrive::kJl, TwoMassDrive::kDl, TwoMassDrive::kFlc, TwoMassDrive::kTaul})
-      parameters.at(j).fixed = true;
+    for (int j : {TwoMassDrive::kJl, TwoMassDrive::kDl, TwoMassDrive::kFlc, TwoMassDrive::kTaul}) {
+      const bool through_gear =
+          model.gear_output_friction && (j == TwoMassDrive::kDl || j == TwoMassDrive::kFlc);
+      if (!through_gear) parameters.at(j).fixed = true;
+    }
   }
   OutputErrorSummary summary = VisitOutputErrorModel(model, options, [&](const auto& m) {
     return Estimate(m, model, parameters, experiments, options);

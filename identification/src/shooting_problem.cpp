@@ -106,6 +106,9 @@ void CheckInputs(const DriveModelOptions& model, const ParameterSet& parameters,
   ILC_CHECK_ARGUMENT(!options.motor_equation_only || model.kind == DriveKind::kTwoMass ||
                          model.kind == DriveKind::kTwoMassGear,
                      "motor_equation_only applies to the two_mass and two_mass_gear models");
+  ILC_CHECK_ARGUMENT(!model.gear_output_friction || options.motor_equation_only,
+                     "gear_output_friction applies with motor_equation_only (the full "
+                     "two_mass_gear model has the load's friction in its load equation)");
   ILC_CHECK_ARGUMENT(!options.motor_equation_only || !model.controller.enabled,
                      "motor_equation_only and a closed-loop controller exclude each other");
   const auto fitted = static_cast<int>(FittedOutputNames(model, options).size());

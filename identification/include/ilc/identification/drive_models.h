@@ -405,9 +405,14 @@ struct TwoMassGearDrive : SmoothFriction, GearShape {
 
 /// The motor equation of TwoMassGearDrive alone, the measured load
 /// position an input (as TwoMassMotorEquation):
-///   J_m th_m'' + d_m th_m' = gain u - f_mc S(th_m'/N) - tau_m - (1/N) tau_s
-/// with tau_s of GearShape. States x = [th_m, th_m', h], output y = [c th_m].
-/// Parameters: those of TwoMassGearDrive; J_l, d_l, f_lc, tau_l are held.
+///   J_m th_m'' + d_m th_m' = gain u - f_mc S(th_m'/N) - tau_m - (1/N) (tau_s + tau_o)
+/// with tau_s of GearShape, and with gear_output_friction the friction of
+/// the gear's output side, a torque of the measured link speed between the
+/// spring and the motor (N m, load side):
+///   tau_o = d_l th_l' + f_lc S(th_l')
+/// (0 without). States x = [th_m, th_m', h], output y = [c th_m].
+/// Parameters: those of TwoMassGearDrive; J_l and tau_l are held, d_l and
+/// f_lc too unless gear_output_friction.
 struct GearMotorEquation : SmoothFriction, GearShape {
   using Input = TorqueAndLoadPosition;
   static constexpr int kStates = 3;
@@ -416,6 +421,7 @@ struct GearMotorEquation : SmoothFriction, GearShape {
   static constexpr int kParameters = TwoMassGearDrive::kParameters;
 
   bool motor_output_on_load_side = false;
+  bool gear_output_friction = false;
 
   template <typename T>
   void Derivative(const T* p, const T* x, const Input& u, T* dx) const {
@@ -423,7 +429,11 @@ struct GearMotorEquation : SmoothFriction, GearShape {
     const T& N = p[M::kN];
     const T delta = x[0] / N - (u.LoadPosition() - p[M::kEl]);
     const T rate = x[1] / N - u.LoadVelocity();
-    const T tau_s = Stiffness(p, M::kKr, delta) + p[M::kDr] * rate + x[2];
+    T tau_s = Stiffness(p, M::kKr, delta) + p[M::kDr] * rate + x[2];
+    if (gear_output_friction) {
+      const double v = u.LoadVelocity();
+      tau_s += p[M::kDl] * v + p[M::kFlc] * Sgn(v);
+    }
     dx[0] = x[1];
     dx[1] = (p[M::kGain] * u.torque - p[M::kDm] * x[1] - p[M::kFmc] * Sgn(T(x[1] / N)) -
              p[M::kTaum] - tau_s / N) /
@@ -626,6 +636,14 @@ struct DriveModelOptions {
   GearHysteresis gear_hysteresis = GearHysteresis::kNone;
   double band_smoothing = 1e-6;
   double rate_smoothing = 1e-5;
+
+  /// kTwoMassGear with OutputErrorOptions::motor_equation_only: the load
+  /// side's viscous and Coulomb friction d_l th_l' + f_lc S(th_l') act on
+  /// the gear's output between the spring and the motor, so the motor
+  /// equation sees them through the gear (GearMotorEquation), and d_l and
+  /// f_lc are estimated instead of held. Off: the motor equation has no
+  /// load-side friction (it acts on the measured link, beyond the spring).
+  bool gear_output_friction = false;
 
   /// rigid and two_mass: the log was taken in the closed loop of this
   /// controller (enabled), the data's input column is its position

@@ -190,7 +190,8 @@ struct OutputErrorOptions {
   /// two_mass only: fit the motor equation (5) alone, the data's second
   /// output column (the load-side encoder) an input of the model
   /// (TwoMassMotorEquation in drive_models.h) and only the motor position
-  /// fitted; J_l, d_l, f_lc, tau_l are held. The output-error counterpart
+  /// fitted; J_l, d_l, f_lc, tau_l are held (d_l and f_lc estimated with
+  /// DriveModelOptions::gear_output_friction). The output-error counterpart
   /// of EquationErrorOptions::motor_equation_only, without its derivative
   /// filters: for a drive whose load is not a rigid body. The load encoder
   /// is then an input: its noise drives the model (errors in variables), so
