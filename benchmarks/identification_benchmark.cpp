@@ -94,42 +94,62 @@ DriveData KukaAxis1(const char* file) {
   return d;
 }
 
-// examples/identify/kuka_axis1.yaml (gear: range 1 backlash + Dahl, 0
-// linear), segments off.
+// The motor equation of the gear model with the example's start: the
+// authors' gear ratio and motor inertia held, tau_m held at 0, e_l free.
+DriveModelOptions KukaModel() {
+  DriveModelOptions m;
+  m.kind = DriveKind::kTwoMassGear;
+  m.motor_output_on_load_side = true;
+  m.friction_velocity_scale = 0.005;
+  return m;
+}
+
+ParameterSet KukaStart(const DriveModelOptions& m) {
+  ParameterSet p = DefaultParameters(m);
+  p.at("N").initial = 256.86;
+  p.at("N").fixed = true;
+  p.at("J_m").initial = 0.00923;
+  p.at("J_m").fixed = true;
+  p.at("f_mc").initial = 1.0;
+  p.at("tau_m").initial = 0.0;
+  p.at("tau_m").fixed = true;
+  p.at("k_r").initial = 1.3e6;
+  p.at("d_r").initial = 1e3;
+  p.at("e_l").initial = 0.0;
+  p.at("e_l").fixed = false;
+  p.at("e_l").scale = 1e-3;
+  return p;
+}
+
+OutputErrorOptions KukaOptions() {
+  OutputErrorOptions o;
+  o.motor_equation_only = true;
+  o.shooting_interval = 50;
+  o.substeps = 2;
+  return o;
+}
+
+// The example's model with the benchmark's own start, d_m free (gear:
+// range 1 backlash + Dahl, 0 linear), segments off.
 void BM_KukaAxis1(benchmark::State& state) {
   if (!fs::exists(KukaDir() / "rec_FF_A_08ms.csv")) {
     state.SkipWithError("KUKA logs not found");
     return;
   }
   const DriveData a = KukaAxis1("rec_FF_A_08ms.csv");
-  DriveModelOptions m;
-  m.kind = DriveKind::kTwoMassGear;
-  m.motor_output_on_load_side = true;
-  m.friction_velocity_scale = 0.005;
+  DriveModelOptions m = KukaModel();
   if (state.range(0) == 1) {
     m.gear_stiffness = GearStiffness::kBacklash;
     m.gear_hysteresis = GearHysteresis::kDahl;
   }
-  ParameterSet p = DefaultParameters(m);
-  p.at("N").initial = 256.86;
-  p.at("J_m").initial = 0.00923;
-  p.at("J_m").fixed = true;
+  ParameterSet p = KukaStart(m);
   p.at("d_m").initial = 0.01;
-  p.at("f_mc").initial = 1.0;
-  p.at("tau_m").fixed = true;
-  p.at("k_r").initial = 1.3e6;
-  p.at("d_r").initial = 1e3;
-  p.at("e_l").fixed = false;
-  p.at("e_l").scale = 1e-3;
   p.at("b").initial = 2e-4;
   p.at("b").scale = 1e-4;
   p.at("k_b").initial = 3e5;
   p.at("k_h").initial = 2e6;
   p.at("f_h").initial = 1000.0;
-  OutputErrorOptions o;
-  o.motor_equation_only = true;
-  o.shooting_interval = 50;
-  o.substeps = 2;
+  const OutputErrorOptions o = KukaOptions();
   double k = 0.0;
   for (auto _ : state) {
     const OutputErrorSummary s = EstimateOutputError(m, p, {a}, o);
@@ -151,29 +171,11 @@ void BM_KukaExample(benchmark::State& state) {
     return;
   }
   const DriveData a = KukaAxis1("rec_FF_A_08ms.csv");
-  DriveModelOptions m;
-  m.kind = DriveKind::kTwoMassGear;
-  m.motor_output_on_load_side = true;
-  m.friction_velocity_scale = 0.005;
-  ParameterSet p = DefaultParameters(m);
-  p.at("N").initial = 256.86;
-  p.at("N").fixed = true;
-  p.at("J_m").initial = 0.00923;
-  p.at("J_m").fixed = true;
+  const DriveModelOptions m = KukaModel();
+  ParameterSet p = KukaStart(m);
   p.at("d_m").initial = 0.0;
   p.at("d_m").fixed = true;
-  p.at("f_mc").initial = 1.0;
-  p.at("tau_m").initial = 0.0;
-  p.at("tau_m").fixed = true;
-  p.at("k_r").initial = 1.3e6;
-  p.at("d_r").initial = 1e3;
-  p.at("e_l").initial = 0.0;
-  p.at("e_l").fixed = false;
-  p.at("e_l").scale = 1e-3;
-  OutputErrorOptions o;
-  o.motor_equation_only = true;
-  o.shooting_interval = 50;
-  o.substeps = 2;
+  OutputErrorOptions o = KukaOptions();
   o.starts = static_cast<int>(state.range(0));
   o.segments = static_cast<int>(state.range(1));
   o.compute_covariance = state.range(2) != 0;

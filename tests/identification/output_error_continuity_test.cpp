@@ -235,30 +235,35 @@ double MaxShiftInStd(const EstimatedParameters& a, const Eigen::VectorXd& b) {
   return worst;
 }
 
-// A stable model: the motor equation alone (the load encoder its input) of
-// the scipy two-mass drive, noisy encoders. The multiple-shooting estimate
-// with the continuity enforced is the single-shooting optimum: Gauss-Newton
-// on the single-shooting residuals moves it by less than 0.01 standard
-// deviations (the bound is 0.5).
-TEST(EnforcedContinuity, StableModelEqualsSingleShooting) {
+// The scipy two-mass drive's log with noisy encoders (2e-5 rad on the
+// motor, 2e-7 rad on the load: the motor equation's input).
+DriveData NoisyTwoMassLog(unsigned seed) {
   const Log log = ReadLog(ILC_TEST_DATA_DIR "/two_mass_drive.csv");
   DriveData d;
   d.name = "two_mass_drive.csv";
   d.sample_time = log.SampleTime();
   d.input = log.Column("u");
   d.outputs = log.Gather({"theta_m", "theta_l"});
-  std::mt19937 rng(3u);
+  std::mt19937 rng(seed);
   std::normal_distribution<double> noise(0.0, 1.0);
   for (Eigen::Index k = 0; k < d.outputs.rows(); ++k) {
     d.outputs(k, 0) += 2e-5 * noise(rng);
     d.outputs(k, 1) += 2e-7 * noise(rng);
   }
+  return d;
+}
+
+DriveModelOptions TwoMassModel() {
   DriveModelOptions m;
   m.kind = DriveKind::kTwoMass;
   m.friction_velocity_scale = 0.01;
-  // make_drive_data.py's drive (J_m 4e-3, d_m 1e-3, f_mc 0.02, k_r 5000,
-  // d_r 10, N 10), starting 20-100 % off; the load's parameters held.
-  ParameterSet p = DefaultParameters(m);
+  return m;
+}
+
+// make_drive_data.py's drive (J_m 4e-3, d_m 1e-3, f_mc 0.02, k_r 5000,
+// d_r 10, N 10), starting 20-100 % off; the load's parameters held.
+ParameterSet TwoMassMotorStart() {
+  ParameterSet p = DefaultParameters(TwoMassModel());
   p.at("N").initial = 10.0;
   p.at("J_m").initial = 5e-3;
   p.at("d_m").initial = 2e-3;
@@ -267,6 +272,18 @@ TEST(EnforcedContinuity, StableModelEqualsSingleShooting) {
   p.at("tau_m").scale = 0.01;
   p.at("k_r").initial = 4000.0;
   p.at("d_r").initial = 5.0;
+  return p;
+}
+
+// A stable model: the motor equation alone (the load encoder its input) of
+// the scipy two-mass drive, noisy encoders. The multiple-shooting estimate
+// with the continuity enforced is the single-shooting optimum: Gauss-Newton
+// on the single-shooting residuals moves it by less than 0.01 standard
+// deviations (the bound is 0.5).
+TEST(EnforcedContinuity, StableModelEqualsSingleShooting) {
+  const DriveData d = NoisyTwoMassLog(3u);
+  const DriveModelOptions m = TwoMassModel();
+  const ParameterSet p = TwoMassMotorStart();
   OutputErrorOptions o;
   o.motor_equation_only = true;
   o.substeps = 2;
@@ -291,30 +308,9 @@ TEST(EnforcedContinuity, StableModelEqualsSingleShooting) {
 // of OutputErrorResiduals' Jacobian, in which every parameter is free (the
 // full automatic differentiation): standard deviations within 1e-6.
 TEST(EnforcedContinuity, CovarianceFromFreeColumnsEqualsFullJacobian) {
-  const Log log = ReadLog(ILC_TEST_DATA_DIR "/two_mass_drive.csv");
-  DriveData d;
-  d.name = "two_mass_drive.csv";
-  d.sample_time = log.SampleTime();
-  d.input = log.Column("u");
-  d.outputs = log.Gather({"theta_m", "theta_l"});
-  std::mt19937 rng(5u);
-  std::normal_distribution<double> noise(0.0, 1.0);
-  for (Eigen::Index k = 0; k < d.outputs.rows(); ++k) {
-    d.outputs(k, 0) += 2e-5 * noise(rng);
-    d.outputs(k, 1) += 2e-7 * noise(rng);
-  }
-  DriveModelOptions m;
-  m.kind = DriveKind::kTwoMass;
-  m.friction_velocity_scale = 0.01;
-  ParameterSet p = DefaultParameters(m);
-  p.at("N").initial = 10.0;
-  p.at("J_m").initial = 5e-3;
-  p.at("d_m").initial = 2e-3;
-  p.at("d_m").scale = 1e-3;
-  p.at("f_mc").initial = 0.01;
-  p.at("tau_m").scale = 0.01;
-  p.at("k_r").initial = 4000.0;
-  p.at("d_r").initial = 5.0;
+  const DriveData d = NoisyTwoMassLog(5u);
+  const DriveModelOptions m = TwoMassModel();
+  const ParameterSet p = TwoMassMotorStart();
   OutputErrorOptions o;
   o.motor_equation_only = true;
   o.substeps = 2;
