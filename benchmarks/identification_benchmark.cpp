@@ -94,42 +94,62 @@ DriveData KukaAxis1(const char* file) {
   return d;
 }
 
-// examples/identify/kuka_axis1.yaml (gear: range 1 backlash + Dahl, 0
-// linear), segments off.
+// The motor equation of the gear model with the example's start: the
+// authors' gear ratio and motor inertia held, tau_m held at 0, e_l free.
+DriveModelOptions KukaModel() {
+  DriveModelOptions m;
+  m.kind = DriveKind::kTwoMassGear;
+  m.motor_output_on_load_side = true;
+  m.friction_velocity_scale = 0.005;
+  return m;
+}
+
+ParameterSet KukaStart(const DriveModelOptions& m) {
+  ParameterSet p = DefaultParameters(m);
+  p.at("N").initial = 256.86;
+  p.at("N").fixed = true;
+  p.at("J_m").initial = 0.00923;
+  p.at("J_m").fixed = true;
+  p.at("f_mc").initial = 1.0;
+  p.at("tau_m").initial = 0.0;
+  p.at("tau_m").fixed = true;
+  p.at("k_r").initial = 1.3e6;
+  p.at("d_r").initial = 1e3;
+  p.at("e_l").initial = 0.0;
+  p.at("e_l").fixed = false;
+  p.at("e_l").scale = 1e-3;
+  return p;
+}
+
+OutputErrorOptions KukaOptions() {
+  OutputErrorOptions o;
+  o.motor_equation_only = true;
+  o.shooting_interval = 50;
+  o.substeps = 2;
+  return o;
+}
+
+// The example's model with the benchmark's own start, d_m free (gear:
+// range 1 backlash + Dahl, 0 linear), segments off.
 void BM_KukaAxis1(benchmark::State& state) {
   if (!fs::exists(KukaDir() / "rec_FF_A_08ms.csv")) {
     state.SkipWithError("KUKA logs not found");
     return;
   }
   const DriveData a = KukaAxis1("rec_FF_A_08ms.csv");
-  DriveModelOptions m;
-  m.kind = DriveKind::kTwoMassGear;
-  m.motor_output_on_load_side = true;
-  m.friction_velocity_scale = 0.005;
+  DriveModelOptions m = KukaModel();
   if (state.range(0) == 1) {
     m.gear_stiffness = GearStiffness::kBacklash;
     m.gear_hysteresis = GearHysteresis::kDahl;
   }
-  ParameterSet p = DefaultParameters(m);
-  p.at("N").initial = 256.86;
-  p.at("J_m").initial = 0.00923;
-  p.at("J_m").fixed = true;
+  ParameterSet p = KukaStart(m);
   p.at("d_m").initial = 0.01;
-  p.at("f_mc").initial = 1.0;
-  p.at("tau_m").fixed = true;
-  p.at("k_r").initial = 1.3e6;
-  p.at("d_r").initial = 1e3;
-  p.at("e_l").fixed = false;
-  p.at("e_l").scale = 1e-3;
   p.at("b").initial = 2e-4;
   p.at("b").scale = 1e-4;
   p.at("k_b").initial = 3e5;
   p.at("k_h").initial = 2e6;
   p.at("f_h").initial = 1000.0;
-  OutputErrorOptions o;
-  o.motor_equation_only = true;
-  o.shooting_interval = 50;
-  o.substeps = 2;
+  const OutputErrorOptions o = KukaOptions();
   double k = 0.0;
   for (auto _ : state) {
     const OutputErrorSummary s = EstimateOutputError(m, p, {a}, o);
@@ -139,6 +159,49 @@ void BM_KukaAxis1(benchmark::State& state) {
   state.counters["k_r"] = k;
 }
 BENCHMARK(BM_KukaAxis1)->Arg(0)->Arg(1)->Unit(benchmark::kSecond)->Iterations(1);
+
+// examples/identify/kuka_axis1.yaml as `ilc identify` runs it (linear
+// gear, d_m held at 0, K 50, 2 RK4 steps, the log A fit), split into its
+// phases by the arguments {starts, segments, covariance}: the
+// continuation alone {0, 0, 0}, with the covariance {0, 0, 1}, with the
+// example's 4 starts {4, 0, 1}, and the whole fit {4, 4, 1}.
+void BM_KukaExample(benchmark::State& state) {
+  if (!fs::exists(KukaDir() / "rec_FF_A_08ms.csv")) {
+    state.SkipWithError("KUKA logs not found");
+    return;
+  }
+  const DriveData a = KukaAxis1("rec_FF_A_08ms.csv");
+  const DriveModelOptions m = KukaModel();
+  ParameterSet p = KukaStart(m);
+  p.at("d_m").initial = 0.0;
+  p.at("d_m").fixed = true;
+  OutputErrorOptions o = KukaOptions();
+  o.starts = static_cast<int>(state.range(0));
+  o.segments = static_cast<int>(state.range(1));
+  o.compute_covariance = state.range(2) != 0;
+  OutputErrorSummary s;
+  for (auto _ : state) s = EstimateOutputError(m, p, {a}, o);
+  state.counters["cost"] = s.ceres.final_cost;
+  state.counters["k_r"] = s.result.estimates[TwoMassDrive::kKr];
+  state.counters["d_r"] = s.result.estimates[TwoMassDrive::kDr];
+  state.counters["f_mc"] = s.result.estimates[TwoMassDrive::kFmc];
+  state.counters["e_l_mrad"] = 1e3 * s.result.estimates[TwoMassDrive::kEl];
+  if (s.result.covariance_ok) {
+    state.counters["k_r_std"] = s.result.std[TwoMassDrive::kKr];
+    state.counters["d_r_std"] = s.result.std[TwoMassDrive::kDr];
+    state.counters["f_mc_std"] = s.result.std[TwoMassDrive::kFmc];
+    state.counters["e_l_std_mrad"] = 1e3 * s.result.std[TwoMassDrive::kEl];
+  }
+  state.counters["iterations"] = s.iterations;
+  state.counters["held_at_bound"] = static_cast<double>(s.held_at_bound.size());
+}
+BENCHMARK(BM_KukaExample)
+    ->Args({0, 0, 0})
+    ->Args({0, 0, 1})
+    ->Args({4, 0, 1})
+    ->Args({4, 4, 1})
+    ->Unit(benchmark::kSecond)
+    ->Iterations(1);
 
 }  // namespace
 
