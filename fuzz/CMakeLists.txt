@@ -23,7 +23,7 @@ target_compile_options(ilc_fuzz_readers PRIVATE ${fuzz_flags} -fsanitize=fuzzer-
                        -Wall -Wextra -Wpedantic)
 target_link_libraries(ilc_fuzz_readers
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE yaml-cpp PkgConfig::MATIO ZLIB::ZLIB)
+  PRIVATE yaml-cpp PkgConfig::LIBYAML PkgConfig::MATIO ZLIB::ZLIB)
 
 # fuzz_<harness> from fuzz_<harness>.cpp, linked with `library`.
 function(ilc_fuzz_harness harness library)

@@ -24,7 +24,7 @@ ilc_add_library(core SOURCES ${core_sources} PUBLIC_LIBS Eigen3::Eigen)
 ilc_lib_sources(io_sources io config log learning_state)
 ilc_add_library(io SOURCES ${io_sources}
   PUBLIC_LIBS ilc::core nlohmann_json::nlohmann_json
-  PRIVATE_LIBS yaml-cpp PkgConfig::MATIO ZLIB::ZLIB)
+  PRIVATE_LIBS yaml-cpp PkgConfig::LIBYAML PkgConfig::MATIO ZLIB::ZLIB)
 
 ilc_lib_sources(plot_sources plot)
 ilc_add_library(plot SOURCES ${plot_sources} PUBLIC_LIBS ilc::io)

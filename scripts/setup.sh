@@ -9,7 +9,7 @@ packages=(
   libeigen3-dev coinor-libipopt-dev libnlopt-cxx-dev libsuitesparse-dev
   libceres-dev libbenchmark-dev libgtest-dev libgmock-dev
   libopenblas0-serial libopenblas-serial-dev
-  libyaml-cpp-dev libcli11-dev nlohmann-json3-dev libmatio-dev
+  libyaml-cpp-dev libyaml-dev libcli11-dev nlohmann-json3-dev libmatio-dev
   gnuplot-nox python3-numpy python3-scipy zlib1g-dev ccache
   clang libclang-rt-dev
   python3-dev python3-pybind11 pybind11-dev python3-distributed python3-pytest

@@ -209,9 +209,11 @@ TEST(ConfigRead, MatrixShapeErrors) {
 
 TEST(ConfigRead, SyntaxAndStructureErrors) {
   EXPECT_EQ(ErrorOf([] { ConfigNode::Parse("a: [1, 2\nb: 3\n", "s.yaml"); }),
-            "s.yaml:2: YAML syntax error at column 2: end of sequence flow not found");
+            "s.yaml:2: YAML syntax error at column 2: did not find expected ',' or ']' (while "
+            "parsing a flow sequence from line 1, column 4)");
   EXPECT_EQ(ErrorOf([] { ConfigNode::Parse("a: 1\n  b: 2\n", "s.yaml"); }),
-            "s.yaml:2: YAML syntax error at column 4: illegal map value");
+            "s.yaml:2: YAML syntax error at column 4: mapping values are not allowed in this "
+            "context");
   EXPECT_EQ(ErrorOf([] { ConfigNode::Parse("gain: 1\norder: 2\ngain: 3\n", "d.yaml"); }),
             "d.yaml:3: duplicate key 'gain' (first at line 1)");
   EXPECT_EQ(ErrorOf([] { ConfigNode::Parse("a: 1\n---\nb: 2\n", "t.yaml"); }),
@@ -251,7 +253,8 @@ TEST(ConfigRead, JsonGoesThroughTheSameApi) {
             }),
             "p.json:8: unknown key 'law.nothing'; expected one of: gain, order, Q, name, on");
   EXPECT_EQ(ErrorOf([] { ConfigNode::Parse("{\"a\": 1,\n \"b\": [1, 2}\n", "bad.json"); }),
-            "bad.json:2: YAML syntax error at column 12: illegal flow end");
+            "bad.json:2: YAML syntax error at column 12: did not find expected ',' or ']' (while "
+            "parsing a flow sequence from line 2, column 7)");
 }
 
 TEST(ConfigRead, LoadFileAndRelativePaths) {
@@ -337,7 +340,7 @@ TEST(ConfigRead, NulBytesAreRefusedWithLineAndColumn) {
   }
 }
 
-// Found by fuzz/fuzz_config.cpp: yaml-cpp loops forever on a ',' where the
+// Found by fuzz/fuzz_config.cpp: yaml-cpp 0.7 looped forever on a ',' where the
 // root starts or after a root flow collection or quoted scalar. Refused
 // with line and column; the same characters inside a document still parse.
 TEST(ConfigRead, CommaAfterTheRootIsASyntaxErrorNotAHang) {
@@ -416,25 +419,30 @@ TEST(ConfigRead, TextThatIsNotUtf8IsRefusedWithLineAndColumn) {
 }
 
 TEST(ConfigRead, CommaAfterARootAnchorOrAliasIsASyntaxErrorNotAHang) {
-  // Found by the configuration fuzzer: yaml-cpp 0.7 loops forever on these
-  // (an anchor named '"', then ",a"); refused with line and column.
+  // Found by the configuration fuzzer: yaml-cpp 0.7 looped forever on these
+  // (an anchor named '"', then ",a"); refused with line and column (an
+  // anchor's name is letters, digits, '-' and '_').
   EXPECT_EQ(ErrorOf([] { ConfigNode::Parse("&\",a\t", "f.yaml"); }),
-            "f.yaml:1: YAML syntax error at column 3: ',' outside a flow collection ([...] or "
-            "{...})");
+            "f.yaml:1: YAML syntax error at column 2: did not find expected alphabetic or numeric "
+            "character (while scanning an anchor from line 1, column 1)");
   EXPECT_EQ(ErrorOf([] { ConfigNode::Parse("!t , 1", "t.yaml"); }),
             "t.yaml:1: YAML syntax error at column 4: ',' outside a flow collection ([...] or "
             "{...})");
-  EXPECT_THAT(ErrorOf([] { ConfigNode::Parse("*a, 1", "a.yaml"); }),
-              ::testing::HasSubstr("a.yaml:1: YAML syntax error at column 3"));
+  EXPECT_EQ(ErrorOf([] { ConfigNode::Parse("*a, 1", "a.yaml"); }),
+            "a.yaml:1: YAML syntax error at column 1: alias '*a' names no anchor '&a' before it");
+  EXPECT_EQ(ErrorOf([] { ConfigNode::Parse("&a 1\n---\n*a\n", "a.yaml"); }),
+            "a.yaml:3: YAML syntax error at column 1: alias '*a' names no anchor '&a' before it");
   // An anchor, a plain value, a line that starts with ',' (also found by
-  // the fuzzer; without the anchor yaml-cpp reports it).
-  EXPECT_THAT(ErrorOf([] { ConfigNode::Parse("&l\tf = 0.5\n---*\n,\t", "d.yaml"); }),
-              ::testing::HasSubstr("d.yaml:3: YAML syntax error at column 1: ','"));
-  EXPECT_THAT(ErrorOf([] { ConfigNode::Parse("&\v\"&\",aa\t~\t", "v.yaml"); }),
-              ::testing::HasSubstr("v.yaml:1: YAML syntax error at column 6: ','"));
-  EXPECT_EQ(ErrorOf([] { ConfigNode::Parse("&l\tfals\t\tR\t\t*\n,\t", "p.yaml"); }),
-            "p.yaml:2: YAML syntax error at column 1: ',' outside a flow collection ([...] or "
-            "{...})");
+  // the fuzzer; yaml-cpp looped on them): valid YAML, one plain scalar
+  // folded over its lines (YAML 1.2, section 7.3.3), read as such.
+  EXPECT_EQ(ConfigNode::Parse("&l\tf = 0.5\n---*\n,\t", "d.yaml").As<std::string>(),
+            "f = 0.5 ---* ,");
+  EXPECT_EQ(ConfigNode::Parse("&l\tfals\t\tR\t\t*\n,\t", "p.yaml").As<std::string>(),
+            "fals\t\tR\t\t* ,");
+  // A vertical tab is a control character, which YAML text may not hold.
+  EXPECT_EQ(ErrorOf([] { ConfigNode::Parse("&\v\"&\",aa\t~\t", "v.yaml"); }),
+            "v.yaml:1: YAML syntax error at column 2: control characters are not allowed "
+            "(character 0x0B)");
   // A plain scalar root, a comment, a line that starts with ',' (found by
   // the fuzzer: "6l\t#\t\n,\t"); maps and flow collections with comments
   // and a scalar root without one read as before.
@@ -445,13 +453,35 @@ TEST(ConfigRead, CommaAfterARootAnchorOrAliasIsASyntaxErrorNotAHang) {
               ::testing::HasSubstr("e.yaml:3: YAML syntax error at column 3: ','"));
   EXPECT_EQ(ConfigNode::Parse("a: [1 # one\n, 2]\n", "m.yaml")["a"].As<std::vector<int>>().size(),
             2u);
-  EXPECT_THAT(ErrorOf([] { ConfigNode::Parse("a: 1 # c\n,", "n.yaml"); }),
-              ::testing::HasSubstr("n.yaml:2: YAML syntax error at column 1: end of map not found"));
+  EXPECT_EQ(ErrorOf([] { ConfigNode::Parse("a: 1 # c\n,", "n.yaml"); }),
+            "n.yaml:2: YAML syntax error at column 1: ',' outside a flow collection ([...] or "
+            "{...})");
   EXPECT_EQ(ConfigNode::Parse("x\n, y", "s.yaml").As<std::string>(), "x , y");
   // Anchors where a document may hold them still read.
   const ConfigNode root = ConfigNode::Parse("&top\nx: &v 2\ny: *v\n", "ok.yaml");
   EXPECT_EQ(root.Get<int>("y"), 2);
   EXPECT_EQ(ConfigNode::Parse("&a [1, 2]", "l.yaml").As<std::vector<int>>().size(), 2u);
+}
+
+// Found by the configuration fuzzer: yaml-cpp 0.7 looped forever on a tag
+// made of quotes and '&' before a flow map holding a quote and a ','
+// (fuzz/corpus/config/tag_flow_quote_comma.yaml). The parser is libyaml
+// now: the tag is refused where it stops being one (a tag is made of URI
+// characters, YAML 1.2 section 6.9.1), and the same map after a proper tag
+// reads as YAML says: keys 'b"' and 'c', both null.
+TEST(ConfigRead, TagBeforeAFlowMapWithAQuoteIsASyntaxErrorNotAHang) {
+  EXPECT_EQ(ErrorOf([] { ConfigNode::Parse("!\"&&\"\"a {b\", c}", "g.yaml"); }),
+            "g.yaml:1: YAML syntax error at column 2: did not find expected whitespace or line "
+            "break (while scanning a tag from line 1, column 1)");
+  const ConfigNode map = ConfigNode::Parse("!t {b\", c}", "m.yaml");
+  EXPECT_EQ(map.Keys(), (std::vector<std::string>{"b\"", "c"}));
+  EXPECT_TRUE(map["b\""].IsNull());
+  EXPECT_TRUE(map["c"].IsNull());
+  // A tag other than the non-specific '!' makes a quoted scalar plain (as
+  // before); an untagged quoted one stays a string.
+  EXPECT_EQ(ConfigNode::Parse("a: !t '3'\n", "t.yaml").Get<int>("a"), 3);
+  EXPECT_EQ(ErrorOf([] { ConfigNode::Parse("a: ! '3'\n", "t.yaml").Get<int>("a"); }),
+            "t.yaml:1: field 'a': expected an integer, got string \"3\"");
 }
 
 TEST(ConfigRead, LongUnknownKeysAreEchoedInPart) {

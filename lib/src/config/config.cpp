@@ -1,6 +1,6 @@
 #include "ilc/io/config.h"
 
-#include <yaml-cpp/yaml.h>
+#include <yaml.h>
 
 #include <algorithm>
 #include <cctype>
@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <deque>
 #include <fstream>
 #include <limits>
 #include <nlohmann/json.hpp>
@@ -21,13 +22,33 @@
 namespace ilc {
 namespace fs = std::filesystem;
 
+namespace config_tree {
+
+// One node of a parsed document, built from libyaml's events. An alias is
+// the node its anchor names (shared, so "&a [*a]" is a cycle, which
+// Validate refuses by depth).
+struct Node {
+  ConfigNode::Kind kind = ConfigNode::Kind::kNull;
+  // False for a quoted scalar without a tag ("1.5", '2'): a string even if
+  // it looks like a number. A plain or explicitly tagged one is true.
+  bool plain = true;
+  std::size_t line = 0;    // 1-based; 0 if unknown
+  std::size_t column = 0;  // 1-based, in characters
+  std::string scalar;
+  std::vector<const Node*> items;                          // a sequence's
+  std::vector<std::pair<const Node*, const Node*>> pairs;  // a map's, in order
+};
+
+}  // namespace config_tree
+
 struct ConfigNode::Document {
   std::string file;
-  fs::path directory;  // for AsPath()
+  fs::path directory;                   // for AsPath()
+  std::deque<config_tree::Node> nodes;  // every node of the document
 };
 
 struct ConfigNode::Handle {
-  YAML::Node node;
+  const config_tree::Node* node = nullptr;
 };
 
 namespace {
@@ -35,38 +56,20 @@ namespace {
 constexpr int kMaxDepth = 64;
 constexpr std::size_t kMaxNodes = 1000000;
 
-ConfigNode::Kind KindOf(const YAML::Node& node) {
-  switch (node.Type()) {
-    case YAML::NodeType::Scalar:
-      return ConfigNode::Kind::kScalar;
-    case YAML::NodeType::Sequence:
-      return ConfigNode::Kind::kSequence;
-    case YAML::NodeType::Map:
-      return ConfigNode::Kind::kMap;
-    default:
-      return ConfigNode::Kind::kNull;
-  }
-}
+using config_tree::Node;
 
-std::size_t Line1(const YAML::Mark& mark) { return static_cast<std::size_t>(mark.line) + 1; }
-std::size_t Column1(const YAML::Mark& mark) { return static_cast<std::size_t>(mark.column) + 1; }
-
-// yaml-cpp marks are 0-based; null values carry the position of the next
-// token, so callers pass the key's position for those.
-bool HasUsableMark(const YAML::Node& node) {
-  return !node.Mark().is_null() && node.Type() != YAML::NodeType::Null;
-}
+const Node kNullNode{};
 
 // A quoted scalar ("1.5", '2') is a string even if it looks like a number.
-bool IsPlain(const YAML::Node& node) { return node.Tag() != "!"; }
+bool IsPlain(const Node& node) { return node.plain; }
 
-std::string Describe(const YAML::Node& node) {
-  switch (node.Type()) {
-    case YAML::NodeType::Scalar:
-      return IsPlain(node) ? "'" + node.Scalar() + "'" : "string \"" + node.Scalar() + "\"";
-    case YAML::NodeType::Sequence:
+std::string Describe(const Node& node) {
+  switch (node.kind) {
+    case ConfigNode::Kind::kScalar:
+      return IsPlain(node) ? "'" + node.scalar + "'" : "string \"" + node.scalar + "\"";
+    case ConfigNode::Kind::kSequence:
       return "a list";
-    case YAML::NodeType::Map:
+    case ConfigNode::Kind::kMap:
       return "a map";
     default:
       return "an empty value (null)";
@@ -163,47 +166,45 @@ std::string TooLong(std::size_t length) {
 }
 
 // Structural checks the parser does not make: duplicate keys, non-scalar
-// keys, over-long keys and values, depth and size (yaml-cpp builds cyclic
-// graphs for "&a [*a]"). `path` is the node's key path, for messages.
-void Validate(const YAML::Node& node, const std::string& file, const std::string& path, int depth,
+// keys, over-long keys and values, depth and size (an alias inside its own
+// anchor, "&a [*a]", is a cycle). `path` is the node's key path, for
+// messages.
+void Validate(const Node& node, const std::string& file, const std::string& path, int depth,
               std::size_t* count) {
-  if (node.IsScalar() && node.Scalar().size() > ConfigNode::kMaxScalarLength) {
-    const std::size_t line = node.Mark().is_null() ? 0 : Line1(node.Mark());
-    throw InputError({file, line, path}, TooLong(node.Scalar().size()));
+  if (node.kind == ConfigNode::Kind::kScalar && node.scalar.size() > ConfigNode::kMaxScalarLength) {
+    throw InputError({file, node.line, path}, TooLong(node.scalar.size()));
   }
   if (++*count > kMaxNodes) {
     throw InputError({file, 0, ""}, "document has more than 1000000 nodes (recursive aliases?)");
   }
   if (depth > kMaxDepth) {
-    const std::size_t line = node.Mark().is_null() ? 0 : Line1(node.Mark());
-    throw InputError({file, line, ""}, "document nested deeper than 64 levels (recursive alias?)");
+    throw InputError({file, node.line, ""},
+                     "document nested deeper than 64 levels (recursive alias?)");
   }
-  if (node.IsMap()) {
+  if (node.kind == ConfigNode::Kind::kMap) {
     std::unordered_map<std::string, std::size_t> seen;
-    for (auto it = node.begin(); it != node.end(); ++it) {
-      const std::size_t line = Line1(it->first.Mark());
-      if (!it->first.IsScalar()) {
-        throw InputError({file, line, ""},
-                         "map keys must be plain names, got " + Describe(it->first));
+    for (const auto& [key, value] : node.pairs) {
+      const std::size_t line = key->line;
+      if (key->kind != ConfigNode::Kind::kScalar) {
+        throw InputError({file, line, ""}, "map keys must be plain names, got " + Describe(*key));
       }
-      if (it->first.Scalar().size() > ConfigNode::kMaxScalarLength) {
-        throw InputError({file, line, ""}, "a key of " + std::to_string(it->first.Scalar().size()) +
+      if (key->scalar.size() > ConfigNode::kMaxScalarLength) {
+        throw InputError({file, line, ""}, "a key of " + std::to_string(key->scalar.size()) +
                                                " characters, more than the " +
                                                std::to_string(ConfigNode::kMaxScalarLength) +
                                                " a configuration key or value may hold");
       }
-      const auto [where, inserted] = seen.emplace(it->first.Scalar(), line);
+      const auto [where, inserted] = seen.emplace(key->scalar, line);
       if (!inserted) {
-        throw InputError({file, line, ""}, "duplicate key '" + it->first.Scalar() +
-                                               "' (first at line " + std::to_string(where->second) +
-                                               ")");
+        throw InputError({file, line, ""}, "duplicate key '" + key->scalar + "' (first at line " +
+                                               std::to_string(where->second) + ")");
       }
-      Validate(it->second, file, JoinPath(path, it->first.Scalar()), depth + 1, count);
+      Validate(*value, file, JoinPath(path, key->scalar), depth + 1, count);
     }
-  } else if (node.IsSequence()) {
+  } else if (node.kind == ConfigNode::Kind::kSequence) {
     std::size_t i = 0;
-    for (const YAML::Node& element : node) {
-      Validate(element, file, path + "[" + std::to_string(i++) + "]", depth + 1, count);
+    for (const Node* element : node.items) {
+      Validate(*element, file, path + "[" + std::to_string(i++) + "]", depth + 1, count);
     }
   }
 }
@@ -211,13 +212,13 @@ void Validate(const YAML::Node& node, const std::string& file, const std::string
 }  // namespace
 
 ConfigNode::ConfigNode()
-    : document_(std::make_shared<Document>()), node_(std::make_shared<Handle>()) {}
+    : document_(std::make_shared<Document>()), node_(std::make_shared<Handle>(Handle{&kNullNode})) {}
 
 ConfigNode::ConfigNode(std::shared_ptr<const Document> document, std::shared_ptr<const Handle> node,
                        std::string path, std::size_t line, std::size_t column)
     : document_(std::move(document)),
       node_(std::move(node)),
-      kind_(KindOf(node_->node)),
+      kind_(node_->node->kind),
       path_(std::move(path)),
       line_(line),
       column_(column) {}
@@ -238,195 +239,206 @@ ConfigNode ConfigNode::LoadFile(const fs::path& path) {
 
 namespace {
 
-// yaml-cpp (0.7) loops forever on a ',' where a document's root starts or
-// after a root that is a flow collection or a quoted scalar ("[1], 2",
-// "'q', 1", ", x", "\"\"t\n,"): such text is a syntax error, refused here
-// with its line and column before yaml-cpp sees it.
-void RefuseCommaAfterRoot(const std::string& text, const std::string& file_name) {
-  std::size_t i = 0, line = 1, line_start = 0;
-  const std::size_t n = text.size();
-  const auto fail = [&] {
-    throw InputError({file_name, line, ""},
-                     "YAML syntax error at column " + std::to_string(i - line_start + 1) +
-                         ": ',' outside a flow collection ([...] or {...})");
-  };
-  const auto newline = [&] {
-    ++line;
-    line_start = i + 1;
-  };
-  // Skips blanks, line breaks, comments, directives and document markers;
-  // true if it passed a marker (another document begins).
-  const auto skip = [&] {
-    bool marker = false;
-    while (i < n) {
-      const char c = text[i];
-      const bool at_line_start = i == line_start;
-      if (c == '\n') {
-        newline();
-        ++i;
-      } else if (c == ' ' || c == '\t' || c == '\r') {
-        ++i;
-      } else if (c == '#' || (at_line_start && c == '%')) {
-        while (i < n && text[i] != '\n') ++i;
-      } else if (at_line_start && text.compare(i, 3, "---") == 0 &&
-                 (i + 3 == n || std::isspace(static_cast<unsigned char>(text[i + 3])))) {
-        i += 3;
-        marker = true;
-      } else {
-        return marker;
-      }
+// The YAML parser is libyaml (0.2.x, event API), not yaml-cpp: yaml-cpp 0.7
+// loops forever on some malformed text and on some valid text ("[1], 2",
+// "&a x\n,", a tag before a flow map with a quote and a ','), and refusing
+// those forms one at a time never ended. libyaml's parser is a state
+// machine over a bounded look-ahead (no recursion, every step consumes
+// input or ends), fuzzed in OSS-Fuzz; its events build the tree here.
+
+// Line and column (1-based, in characters) of byte `offset` of `text`.
+std::pair<std::size_t, std::size_t> LineAndColumn(const std::string& text, std::size_t offset) {
+  offset = std::min(offset, text.size());
+  std::size_t line = 1, column = 1;
+  for (std::size_t i = 0; i < offset; ++i) {
+    if (text[i] == '\n') {
+      ++line;
+      column = 1;
+    } else if ((static_cast<unsigned char>(text[i]) & 0xC0) != 0x80) {
+      ++column;  // a UTF-8 continuation byte is not a character of its own
     }
-    return marker;
-  };
-  // Moves past the quoted scalar starting at i (its quote).
-  const auto skip_quoted = [&] {
-    const char q = text[i++];
-    while (i < n) {
-      const char c = text[i];
-      if (c == '\n') newline();
-      if (q == '"' && c == '\\') {
-        i += 2;
-        continue;
-      }
-      ++i;
-      if (c == q) {
-        if (q == '\'' && i < n && text[i] == '\'') {
-          ++i;  // '' inside single quotes
-          continue;
-        }
-        return;
-      }
-    }
-  };
-  // An anchor, tag or alias token: up to a YAML blank or line break (not
-  // any isspace: "\v" is part of an anchor's name) or a flow indicator.
-  const auto skip_token = [&] {
-    ++i;
-    while (i < n && std::string_view(" \t\r\n,[]{}").find(text[i]) == std::string_view::npos) {
-      ++i;
-    }
-  };
-  while (true) {
-    skip();
-    if (i >= n) return;
-    // Node properties before the root's value ("&a", "!tag"): yaml-cpp
-    // loops on a ',' after them as well ("&\",a").
-    bool properties = false;
-    while (i < n && (text[i] == '&' || text[i] == '!')) {
-      skip_token();
-      skip();
-      properties = true;
-    }
-    if (i >= n) return;
-    const char c = text[i];
-    if (c == ',') fail();
-    if (c == '*') {
-      skip_token();  // an alias as the root: checked as a quoted root is
-    } else if (c == '[' || c == '{') {
-      int depth = 0;
-      while (i < n) {
-        const char d = text[i];
-        if (d == '"' || d == '\'') {
-          const char before = i == 0 ? ' ' : text[i - 1];
-          if (std::isspace(static_cast<unsigned char>(before)) || before == '[' ||
-              before == '{' || before == ',' || before == ':') {
-            skip_quoted();
-            continue;
-          }
-        }
-        if (d == '\n') newline();
-        ++i;
-        if (d == '[' || d == '{') ++depth;
-        if ((d == ']' || d == '}') && --depth == 0) break;
-      }
-    } else if (c == '"' || c == '\'') {
-      skip_quoted();
-    } else {
-      // A plain value after an anchor or tag, then a line that starts
-      // with ',': yaml-cpp loops as well ("&a x\n,").
-      if (properties) {
-        std::size_t at = i, at_line = line, at_line_start = line_start;
-        while ((at = text.find('\n', at)) != std::string::npos) {
-          ++at_line;
-          at_line_start = ++at;
-          while (at < n && (text[at] == ' ' || text[at] == '\t')) ++at;
-          if (at < n && text[at] == ',') {
-            throw InputError({file_name, at_line, ""},
-                             "YAML syntax error at column " + std::to_string(at - at_line_start + 1) +
-                                 ": ',' outside a flow collection ([...] or {...})");
-          }
-          if (text.compare(at_line_start, 3, "---") == 0 &&
-              (at_line_start + 3 == n ||
-               std::isspace(static_cast<unsigned char>(text[at_line_start + 3])))) {
-            break;  // the next document
-          }
-        }
-      }
-      // A plain scalar as the root (no mapping or sequence on its first
-      // line), a comment, then a line that starts with ',': yaml-cpp loops
-      // too ("x #c\n,", "x\n#c\n,"). A comment ends a plain scalar, so
-      // the ',' would start a node in block context: a syntax error.
-      if (!properties && c != '-' && c != '?') {
-        const std::size_t eol = std::min(text.find('\n', i), n);
-        const std::string_view first(text.data() + i, eol - i);
-        bool mapping = false;
-        for (std::size_t k = 0; k < first.size() && first[k] != '#'; ++k) {
-          if (first[k] == ':' && (k + 1 == first.size() || first[k + 1] == ' ' ||
-                                  first[k + 1] == '\t' || first[k + 1] == '\r')) {
-            mapping = true;
-          }
-        }
-        bool comment = false;
-        std::size_t at = i, at_line = line, at_line_start = line_start;
-        while (!mapping && at < n) {
-          const std::size_t line_end = std::min(text.find('\n', at), n);
-          for (std::size_t k = at; k < line_end; ++k) {
-            if (text[k] == '#' && (k == at_line_start || text[k - 1] == ' ' || text[k - 1] == '\t')) {
-              comment = true;
-              break;
-            }
-          }
-          if (line_end >= n) break;
-          at = line_end + 1;
-          ++at_line;
-          at_line_start = at;
-          std::size_t first_char = at;
-          while (first_char < n && (text[first_char] == ' ' || text[first_char] == '\t')) ++first_char;
-          if (text.compare(at_line_start, 3, "---") == 0) break;  // the next document
-          if (comment && first_char < n && text[first_char] == ',') {
-            throw InputError({file_name, at_line, ""},
-                             "YAML syntax error at column " +
-                                 std::to_string(first_char - at_line_start + 1) +
-                                 ": ',' outside a flow collection ([...] or {...})");
-          }
-        }
-      }
-      // A block or plain root: yaml-cpp handles it; the next document, if
-      // any, starts after a line "---".
-      std::size_t next = text.find("\n---", i);
-      while (next != std::string::npos && next + 4 < n &&
-             !std::isspace(static_cast<unsigned char>(text[next + 4]))) {
-        next = text.find("\n---", next + 1);
-      }
-      if (next == std::string::npos) return;
-      line += static_cast<std::size_t>(std::count(text.begin() + static_cast<std::ptrdiff_t>(i),
-                                                  text.begin() + static_cast<std::ptrdiff_t>(next),
-                                                  '\n'));
-      i = next;  // at the line break before the marker
-      continue;
-    }
-    const std::size_t root_line = line;
-    const bool another = skip();
-    if (i >= n) return;
-    if (text[i] == ',') fail();
-    if (another) continue;
-    // Only a ':' on the same line (the root is a mapping's first key) may
-    // follow a flow or quoted root; yaml-cpp loops on some other text.
-    if (text[i] == ':' && line == root_line) return;
-    throw InputError({file_name, line, ""},
-                     "YAML syntax error at column " + std::to_string(i - line_start + 1) +
-                         ": text after the document's value");
   }
+  return {line, column};
+}
+
+// Byte offset of 1-based `line` and `column` (in characters) in `text`.
+std::size_t OffsetOf(const std::string& text, std::size_t line, std::size_t column) {
+  std::size_t i = 0;
+  for (std::size_t l = 1; l < line && i < text.size(); ++i) {
+    if (text[i] == '\n') ++l;
+  }
+  for (std::size_t c = 1; c < column && i < text.size(); ++c) {
+    ++i;
+    while (i < text.size() && (static_cast<unsigned char>(text[i]) & 0xC0) == 0x80) ++i;
+  }
+  return i;
+}
+
+[[noreturn]] void ThrowSyntaxError(const yaml_parser_t& parser, const std::string& text,
+                                   const std::string& file_name) {
+  const std::string problem = parser.problem != nullptr ? parser.problem : "invalid YAML";
+  if (parser.error == YAML_MEMORY_ERROR) {
+    throw InputError({file_name, 0, ""}, "YAML syntax error: the document does not fit in memory");
+  }
+  if (parser.error == YAML_READER_ERROR) {
+    const auto [line, column] = LineAndColumn(text, parser.problem_offset);
+    std::string detail;
+    if (parser.problem_value >= 0) {
+      char hex[32];
+      std::snprintf(hex, sizeof hex, " (character 0x%02X)", parser.problem_value);
+      detail = hex;
+    }
+    throw InputError({file_name, line, ""},
+                     "YAML syntax error at column " + std::to_string(column) + ": " + problem + detail);
+  }
+  const std::size_t line = parser.problem_mark.line + 1;
+  const std::size_t column = parser.problem_mark.column + 1;
+  // libyaml's words for a second value after the document's root.
+  std::string message = problem == "did not find expected <document start>"
+                            ? "text after the document's value"
+                            : problem;
+  // A ',' the parser stopped at outside any flow collection: said so.
+  const bool in_flow =
+      parser.context != nullptr && std::string_view(parser.context).find("flow") != std::string_view::npos;
+  const std::size_t at = OffsetOf(text, line, column);
+  const bool comma = parser.error == YAML_PARSER_ERROR && !in_flow && at < text.size() &&
+                     text[at] == ',';
+  if (comma) {
+    message = "',' outside a flow collection ([...] or {...})";
+  } else if (parser.context != nullptr &&
+             (parser.context_mark.line != parser.problem_mark.line ||
+              parser.context_mark.column != parser.problem_mark.column)) {
+    message += " (" + std::string(parser.context) + " from line " +
+               std::to_string(parser.context_mark.line + 1) + ", column " +
+               std::to_string(parser.context_mark.column + 1) + ")";
+  }
+  throw InputError({file_name, line, ""},
+                   "YAML syntax error at column " + std::to_string(column) + ": " + message);
+}
+
+// Parses `text` with libyaml into `nodes`; returns the first document's
+// root (nullptr if the text holds none) and the number of documents.
+std::pair<const Node*, std::size_t> BuildTree(const std::string& text, const std::string& file_name,
+                                              std::deque<Node>* nodes) {
+  yaml_parser_t parser;
+  if (yaml_parser_initialize(&parser) == 0) {
+    throw InputError({file_name, 0, ""}, "YAML syntax error: the parser could not start");
+  }
+  yaml_event_t event;
+  bool event_live = false;
+  struct Cleanup {
+    yaml_parser_t* parser;
+    yaml_event_t* event;
+    bool* event_live;
+    ~Cleanup() {
+      if (*event_live) yaml_event_delete(event);
+      yaml_parser_delete(parser);
+    }
+  } cleanup{&parser, &event, &event_live};
+  yaml_parser_set_input_string(&parser, reinterpret_cast<const unsigned char*>(text.data()),
+                               text.size());
+  yaml_parser_set_encoding(&parser, YAML_UTF8_ENCODING);
+
+  struct Open {
+    Node* node;
+    const Node* key;  // a map's key waiting for its value
+  };
+  std::vector<Open> open;
+  std::unordered_map<std::string, Node*> anchors;
+  const Node* root = nullptr;
+  std::size_t documents = 0;
+  const auto make = [&](ConfigNode::Kind kind, const yaml_mark_t& mark,
+                        const yaml_char_t* anchor) {
+    Node& node = nodes->emplace_back();
+    node.kind = kind;
+    node.line = mark.line + 1;
+    node.column = mark.column + 1;
+    if (anchor != nullptr) anchors[reinterpret_cast<const char*>(anchor)] = &node;
+    return &node;
+  };
+  const auto add = [&](const Node* node) {
+    if (open.empty()) {
+      if (documents == 1) root = node;
+      return;
+    }
+    Open& parent = open.back();
+    if (parent.node->kind == ConfigNode::Kind::kSequence) {
+      parent.node->items.push_back(node);
+    } else if (parent.key == nullptr) {
+      parent.key = node;
+    } else {
+      parent.node->pairs.emplace_back(parent.key, node);
+      parent.key = nullptr;
+    }
+  };
+  for (bool done = false; !done;) {
+    if (yaml_parser_parse(&parser, &event) == 0) ThrowSyntaxError(parser, text, file_name);
+    event_live = true;
+    switch (event.type) {
+      case YAML_STREAM_END_EVENT:
+        done = true;
+        break;
+      case YAML_DOCUMENT_START_EVENT:
+        ++documents;
+        anchors.clear();  // anchors do not reach into the next document
+        break;
+      case YAML_ALIAS_EVENT: {
+        const std::string name = reinterpret_cast<const char*>(event.data.alias.anchor);
+        const auto it = anchors.find(name);
+        if (it == anchors.end()) {
+          throw InputError({file_name, event.start_mark.line + 1, ""},
+                           "YAML syntax error at column " +
+                               std::to_string(event.start_mark.column + 1) + ": alias '*" + name +
+                               "' names no anchor '&" + name + "' before it");
+        }
+        add(it->second);
+        break;
+      }
+      case YAML_SCALAR_EVENT: {
+        const auto& scalar = event.data.scalar;
+        const std::string value(reinterpret_cast<const char*>(scalar.value), scalar.length);
+        const bool plain_style = scalar.style == YAML_PLAIN_SCALAR_STYLE;
+        // Untagged plain "", "~" and null are null (YAML 1.2 core schema).
+        const bool null = plain_style && scalar.tag == nullptr &&
+                          (value.empty() || value == "~" || value == "null" || value == "Null" ||
+                           value == "NULL");
+        Node* node =
+            make(null ? ConfigNode::Kind::kNull : ConfigNode::Kind::kScalar, event.start_mark,
+                 scalar.anchor);
+        if (!null) node->scalar = value;
+        // An explicit tag other than the non-specific "!" makes a quoted
+        // scalar plain, as yaml-cpp's Tag() != "!" did.
+        node->plain = scalar.tag != nullptr
+                          ? std::string_view(reinterpret_cast<const char*>(scalar.tag)) != "!"
+                          : plain_style;
+        add(node);
+        break;
+      }
+      case YAML_SEQUENCE_START_EVENT: {
+        Node* node = make(ConfigNode::Kind::kSequence, event.start_mark,
+                          event.data.sequence_start.anchor);
+        add(node);
+        open.push_back({node, nullptr});
+        break;
+      }
+      case YAML_MAPPING_START_EVENT: {
+        Node* node =
+            make(ConfigNode::Kind::kMap, event.start_mark, event.data.mapping_start.anchor);
+        add(node);
+        open.push_back({node, nullptr});
+        break;
+      }
+      case YAML_SEQUENCE_END_EVENT:
+      case YAML_MAPPING_END_EVENT:
+        if (!open.empty()) open.pop_back();
+        break;
+      default:
+        break;
+    }
+    yaml_event_delete(&event);
+    event_live = false;
+  }
+  return {root, documents};
 }
 
 // YAML text is Unicode (YAML 1.2, section 5.2; UTF-8 here): a byte that is
@@ -480,7 +492,7 @@ void RefuseInvalidUtf8(const std::string& text, const std::string& file_name) {
 
 // A run of more than kMaxScalarLength characters without a line break or
 // a ',' can only be one key or value (a name, a quoted string) that Validate
-// would refuse after yaml-cpp spent about 80 ms per MB on it: refused here,
+// would refuse after the parser had read and copied all of it: refused here,
 // with its line and the key in front of it on that line.
 void RefuseOverlongRuns(const std::string& text, const std::string& file_name) {
   const std::size_t limit = ConfigNode::kMaxScalarLength;
@@ -543,44 +555,35 @@ ConfigNode ConfigNode::Parse(const std::string& text, const std::string& file_na
   }
   RefuseInvalidUtf8(text, file_name);
   RefuseOverlongRuns(text, file_name);
-  RefuseCommaAfterRoot(text, file_name);
-  std::vector<YAML::Node> documents;
-  try {
-    documents = YAML::LoadAll(text);
-  } catch (const YAML::Exception& e) {
-    const std::size_t line = e.mark.is_null() ? 0 : Line1(e.mark);
-    const std::string column =
-        e.mark.is_null() ? "" : " at column " + std::to_string(Column1(e.mark));
-    throw InputError({file_name, line, ""}, "YAML syntax error" + column + ": " + e.msg);
-  }
-  if (documents.size() > 1) {
-    throw InputError({file_name, 0, ""}, "expected one YAML document, found " +
-                                             std::to_string(documents.size()) +
-                                             " (separated by '---')");
-  }
-  auto handle = std::make_shared<Handle>();
-  if (!documents.empty()) handle->node = documents.front();
-  std::size_t count = 0;
-  Validate(handle->node, file_name, "", 0, &count);
   auto document = std::make_shared<Document>();
   document->file = file_name;
   document->directory = fs::path(file_name).parent_path();
-  const YAML::Node& root = handle->node;
-  const std::size_t line = HasUsableMark(root) ? Line1(root.Mark()) : 1;
-  const std::size_t column = HasUsableMark(root) ? Column1(root.Mark()) : 1;
+  const auto [root, documents] = BuildTree(text, file_name, &document->nodes);
+  if (documents > 1) {
+    throw InputError({file_name, 0, ""}, "expected one YAML document, found " +
+                                             std::to_string(documents) + " (separated by '---')");
+  }
+  auto handle = std::make_shared<Handle>(Handle{root != nullptr ? root : &kNullNode});
+  std::size_t count = 0;
+  Validate(*handle->node, file_name, "", 0, &count);
+  // A null carries no position of its own: the key's (or line 1) is used.
+  const bool usable = handle->node->kind != Kind::kNull;
+  const std::size_t line = usable ? handle->node->line : 1;
+  const std::size_t column = usable ? handle->node->column : 1;
   return ConfigNode(std::move(document), std::move(handle), "", line, column);
 }
 
 ConfigNode ConfigNode::Child(const Handle& child, std::string path, std::size_t fallback_line,
                              std::size_t fallback_column) const {
-  const YAML::Node& n = child.node;
-  const bool usable = HasUsableMark(n);
+  const Node& n = *child.node;
+  const bool usable = n.kind != Kind::kNull && n.line > 0;
   return ConfigNode(document_, std::make_shared<Handle>(child), std::move(path),
-                    usable ? Line1(n.Mark()) : fallback_line,
-                    usable ? Column1(n.Mark()) : fallback_column);
+                    usable ? n.line : fallback_line, usable ? n.column : fallback_column);
 }
 
-std::size_t ConfigNode::size() const { return (IsMap() || IsSequence()) ? node_->node.size() : 0; }
+std::size_t ConfigNode::size() const {
+  return IsMap() ? node_->node->pairs.size() : IsSequence() ? node_->node->items.size() : 0;
+}
 
 const std::string& ConfigNode::file() const { return document_->file; }
 
@@ -591,11 +594,11 @@ InputError ConfigNode::Error(const std::string& message) const {
 }
 
 void ConfigNode::ThrowExpected(const std::string& what) const {
-  throw Error("expected " + what + ", got " + Describe(node_->node));
+  throw Error("expected " + what + ", got " + Describe(*node_->node));
 }
 
 void ConfigNode::ThrowOutOfRange(const std::string& condition) const {
-  throw Error(condition + ", got " + node_->node.Scalar());
+  throw Error(condition + ", got " + node_->node->scalar);
 }
 
 std::string ConfigNode::RangeText(double lo, double hi) {
@@ -609,12 +612,12 @@ std::string ConfigNode::RangeText(int lo, int hi) {
   return "must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
 }
 
-const std::string& ConfigNode::Scalar() const { return node_->node.Scalar(); }
+const std::string& ConfigNode::Scalar() const { return node_->node->scalar; }
 
 bool ConfigNode::Has(const std::string& key) const {
   if (!IsMap()) return false;
-  for (auto it = node_->node.begin(); it != node_->node.end(); ++it) {
-    if (it->first.Scalar() == key) return true;
+  for (const auto& pair : node_->node->pairs) {
+    if (pair.first->scalar == key) return true;
   }
   return false;
 }
@@ -624,11 +627,8 @@ ConfigNode ConfigNode::operator[](const std::string& key) const {
     if (path_.empty()) ThrowExpected("a map of key: value pairs");
     ThrowExpected("a map of key: value pairs (looking for key '" + key + "')");
   }
-  for (auto it = node_->node.begin(); it != node_->node.end(); ++it) {
-    if (it->first.Scalar() == key) {
-      return Child(Handle{it->second}, JoinPath(path_, key), Line1(it->first.Mark()),
-                   Column1(it->first.Mark()));
-    }
+  for (const auto& [k, value] : node_->node->pairs) {
+    if (k->scalar == key) return Child(Handle{value}, JoinPath(path_, key), k->line, k->column);
   }
   throw InputError({document_->file, line_, ""},
                    "missing required key '" + JoinPath(path_, key) + "'");
@@ -637,10 +637,8 @@ ConfigNode ConfigNode::operator[](const std::string& key) const {
 std::vector<std::string> ConfigNode::Keys() const {
   if (!IsMap()) ThrowExpected("a map of key: value pairs");
   std::vector<std::string> keys;
-  keys.reserve(node_->node.size());
-  for (auto it = node_->node.begin(); it != node_->node.end(); ++it) {
-    keys.push_back(it->first.Scalar());
-  }
+  keys.reserve(node_->node->pairs.size());
+  for (const auto& pair : node_->node->pairs) keys.push_back(pair.first->scalar);
   return keys;
 }
 
@@ -650,8 +648,8 @@ void ConfigNode::RequireOnlyKeys(std::initializer_list<std::string_view> allowed
 
 void ConfigNode::RequireOnlyKeys(const std::vector<std::string>& allowed) const {
   if (!IsMap()) ThrowExpected("a map of key: value pairs");
-  for (auto it = node_->node.begin(); it != node_->node.end(); ++it) {
-    const std::string& key = it->first.Scalar();
+  for (const auto& pair : node_->node->pairs) {
+    const std::string& key = pair.first->scalar;
     if (std::find(allowed.begin(), allowed.end(), key) != allowed.end()) continue;
     std::string hint;
     std::size_t best = std::numeric_limits<std::size_t>::max();
@@ -669,7 +667,7 @@ void ConfigNode::RequireOnlyKeys(const std::vector<std::string>& allowed) const 
       shown = shown.substr(0, 60) + "... (" + std::to_string(shown.size()) + " characters)";
     }
     throw InputError(
-        {document_->file, Line1(it->first.Mark()), ""},
+        {document_->file, pair.first->line, ""},
         "unknown key '" + shown + "'" + hint +
             (names.empty() ? "; this map takes no keys" : "; expected one of: " + JoinList(names)));
   }
@@ -677,19 +675,20 @@ void ConfigNode::RequireOnlyKeys(const std::vector<std::string>& allowed) const 
 
 ConfigNode ConfigNode::Element(std::size_t i) const {
   if (!IsSequence()) ThrowExpected("a list");
-  if (i >= node_->node.size()) {
+  const std::vector<const Node*>& items = node_->node->items;
+  if (i >= items.size()) {
     throw Error("expected at least " + std::to_string(i + 1) + " elements, got " +
-                std::to_string(node_->node.size()));
+                std::to_string(items.size()));
   }
-  return Child(Handle{node_->node[i]}, path_ + "[" + std::to_string(i) + "]", line_, column_);
+  return Child(Handle{items[i]}, path_ + "[" + std::to_string(i) + "]", line_, column_);
 }
 
 std::vector<ConfigNode> ConfigNode::Elements() const {
   if (!IsSequence()) ThrowExpected("a list");
   std::vector<ConfigNode> out;
-  out.reserve(node_->node.size());
+  out.reserve(node_->node->items.size());
   std::size_t i = 0;
-  for (const YAML::Node& element : node_->node) {
+  for (const Node* element : node_->node->items) {
     out.push_back(Child(Handle{element}, path_ + "[" + std::to_string(i) + "]", line_, column_));
     ++i;
   }
@@ -699,7 +698,7 @@ std::vector<ConfigNode> ConfigNode::Elements() const {
 template <>
 double ConfigNode::As<double>() const {
   double value = 0.0;
-  if (!IsScalar() || !IsPlain(node_->node) || !ParseDouble(Scalar(), &value)) {
+  if (!IsScalar() || !IsPlain(*node_->node) || !ParseDouble(Scalar(), &value)) {
     ThrowExpected("a number");
   }
   return value;
@@ -708,7 +707,7 @@ double ConfigNode::As<double>() const {
 template <>
 int ConfigNode::As<int>() const {
   int value = 0;
-  if (!IsScalar() || !IsPlain(node_->node) || !ParseInt(Scalar(), &value)) {
+  if (!IsScalar() || !IsPlain(*node_->node) || !ParseInt(Scalar(), &value)) {
     ThrowExpected("an integer");
   }
   return value;
@@ -717,7 +716,7 @@ int ConfigNode::As<int>() const {
 template <>
 bool ConfigNode::As<bool>() const {
   bool value = false;
-  if (!IsScalar() || !IsPlain(node_->node) || !ParseBool(Scalar(), &value)) {
+  if (!IsScalar() || !IsPlain(*node_->node) || !ParseBool(Scalar(), &value)) {
     ThrowExpected("true or false");
   }
   return value;
@@ -774,7 +773,7 @@ Eigen::MatrixXd ConfigNode::As<Eigen::MatrixXd>() const {
   for (std::size_t i = 0; i < rows.size(); ++i) {
     if (!rows[i].IsSequence()) {
       throw rows[i].Error("expected a matrix row as a list of numbers, got " +
-                          Describe(rows[i].node_->node) +
+                          Describe(*rows[i].node_->node) +
                           " (write a matrix as a list of rows, e.g. [[1, 0], [0, 1]])");
     }
     const std::vector<double> row = ListOf<double>(rows[i], "numbers");
@@ -816,7 +815,7 @@ nlohmann::json ConfigNode::ToJson() const {
     case Kind::kNull:
       return nullptr;
     case Kind::kScalar: {
-      if (!IsPlain(node_->node)) return Scalar();
+      if (!IsPlain(*node_->node)) return Scalar();
       int i = 0;
       double d = 0.0;
       bool b = false;
