@@ -52,6 +52,7 @@ file(GLOB fuzz_workflow_sources CONFIGURE_DEPENDS
 file(GLOB fuzz_core_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/lib/src/core/*.cpp)
 list(REMOVE_ITEM fuzz_core_sources ${PROJECT_SOURCE_DIR}/lib/src/core/errors.cpp)
 add_library(ilc_fuzz_workflows STATIC ${fuzz_workflow_sources} ${fuzz_core_sources}
+  robot_simulate_unused.cpp
   ${PROJECT_SOURCE_DIR}/studies/src/lti_sandbox.cpp
   ${PROJECT_SOURCE_DIR}/studies/src/design_config.cpp
   ${PROJECT_SOURCE_DIR}/studies/src/trial_loop.cpp
