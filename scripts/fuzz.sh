@@ -2,19 +2,24 @@
 # Builds the libFuzzer harnesses (fuzz/) with clang++ under ASan/UBSan in
 # their own build folder and runs each for a short time on a copy of its
 # committed seed corpus (fuzz/corpus/<harness>/).
-#   scripts/fuzz.sh [SECONDS_PER_HARNESS]   (default 20; 3 harnesses)
-#   ILC_FUZZ_HARNESSES="sandbox_config design_config identify_config" \
-#     scripts/fuzz.sh 20    (the commands' configuration validation: these
-#                            build the design and identification sources
-#                            instrumented, several minutes on 2 cores)
-# Exits non-zero if a harness finds a crash, a sanitizer report or
-# a hang (a hang inside yaml-cpp is reported as a warning, see below); the
-# input that caused it is left in build-fuzz/artifacts/.
+#   scripts/fuzz.sh [SECONDS_PER_HARNESS]   (default 20; 6 harnesses)
+#   ILC_FUZZ_HARNESSES="config log_csv" scripts/fuzz.sh 60   (some of them)
+# The harnesses: the CSV and .mat log readers, the YAML/JSON configuration
+# parser, and the configuration validation of `ilc lti` (sandbox_config),
+# `ilc update` (design_config) and `ilc identify` (identify_config); the
+# last three build the design and identification sources instrumented
+# (several minutes on 2 cores the first time, ccache afterwards).
+# Exits non-zero if a harness finds a crash, a sanitizer report (memory
+# error, undefined behaviour, leak), an input that runs out of memory or a
+# hang (an input running longer than 10 s); the input is left in
+# build-fuzz/artifacts/. A table of executions, corpus size and findings
+# per harness closes the output and is kept in build-fuzz/fuzz-summary.txt.
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 seconds=${1:-20}
 build_dir=$root/build-fuzz
-read -r -a harnesses <<< "${ILC_FUZZ_HARNESSES:-log_csv log_mat config}"
+read -r -a harnesses <<< \
+  "${ILC_FUZZ_HARNESSES:-log_csv log_mat config sandbox_config design_config identify_config}"
 launcher=()
 if command -v ccache >/dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
 
@@ -25,7 +30,9 @@ cmake -S "$root" -B "$build_dir" -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE
 targets=()
 for h in "${harnesses[@]}"; do targets+=("fuzz_$h"); done
 echo "fuzz: building ${targets[*]}"
+build_start=$SECONDS
 cmake --build "$build_dir" -j"$(nproc)" --target "${targets[@]}"
+build_seconds=$((SECONDS - build_start))
 
 # Leaks on, but for what matio itself loses inside Mat_VarReadNext on a
 # damaged file (fuzz/lsan.supp).
@@ -34,29 +41,52 @@ export LSAN_OPTIONS=suppressions=$root/fuzz/lsan.supp:print_suppressions=0
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 mkdir -p "$build_dir/artifacts"
 status=0
+summary=$build_dir/fuzz-summary.txt
+{
+  printf '%-16s %7s %11s %8s %7s %7s %5s %7s %5s  %s\n' harness seconds executions "exec/s" \
+    corpus crashes hangs leaks oom result
+} > "$summary"
+fuzz_start=$SECONDS
 for h in "${harnesses[@]}"; do
   corpus=$build_dir/corpus/$h
+  log=$build_dir/$h.log
   rm -rf "$corpus"
   mkdir -p "$corpus"
   cp "$root/fuzz/corpus/$h"/* "$corpus"/
   echo "fuzz: $h for $seconds s"
+  start=$SECONDS
+  result=ok
   if ! "$build_dir/fuzz/fuzz_$h" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
       -max_len=65536 -print_final_stats=1 -artifact_prefix="$build_dir/artifacts/${h}_" \
-      "$corpus" > "$build_dir/$h.log" 2>&1; then
-    if [ "$h" = config ] && grep -q "ERROR: libFuzzer: timeout" "$build_dir/$h.log"; then
-      # yaml-cpp 0.7 loops forever on some malformed flow text ("[1], 2",
-      # "&\",a", unclosed collections); ConfigNode::Parse refuses the forms
-      # found so far, others may remain. Reported, not failed, until the parser is
-      # replaced or guarded.
-      echo "fuzz: $h WARNING: a hang inside yaml-cpp; input in $build_dir/artifacts/"
-      grep -E "Test unit written|Base64" "$build_dir/$h.log" | sed "s/^/fuzz: $h /"
-    else
-      echo "fuzz: $h FAILED; see $build_dir/$h.log and $build_dir/artifacts/"
-      tail -40 "$build_dir/$h.log"
-      status=1
-    fi
-  else
-    grep -E "stat::number_of_executed_units|stat::peak_rss_mb" "$build_dir/$h.log" | sed "s/^/fuzz: $h /"
+      "$corpus" > "$log" 2>&1; then
+    result=FAILED
+    status=1
+  fi
+  elapsed=$((SECONDS - start))
+  # libFuzzer stops at its first finding: at most one of these is 1.
+  crashes=0 hangs=0 leaks=0 oom=0
+  if grep -q "ERROR: libFuzzer: timeout" "$log"; then
+    hangs=1
+  elif grep -q "ERROR: LeakSanitizer" "$log"; then
+    leaks=1
+  elif grep -qE "ERROR: libFuzzer: (out-of-memory|malloc limit)" "$log"; then
+    oom=1
+  elif [ "$result" = FAILED ]; then
+    crashes=1  # a sanitizer report (memory error, undefined behaviour) or a signal
+  fi
+  executions=$(grep -oE "stat::number_of_executed_units: *[0-9]+" "$log" | grep -oE "[0-9]+$" || true)
+  rate=$(grep -oE "stat::average_exec_per_sec: *[0-9]+" "$log" | grep -oE "[0-9]+$" || true)
+  size=$(find "$corpus" -type f | wc -l)
+  printf '%-16s %7s %11s %8s %7s %7s %5s %7s %5s  %s\n' "$h" "$elapsed" "${executions:-?}" \
+    "${rate:-?}" "$size" "$crashes" "$hangs" "$leaks" "$oom" "$result" >> "$summary"
+  if [ "$result" = FAILED ]; then
+    echo "fuzz: $h FAILED; see $log and $build_dir/artifacts/"
+    grep -E "ERROR:|SUMMARY:|runtime error:|Test unit written|Base64" "$log" | head -20 |
+      sed "s/^/fuzz: $h /"
+    tail -40 "$log"
   fi
 done
+echo "built in $build_seconds s; fuzzed ${#harnesses[@]} harnesses in $((SECONDS - fuzz_start)) s" \
+  >> "$summary"
+sed 's/^/fuzz: /' "$summary"
 exit $status

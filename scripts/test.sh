@@ -1,14 +1,15 @@
 #!/usr/bin/env bash
-# Installs what is missing, builds, runs the fuzzers for 20 s each under
-# ASan/UBSan (scripts/fuzz.sh), then the whole test suite (CTest), whose
-# summary line closes the output.
+# Installs what is missing, builds, runs the six fuzzers for 20 s each
+# under ASan/UBSan (scripts/fuzz.sh: 120 s of fuzzing, its table of
+# executions and findings per harness), then the whole test suite (CTest),
+# whose summary line closes the output.
 #   scripts/test.sh [--sanitize]
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build_dir=$(bash "$root/scripts/build.sh" "$@" | tail -1)
 export OPENBLAS_NUM_THREADS=1
 
-# The fuzzers (clang++, libFuzzer): 3 harnesses x 20 s.
+# The fuzzers (clang++, libFuzzer): 6 harnesses x 20 s.
 bash "$root/scripts/fuzz.sh" 20
 
 if [ "${1:-}" = "--sanitize" ]; then
