@@ -240,11 +240,14 @@ ConfigNode ConfigNode::LoadFile(const fs::path& path) {
 namespace {
 
 // The YAML parser is libyaml (0.2.x, event API), not yaml-cpp: yaml-cpp 0.7
-// loops forever on some malformed text and on some valid text ("[1], 2",
-// "&a x\n,", a tag before a flow map with a quote and a ','), and refusing
-// those forms one at a time never ended. libyaml's parser is a state
-// machine over a bounded look-ahead (no recursion, every step consumes
-// input or ends), fuzzed in OSS-Fuzz; its events build the tree here.
+// loops forever on some malformed text ("[1], 2", a tag of quotes before a
+// flow map holding a quote and a ',') and on some valid text ("&a x\n,",
+// one plain scalar), and refusing such forms one at a time before it never
+// ended. libyaml's parser is a state machine without recursion, fuzzed in
+// OSS-Fuzz for years; its events build the tree here (yaml-cpp only writes,
+// config_write.cpp). Every input that made yaml-cpp loop (fuzz/corpus/config,
+// tests/core/config_read_test.cpp) is refused by libyaml or reads as YAML
+// says it should.
 
 // Line and column (1-based, in characters) of byte `offset` of `text`.
 std::pair<std::size_t, std::size_t> LineAndColumn(const std::string& text, std::size_t offset) {
