@@ -435,6 +435,21 @@ TEST(LtiZeros, SisoWithHighRelativeDegree) {
   EXPECT_EQ(RelativeDegree(delay), 4);
 }
 
+// Found by the learning-design fuzzer (fuzz/corpus/design_config/
+// joint_stiff_zeros.yaml: a joint so stiff that B is numerically zero next
+// to A). B = C = D = 0: the reductions leave no outputs, G(s) = 0 has no
+// finite zeros, and no SVD of the empty [C D] is taken (it read past it).
+TEST(LtiZeros, NoCouplingLeavesNoOutputsAndNoFiniteZeros) {
+  StateSpace s;
+  s.A = (Eigen::MatrixXd(2, 2) << 2.0, 0.0, 1.0, 0.5).finished();
+  s.B = Eigen::MatrixXd::Zero(2, 1);
+  s.C = Eigen::MatrixXd::Zero(1, 2);
+  s.D = Eigen::MatrixXd::Zero(1, 1);
+  EXPECT_EQ(Zeros(s).size(), 0);
+  s.sample_time = 0.002;
+  EXPECT_EQ(Zeros(s).size(), 0);
+}
+
 TEST(LtiZeros, SquareMimoWithoutFeedthroughSatisfiesRosenbrockRankDrop) {
   // D = 0 and C B invertible: exactly n - m finite zeros.
   StateSpace s = Mimo();

@@ -107,6 +107,9 @@ Eigen::VectorXcd Zeros(const StateSpace& sys) {
 
   // Column compression [C D] W = [0 Df]; the finite zeros are the
   // eigenvalues of the regular pencil (([A B] W)_11, ([I 0] W)_11).
+  // No outputs left ([C D] of zero rows, e.g. B = C = D = 0): rank 0, so
+  // no finite zeros (and no SVD of an empty matrix, which reads past it).
+  if (t.C.rows() == 0) return Eigen::VectorXcd();
   Eigen::MatrixXd CD(t.C.rows(), nf + mf);
   CD << t.C, t.D;
   const Eigen::JacobiSVD<Eigen::MatrixXd> svd(CD, Eigen::ComputeFullV);
