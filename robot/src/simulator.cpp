@@ -5,8 +5,10 @@
 #include <chrono>
 #include <cmath>
 #include <random>
+#include <sstream>
 
 #include "ilc/core/errors.h"
+#include "ilc/core/run_errors.h"
 #include "ilc/robot/drives.h"
 #include "ilc/robot/plant.h"
 #include "ilc/robot/vibration.h"
@@ -21,6 +23,46 @@ bool Fail(std::string* why, const std::string& message) {
 }
 
 bool PositiveFinite(double v) { return std::isfinite(v) && v > 0.0; }
+
+// Above this any state (m, rad, m/s, rad/s, motor rad) has left the robot's
+// range long before it overflows: the integration is unstable.
+constexpr double kDivergedState = 1e12;
+
+// RK4 is stable for an undamped mode while omega h <= 2 sqrt(2).
+constexpr double kRk4StabilityLimit = 2.8;
+
+// The message of a simulation that diverged at time t (s): names the drive
+// whose fastest mode the step h (s) cannot integrate, if there is one.
+std::string DivergenceMessage(const RobotParameters& parameters, const RobotModel& plant,
+                              const Vector8& q0, double t, double h, const std::string& cause) {
+  std::ostringstream os;
+  os.precision(3);
+  os << "the simulation diverged at t = " << t << " s (" << cause << ")";
+  RobotData data;
+  ComputeMassMatrix(plant, q0, data);
+  const double limit_hz = kRk4StabilityLimit / (2.0 * M_PI * h);
+  int fastest = -1;
+  double fastest_hz = 0.0;
+  for (int j = 0; j < kNumJoints; ++j) {
+    const int c = kJointCoordinate[static_cast<std::size_t>(j)];
+    const double f = TwoStageFastestModeHz(parameters.drives[static_cast<std::size_t>(j)],
+                                           std::max(data.M(c, c), 1e-300));
+    if (std::isfinite(f) && f > fastest_hz) {
+      fastest_hz = f;
+      fastest = j;
+    }
+  }
+  if (fastest >= 0 && fastest_hz > limit_hz) {
+    os << ": the fastest mode of drives.joint" << fastest + 1 << ", " << fastest_hz
+       << " Hz (from its jm_kgm2, ji_kgm2, kr1_nm_per_rad, kr2 and gear ratios), is above the "
+       << limit_hz << " Hz that the integration step of " << h * 1e3
+       << " ms resolves; check those values in the robot parameter file";
+  } else {
+    os << "; check the robot parameter file: an inertia far below or a stiffness far above the "
+          "shipped file's values makes the plant too fast for the simulation";
+  }
+  return os.str();
+}
 
 // Adds tau_r = P_mu_hat^-1 r_q (file comment of simulator.h) to tau_ff:
 // the motor torque that moves the nominal equivalent drive's motor along
@@ -450,7 +492,18 @@ SimulationResult Simulate(const RobotParameters& parameters, const Reference& re
     }
     r.motor_torque.row(k) = u.transpose();
     if (k + 1 < n) {
-      for (int s = 0; s < options.integration.substeps; ++s) StepRk4(plant, u, h, x, w);
+      const double t_k = T * static_cast<double>(k);
+      try {
+        for (int s = 0; s < options.integration.substeps; ++s) StepRk4(plant, u, h, x, w);
+      } catch (const std::invalid_argument&) {
+        // A mass matrix that is no longer positive definite: the state ran away.
+        throw ComputationError(DivergenceMessage(parameters, plant, ref.q.row(0).transpose(), t_k,
+                                                 h, "the posture is no longer finite"));
+      }
+      if (!(x.cwiseAbs().maxCoeff() <= kDivergedState)) {
+        throw ComputationError(DivergenceMessage(parameters, plant, ref.q.row(0).transpose(), t_k,
+                                                 h, "a state is not finite or above 1e12"));
+      }
     }
     if (options.progress && ((k + 1) % options.progress_interval == 0 || k + 1 == n))
       options.progress(k + 1, n);

@@ -14,9 +14,17 @@ namespace ilc::robot {
 
 /// Reads the plant sections of a parameter document (other top-level keys
 /// are left to the caller).
+/// Every value must be finite and of a sane magnitude in SI: masses,
+/// inertias, stiffnesses and the stage damping dr1, dr2 in
+/// [1e-12, 1e12]; damping, friction and the payload 0 or in [1e-12, 1e12];
+/// gear ratios n1, n2 and the Coulomb velocity scale in [1e-6, 1e6];
+/// lengths that must be > 0 (arm_link_length_m, lift_max_m, l0_m) in
+/// [1e-6, 1e3] m, the other lengths and offsets in [-1e3, 1e3] m; gravity
+/// in [0, 1e3] m/s^2.
 /// @throws ilc::InputError naming the file, line and field for missing,
-///         unknown, non-numeric or out-of-range values (e.g. "field
-///         'drives.joint2.kr2': must be > 0, got -1").
+///         unknown, non-numeric or out-of-range values with the expected
+///         range (e.g. "lcd_robot.yaml:93: field 'drives.joint1.jm_kgm2':
+///         must be in [1e-12, 1e+12] kg m^2, got 1e-300").
 RobotParameters ReadRobotParameters(const ConfigNode& root);
 
 /// A whole robot parameter file: only the plant sections are allowed at its

@@ -160,6 +160,10 @@ struct SimulationResult {
 /// @throws std::invalid_argument if options are invalid, the reference has
 ///         fewer than 2 samples or wrong column counts, or a correction has
 ///         a size other than 0 or N.
+/// @throws ilc::ComputationError if the integration diverges (a state not
+///         finite or above 1e12, e.g. a drive mode faster than the RK4 step
+///         integrates: omega h > 2.8); the message names the time and, when
+///         one is too fast for the step, the drive (drives.jointN).
 SimulationResult Simulate(const RobotParameters& parameters, const Reference& reference,
                           const SimulationOptions& options, const SimulationInputs& inputs = {});
 
