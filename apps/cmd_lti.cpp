@@ -41,9 +41,17 @@ void RunLti(const LtiOptions& options) {
   if (!result.summary.IsCompleted()) {
     // The law failed or the error diverged: the outputs record it, the exit
     // code says it (2).
-    std::string written = "summary.json records it";
+    std::string written;
     try {
-      studies::WriteSandboxOutputs(config, result, options.out, options.quiet);
+      const studies::SandboxOutputs outputs =
+          studies::WriteSandboxOutputs(config, result, options.out, options.quiet);
+      written = outputs.summary.string() + " records it";
+      if (outputs.errors.empty()) {
+        written += "; no trial is finite: no errors.csv, corrections.csv or plot";
+      } else {
+        written += "; the logs end at trial " + std::to_string(result.summary.last_finite_trial) +
+                   ", the last finite one";
+      }
     } catch (const std::exception& e) {
       written = std::string("its outputs could not be written: ") + e.what();
     }

@@ -32,12 +32,13 @@ constexpr double kDivergedState = 1e12;
 constexpr double kRk4StabilityLimit = 2.8;
 
 // The message of a simulation that diverged at time t (s): names the drive
-// whose fastest mode the step h (s) cannot integrate, if there is one.
+// whose fastest mode the step h (s) cannot integrate, if there is one, with
+// the keys of the robot parameter file that set it.
 std::string DivergenceMessage(const RobotParameters& parameters, const RobotModel& plant,
-                              const Vector8& q0, double t, double h, const std::string& cause) {
+                              const Vector8& q0, double t, double h) {
   std::ostringstream os;
   os.precision(3);
-  os << "the simulation diverged at t = " << t << " s (" << cause << ")";
+  os << "the simulation diverged at t = " << t << " s";
   RobotData data;
   ComputeMassMatrix(plant, q0, data);
   const double limit_hz = kRk4StabilityLimit / (2.0 * M_PI * h);
@@ -54,12 +55,12 @@ std::string DivergenceMessage(const RobotParameters& parameters, const RobotMode
   }
   if (fastest >= 0 && fastest_hz > limit_hz) {
     os << ": the fastest mode of drives.joint" << fastest + 1 << ", " << fastest_hz
-       << " Hz (from its jm_kgm2, ji_kgm2, kr1_nm_per_rad, kr2 and gear ratios), is above the "
-       << limit_hz << " Hz that the integration step of " << h * 1e3
-       << " ms resolves; check those values in the robot parameter file";
+       << " Hz ('jm_kgm2', 'ji_kgm2', 'kr1_nm_per_rad', 'kr2', 'n1', 'n2'), is above the "
+       << limit_hz << " Hz the " << h * 1e3 << " ms integration step resolves";
   } else {
-    os << "; check the robot parameter file: an inertia far below or a stiffness far above the "
-          "shipped file's values makes the plant too fast for the simulation";
+    os << ": an inertia far below ('jm_kgm2', 'ji_kgm2', 'izz_kgm2', 'mass_kg') or a stiffness "
+          "far above ('kr1_nm_per_rad', 'kr2', 'k3_nm_per_rad') the shipped robot file's makes "
+          "the plant too fast to simulate";
   }
   return os.str();
 }
@@ -497,12 +498,12 @@ SimulationResult Simulate(const RobotParameters& parameters, const Reference& re
         for (int s = 0; s < options.integration.substeps; ++s) StepRk4(plant, u, h, x, w);
       } catch (const std::invalid_argument&) {
         // A mass matrix that is no longer positive definite: the state ran away.
-        throw ComputationError(DivergenceMessage(parameters, plant, ref.q.row(0).transpose(), t_k,
-                                                 h, "the posture is no longer finite"));
+        throw ComputationError(
+            DivergenceMessage(parameters, plant, ref.q.row(0).transpose(), t_k, h));
       }
       if (!(x.cwiseAbs().maxCoeff() <= kDivergedState)) {
-        throw ComputationError(DivergenceMessage(parameters, plant, ref.q.row(0).transpose(), t_k,
-                                                 h, "a state is not finite or above 1e12"));
+        throw ComputationError(
+            DivergenceMessage(parameters, plant, ref.q.row(0).transpose(), t_k, h));
       }
     }
     if (options.progress && ((k + 1) % options.progress_interval == 0 || k + 1 == n))

@@ -58,6 +58,35 @@ ColumnSpec ReadColumn(const ConfigNode& node) {
   return c;
 }
 
+// Sane magnitudes of a drive model's physical parameters (inertias,
+// stiffnesses, damping, friction) in SI: a starting value outside makes the
+// model's equations singular (an inertia of 0) or overflow (a stiffness of
+// 1e300) before the estimator takes a step.
+constexpr double kMinPhysical = 1e-12;
+constexpr double kMaxPhysical = 1e12;
+
+std::string Number(double v) {
+  std::ostringstream os;
+  os << v;
+  return os.str();
+}
+
+// The model's parameters bounded below by 0 (ParameterSpec::lower) are
+// physical: those whose default starting value is > 0 (inertias,
+// stiffnesses) must be > 0, the others (damping, friction) may be 0.
+void CheckPhysicalMagnitude(const ConfigNode& p, const ParameterSpec& s, double default_initial) {
+  const bool strictly_positive = default_initial > 0.0;
+  const double v = s.initial;
+  if (v == 0.0 && !strictly_positive) return;
+  if (std::isfinite(v) && v >= kMinPhysical && v <= kMaxPhysical) return;
+  const ConfigNode at = p.IsMap() && p.Has("value") ? p["value"] : p;
+  const std::string range = "[" + Number(kMinPhysical) + ", " + Number(kMaxPhysical) + "] " + s.unit;
+  throw at.Error(Concat(s.name, " (", s.description, ") must ",
+                        strictly_positive ? "be in " + range : "be 0 or in " + range,
+                        (strictly_positive && v == 0.0 ? " (0 makes the model singular)" : ""),
+                        ", got ", v));
+}
+
 void ReadParameters(const ConfigNode& node, ParameterSet* set) {
   for (const std::string& name : node.Keys()) {
     const ConfigNode p = node[name];
@@ -68,6 +97,8 @@ void ReadParameters(const ConfigNode& node, ParameterSet* set) {
       throw p.Error("the model has no parameter '" + name + "'; it has: " + known);
     }
     ParameterSpec& s = set->at(i);
+    const bool physical = s.lower == 0.0;
+    const double default_initial = s.initial;
     if (p.IsScalar()) {
       s.initial = p.As<double>();
     } else {
@@ -85,6 +116,7 @@ void ReadParameters(const ConfigNode& node, ParameterSet* set) {
     }
     std::string why;
     if (!s.IsValid(&why)) throw p.Error(why);
+    if (physical) CheckPhysicalMagnitude(p, s, default_initial);
   }
 }
 
@@ -518,7 +550,14 @@ IdentifyResult RunIdentify(const IdentifyConfig& config, const fs::path& out_dir
                                                   : result.equation_error.termination;
     const std::string& msg =
         result.ran_output_error ? result.output_error.message : result.equation_error.message;
-    if (t == Termination::kFailure) return Concat(who, ": solver failure: ", msg);
+    if (t == Termination::kFailure) {
+      if (msg.find("evaluation failed") != std::string::npos) {
+        // Ceres could not evaluate the residuals (its message is in solver.log).
+        return Concat(who, ": non-finite model residuals at the starting values or along the "
+                           "search; check the starting values and bounds under 'parameters'");
+      }
+      return Concat(who, ": solver failure: ", msg);
+    }
     if (!result.result.estimates.allFinite()) return Concat(who, ": non-finite estimates");
     if (result.ran_output_error) {
       for (const ExperimentFit& f : result.output_error.fit) {

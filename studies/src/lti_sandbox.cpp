@@ -544,6 +544,51 @@ InputError LawSetupError(const LtiSandboxConfig& config, const std::string& what
                         " law on the model: " + WithoutApiPrefix(what));
 }
 
+bool AllFinite(const Eigen::MatrixXd& m) { return m.allFinite(); }
+
+// Where trial `trial` (input u, N x c; error e, N x p) diverged: the first
+// non-finite value in time order (the input before the error at a sample),
+// else the largest |e|.
+LtiSandboxSummary::Divergence LocateDivergence(const LtiSandboxConfig& config, int trial,
+                                               const Eigen::MatrixXd& u, const Eigen::MatrixXd& e) {
+  LtiSandboxSummary::Divergence d;
+  d.trial = trial;
+  const auto at = [&](Eigen::Index k, std::string signal, double value, bool non_finite) {
+    d.sample = k;
+    d.time_s = static_cast<double>(k) * config.sample_time();
+    d.signal = std::move(signal);
+    d.value = value;
+    d.non_finite = non_finite;
+  };
+  for (Eigen::Index k = 0; k < e.rows(); ++k) {
+    for (Eigen::Index l = 0; l < u.cols(); ++l) {
+      if (!std::isfinite(u(k, l))) {
+        at(k, internal::Concat("u_", config.correction_inputs[static_cast<std::size_t>(l)]),
+           u(k, l), true);
+        return d;
+      }
+    }
+    for (Eigen::Index i = 0; i < e.cols(); ++i) {
+      if (!std::isfinite(e(k, i))) {
+        at(k, internal::Concat("e_", i), e(k, i), true);
+        return d;
+      }
+    }
+  }
+  Eigen::Index k = 0, i = 0;
+  if (e.size() > 0) e.cwiseAbs().maxCoeff(&k, &i);
+  at(k, internal::Concat("e_", i), e.size() > 0 ? e(k, i) : 0.0, false);
+  return d;
+}
+
+// "first value not finite: u_0 = inf at sample 218 (t = 0.218 s)".
+std::string DivergenceText(const LtiSandboxSummary::Divergence& d) {
+  std::ostringstream os;
+  os << (d.non_finite ? "first value not finite: " : "largest error: ") << d.signal << " = "
+     << d.value << " at sample " << d.sample << " (t = " << d.time_s << " s)";
+  return os.str();
+}
+
 }  // namespace
 
 std::string LtiSandboxSummary::BriefReport() const {
@@ -652,6 +697,20 @@ LtiSandboxResult RunLtiSandbox(const LtiSandboxConfig& config,
       break;
   }
   summary.message = run.message;
+  for (int j = summary.trials_run - 1; j >= 0; --j) {
+    if (AllFinite(result.errors[static_cast<std::size_t>(j)]) &&
+        AllFinite(result.corrections[static_cast<std::size_t>(j)])) {
+      summary.last_finite_trial = j;
+      break;
+    }
+  }
+  if (summary.termination == LtiSandboxSummary::Termination::kDiverged &&
+      summary.trials_run > 0) {
+    const auto last = static_cast<std::size_t>(summary.trials_run - 1);
+    summary.divergence = LocateDivergence(config, summary.trials_run - 1,
+                                          result.corrections[last], result.errors[last]);
+    summary.message += "; " + DivergenceText(summary.divergence);
+  }
   summary.error_norms.conservativeResize(summary.trials_run);
   summary.error_rms.conservativeResize(summary.trials_run);
   summary.correction_norms.conservativeResize(summary.trials_run);
@@ -724,7 +783,19 @@ nlohmann::json SandboxSummaryJson(const LtiSandboxConfig& config, const LtiSandb
   j["error_rms"] = VectorToJson(s.error_rms);
   j["correction_norms"] = VectorToJson(s.correction_norms);
   j["termination"] = ToString(s.termination);
+  j["failed"] = !s.IsCompleted();
   j["message"] = s.message;
+  if (s.termination == LtiSandboxSummary::Termination::kDiverged && s.divergence.trial >= 0) {
+    std::ostringstream value;
+    value << s.divergence.value;
+    j["divergence"] = {{"trial", s.divergence.trial},
+                       {"sample", s.divergence.sample},
+                       {"time_s", s.divergence.time_s},
+                       {"signal", s.divergence.signal},
+                       {"value", value.str()},
+                       {"non_finite", s.divergence.non_finite}};
+    j["last_logged_trial"] = s.last_finite_trial;
+  }
   j["setup_time_s"] = s.setup_time_s;
   j["total_time_s"] = s.total_time_s;
   j["report"] = s.BriefReport();
@@ -768,58 +839,81 @@ SandboxOutputs WriteSandboxOutputs(const LtiSandboxConfig& config, const LtiSand
   out.plot = folder.Path("errors.png");
   const Eigen::Index n = config.samples(), p = config.outputs();
   const double ts = config.sample_time();
-
-  Log errors = Log::WithUniformTime(n, ts);
-  for (Eigen::Index i = 0; i < p; ++i) {
-    errors.AddColumn(internal::Concat("e_first_", i), "", result.errors.front().col(i));
-    errors.AddColumn(internal::Concat("e_last_", i), "", result.errors.back().col(i));
-  }
-  WriteLog(out.errors, errors);
-  Log corrections = Log::WithUniformTime(n, ts);
-  for (Eigen::Index l = 0; l < config.corrections(); ++l) {
-    corrections.AddColumn(
-        internal::Concat("u_", config.correction_inputs[static_cast<std::size_t>(l)]), "",
-        result.corrections.back().col(l));
-  }
-  WriteLog(out.corrections, corrections);
-
-  Figure figure;
-  figure.title = config.name.empty() ? "LTI sandbox" : "LTI sandbox: " + config.name;
-  figure.columns = 1;
   const LtiSandboxSummary& s = result.summary;
-  PlotPanel& norms =
-      figure.AddPanel(std::string("error norm per trial (") + ToString(s.law) + ")",
-                      PlotAxis::Make("trial"), PlotAxis::Make("|e|_2", "", /*log_scale=*/true));
-  norms
-      .AddLine("|e_j|_2",
-               Eigen::VectorXd::LinSpaced(s.trials_run, 0.0, static_cast<double>(s.trials_run - 1)),
-               s.error_norms)
-      .style = SeriesStyle::kLinesPoints;
-  PlotPanel& signals =
-      figure.AddPanel("first and last error", PlotAxis::Make("time", "s"), PlotAxis::Make("error"));
-  const Eigen::VectorXd t = errors.Time();
-  for (Eigen::Index i = 0; i < p; ++i) {
-    signals.AddLine(internal::Concat("trial 0, output ", i), t, result.errors.front().col(i));
-    signals.AddLine(internal::Concat("trial ", s.trials_run - 1, ", output ", i), t,
-                    result.errors.back().col(i));
+  // The last trial the logs hold: the last one run, or for a diverged run
+  // the last with finite values only (logs hold finite values only).
+  int last = static_cast<int>(std::min(result.errors.size(), result.corrections.size())) - 1;
+  while (last >= 0 && !(AllFinite(result.errors[static_cast<std::size_t>(last)]) &&
+                        AllFinite(result.corrections[static_cast<std::size_t>(last)]))) {
+    --last;
   }
-  PlotOptions plot_options;
-  plot_options.quiet = quiet_plot;
-  const PlotSummary plot = RenderFigure(figure, out.plot, plot_options);
-  PlotSummary shown_plot = plot;  // reported where the file ends up, not in the staging folder
-  shown_plot.output = dir / out.plot.filename();
-  out.plot_report = shown_plot.BriefReport();
+  PlotSummary plot;
+  if (last >= 0) {
+    const Eigen::MatrixXd& e_first = result.errors.front();
+    const Eigen::MatrixXd& e_last = result.errors[static_cast<std::size_t>(last)];
+    const Eigen::MatrixXd& u_last = result.corrections[static_cast<std::size_t>(last)];
+    Log errors = Log::WithUniformTime(n, ts);
+    for (Eigen::Index i = 0; i < p; ++i) {
+      errors.AddColumn(internal::Concat("e_first_", i), "", e_first.col(i));
+      errors.AddColumn(internal::Concat("e_last_", i), "", e_last.col(i));
+    }
+    WriteLog(out.errors, errors);
+    Log corrections = Log::WithUniformTime(n, ts);
+    for (Eigen::Index l = 0; l < config.corrections(); ++l) {
+      corrections.AddColumn(
+          internal::Concat("u_", config.correction_inputs[static_cast<std::size_t>(l)]), "",
+          u_last.col(l));
+    }
+    WriteLog(out.corrections, corrections);
+
+    Figure figure;
+    figure.title = config.name.empty() ? "LTI sandbox" : "LTI sandbox: " + config.name;
+    figure.columns = 1;
+    // The norms up to the first that is not finite.
+    Eigen::Index shown = 0;
+    while (shown < s.error_norms.size() && std::isfinite(s.error_norms(shown))) ++shown;
+    PlotPanel& norms =
+        figure.AddPanel(std::string("error norm per trial (") + ToString(s.law) + ")",
+                        PlotAxis::Make("trial"), PlotAxis::Make("|e|_2", "", /*log_scale=*/true));
+    norms
+        .AddLine("|e_j|_2",
+                 Eigen::VectorXd::LinSpaced(shown, 0.0, static_cast<double>(shown - 1)),
+                 s.error_norms.head(shown))
+        .style = SeriesStyle::kLinesPoints;
+    PlotPanel& signals = figure.AddPanel("first and last error", PlotAxis::Make("time", "s"),
+                                         PlotAxis::Make("error"));
+    const Eigen::VectorXd t = errors.Time();
+    for (Eigen::Index i = 0; i < p; ++i) {
+      signals.AddLine(internal::Concat("trial 0, output ", i), t, e_first.col(i));
+      signals.AddLine(internal::Concat("trial ", last, ", output ", i), t, e_last.col(i));
+    }
+    PlotOptions plot_options;
+    plot_options.quiet = quiet_plot;
+    plot = RenderFigure(figure, out.plot, plot_options);
+    PlotSummary shown_plot = plot;  // reported where the file ends up, not in the staging folder
+    shown_plot.output = dir / out.plot.filename();
+    out.plot_report = shown_plot.BriefReport();
+  } else {
+    plot.message = "no trial with finite values to log or plot";
+    out.plot_report = "no plot: " + plot.message;
+  }
 
   nlohmann::json summary = SandboxSummaryJson(config, result);
-  summary["plot"] = {{"file", out.plot.filename().string()},
+  summary["plot"] = {{"file", last >= 0 ? out.plot.filename().string() : std::string()},
                      {"status", ToString(plot.status)},
                      {"message", plot.message}};
   WriteJson(out.summary, summary);
   folder.Commit();
   out.summary = dir / out.summary.filename();
-  out.errors = dir / out.errors.filename();
-  out.corrections = dir / out.corrections.filename();
-  out.plot = dir / out.plot.filename();
+  if (last >= 0) {
+    out.errors = dir / out.errors.filename();
+    out.corrections = dir / out.corrections.filename();
+    out.plot = dir / out.plot.filename();
+  } else {
+    out.errors.clear();
+    out.corrections.clear();
+    out.plot.clear();
+  }
   return out;
 }
 

@@ -1,5 +1,6 @@
 #include "ilc/studies/reproduce_paper.h"
 
+#include <cmath>
 #include <cstdio>
 #include <sstream>
 #include <stdexcept>
@@ -8,7 +9,9 @@
 #include "ilc/io/learning_state.h"
 #include "ilc/io/log.h"
 #include "ilc/io/output_folder.h"
+#include "ilc/robot/model.h"
 #include "ilc/robot/parameters_io.h"
+#include "ilc/robot/simulator.h"
 #include "ilc/robot/simulation_log.h"
 #include "ilc/studies/hand_height.h"
 
@@ -35,6 +38,32 @@ double RmsAfterIteration1(const RobotStudyResult& r) {
   return it.size() > 1 ? it[1].summary.tip_x_rms_mm : it[0].summary.tip_x_rms_mm;
 }
 
+// --taper-start and --taper-end fade each new correction in and out within
+// one trial (the law rounds them to samples): together they must fit in
+// the trial of the task at `height_m`.
+void CheckTapersFitTheTrial(const robot::RobotParameters& parameters,
+                            const RobotStudyOptions& study, double height_m) {
+  const RobotLearningOptions& l = study.learning;
+  if (l.taper_start_s + l.taper_end_s <= 0.0) return;
+  robot::TaskOptions task = study.task;
+  task.height_m = height_m;
+  const robot::RobotModel model(parameters, study.simulation.payload);
+  const double rate_hz = study.simulation.controller.rate_hz;
+  const robot::Reference reference = robot::BuildTaskReference(model, task, rate_hz);
+  const Eigen::Index n = reference.samples();
+  const long start = std::lround(l.taper_start_s * rate_hz);
+  const long end = std::lround(l.taper_end_s * rate_hz);
+  if (start + end > n) {
+    std::ostringstream os;
+    os << "--taper-start " << l.taper_start_s << " s and --taper-end " << l.taper_end_s
+       << " s together (" << l.taper_start_s + l.taper_end_s << " s) do not fit in the trial of "
+       << static_cast<double>(n) / rate_hz << " s at the hand height " << height_m
+       << " m: expected --taper-start + --taper-end <= " << static_cast<double>(n) / rate_hz
+       << " s";
+    throw std::invalid_argument(os.str());
+  }
+}
+
 }  // namespace
 
 bool ReproducePaperOptions::IsValid(std::string* why) const {
@@ -53,6 +82,7 @@ ReproducePaperResult RunReproducePaper(const ReproducePaperOptions& options) {
   const robot::RobotParameters parameters = robot::LoadRobotParameters(options.parameter_file);
   for (double h : options.heights) {
     CheckHandHeight(parameters, h, "--heights:", options.parameter_file.string());
+    CheckTapersFitTheTrial(parameters, options.study, h);
   }
   ReproducePaperResult result;
   for (double h : options.heights) {

@@ -107,6 +107,64 @@ TEST(IdentifyCommand, LowerAboveUpperFailsWithFileLineField) {
   fs::remove_all(dir);
 }
 
+namespace {
+
+// The two-mass reference drive of tests/identification/data (J_m 4e-3,
+// J_l 2, k_r 5000, N 10: make_drive_data.py), starting values 20-25 % off.
+std::string TwoMassConfig(const std::string& j_m, const std::string& k_r) {
+  std::ostringstream os;
+  os << "logs:\n"
+     << "  estimation: " << ILC_SOURCE_DIR << "/tests/identification/data/two_mass_drive.csv\n"
+     << "columns:\n"
+     << "  input: u\n"
+     << "  outputs: [{name: theta_m, unit: rad}, {name: theta_l, unit: rad}]\n"
+     << "model: {kind: two_mass, friction_velocity_scale: 0.01}\n"
+     << "parameters:\n"
+     << "  N: {value: 10, fixed: true}\n"
+     << "  J_m: " << j_m << "\n"  // line 9
+     << "  J_l: 2.5\n"
+     << "  k_r: " << k_r << "\n"  // line 11
+     << "  d_r: 8\n"
+     << "estimator: {method: output_error, shooting_interval: 100, max_iterations: 5}\n"
+     << "robot_export: {joint: joint2}\n";
+  return os.str();
+}
+
+}  // namespace
+
+// A starting value that makes the model singular (an inertia of 0) or
+// overflow (a stiffness of 1e300) is refused at its key with the range; one
+// in range that the estimator cannot evaluate fails the run (exit 2) with
+// parameters.json marked failed, the solver's output in solver.log and no
+// robot export.
+TEST(IdentifyCommand, StartingValuesThatBreakTheModelAreNamed) {
+  const fs::path dir = FreshTempDir("identify_start");
+  if (!IdentifyRegistered(dir)) GTEST_SKIP() << "'ilc identify' is not registered in main.cpp";
+  const auto run = [&](const std::string& name, const std::string& text) {
+    ilc::WriteFileAtomically(dir / name, text);
+    return RunIlc({"identify", (dir / name).string(), "--out", (dir / "out").string(), "-q"}, dir);
+  };
+  const auto jm0 = run("jm0.yaml", TwoMassConfig("0", "4000"));
+  EXPECT_EQ(jm0.exit_code, 1) << jm0.err;
+  EXPECT_NE(jm0.err.find("jm0.yaml:9: field 'parameters.J_m': J_m (motor inertia) must be in "
+                         "[1e-12, 1e+12] kg m^2 (0 makes the model singular), got 0"),
+            std::string::npos)
+      << jm0.err;
+  const auto kr = run("kr.yaml", TwoMassConfig("0.005", "1e300"));
+  EXPECT_EQ(kr.exit_code, 1) << kr.err;
+  EXPECT_NE(kr.err.find("kr.yaml:11: field 'parameters.k_r': k_r (transmission stiffness, load "
+                        "side) must be in [1e-12, 1e+12] N m/rad, got 1e+300"),
+            std::string::npos)
+      << kr.err;
+  const auto fixed =
+      run("fixed.yaml", TwoMassConfig("{value: 0, fixed: true}", "4000"));
+  EXPECT_EQ(fixed.exit_code, 1) << fixed.err;
+  EXPECT_NE(fixed.err.find("fixed.yaml:9: field 'parameters.J_m.value'"), std::string::npos)
+      << fixed.err;
+  EXPECT_FALSE(fs::exists(dir / "out"));
+  fs::remove_all(dir);
+}
+
 // --- The simulated robot: examples/identify/*.yaml on logs made like the
 // `ilc simulate` commands their comments give (the library calls behind
 // that command, so no subprocess simulates).

@@ -1,7 +1,8 @@
 // `ilc lti`: the shipped non-minimum-phase norm-optimal example end to end
 // (summary.json against the reference it was given and the monotonicity
-// theorem, errors.csv, the plot, progress on stderr) and a bad
-// configuration's message.
+// theorem, errors.csv, the plot, progress on stderr), a bad
+// configuration's message, and a diverged run's folder (summary.json marked
+// failed with where it diverged, the finite trials in the logs, exit 2).
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -222,6 +223,98 @@ TEST(LtiCommand, HostileValuesAreRefusedAtTheirKey) {
   EXPECT_THAT(missing.err, HasSubstr(path.substr(0, 100) + "... (" +
                                      std::to_string(path.size()) + " characters) does not exist"));
   EXPECT_LT(missing.err.size(), 300u + dir.string().size());
+  fs::remove_all(dir);
+}
+
+// A PD law u_{j+1}[k] = u_j[k] + kp e_j[k+1] on the one-step delay
+// y[k] = u[k-1] (A = 0, B = C = 1) with the ramp r[k] = k: e_0 = r,
+// u_1[k] = kp r[k+1] and e_1[k] = (1 - kp) r[k] for k >= 1.
+std::string DelayPdConfig(const std::string& reference, const std::string& a, const char* kp,
+                          const char* reference_inputs) {
+  return std::string("name: diverging_pd\nplant:\n  A: [[") + a +
+         "]]\n  B: [[1]]\n  C: [[1]]\n  Ts: 0.01\nreference: " + reference +
+         "\nreference_inputs: " + reference_inputs +
+         "\ncorrection_inputs: [0]\ntrials: 5\nlaw:\n  type: pd\n  kp: " + kp + "\n";
+}
+
+TEST(LtiCommand, ADivergedRunWritesItsFiniteTrialsAndSaysWhereItDiverged) {
+  const fs::path dir = FreshTempDir("lti_diverged");
+  const fs::path out = dir / "out";
+  std::string ramp = "t[s],y\n", spike = "t[s],y\n";
+  for (int k = 0; k < 10; ++k) {
+    ramp += std::to_string(0.01 * k) + "," + std::to_string(k) + "\n";
+    spike += std::to_string(0.01 * k) + "," + (k == 3 ? "1e300" : "0") + "\n";
+  }
+  ilc::WriteFileAtomically(dir / "ramp.csv", ramp);
+  ilc::WriteFileAtomically(dir / "spike.csv", spike);
+  const auto summary_of = [&] {
+    return nlohmann::json::parse(ilc::ReadTextFile(out / "summary.json"));
+  };
+
+  // kp = 1e14: e_1 is finite but 1e14 times e_0: stopped after trial 1,
+  // whose largest error is e_1[9] = (1 - 1e14) 9.
+  ilc::WriteFileAtomically(dir / "grow.yaml", DelayPdConfig("ramp.csv", "0", "1e14", "[]"));
+  const auto grow = RunIlc({"lti", (dir / "grow.yaml").string(), "--out", out.string(), "-q"}, dir);
+  EXPECT_EQ(grow.exit_code, 2) << grow.err;
+  EXPECT_THAT(grow.err, HasSubstr("largest error: e_0 = -9e+14 at sample 9 (t = 0.09 s)"));
+  nlohmann::json s = summary_of();
+  EXPECT_EQ(s["failed"], true);
+  EXPECT_EQ(s["termination"], "diverged");
+  EXPECT_EQ(s["trials_run"], 2);
+  EXPECT_EQ(s["divergence"]["trial"], 1);
+  EXPECT_EQ(s["divergence"]["sample"], 9);
+  EXPECT_EQ(s["divergence"]["signal"], "e_0");
+  EXPECT_EQ(s["divergence"]["non_finite"], false);
+  EXPECT_EQ(s["last_logged_trial"], 1);
+  ilc::Log errors = ilc::ReadLog(out / "errors.csv");
+  for (Eigen::Index k = 1; k < 10; ++k) {
+    EXPECT_EQ(errors.Column("e_first_0")(k), static_cast<double>(k));
+    EXPECT_EQ(errors.Column("e_last_0")(k), (1.0 - 1e14) * static_cast<double>(k)) << k;
+  }
+
+  // kp = 1e308: u_1[k] = 1e308 (k + 1) overflows from k = 1 on; trial 1
+  // is the divergence, trial 0 (e = r, u = 0) is what the logs hold.
+  ilc::WriteFileAtomically(dir / "inf.yaml", DelayPdConfig("ramp.csv", "0", "1e308", "[]"));
+  const auto inf = RunIlc({"lti", (dir / "inf.yaml").string(), "--out", out.string(), "-q"}, dir);
+  EXPECT_EQ(inf.exit_code, 2) << inf.err;
+  EXPECT_THAT(inf.err, HasSubstr("first value not finite: u_0 = inf at sample 1 (t = 0.01 s)"));
+  EXPECT_THAT(inf.err, HasSubstr("the logs end at trial 0, the last finite one"));
+  s = summary_of();
+  EXPECT_EQ(s["failed"], true);
+  EXPECT_EQ(s["divergence"]["trial"], 1);
+  EXPECT_EQ(s["divergence"]["sample"], 1);
+  EXPECT_DOUBLE_EQ(s["divergence"]["time_s"].get<double>(), 0.01);
+  EXPECT_EQ(s["divergence"]["signal"], "u_0");
+  EXPECT_EQ(s["divergence"]["value"], "inf");
+  EXPECT_EQ(s["last_logged_trial"], 0);
+  errors = ilc::ReadLog(out / "errors.csv");
+  for (Eigen::Index k = 0; k < 10; ++k) {
+    EXPECT_EQ(errors.Column("e_last_0")(k), static_cast<double>(k));
+  }
+  EXPECT_EQ(ilc::ReadLog(out / "corrections.csv").Column("u_0").cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_TRUE(fs::exists(out / "errors.png") || ilc::FindGnuplot().empty());
+
+  // Trial 0 itself overflows: x[k+1] = 1e150 x[k] + r[k] with r[3] = 1e300
+  // gives y[5] = 1e450 = inf, e_0[5] = -inf. Only summary.json, and the
+  // previous run's files are gone (the folder is replaced whole).
+  ilc::WriteFileAtomically(dir / "unstable.yaml",
+                           DelayPdConfig("spike.csv", "1e150", "0.5", "[0]"));
+  const auto unstable =
+      RunIlc({"lti", (dir / "unstable.yaml").string(), "--out", out.string(), "-q"}, dir);
+  EXPECT_EQ(unstable.exit_code, 2) << unstable.err;
+  EXPECT_THAT(unstable.err, HasSubstr("first value not finite: e_0 = -inf at sample 5 (t = 0.05 s)"));
+  EXPECT_THAT(unstable.err, HasSubstr("no trial is finite: no errors.csv"));
+  s = summary_of();
+  EXPECT_EQ(s["failed"], true);
+  EXPECT_EQ(s["divergence"]["trial"], 0);
+  EXPECT_EQ(s["divergence"]["sample"], 5);
+  EXPECT_EQ(s["last_logged_trial"], -1);
+  EXPECT_FALSE(fs::exists(out / "errors.csv"));
+  EXPECT_FALSE(fs::exists(out / "corrections.csv"));
+  EXPECT_FALSE(fs::exists(out / "errors.png"));
+  std::size_t files = 0;
+  for ([[maybe_unused]] const auto& entry : fs::directory_iterator(out)) ++files;
+  EXPECT_EQ(files, 1u);
   fs::remove_all(dir);
 }
 

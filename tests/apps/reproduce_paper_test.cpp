@@ -8,6 +8,7 @@
 #include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <string>
 
 #include "ilc/io/atomic_file.h"
@@ -19,6 +20,7 @@ namespace fs = std::filesystem;
 using ilc::testing::FreshTempDir;
 using ilc::testing::RunIlc;
 using ::testing::HasSubstr;
+using ::testing::Not;
 
 namespace {
 
@@ -139,6 +141,38 @@ TEST(ReproducePaper, RefusesBadInput) {
   EXPECT_EQ(bad.exit_code, 1);
   EXPECT_THAT(bad.err, HasSubstr("bad.yaml:2"));
   EXPECT_FALSE(fs::exists(dir / "out" / "summary.json"));
+  fs::remove_all(dir);
+}
+
+TEST(ReproducePaper, TapersThatDoNotFitTheTrialAreRefusedInTheOptionsTerms) {
+  const fs::path dir = FreshTempDir("reproduce_paper_tapers");
+  // The task's trial: 0.5 s still, a 1.6 s move, 1 s dwell, a 1.6 s move,
+  // 0.5 s still (robot/simulator.h, TaskOptions) at 1 kHz, both ends
+  // included: 5201 samples, 5.201 s.
+  const double trial_s = 0.5 + 1.6 + 1.0 + 1.6 + 0.5 + 1e-3;
+  std::ostringstream limit;
+  limit << "expected --taper-start + --taper-end <= " << trial_s << " s";
+  const auto long_tapers = RunIlc({"reproduce-paper", "--taper-start", "9", "--taper-end", "9",
+                                   "--out", (dir / "out").string(), "--quiet"},
+                                  dir);
+  EXPECT_EQ(long_tapers.exit_code, 1);
+  EXPECT_THAT(long_tapers.err,
+              HasSubstr("--taper-start 9 s and --taper-end 9 s together (18 s) do not fit in the "
+                        "trial of 5.201 s at the hand height 6.1 m"));
+  EXPECT_THAT(long_tapers.err, HasSubstr(limit.str()));
+  EXPECT_THAT(long_tapers.err, Not(HasSubstr("SerialIlcChannel")));
+  EXPECT_FALSE(fs::exists(dir / "out"));
+  // Each alone shorter than the trial, together 1 ms longer: refused too.
+  const auto sum = RunIlc({"reproduce-paper", "--taper-start", "2.6", "--taper-end", "2.602",
+                           "--out", (dir / "out").string(), "--quiet"},
+                          dir);
+  EXPECT_EQ(sum.exit_code, 1);
+  EXPECT_THAT(sum.err, HasSubstr(limit.str()));
+  // Exactly the trial: accepted.
+  const auto fits = RunIlc({"reproduce-paper", "--iterations", "0", "--taper-start", "2.6",
+                            "--taper-end", "2.601", "--out", (dir / "out").string(), "--quiet"},
+                           dir);
+  EXPECT_EQ(fits.exit_code, 0) << fits.err;
   fs::remove_all(dir);
 }
 

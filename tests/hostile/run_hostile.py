@@ -149,6 +149,27 @@ parameters:
 estimator: {method: output_error, shooting_interval: 100, max_iterations: 10}
 """
 
+IDENTIFY_TWO_MASS = """logs:
+  estimation: two_mass_drive.csv
+columns:
+  input: u
+  outputs: [{name: theta_m, unit: rad}, {name: theta_l, unit: rad}]
+model: {kind: two_mass, friction_velocity_scale: 0.01}
+parameters:
+  N: {value: 10, fixed: true}
+  J_m: 0.005
+  d_m: 0.001
+  f_mc: 0.02
+  J_l: 2.5
+  d_l: 0.5
+  f_lc: 1.0
+  tau_l: 0.5
+  k_r: 4000
+  d_r: 8
+estimator: {method: output_error, shooting_interval: 100, max_iterations: 5}
+robot_export: {joint: joint2}
+"""
+
 SWEEP = """command: lti
 config: lti.yaml
 grid:
@@ -269,6 +290,22 @@ def lti_cases(rng, per_seed):
         cases.append(Case("lti", f"lti: reference {label}", files,
                           ["lti", "{dir}/lti.yaml", "--out", "{dir}/out", "-q"],
                           expect_out="summary.json"))
+    # Runs that diverge (exit 2, the folder written whole with the finite
+    # trials): a learning gain or a PD gain far too large, a plant whose
+    # trial 0 overflows.
+    diverging = {
+        "plant-inverse gain 1e12": LTI_INVERSE.replace("learning_gain: 0.8", "learning_gain: 1e12"),
+        "plant-inverse gain 1e308": LTI_INVERSE.replace("learning_gain: 0.8", "learning_gain: 1e308"),
+        "pd kp 1e308": LTI_PD.replace("kp: [[0.1125, -0.0625], [-0.05, 0.25]]", "kp: [[1e308, 0], [0, 1e308]]"),
+        "pd kd 1e200": LTI_PD.replace("kd: [[0.8875, 0.0625], [-0.2, 1.0]]", "kd: [[1e200, 0], [0, 1e200]]"),
+        "constrained unstable plant": LTI_CONSTRAINED.replace("A: [[0.5]]", "A: [[1e150]]"),
+        "norm-optimal unstable plant": LTI_PLANT.replace("A: [[1.8, -1.14, 0.272]", "A: [[1e150, -1.14, 0.272]"),
+    }
+    for name, text in diverging.items():
+        assert text not in (LTI_INVERSE, LTI_PD, LTI_CONSTRAINED, LTI_PLANT), name
+        cases.append(Case("lti", f"lti: diverging {name}", dict(refs, **{"lti.yaml": text.encode()}),
+                          ["lti", "{dir}/lti.yaml", "--out", "{dir}/out", "-q"],
+                          expect_out="summary.json"))
     # Aliasing: --out is the folder of the inputs, the config, a link to it.
     base = dict(refs, **{"lti.yaml": LTI_PLANT.encode()})
     for label, out in (("--out is the inputs' folder", "{dir}"),
@@ -351,6 +388,20 @@ def identify_cases(rng, per_seed):
                           args, expect_out="parameters.json"))
     for label, out in (("--out is the inputs' folder", "{dir}"), ("--out is the config", "{dir}/identify.yaml")):
         cases.append(Case("identify", f"identify: {label}", base, args[:2] + ["--out", out], out=None))
+    # Starting values of a two-mass drive that make the model singular or
+    # overflow (refused at their key), or that the estimator cannot evaluate.
+    two_mass = {"identify.yaml": IDENTIFY_TWO_MASS.encode(),
+                "two_mass_drive.csv": (ROOT / "tests" / "identification" / "data" /
+                                       "two_mass_drive.csv").read_bytes()}
+    for key, start, value in (("J_m", "0.005", "0"), ("J_m", "0.005", "-1"), ("J_m", "0.005", "1e-300"),
+                              ("J_m", "0.005", "1e-12"), ("k_r", "4000", "1e300"), ("k_r", "4000", "0"),
+                              ("J_l", "2.5", "1e300"), ("d_r", "8", "1e300"), ("d_r", "8", "0"),
+                              ("N", "{value: 10, fixed: true}", "{value: 1e300, fixed: true}")):
+        text = IDENTIFY_TWO_MASS.replace(f"  {key}: {start}\n", f"  {key}: {value}\n")
+        assert text != IDENTIFY_TWO_MASS, key
+        cases.append(Case("identify", f"identify: two-mass {key} {value}",
+                          dict(two_mass, **{"identify.yaml": text.encode()}), args,
+                          expect_out="parameters.json"))
     return cases
 
 
@@ -358,7 +409,7 @@ def simulate_cases(rng, per_seed):
     params = (ROOT / "data" / "robots" / "lcd_robot.yaml").read_bytes()
     base_args = ["simulate", "--out", "{dir}/out", "-q", "--excite", "2", "--duration", "0.5"]
     cases = []
-    for label, data in mutations(params, rng, per_seed):
+    for label, data in mutations(params, rng, per_seed) + robot_extremes(params):
         cases.append(Case("simulate", f"simulate: params {label}", {"robot.yaml": data},
                           base_args + ["--params", "{dir}/robot.yaml"], expect_out="summary.json"))
     bad = [["--duration", "1e9"], ["--duration", "-1"], ["--duration", "nan"], ["--height", "100"],
@@ -379,15 +430,53 @@ def simulate_cases(rng, per_seed):
     return cases
 
 
+# Robot parameters of absurd magnitude (refused where the file is read) and
+# in-range ones the simulation cannot integrate (a clear exit 2): (label,
+# text after which the key comes, the key's line as shipped, replacement).
+ROBOT_EXTREMES = [
+    ("joint1 jm 1e-300", "joint1:", b"jm_kgm2: 4.0e-3", b"jm_kgm2: 1e-300"),
+    ("joint1 jm 0", "joint1:", b"jm_kgm2: 4.0e-3", b"jm_kgm2: 0"),
+    ("joint1 jm 1e-9", "joint1:", b"jm_kgm2: 4.0e-3", b"jm_kgm2: 1e-9"),
+    ("joint2 kr2 1e300", "joint2:", b"kr2: 3.953e6", b"kr2: 1e300"),
+    ("joint2 kr2 1e12", "joint2:", b"kr2: 3.953e6", b"kr2: 1e12"),
+    ("joint2 dl 1e-300", "joint2:", b"dl: 18", b"dl: 1e-300"),
+    ("joint2 n1 1e-300", "joint2:", b"n1: 5", b"n1: 1e-300"),
+    ("joint3 dr2 -1", "joint3:", b"dr2: 1.405e4", b"dr2: -1"),
+    ("link2 izz 1e-300", "link2:", b"izz_kgm2: 60", b"izz_kgm2: 1e-300"),
+    ("carriage mass 1e300", "inertia:", b"carriage_mass_kg: 1500", b"carriage_mass_kg: 1e300"),
+    ("torsion k3 1e-300", "torsion:", b"k3_nm_per_rad: 4.347e6", b"k3_nm_per_rad: 1e-300"),
+    ("arm length 1e-300", "geometry:", b"arm_link_length_m: 1.0", b"arm_link_length_m: 1e-300"),
+]
+
+
+def robot_extremes(params):
+    out = []
+    for label, after, key, value in ROBOT_EXTREMES:
+        start = params.find(after.encode())
+        at = params.find(key, start)
+        assert start >= 0 and at >= 0, label
+        out.append((label, params[:at] + value + params[at + len(key):]))
+    return out
+
+
 def robot_cases(rng, per_seed):
     params = (ROOT / "data" / "robots" / "lcd_robot.yaml").read_bytes()
     cases = []
+    for label, data in robot_extremes(params):
+        cases.append(Case("reproduce-paper", f"reproduce-paper: params {label}", {"robot.yaml": data},
+                          ["reproduce-paper", "--out", "{dir}/out", "--iterations", "1", "--quiet",
+                           "--params", "{dir}/robot.yaml"], expect_out="summary.json"))
+        cases.append(Case("compare", f"compare: params {label}", {"robot.yaml": data},
+                          ["compare", "--out", "{dir}/out", "--iterations", "1", "--methods", "paper",
+                           "-q", "--params", "{dir}/robot.yaml"], expect_out="summary.json"))
     rp = ["reproduce-paper", "--out", "{dir}/out", "--iterations", "1", "--quiet"]
     for label, data in mutations(params, rng, per_seed):
         cases.append(Case("reproduce-paper", f"reproduce-paper: params {label}", {"robot.yaml": data},
                           rp + ["--params", "{dir}/robot.yaml"], expect_out="summary.json"))
     for extra in (["--heights", "0"], ["--heights", "1e9"], ["--heights", "nan"],
                   ["--q-cutoff", "600"], ["--taper-start", "9", "--taper-end", "9"],
+                  ["--taper-start", "2.6", "--taper-end", "2.7"], ["--taper-end", "10"],
+                  ["--taper-start", "5.3"], ["--gain", "10", "--taper-end", "5"],
                   ["--iterations", "-1"], ["--out", "{dir}/robot.yaml"]):
         cases.append(Case("reproduce-paper", f"reproduce-paper: {' '.join(extra)}",
                           {"robot.yaml": params}, rp + extra, expect_out="summary.json"))

@@ -180,10 +180,12 @@ TEST(RobotParametersFile, AMotorInertiaTheStepCannotIntegrateNamesTheDrive) {
   } catch (const ComputationError& e) {
     const std::string m = e.what();
     EXPECT_THAT(m, ::testing::HasSubstr("the simulation diverged at t = "));
-    EXPECT_THAT(m, ::testing::HasSubstr("drives.joint1"));
+    EXPECT_THAT(m, ::testing::HasSubstr("the fastest mode of drives.joint1, "));
+    EXPECT_THAT(m, ::testing::HasSubstr("'jm_kgm2'"));
+    EXPECT_LT(m.size(), 300u);
     std::ostringstream limit;
     limit.precision(3);
-    limit << "is above the " << limit_hz << " Hz";  // 4.46e+03
+    limit << "is above the " << limit_hz << " Hz the 0.1 ms integration step resolves";
     EXPECT_THAT(m, ::testing::HasSubstr(limit.str()));
     EXPECT_THAT(m, ::testing::Not(::testing::HasSubstr("Cholesky")));
     // The mode it names: the motor on the first stage's spring, k_r1 / N1^2

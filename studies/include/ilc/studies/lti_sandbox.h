@@ -181,6 +181,26 @@ struct LtiSandboxSummary {
   double setup_time_s = 0.0;  ///< building the law
   double total_time_s = 0.0;  ///< the whole run
 
+  /// Where a diverged run (kDiverged) diverged: its last trial, the first
+  /// sample (0-based, in time order) holding a non-finite value and the
+  /// signal holding it ("u_<input>" before "e_<output>" at one sample, the
+  /// column names of corrections.csv and errors.csv), or, when every value
+  /// is finite (the norm grew 10^12-fold or overflowed), the sample and
+  /// output of the largest |e|. trial -1 otherwise.
+  struct Divergence {
+    int trial = -1;
+    Eigen::Index sample = -1;
+    double time_s = 0.0;  ///< sample * Ts, s
+    std::string signal;
+    double value = 0.0;   ///< the value there (NaN, +-Inf or the largest error)
+    bool non_finite = false;
+  };
+  Divergence divergence;
+  /// The last trial whose error and correction hold finite values only:
+  /// what errors.csv and corrections.csv hold as the last trial; -1 if none
+  /// (then they are not written).
+  int last_finite_trial = -1;
+
   bool IsCompleted() const { return termination == Termination::kCompleted; }
   /// e.g. "plant-inverse: 10/10 trials, |e| 1.2e+00 -> 3.4e-06 (completed), 0.02 s".
   std::string BriefReport() const;
@@ -204,8 +224,10 @@ LtiSandboxResult RunLtiSandbox(const LtiSandboxConfig& config,
                                const SandboxTrialCallback& on_trial = {});
 
 /// The summary as JSON: name, law (type and parameters), samples, outputs,
-/// trials, error_norms, error_rms, correction_norms, termination, message,
-/// timings and the solver summaries.
+/// trials, error_norms, error_rms, correction_norms, termination, failed
+/// (true unless completed), message, timings and the solver summaries; for
+/// a diverged run also divergence (trial, sample, time_s, signal, value as
+/// text) and last_logged_trial.
 nlohmann::json SandboxSummaryJson(const LtiSandboxConfig& config, const LtiSandboxResult& result);
 
 /// What WriteSandboxOutputs wrote.
@@ -221,7 +243,10 @@ struct SandboxOutputs {
 /// norm against trial, log scale; first and last error against time) into
 /// `dir` (created if missing), every file atomically. A plot that cannot be
 /// rendered (no gnuplot) is reported in plot_report and summary.json, not
-/// thrown.
+/// thrown. For a run that diverged the logs and the plot hold the finite
+/// trials (the last is summary.last_finite_trial); with none, only
+/// summary.json is written (errors, corrections and plot are then empty
+/// paths). The folder is replaced whole either way.
 /// @throws std::runtime_error if a file cannot be written.
 SandboxOutputs WriteSandboxOutputs(const LtiSandboxConfig& config, const LtiSandboxResult& result,
                                    const std::filesystem::path& dir, bool quiet_plot = false);

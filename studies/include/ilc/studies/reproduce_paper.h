@@ -60,8 +60,10 @@ struct ReproducePaperResult {
 /// study at each height.
 /// @throws std::invalid_argument "--heights: give at least one height",
 ///   "--heights: 7.5 m is outside [1.6, 6.1] m, the hand height range of
-///   <file>", or for invalid study options; ilc::InputError for a bad
-///   parameter file.
+///   <file>", "--taper-start 9 s and --taper-end 9 s together (18 s) do not
+///   fit in the trial of 5.201 s at the hand height 6.1 m: expected
+///   --taper-start + --taper-end <= 5.201 s", or for invalid study options;
+///   ilc::InputError for a bad parameter file.
 ReproducePaperResult RunReproducePaper(const ReproducePaperOptions& options);
 
 /// Refuses an out_dir that WriteReproducePaperOutputs would refuse (checked
