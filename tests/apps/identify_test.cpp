@@ -162,6 +162,26 @@ TEST(IdentifyCommand, StartingValuesThatBreakTheModelAreNamed) {
   EXPECT_NE(fixed.err.find("fixed.yaml:9: field 'parameters.J_m.value'"), std::string::npos)
       << fixed.err;
   EXPECT_FALSE(fs::exists(dir / "out"));
+
+  // J_m = 1e-12 kg m^2 is in range, but the motor mode sqrt(k_r / (N^2
+  // J_m)) ~ 6e6 rad/s is far beyond what the 1 ms log's integration holds:
+  // the residuals are not finite at the start.
+  const auto tiny = run("tiny.yaml", TwoMassConfig("1e-12", "4000"));
+  EXPECT_EQ(tiny.exit_code, 2) << tiny.err;
+  EXPECT_NE(tiny.err.find("output error: non-finite model residuals at the starting values or "
+                          "along the search; check the starting values and bounds under "
+                          "'parameters'; parameters.json marked failed, solver output in " +
+                          (dir / "out" / "solver.log").string()),
+            std::string::npos)
+      << tiny.err;
+  const nlohmann::json p =
+      nlohmann::json::parse(ilc::ReadTextFile(dir / "out" / "parameters.json"));
+  EXPECT_EQ(p["failed"], true);
+  EXPECT_EQ(p["status"], "failed");
+  EXPECT_NE(ilc::ReadTextFile(dir / "out" / "solver.log").find("Residual and Jacobian evaluation "
+                                                               "failed"),
+            std::string::npos);
+  EXPECT_FALSE(fs::exists(dir / "out" / "robot_drive.yaml"));
   fs::remove_all(dir);
 }
 
