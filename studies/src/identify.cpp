@@ -80,7 +80,8 @@ void CheckPhysicalMagnitude(const ConfigNode& p, const ParameterSpec& s, double 
   if (v == 0.0 && !strictly_positive) return;
   if (std::isfinite(v) && v >= kMinPhysical && v <= kMaxPhysical) return;
   const ConfigNode at = p.IsMap() && p.Has("value") ? p["value"] : p;
-  const std::string range = "[" + Number(kMinPhysical) + ", " + Number(kMaxPhysical) + "] " + s.unit;
+  const std::string range =
+      "[" + Number(kMinPhysical) + ", " + Number(kMaxPhysical) + "] " + s.unit;
   throw at.Error(Concat(s.name, " (", s.description, ") must ",
                         strictly_positive ? "be in " + range : "be 0 or in " + range,
                         (strictly_positive && v == 0.0 ? " (0 makes the model singular)" : ""),

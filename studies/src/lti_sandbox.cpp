@@ -866,40 +866,47 @@ SandboxOutputs WriteSandboxOutputs(const LtiSandboxConfig& config, const LtiSand
     }
     WriteLog(out.corrections, corrections);
 
-    Figure figure;
-    figure.title = config.name.empty() ? "LTI sandbox" : "LTI sandbox: " + config.name;
-    figure.columns = 1;
-    // The norms up to the first that is not finite.
+    // The norms up to the first that is not finite (one overflows while
+    // every value is finite): without any, no plot.
     Eigen::Index shown = 0;
     while (shown < s.error_norms.size() && std::isfinite(s.error_norms(shown))) ++shown;
-    PlotPanel& norms =
-        figure.AddPanel(std::string("error norm per trial (") + ToString(s.law) + ")",
-                        PlotAxis::Make("trial"), PlotAxis::Make("|e|_2", "", /*log_scale=*/true));
-    norms
-        .AddLine("|e_j|_2",
-                 Eigen::VectorXd::LinSpaced(shown, 0.0, static_cast<double>(shown - 1)),
-                 s.error_norms.head(shown))
-        .style = SeriesStyle::kLinesPoints;
-    PlotPanel& signals = figure.AddPanel("first and last error", PlotAxis::Make("time", "s"),
-                                         PlotAxis::Make("error"));
-    const Eigen::VectorXd t = errors.Time();
-    for (Eigen::Index i = 0; i < p; ++i) {
-      signals.AddLine(internal::Concat("trial 0, output ", i), t, e_first.col(i));
-      signals.AddLine(internal::Concat("trial ", last, ", output ", i), t, e_last.col(i));
+    if (shown == 0) {
+      plot.message = "no trial with a finite error norm to plot";
+      out.plot_report = "no plot: " + plot.message;
+    } else {
+      Figure figure;
+      figure.title = config.name.empty() ? "LTI sandbox" : "LTI sandbox: " + config.name;
+      figure.columns = 1;
+      PlotPanel& norms =
+          figure.AddPanel(std::string("error norm per trial (") + ToString(s.law) + ")",
+                          PlotAxis::Make("trial"), PlotAxis::Make("|e|_2", "", /*log_scale=*/true));
+      norms
+          .AddLine("|e_j|_2",
+                   Eigen::VectorXd::LinSpaced(shown, 0.0, static_cast<double>(shown - 1)),
+                   s.error_norms.head(shown))
+          .style = SeriesStyle::kLinesPoints;
+      PlotPanel& signals = figure.AddPanel("first and last error", PlotAxis::Make("time", "s"),
+                                           PlotAxis::Make("error"));
+      const Eigen::VectorXd t = errors.Time();
+      for (Eigen::Index i = 0; i < p; ++i) {
+        signals.AddLine(internal::Concat("trial 0, output ", i), t, e_first.col(i));
+        signals.AddLine(internal::Concat("trial ", last, ", output ", i), t, e_last.col(i));
+      }
+      PlotOptions plot_options;
+      plot_options.quiet = quiet_plot;
+      plot = RenderFigure(figure, out.plot, plot_options);
+      PlotSummary shown_plot = plot;  // reported where the file ends up, not in the staging folder
+      shown_plot.output = dir / out.plot.filename();
+      out.plot_report = shown_plot.BriefReport();
     }
-    PlotOptions plot_options;
-    plot_options.quiet = quiet_plot;
-    plot = RenderFigure(figure, out.plot, plot_options);
-    PlotSummary shown_plot = plot;  // reported where the file ends up, not in the staging folder
-    shown_plot.output = dir / out.plot.filename();
-    out.plot_report = shown_plot.BriefReport();
   } else {
     plot.message = "no trial with finite values to log or plot";
     out.plot_report = "no plot: " + plot.message;
   }
 
   nlohmann::json summary = SandboxSummaryJson(config, result);
-  summary["plot"] = {{"file", last >= 0 ? out.plot.filename().string() : std::string()},
+  const bool drawn = plot.status != PlotStatus::kNotRun;
+  summary["plot"] = {{"file", drawn ? out.plot.filename().string() : std::string()},
                      {"status", ToString(plot.status)},
                      {"message", plot.message}};
   WriteJson(out.summary, summary);
@@ -908,10 +915,13 @@ SandboxOutputs WriteSandboxOutputs(const LtiSandboxConfig& config, const LtiSand
   if (last >= 0) {
     out.errors = dir / out.errors.filename();
     out.corrections = dir / out.corrections.filename();
-    out.plot = dir / out.plot.filename();
   } else {
     out.errors.clear();
     out.corrections.clear();
+  }
+  if (drawn) {
+    out.plot = dir / out.plot.filename();
+  } else {
     out.plot.clear();
   }
   return out;

@@ -291,8 +291,22 @@ RobotStudyResult RunRobotStudy(const robot::RobotParameters& plant,
   const FeedbackGains* gains[2] = {&result.joints.gains1, &result.joints.gains2};
   ConvergenceReport* reports[2] = {&result.analysis.joint1, &result.analysis.joint2};
   for (std::size_t j = 0; j < 2; ++j) {
-    const JointLearningModel m =
-        BuildJointLearningModel(*joints[j], *gains[j], result.joints.sample_time, inversion);
+    const JointLearningModel m = [&] {
+      try {
+        return BuildJointLearningModel(*joints[j], *gains[j], result.joints.sample_time, inversion);
+      } catch (const std::invalid_argument&) {
+        // The nominal joint model and its cascade gains come from the robot
+        // parameter file: say it in its keys.
+        std::ostringstream os;
+        os.precision(3);
+        os << "the Joint " << j + 1 << " feedback loop designed from the robot parameters is "
+           << "unstable (kp " << gains[j]->kp << ", ki " << gains[j]->ki << ", kd " << gains[j]->kd
+           << "): check drives.joint" << j + 1
+           << " ('jm_kgm2', 'ji_kgm2', 'kr1_nm_per_rad', 'kr2', 'n1', 'n2') against the shipped "
+              "file's";
+        throw std::invalid_argument(os.str());
+      }
+    }();
     if (options.simulation.controller.correction_feedforward) {
       // With the feedforward of eq. (20) the nominal map from r_q to the
       // load is P_lu (P_mu^-1 + C) S_p = P_lu / P_mu = P_eu.

@@ -302,7 +302,8 @@ TEST(LtiCommand, ADivergedRunWritesItsFiniteTrialsAndSaysWhereItDiverged) {
   const auto unstable =
       RunIlc({"lti", (dir / "unstable.yaml").string(), "--out", out.string(), "-q"}, dir);
   EXPECT_EQ(unstable.exit_code, 2) << unstable.err;
-  EXPECT_THAT(unstable.err, HasSubstr("first value not finite: e_0 = -inf at sample 5 (t = 0.05 s)"));
+  EXPECT_THAT(unstable.err,
+              HasSubstr("first value not finite: e_0 = -inf at sample 5 (t = 0.05 s)"));
   EXPECT_THAT(unstable.err, HasSubstr("no trial is finite: no errors.csv"));
   s = summary_of();
   EXPECT_EQ(s["failed"], true);
@@ -315,6 +316,26 @@ TEST(LtiCommand, ADivergedRunWritesItsFiniteTrialsAndSaysWhereItDiverged) {
   std::size_t files = 0;
   for ([[maybe_unused]] const auto& entry : fs::directory_iterator(out)) ++files;
   EXPECT_EQ(files, 1u);
+
+  // Every value of trial 0 finite (e_0 = r, two samples of 1e300) but its
+  // norm sqrt(2) 1e300 overflows: the logs hold trial 0, no plot is drawn.
+  std::string twice = "t[s],y\n";
+  for (int k = 0; k < 10; ++k) {
+    twice += std::to_string(0.01 * k) + "," + (k == 3 || k == 4 ? "1e300" : "0") + "\n";
+  }
+  ilc::WriteFileAtomically(dir / "twice.csv", twice);
+  ilc::WriteFileAtomically(dir / "overflow.yaml", DelayPdConfig("twice.csv", "0", "0.5", "[]"));
+  const auto overflow =
+      RunIlc({"lti", (dir / "overflow.yaml").string(), "--out", out.string(), "-q"}, dir);
+  EXPECT_EQ(overflow.exit_code, 2) << overflow.err;
+  EXPECT_THAT(overflow.err, HasSubstr("largest error: e_0 = 1e+300 at sample 3 (t = 0.03 s)"));
+  EXPECT_THAT(overflow.err, HasSubstr("the logs end at trial 0"));
+  s = summary_of();
+  EXPECT_EQ(s["divergence"]["trial"], 0);
+  EXPECT_EQ(s["last_logged_trial"], 0);
+  EXPECT_EQ(s["plot"]["file"], "");
+  EXPECT_EQ(ilc::ReadLog(out / "errors.csv").Column("e_first_0")(4), 1e300);
+  EXPECT_FALSE(fs::exists(out / "errors.png"));
   fs::remove_all(dir);
 }
 

@@ -176,4 +176,26 @@ TEST(ReproducePaper, TapersThatDoNotFitTheTrialAreRefusedInTheOptionsTerms) {
   fs::remove_all(dir);
 }
 
+TEST(ReproducePaper, AnUnstableDesignIsSaidInTheRobotFilesKeys) {
+  const fs::path dir = FreshTempDir("reproduce_paper_unstable");
+  // J_m = 1e-9 kg m^2 on Joint 1 (inside the file's range): the cascade
+  // gains the study derives from the nominal joint model give a discrete
+  // closed loop with a pole outside the unit circle (radius 4.6).
+  std::string text = ilc::ReadTextFile(fs::path(ILC_SOURCE_DIR) / "data/robots/lcd_robot.yaml");
+  const std::size_t at = text.find("jm_kgm2: 4.0e-3", text.find("joint1:"));
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, std::string("jm_kgm2: 4.0e-3").size(), "jm_kgm2: 1e-9");
+  ilc::WriteFileAtomically(dir / "robot.yaml", text);
+  const auto r = RunIlc({"reproduce-paper", "--params", (dir / "robot.yaml").string(),
+                         "--iterations", "0", "--out", (dir / "out").string(), "--quiet"},
+                        dir);
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("the Joint 1 feedback loop designed from the robot parameters is "
+                               "unstable"));
+  EXPECT_THAT(r.err, HasSubstr("check drives.joint1 ('jm_kgm2'"));
+  EXPECT_THAT(r.err, Not(HasSubstr("BuildJointLearningModel")));
+  EXPECT_FALSE(fs::exists(dir / "out"));
+  fs::remove_all(dir);
+}
+
 }  // namespace

@@ -42,7 +42,8 @@ std::string ReplaceOnce(const std::string& text, const std::string& after, const
   EXPECT_NE(start, std::string::npos) << after;
   const std::size_t at = text.find(from, start);
   EXPECT_NE(at, std::string::npos) << from;
-  *line = 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<long>(at), '\n'));
+  *line =
+      1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<long>(at), '\n'));
   std::string out = text;
   out.replace(at, from.size(), to);
   return out;
@@ -106,7 +107,8 @@ TEST(RobotParametersFile, AbsurdMagnitudesAreRefusedWithFileLineKeyAndRange) {
        "must be 0 or in [1e-12, 1e+12] N m s/rad, got 1e-300"},
       {"joint3:", "dr2: 1.405e4", "dr2: -1", "drives.joint3.dr2",
        "must be in [1e-12, 1e+12] N s/m, got -1"},
-      {"joint2:", "n1: 5", "n1: 1e-300", "drives.joint2.n1", "must be in [1e-06, 1e+06], got 1e-300"},
+      {"joint2:", "n1: 5", "n1: 1e-300", "drives.joint2.n1",
+       "must be in [1e-06, 1e+06], got 1e-300"},
       {"link2:", "izz_kgm2: 60", "izz_kgm2: 1e-13", "inertia.link2.izz_kgm2",
        "must be in [1e-12, 1e+12] kg m^2, got 1e-13"},
       {"inertia:", "carriage_mass_kg: 1500", "carriage_mass_kg: .inf", "inertia.carriage_mass_kg",
@@ -161,7 +163,8 @@ TEST(RobotParametersFile, ZeroWhereZeroIsMeaningfulAndTheRangeEndsAreAccepted) {
   EXPECT_EQ(p.drives[2].dm, 1e-12);
   EXPECT_EQ(p.drives[3].kr2, 1e12);
   // Both shipped plants read.
-  EXPECT_NO_THROW(LoadRobotParameters(fs::path(ILC_SOURCE_DIR) / "data/robots/lcd_robot_spec.yaml"));
+  EXPECT_NO_THROW(
+      LoadRobotParameters(fs::path(ILC_SOURCE_DIR) / "data/robots/lcd_robot_spec.yaml"));
 }
 
 TEST(RobotParametersFile, AMotorInertiaTheStepCannotIntegrateNamesTheDrive) {
