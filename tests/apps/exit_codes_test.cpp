@@ -70,8 +70,10 @@ TEST(ExitCodes, InfeasibleConstrainedLawIsTwoAndItsSummarySaysSo) {
 }
 
 TEST(ExitCodes, FailedEstimationIsTwoAndWritesOnlyTheFailedSummary) {
-  // A rigid drive started at J = 1e-300 kg m^2: the simulated output is not
-  // finite at the first evaluation and Ceres ends with FAILURE.
+  // A rigid drive started at J = 1e-12 kg m^2 (the smallest starting
+  // inertia the config accepts; 1e-300 is refused at its key): the
+  // simulated output is not finite at the first evaluation and Ceres ends
+  // with FAILURE.
   const fs::path dir = FreshTempDir("exit_identify");
   const std::string log =
       std::string(ILC_SOURCE_DIR) + "/tests/identification/data/rigid_drive.csv";
@@ -79,7 +81,7 @@ TEST(ExitCodes, FailedEstimationIsTwoAndWritesOnlyTheFailedSummary) {
                            "logs:\n  estimation: " + log +
                                "\ncolumns:\n  input: u\n  outputs: [{name: q, unit: rad}]\n"
                                "model: {kind: rigid, friction_velocity_scale: 0.01}\n"
-                               "parameters:\n  J: {value: 1e-300, lower: 0.0}\n  d: 0.1\n"
+                               "parameters:\n  J: {value: 1e-12, lower: 0.0}\n  d: 0.1\n"
                                "  f_c: 0.2\n  tau_0: {value: 0.0, scale: 1.0}\n"
                                "estimator: {method: output_error, shooting_interval: 100}\n");
   const fs::path out = dir / "out";
@@ -88,7 +90,7 @@ TEST(ExitCodes, FailedEstimationIsTwoAndWritesOnlyTheFailedSummary) {
                         dir);
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_THAT(r.err, HasSubstr("ilc identify: error: "));
-  EXPECT_THAT(r.err, HasSubstr("failure"));
+  EXPECT_THAT(r.err, HasSubstr("non-finite model residuals at the starting values"));
   ASSERT_TRUE(fs::exists(out / "parameters.json")) << r.err;
   const auto j = nlohmann::json::parse(ilc::ReadTextFile(out / "parameters.json"));
   EXPECT_EQ(j["status"], "failed");

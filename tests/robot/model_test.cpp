@@ -240,7 +240,9 @@ TEST(RobotParametersFile, UnknownAndBadKeysNameFileLineAndField) {
     EXPECT_EQ(e.location().field, "drives.joint2.kr2");
     EXPECT_EQ(e.location().file, "robot.yaml");
     EXPECT_GT(e.location().line, 0u);
-    EXPECT_NE(std::string(e.what()).find("must be > 0"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("must be in [1e-12, 1e+12] N m/rad, got -3.953e6"),
+              std::string::npos)
+        << e.what();
   }
   bad = good;
   bad.replace(bad.find("  l0_m: 1.0"), 10, "  l0_mm: 1.0");
