@@ -85,20 +85,52 @@ def _spread(values):
             "max_over_min": max(values) / min(values) if min(values) > 0 else None}
 
 
-def run_serial(base, values):
+def run_point(command, base, key, value):
+    """One point as the serial call the sweep stands for: `ilc.lti` of the
+    base config with law.S = value, or `ilc.reproduce_paper` of the base
+    options with gain = value."""
+    if command == "lti":
+        c = json.loads(json.dumps(base))
+        c["law"]["S"] = value
+        return ilc.lti(c)
+    return ilc.reproduce_paper(**dict(base, **{key: value}))
+
+
+def run_serial(command, base, key, values):
     """The points one after the other in this process: wall and CPU time,
     and the CPU time of each point."""
     per_point = []
     cpu_start = _cpu_seconds()
     start = time.perf_counter()
     for v in values:
-        c = json.loads(json.dumps(base))
-        c["law"]["S"] = v
         before = _cpu_seconds()
-        ilc.lti(c)
+        run_point(command, base, key, v)
         per_point.append(_cpu_seconds() - before)
     return {"wall_s": time.perf_counter() - start, "cpu_s": _cpu_seconds() - cpu_start,
             "cpu_per_point_s": per_point, "load_average_1": os.getloadavg()[0]}
+
+
+def _serial_in_child(args):
+    command, base, key, values = args
+    return run_serial(command, base, key, values)
+
+
+def run_two_processes(command, base, key, values):
+    """The machine's own 1 -> 2 ceiling for these points, without Dask: two
+    fresh processes (started before the clock) run half of the points
+    each, serially, at the same time. Wall time of the pair."""
+    import multiprocessing
+
+    context = multiprocessing.get_context("spawn")
+    halves = [values[0::2], values[1::2]]
+    with context.Pool(2) as pool:
+        pool.map(_serial_in_child, [(command, base, key, [values[0]])] * 2)  # imports, warm-up
+        start = time.perf_counter()
+        results = pool.map(_serial_in_child, [(command, base, key, h) for h in halves])
+        elapsed = time.perf_counter() - start
+    return {"wall_s": elapsed, "cpu_s": sum(r["cpu_s"] for r in results),
+            "cpu_per_point_s": [c for r in results for c in r["cpu_per_point_s"]],
+            "load_average_1": os.getloadavg()[0]}
 
 
 def run_sweep(workers, spec, tiny):
@@ -163,6 +195,9 @@ def main():
                         "medians over the rounds are reported")
     parser.add_argument("--heavy", action="store_true",
                         help="points with a 3.9 MB summary (many short trials)")
+    parser.add_argument("--robot", action="store_true",
+                        help="points of the paper's serial ILC on the simulated robot "
+                        "(reproduce-paper at 6.1 m, iterations calibrated to --point-seconds)")
     parser.add_argument("--out", default=None,
                         help="JSON output (default benchmarks/results/sweep_benchmark.json, "
                         "sweep_benchmark_heavy.json with --heavy)")
@@ -172,10 +207,20 @@ def main():
     if args.out is None:
         args.out = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results",
                                 "sweep_benchmark_heavy.json" if args.heavy else
+                                "sweep_benchmark_robot.json" if args.robot else
                                 "sweep_benchmark.json")
 
     folder = tempfile.mkdtemp(prefix="ilc-sweep-benchmark-")
-    if args.heavy:
+    command, key = "lti", "law.S"
+    if args.robot:
+        command, key = "reproduce-paper", "gain"
+        start = time.perf_counter()
+        ilc.reproduce_paper(iterations=1, heights=[6.1])
+        per_trial = (time.perf_counter() - start) / 2  # iterations + 1 trials
+        iterations = max(1, round(args.point_seconds / per_trial) - 1)
+        base = {"iterations": iterations, "heights": [6.1]}
+        trials, samples = iterations + 1, None
+    elif args.heavy:
         # Calibrate the trial count of 200-sample trials to about point_seconds.
         reference = write_reference(folder, 200 if args.samples is None else args.samples)
         probe = 1000
@@ -194,10 +239,13 @@ def main():
             reference = write_reference(folder, max(200, int(args.point_seconds / per_sample)))
         else:
             reference = write_reference(folder, args.samples)
-    base = config(reference, trials)
-    samples = sum(1 for _ in open(reference)) - 1
-    values = [1e-3 * (1 + 0.01 * i) for i in range(args.points)]
-    spec = {"command": "lti", "base": base, "grid": {"law.S": values}}
+    if not args.robot:
+        base = config(reference, trials)
+        samples = sum(1 for _ in open(reference)) - 1
+        values = [1e-3 * (1 + 0.01 * i) for i in range(args.points)]
+    else:
+        values = [1.0 - 0.005 * i for i in range(args.points)]
+    spec = {"command": command, "base": base, "grid": {key: values}}
     # The sweep's own cost per point, nearly free of the point's work: 40
     # runs of 2 trials (about 1 ms each) through the same path.
     tiny = {"command": "lti", "base": config(write_reference(folder, 200), 2),
@@ -207,15 +255,22 @@ def main():
     # that a change of the machine's load shifts all three alike; each
     # sweep on fresh worker processes, so that the spread over rounds
     # includes the process-to-process variation of a point's cost.
-    runs = {"serial": [], "1": [], "2": []}
+    runs = {"serial": [], "1": [], "2": [], "two_processes": []}
     for r in range(args.repeats):
-        order = ("serial", 1, 2) if r % 2 == 0 else (2, 1, "serial")
+        order = ("serial", 1, 2, "two_processes") if r % 2 == 0 else \
+            ("two_processes", 2, 1, "serial")
         for what in order:
             if what == "serial":
-                run = run_serial(base, values)
+                run = run_serial(command, base, key, values)
                 runs["serial"].append(run)
                 print(f"round {r}: serial {run['wall_s']:.2f} s (CPU {run['cpu_s']:.2f} s), "
                       f"load {run['load_average_1']:.1f}", file=sys.stderr)
+            elif what == "two_processes":
+                run = run_two_processes(command, base, key, values)
+                runs["two_processes"].append(run)
+                print(f"round {r}: two plain processes {run['wall_s']:.2f} s "
+                      f"(CPU {run['cpu_s']:.2f} s), load {run['load_average_1']:.1f}",
+                      file=sys.stderr)
             else:
                 run = run_sweep(what, spec, tiny)
                 records = run.pop("records")
@@ -237,13 +292,22 @@ def main():
     # Each round's 1 -> 2 worker ratio (the two sweeps of a round run next
     # to each other).
     per_round = [a["sweep_s"] / b["sweep_s"] for a, b in zip(runs["1"], runs["2"])]
+    # The machine's own ceiling for these points: one process running them
+    # all against two running half each, side by side (no Dask), per round.
+    ceiling_per_round = [a["wall_s"] / b["wall_s"]
+                         for a, b in zip(runs["serial"], runs["two_processes"])]
+    ceiling = statistics.median(ceiling_per_round)
     cpu_per_point = {
         "serial": [c for run in runs["serial"] for c in run["cpu_per_point_s"]],
         "1": [c for run in runs["1"] for c in run["cpu_per_point_s"].values()],
         "2": [c for run in runs["2"] for c in run["cpu_per_point_s"].values()],
+        "two_processes": [c for run in runs["two_processes"] for c in run["cpu_per_point_s"]],
     }
     summary = {
-        "what": "ilc.sweep of LTI sandbox runs on a Dask LocalCluster (one thread per worker)",
+        "what": ("ilc.sweep of " + ("reproduce-paper runs (the paper's serial ILC on the "
+                                    "simulated robot)" if args.robot else "LTI sandbox runs")
+                 + " on a Dask LocalCluster (one thread per worker)"),
+        "command": command,
         "machine": {"cpus": os.cpu_count(), "load_average_1_5_15": list(os.getloadavg()),
                     "python": platform.python_version()},
         "points": args.points,
@@ -275,6 +339,11 @@ def main():
         # median 1-worker sweep over median 2-worker sweep
         "speedup_1_to_2_workers": sweep1 / sweep2,
         "speedup_1_to_2_workers_per_round": per_round,
+        # Two plain processes against one on the same points (no Dask): what
+        # this machine gives for them, and the sweep's share of it.
+        "two_process_speedup": ceiling,
+        "two_process_speedup_per_round": ceiling_per_round,
+        "sweep_speedup_over_two_process_speedup": (sweep1 / sweep2) / ceiling,
         # The spread over rounds of each configuration's time (median, min,
         # max, max / min) and of the CPU time of a point: serial, each
         # point; on the workers, each worker's CPU over the points it ran.
@@ -283,6 +352,7 @@ def main():
             "sweep_1_worker_s": _spread([run["sweep_s"] for run in runs["1"]]),
             "sweep_2_workers_s": _spread([run["sweep_s"] for run in runs["2"]]),
             "speedup_1_to_2_workers": _spread(per_round),
+            "two_process_speedup": _spread(ceiling_per_round),
         },
         "cpu_per_point_s": {k: _spread(v) for k, v in cpu_per_point.items() if v},
         "runs": runs,
@@ -298,6 +368,8 @@ def main():
                                               "cores_obtained",
                                               "speedup_1_to_2_workers",
                                               "speedup_1_to_2_workers_per_round",
+                                              "two_process_speedup",
+                                              "sweep_speedup_over_two_process_speedup",
                                               "cpu_per_point_s")}, indent=1))
     print(f"wrote {args.out}", file=sys.stderr)
 
