@@ -24,7 +24,11 @@ launcher=()
 if command -v ccache >/dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
 
 echo "fuzz: configuring $build_dir (clang++)"
+# -O1 with line tables only: the instrumented libraries (the workflows'
+# harnesses compile design/, identification/ and studies/) build in about
+# two thirds of the time of -O2 -g, and a report still names file and line.
 cmake -S "$root" -B "$build_dir" -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -gline-tables-only -DNDEBUG" \
   -DILC_BUILD_FUZZERS=ON -DILC_BUILD_TESTS=OFF -DILC_BUILD_BENCHMARKS=OFF \
   -DILC_BUILD_EXAMPLES=OFF -DILC_BUILD_APPS=OFF "${launcher[@]}" >/dev/null
 targets=()
