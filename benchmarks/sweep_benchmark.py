@@ -115,18 +115,20 @@ def _serial_in_child(args):
     return run_serial(command, base, key, values)
 
 
-def run_two_processes(command, base, key, values):
-    """The machine's own 1 -> 2 ceiling for these points, without Dask: two
-    fresh processes (started before the clock) run half of the points
-    each, serially, at the same time. Wall time of the pair."""
+def run_plain_processes(processes, command, base, key, values):
+    """The machine's own scaling for these points, without Dask:
+    `processes` fresh processes (started and warmed up before the clock)
+    run the points serially, split evenly, at the same time. Wall time of
+    the group; one process is the reference of the ceiling below (a fresh
+    process, like a worker, not this long-lived one)."""
     import multiprocessing
 
     context = multiprocessing.get_context("spawn")
-    halves = [values[0::2], values[1::2]]
-    with context.Pool(2) as pool:
-        pool.map(_serial_in_child, [(command, base, key, [values[0]])] * 2)  # imports, warm-up
+    parts = [values[i::processes] for i in range(processes)]
+    with context.Pool(processes) as pool:
+        pool.map(_serial_in_child, [(command, base, key, [values[0]])] * processes)  # warm-up
         start = time.perf_counter()
-        results = pool.map(_serial_in_child, [(command, base, key, h) for h in halves])
+        results = pool.map(_serial_in_child, [(command, base, key, p) for p in parts])
         elapsed = time.perf_counter() - start
     return {"wall_s": elapsed, "cpu_s": sum(r["cpu_s"] for r in results),
             "cpu_per_point_s": [c for r in results for c in r["cpu_per_point_s"]],
@@ -255,20 +257,21 @@ def main():
     # that a change of the machine's load shifts all three alike; each
     # sweep on fresh worker processes, so that the spread over rounds
     # includes the process-to-process variation of a point's cost.
-    runs = {"serial": [], "1": [], "2": [], "two_processes": []}
+    runs = {"serial": [], "1": [], "2": [], "one_process": [], "two_processes": []}
     for r in range(args.repeats):
-        order = ("serial", 1, 2, "two_processes") if r % 2 == 0 else \
-            ("two_processes", 2, 1, "serial")
+        order = ("serial", 1, 2, "one_process", "two_processes") if r % 2 == 0 else \
+            ("two_processes", "one_process", 2, 1, "serial")
         for what in order:
             if what == "serial":
                 run = run_serial(command, base, key, values)
                 runs["serial"].append(run)
                 print(f"round {r}: serial {run['wall_s']:.2f} s (CPU {run['cpu_s']:.2f} s), "
                       f"load {run['load_average_1']:.1f}", file=sys.stderr)
-            elif what == "two_processes":
-                run = run_two_processes(command, base, key, values)
-                runs["two_processes"].append(run)
-                print(f"round {r}: two plain processes {run['wall_s']:.2f} s "
+            elif what in ("one_process", "two_processes"):
+                run = run_plain_processes(1 if what == "one_process" else 2, command, base, key,
+                                          values)
+                runs[what].append(run)
+                print(f"round {r}: {what.replace('_', ' ')} (plain) {run['wall_s']:.2f} s "
                       f"(CPU {run['cpu_s']:.2f} s), load {run['load_average_1']:.1f}",
                       file=sys.stderr)
             else:
@@ -292,15 +295,17 @@ def main():
     # Each round's 1 -> 2 worker ratio (the two sweeps of a round run next
     # to each other).
     per_round = [a["sweep_s"] / b["sweep_s"] for a, b in zip(runs["1"], runs["2"])]
-    # The machine's own ceiling for these points: one process running them
-    # all against two running half each, side by side (no Dask), per round.
+    # The machine's own ceiling for these points: one fresh process running
+    # them all against two running half each, side by side (no Dask), per
+    # round.
     ceiling_per_round = [a["wall_s"] / b["wall_s"]
-                         for a, b in zip(runs["serial"], runs["two_processes"])]
+                         for a, b in zip(runs["one_process"], runs["two_processes"])]
     ceiling = statistics.median(ceiling_per_round)
     cpu_per_point = {
         "serial": [c for run in runs["serial"] for c in run["cpu_per_point_s"]],
         "1": [c for run in runs["1"] for c in run["cpu_per_point_s"].values()],
         "2": [c for run in runs["2"] for c in run["cpu_per_point_s"].values()],
+        "one_process": [c for run in runs["one_process"] for c in run["cpu_per_point_s"]],
         "two_processes": [c for run in runs["two_processes"] for c in run["cpu_per_point_s"]],
     }
     summary = {
@@ -339,7 +344,7 @@ def main():
         # median 1-worker sweep over median 2-worker sweep
         "speedup_1_to_2_workers": sweep1 / sweep2,
         "speedup_1_to_2_workers_per_round": per_round,
-        # Two plain processes against one on the same points (no Dask): what
+        # Two fresh plain processes against one on the same points (no Dask): what
         # this machine gives for them, and the sweep's share of it.
         "two_process_speedup": ceiling,
         "two_process_speedup_per_round": ceiling_per_round,
