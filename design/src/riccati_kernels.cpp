@@ -15,26 +15,26 @@ bool Supports(int r);
 
 namespace {
 
-bool CpuHasAvx2Fma() {
+// What this CPU runs, checked once at start-up.
+struct CpuFeatures {
+  bool avx2_fma = false;
+  bool avx512 = false;  // AVX-512F and FMA
+};
+
+CpuFeatures DetectCpu() {
+  CpuFeatures cpu;
 #if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
   __builtin_cpu_init();
-  return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
-#else
-  return false;
+  const bool fma = __builtin_cpu_supports("fma");
+  cpu.avx2_fma = fma && __builtin_cpu_supports("avx2");
+  cpu.avx512 = fma && __builtin_cpu_supports("avx512f");
 #endif
+  return cpu;
 }
 
-bool CpuHasAvx512() {
-#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
-  __builtin_cpu_init();
-  return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("fma");
-#else
-  return false;
-#endif
-}
-
-const bool kAvx2 = CpuHasAvx2Fma();
-const bool kAvx512 = CpuHasAvx512();
+const CpuFeatures kCpu = DetectCpu();
+const bool kAvx2 = kCpu.avx2_fma;
+const bool kAvx512 = kCpu.avx512;
 
 using Map = Eigen::Map<Eigen::MatrixXd>;
 using ConstMap = Eigen::Map<const Eigen::MatrixXd>;
