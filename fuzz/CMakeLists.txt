@@ -54,9 +54,11 @@ list(REMOVE_ITEM fuzz_core_sources ${PROJECT_SOURCE_DIR}/lib/src/core/errors.cpp
 add_library(ilc_fuzz_workflows STATIC ${fuzz_workflow_sources} ${fuzz_core_sources}
   robot_simulate_unused.cpp
   ${PROJECT_SOURCE_DIR}/studies/src/lti_sandbox.cpp
+  ${PROJECT_SOURCE_DIR}/studies/src/lti_sandbox_config.cpp
   ${PROJECT_SOURCE_DIR}/studies/src/design_config.cpp
   ${PROJECT_SOURCE_DIR}/studies/src/trial_loop.cpp
-  ${PROJECT_SOURCE_DIR}/studies/src/learning_workflow.cpp)
+  ${PROJECT_SOURCE_DIR}/studies/src/learning_workflow.cpp
+  ${PROJECT_SOURCE_DIR}/studies/src/learning_design.cpp)
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   set_source_files_properties(${PROJECT_SOURCE_DIR}/design/src/riccati_kernels_avx2.cpp
     PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
@@ -72,7 +74,8 @@ target_link_libraries(ilc_fuzz_workflows PUBLIC ilc_fuzz_readers
 file(GLOB fuzz_identification_sources CONFIGURE_DEPENDS
   ${PROJECT_SOURCE_DIR}/identification/src/*.cpp)
 add_library(ilc_fuzz_identify STATIC ${fuzz_identification_sources}
-  ${PROJECT_SOURCE_DIR}/studies/src/identify.cpp)
+  ${PROJECT_SOURCE_DIR}/studies/src/identify.cpp
+  ${PROJECT_SOURCE_DIR}/studies/src/identify_config.cpp)
 target_compile_options(ilc_fuzz_identify PRIVATE ${fuzz_flags} -fsanitize=fuzzer-no-link
                        -Wall -Wextra -Wpedantic)
 target_link_libraries(ilc_fuzz_identify PUBLIC ilc_fuzz_workflows

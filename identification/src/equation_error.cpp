@@ -119,19 +119,6 @@ Eigen::MatrixXd Regressor(const DriveModelOptions& model, const Eigen::VectorXd&
 
 }  // namespace
 
-bool EquationErrorOptions::IsValid(std::string* why) const {
-  auto fail = [&](const std::string& m) {
-    if (why != nullptr) *why = m;
-    return false;
-  };
-  if (!(lowpass_cutoff_hz >= 0.0) || !std::isfinite(lowpass_cutoff_hz)) {
-    return fail(Concat("lowpass_cutoff_hz must be finite and >= 0, got ", lowpass_cutoff_hz));
-  }
-  if (lowpass_order < 1) return fail(Concat("lowpass_order must be >= 1, got ", lowpass_order));
-  if (trim_samples < 0) return fail(Concat("trim_samples must be >= 0, got ", trim_samples));
-  return true;
-}
-
 std::string EquationErrorSummary::BriefReport() const {
   std::ostringstream os;
   os << "equation error: " << ToString(termination) << ", " << rows << " rows, residual RMS "
