@@ -40,47 +40,62 @@ endforeach()
 
 # The commands' configuration validation: the LTI sandbox config
 # (`ilc lti`), the learning design (`ilc update`) and the identification
-# config (`ilc identify`), with the design-layer and identification
-# sources they call, instrumented as the readers are.
-file(GLOB fuzz_workflow_sources CONFIGURE_DEPENDS
-  ${PROJECT_SOURCE_DIR}/lib/src/lti/*.cpp
-  ${PROJECT_SOURCE_DIR}/lib/src/filter/*.cpp
-  ${PROJECT_SOURCE_DIR}/lib/src/trajectory/*.cpp
-  ${PROJECT_SOURCE_DIR}/lib/src/plot/*.cpp
-  ${PROJECT_SOURCE_DIR}/lib/src/learning_state/*.cpp
-  ${PROJECT_SOURCE_DIR}/design/src/*.cpp)
-file(GLOB fuzz_core_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/lib/src/core/*.cpp)
-list(REMOVE_ITEM fuzz_core_sources ${PROJECT_SOURCE_DIR}/lib/src/core/errors.cpp)
-add_library(ilc_fuzz_workflows STATIC ${fuzz_workflow_sources} ${fuzz_core_sources}
-  robot_simulate_unused.cpp
-  ${PROJECT_SOURCE_DIR}/studies/src/lti_sandbox.cpp
-  ${PROJECT_SOURCE_DIR}/studies/src/lti_sandbox_config.cpp
-  ${PROJECT_SOURCE_DIR}/studies/src/design_config.cpp
-  ${PROJECT_SOURCE_DIR}/studies/src/trial_loop.cpp
-  ${PROJECT_SOURCE_DIR}/studies/src/learning_workflow.cpp
-  ${PROJECT_SOURCE_DIR}/studies/src/learning_design.cpp)
-if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
-  set_source_files_properties(${PROJECT_SOURCE_DIR}/design/src/riccati_kernels_avx2.cpp
-    PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
-endif()
-target_include_directories(ilc_fuzz_workflows PUBLIC
-  ${PROJECT_SOURCE_DIR}/design/include ${PROJECT_SOURCE_DIR}/studies/include
-  ${PROJECT_SOURCE_DIR}/identification/include ${PROJECT_SOURCE_DIR}/robot/include)
-target_compile_options(ilc_fuzz_workflows PRIVATE ${fuzz_flags} -fsanitize=fuzzer-no-link
-                       -Wall -Wextra -Wpedantic)
-target_link_libraries(ilc_fuzz_workflows PUBLIC ilc_fuzz_readers
-  PRIVATE SuiteSparse::CHOLMOD PkgConfig::IPOPT NLopt::nlopt)
+# config (`ilc identify`), instrumented as the readers are. Each library
+# below holds exactly the translation units that its harnesses' link
+# pulls in (a static library's member is linked only for a symbol that is
+# still undefined), each compiled once: the parsers and checks and what
+# they call (state-space and transfer-function analysis, discretisation,
+# Q filters, plant inversion, Ipopt's option registry), not the solvers,
+# the lifted convergence analysis, the trial loop or the estimators. The
+# checks live in their own files beside the solvers for this
+# (norm_optimal_options.cpp, ipopt_options.cpp, estimator_options.cpp,
+# lti_sandbox_config.cpp, learning_design.cpp, identify_config.cpp). A
+# validation that starts calling more shows up as an undefined reference
+# when a harness links: add the file that defines it to the list.
+set(src ${PROJECT_SOURCE_DIR})
 
-file(GLOB fuzz_identification_sources CONFIGURE_DEPENDS
-  ${PROJECT_SOURCE_DIR}/identification/src/*.cpp)
-add_library(ilc_fuzz_identify STATIC ${fuzz_identification_sources}
-  ${PROJECT_SOURCE_DIR}/studies/src/identify.cpp
-  ${PROJECT_SOURCE_DIR}/studies/src/identify_config.cpp)
-target_compile_options(ilc_fuzz_identify PRIVATE ${fuzz_flags} -fsanitize=fuzzer-no-link
-                       -Wall -Wextra -Wpedantic)
-target_link_libraries(ilc_fuzz_identify PUBLIC ilc_fuzz_workflows
-  PRIVATE Ceres::ceres NLopt::nlopt)
+# Shared by sandbox_config and design_config: the design layer's options
+# and the filters and plant inversions they build.
+add_library(ilc_fuzz_design STATIC
+  ${src}/lib/src/lti/analysis.cpp
+  ${src}/lib/src/lti/discretize.cpp
+  ${src}/lib/src/lti/simulate.cpp
+  ${src}/lib/src/lti/state_space.cpp
+  ${src}/lib/src/lti/transfer_function.cpp
+  ${src}/lib/src/filter/butterworth.cpp
+  ${src}/lib/src/filter/filter.cpp
+  ${src}/design/src/ipopt_options.cpp
+  ${src}/design/src/norm_optimal_options.cpp
+  ${src}/design/src/serial_ilc.cpp
+  ${src}/design/src/zpetc.cpp
+  ${src}/studies/src/design_config.cpp)
+target_link_libraries(ilc_fuzz_design PUBLIC ilc_fuzz_readers PRIVATE PkgConfig::IPOPT)
 
-ilc_fuzz_harness(sandbox_config ilc_fuzz_workflows)
-ilc_fuzz_harness(design_config ilc_fuzz_workflows)
+add_library(ilc_fuzz_sandbox STATIC ${src}/studies/src/lti_sandbox_config.cpp)
+target_link_libraries(ilc_fuzz_sandbox PUBLIC ilc_fuzz_design)
+
+add_library(ilc_fuzz_learning STATIC
+  ${src}/design/src/learning_filter.cpp
+  ${src}/studies/src/learning_design.cpp)
+target_link_libraries(ilc_fuzz_learning PUBLIC ilc_fuzz_design)
+
+# identify_config: the drive models' defaults and checks, the parameter
+# specs and the estimators' option checks (the NLopt algorithm names).
+add_library(ilc_fuzz_identify STATIC
+  ${src}/identification/src/drive_models.cpp
+  ${src}/identification/src/estimator_options.cpp
+  ${src}/identification/src/parameters.cpp
+  ${src}/studies/src/identify_config.cpp)
+target_link_libraries(ilc_fuzz_identify PUBLIC ilc_fuzz_readers PRIVATE NLopt::nlopt)
+
+foreach(library ilc_fuzz_design ilc_fuzz_sandbox ilc_fuzz_learning ilc_fuzz_identify)
+  target_include_directories(${library} PUBLIC
+    ${src}/design/include ${src}/studies/include ${src}/identification/include
+    ${src}/robot/include)
+  target_compile_options(${library} PRIVATE ${fuzz_flags} -fsanitize=fuzzer-no-link
+                         -Wall -Wextra -Wpedantic)
+endforeach()
+
+ilc_fuzz_harness(sandbox_config ilc_fuzz_sandbox)
+ilc_fuzz_harness(design_config ilc_fuzz_learning)
 ilc_fuzz_harness(identify_config ilc_fuzz_identify)

@@ -7,8 +7,8 @@
 # The harnesses: the CSV and .mat log readers, the YAML/JSON configuration
 # parser, and the configuration validation of `ilc lti` (sandbox_config),
 # `ilc update` (design_config) and `ilc identify` (identify_config); the
-# last three build the design and identification sources instrumented
-# (several minutes on 2 cores the first time, ccache afterwards).
+# last three build instrumented only the sources their checks reach
+# (fuzz/CMakeLists.txt lists them), not the solvers or the estimators.
 # Exits non-zero if a harness finds a crash, a sanitizer report (memory
 # error, undefined behaviour, leak), an input that runs out of memory or a
 # hang (an input running longer than 10 s); the input is left in
@@ -24,8 +24,7 @@ launcher=()
 if command -v ccache >/dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
 
 echo "fuzz: configuring $build_dir (clang++)"
-# -O1 with line tables only: the instrumented libraries (the workflows'
-# harnesses compile design/, identification/ and studies/) build in about
+# -O1 with line tables only: the instrumented libraries build in about
 # two thirds of the time of -O2 -g, and a report still names file and line.
 cmake -S "$root" -B "$build_dir" -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -gline-tables-only -DNDEBUG" \
