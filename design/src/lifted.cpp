@@ -5,8 +5,14 @@
 #include <utility>
 
 #include "ilc/core/errors.h"
+#include "stage_buffer.h"
 
 namespace ilc::design {
+
+struct LiftedSystem::Storage {
+  internal::StageBuffer ab, cd;
+};
+
 namespace {
 
 void CheckModelSizes(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& C,
@@ -54,12 +60,9 @@ LiftedSystem::LiftedSystem(const StateSpace& model, Eigen::Index samples,
   ILC_CHECK_ARGUMENT(n >= 1 && m >= 1 && p >= 1, "LiftedSystem: the model needs at least one ",
                      "state, input and output, got n=", n, " m=", m, " p=", p);
   CheckModelSizes(model.A, model.B, model.C, model.D, n, m, p, "LiftedSystem");
-  auto matrices = std::make_shared<Matrices>();
-  matrices->A = {model.A};
-  matrices->B = {model.B};
-  matrices->C = {model.C};
-  matrices->D = {model.D};
-  model_ = std::move(matrices);
+  Storage& storage = Store(1, n, m, p);
+  Eigen::Map<Eigen::MatrixXd>(storage.ab.data(), n, n + m) << model.A, model.B;
+  Eigen::Map<Eigen::MatrixXd>(storage.cd.data(), p, n + m) << model.C, model.D;
   samples_ = samples;
   sample_time_ = model.sample_time;
   Initialise(options);
@@ -82,15 +85,41 @@ LiftedSystem::LiftedSystem(LtvSystem model, const LiftedSystemOptions& options) 
     CheckModelSizes(model.A[i], model.B[i], model.C[i], model.D[i], n, m, p,
                     ::ilc::internal::Concat("LiftedSystem: LTV sample ", k).c_str());
   }
-  auto matrices = std::make_shared<Matrices>();
-  matrices->A = std::move(model.A);
-  matrices->B = std::move(model.B);
-  matrices->C = std::move(model.C);
-  matrices->D = std::move(model.D);
-  model_ = std::move(matrices);
+  Storage& storage = Store(N, n, m, p);
+  Eigen::Map<Eigen::MatrixXd> AB(storage.ab.data(), n, N * (n + m));
+  Eigen::Map<Eigen::MatrixXd> CD(storage.cd.data(), p, N * (n + m));
+  for (Eigen::Index k = 0; k < N; ++k) {
+    const auto i = static_cast<std::size_t>(k);
+    AB.middleCols(k * (n + m), n) = model.A[i];
+    AB.middleCols(k * (n + m) + n, m) = model.B[i];
+    CD.middleCols(k * (n + m), n) = model.C[i];
+    CD.middleCols(k * (n + m) + n, m) = model.D[i];
+    // The caller's copy is not needed any more: release it as we go, so
+    // that the model is held about once, not twice.
+    model.A[i] = Eigen::MatrixXd();
+    model.B[i] = Eigen::MatrixXd();
+    model.C[i] = Eigen::MatrixXd();
+    model.D[i] = Eigen::MatrixXd();
+  }
   samples_ = N;
   sample_time_ = model.sample_time;
   Initialise(options);
+}
+
+LiftedSystem::Storage& LiftedSystem::Store(Eigen::Index slots, Eigen::Index n, Eigen::Index m,
+                                           Eigen::Index p) {
+  auto storage = std::make_shared<Storage>();
+  storage->ab.Allocate(static_cast<std::size_t>(slots * n * (n + m)));
+  storage->cd.Allocate(static_cast<std::size_t>(slots * p * (n + m)));
+  Storage& written = *storage;
+  ab_ = storage->ab.data();
+  cd_ = storage->cd.data();
+  model_ = std::move(storage);
+  slots_ = slots;
+  n_ = n;
+  m_ = m;
+  p_ = p;
+  return written;
 }
 
 void LiftedSystem::Initialise(const LiftedSystemOptions& options) {
@@ -110,7 +139,7 @@ void LiftedSystem::Initialise(const LiftedSystemOptions& options) {
   const Eigen::Index time_steps = IsTimeInvariant() ? 1 : last_input + 1;
   for (Eigen::Index t = 0; t < time_steps && best > 0; ++t) {
     const Eigen::Index l = input_delay_ + t;  // model time at which the input acts
-    const Eigen::MatrixXd& Bl = B(l);
+    const MatrixMap Bl = B(l);
     const double nb = Bl.norm();
     if (D(l).cwiseAbs().maxCoeff() > tol * (D(l).norm() + C(l).norm() * nb)) {
       best = 0;
@@ -120,12 +149,12 @@ void LiftedSystem::Initialise(const LiftedSystemOptions& options) {
     double scale = nb;
     for (Eigen::Index j = 1; j < best && l + j < samples_; ++j) {
       if (IsTimeInvariant() && j > lti_limit) break;
-      const Eigen::MatrixXd& Cj = C(l + j);
+      const MatrixMap Cj = C(l + j);
       if ((Cj * M).cwiseAbs().maxCoeff() > tol * Cj.norm() * scale) {
         best = j;
         break;
       }
-      const Eigen::MatrixXd& Aj = A(l + j);
+      const MatrixMap Aj = A(l + j);
       M = Aj * M;
       scale *= Aj.norm();
     }

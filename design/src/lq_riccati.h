@@ -25,9 +25,9 @@
 //   S = D^T Qy~ C + (SR on the w columns) + Sextra,
 //   Ruu = D^T Qy~ D + SR + Rextra,
 // where the extras are the barrier terms the caller adds through a
-// callback. Storage per stage: K_t^T (nx x m) and the Cholesky factor of
-// Ruu + B^T P B (m x m). The model is read where the LiftedSystem keeps it
-// (one contiguous matrix per sample, nothing copied); only the augmented
+// callback. Storage per stage, in one array: K_t^T (nx x m), the Cholesky
+// factor of Ruu + B^T P B (m x m) and a trial's feed-forward input (m). The model is read where the LiftedSystem keeps it
+// ([A B] and [C D] per sample, one array each, nothing copied); only the augmented
 // model is stored, as [A_t B_t] (nx x k, k = nx + m) and [C_t D_t] (p x k)
 // per stage (per slot if LTI). Nothing is allocated in Factor or Solve.
 // Each stage of Factor forms the Gram matrix
@@ -61,74 +61,13 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
-#include <cstdint>
-#include <cstdlib>
-#include <memory>
-#include <new>
 #include <vector>
-#if defined(__linux__)
-#include <sys/mman.h>
-#endif
-#if defined(__SSE2__)
-#include <emmintrin.h>
-#endif
 
 #include "norm_optimal_internal.h"
 #include "riccati_kernels.h"
+#include "stage_buffer.h"
 
 namespace ilc::design::internal {
-
-/// A large array of doubles written once per Setup and streamed by every
-/// trial (the closed-loop stage matrices of LqRiccati::Pack). Fresh memory
-/// is expensive to touch first: on the test machine (a virtual machine)
-/// 42 MB (N = 1e4, n = 20) took about 150 ms in 4 kB pages and about 6 ms
-/// in 2 MB pages. So above 4 MB the block is 2 MB aligned and, on Linux,
-/// advised for transparent huge pages (MADV_HUGEPAGE; a hint the kernel
-/// may ignore, with the same results).
-class StageBuffer {
- public:
-  void Allocate(std::size_t count) {
-    const std::size_t bytes = count * sizeof(double);
-    constexpr std::size_t kHuge = std::size_t{2} << 20;
-    const bool huge = bytes >= 2 * kHuge;
-    const std::size_t align = huge ? kHuge : 64;
-    const std::size_t size = std::max<std::size_t>(align, (bytes + align - 1) / align * align);
-    data_.reset(static_cast<double*>(std::aligned_alloc(align, size)));
-    if (!data_) throw std::bad_alloc();
-#if defined(__linux__) && defined(MADV_HUGEPAGE)
-    if (huge) madvise(data_.get(), size, MADV_HUGEPAGE);
-#endif
-  }
-  void Release() { data_.reset(); }
-  /// Copies `count` doubles from `from` to data() + offset with
-  /// non-temporal stores where the ISA has them (SSE2, 16-byte aligned
-  /// destination): the block is written once and read by the next trial,
-  /// so loading its lines into the cache before writing them (a read of
-  /// as many bytes as are written) is wasted. Fence() before the data is
-  /// read.
-  void Stream(std::size_t offset, const double* from, std::size_t count) {
-    double* to = data_.get() + offset;
-    std::size_t i = 0;
-#if defined(__SSE2__)
-    for (; i < count && (reinterpret_cast<std::uintptr_t>(to + i) & 15) != 0; ++i) to[i] = from[i];
-    for (; i + 2 <= count; i += 2) _mm_stream_pd(to + i, _mm_loadu_pd(from + i));
-#endif
-    for (; i < count; ++i) to[i] = from[i];
-  }
-  static void Fence() {
-#if defined(__SSE2__)
-    _mm_sfence();
-#endif
-  }
-  double* data() { return data_.get(); }
-  const double* data() const { return data_.get(); }
-
- private:
-  struct Free {
-    void operator()(double* p) const { std::free(p); }
-  };
-  std::unique_ptr<double, Free> data_;
-};
 
 template <int NX, int NU, int NY>
 class LqRiccati {
@@ -219,8 +158,8 @@ class LqRiccati {
     r_zero = pr.R.IsZero();
     packed = pack && !augment;
     const Eigen::Index gain_slots = packed ? 1 : T;
-    K_.resize(static_cast<std::size_t>(gain_slots * m * nx));
-    L_.resize(static_cast<std::size_t>(gain_slots * m * m));
+    gain_stride = m * nx + m * m + m;
+    gains_.resize(static_cast<std::size_t>(gain_slots * gain_stride));
     nr = nx + p + m;
     stride = nr * nk + m * m;
     if (packed) {
@@ -229,7 +168,7 @@ class LqRiccati {
     } else {
       M_.Release();
     }
-    kff_.resize(static_cast<std::size_t>(T * m));
+    kff_.resize(static_cast<std::size_t>(packed ? T * m : 0));
     P_.setZero(nx, nx);
     G_.setZero(nk, nk);
     work_.setZero((nx + p) * nk);
@@ -274,10 +213,9 @@ class LqRiccati {
   Eigen::Map<const MatYU> D(Eigen::Index t) const { return Eigen::Map<const MatYU>(CD2(t), p, m); }
   /// Asks the memory system for what a sweep reads at stage t: the model
   /// [A B] always, [C D] with `output`, the gains K_t^T and L_t with
-  /// `gains` (LTV: each stage's model matrix is a separate allocation,
-  /// which the hardware prefetchers do not follow; without this the sweeps
-  /// wait on memory at every stage, a cache miss on C_t alone costing
-  /// about a sixth of a trial).
+  /// `gains`. The sweeps run backward as well as forward over several
+  /// arrays, which the hardware prefetchers follow poorly: without this
+  /// the sweeps wait on memory at every stage.
   void Prefetch(Eigen::Index t, bool output = false, bool gains = false) const {
     if (t < 0 || t >= T) return;
     if (!lti) {
@@ -288,10 +226,7 @@ class LqRiccati {
         Touch(CD2(t), p * m);
       }
     }
-    if (gains && !packed) {
-      Touch(K_.data() + t * m * nx, m * nx);
-      Touch(L_.data() + t * m * m, m * m);
-    }
+    if (gains && !packed) Touch(gains_.data() + t * gain_stride, gain_stride);
   }
   static void Touch(const double* x, Eigen::Index count) {
     const char* a = reinterpret_cast<const char*>(x);
@@ -311,11 +246,13 @@ class LqRiccati {
   /// K_t^T (nx x m): v_t = kff_t + K_t x_t.
   /// (Packed: one slot, the stage being factored.)
   Eigen::Map<MatXU> KT(Eigen::Index t) {
-    return Eigen::Map<MatXU>(K_.data() + (packed ? 0 : t) * m * nx, nx, m);
+    return Eigen::Map<MatXU>(gains_.data() + (packed ? 0 : t) * gain_stride, nx, m);
   }
   Eigen::Map<MatUU> L(Eigen::Index t) {
-    return Eigen::Map<MatUU>(L_.data() + (packed ? 0 : t) * m * m, m, m);
+    return Eigen::Map<MatUU>(gains_.data() + (packed ? 0 : t) * gain_stride + m * nx, m, m);
   }
+  /// Unpacked: the feed-forward input kff_t (m) of the current trial.
+  double* Kff(Eigen::Index t) { return gains_.data() + t * gain_stride + m * nx + m * m; }
   /// Packed: stage t's closed-loop matrix M_t (nr x nk) followed by L_t.
   const double* Stage(Eigen::Index t) const { return M_.data() + t * stride; }
 
@@ -332,7 +269,7 @@ class LqRiccati {
     VecY& wy = wy_;
     const int inx = static_cast<int>(nx), im = static_cast<int>(m), ip = static_cast<int>(p);
     for (Eigen::Index t = T - 1; t >= 0; --t) {
-      Prefetch(t - 1, /*output=*/true);
+      Prefetch(t - 3, /*output=*/true);  // three stages (about 7 us) ahead
       const bool input = HasInput(t);
       const bool output = HasOutput(t);
       // The extras first (they add to Qy~), then
@@ -460,7 +397,7 @@ class LqRiccati {
       if (HasInput(t)) {
         rb_ = r + Eigen::Map<const VecU>(y_.data() + nx, m);
         pn_.noalias() += KT(t) * rb_;
-        FeedForward(L(t).data(), rb_.data(), m, kff_.data() + t * m);
+        FeedForward(L(t).data(), rb_.data(), m, Kff(t));
       }
       pv_.swap(pn_);
     }
@@ -472,7 +409,7 @@ class LqRiccati {
       Prefetch(t + 2, /*output=*/false, /*gains=*/true);
       const bool input = HasInput(t);
       if (input) {
-        v = Eigen::Map<const VecU>(kff_.data() + t * m, m);
+        v = Eigen::Map<const VecU>(Kff(t), m);
         v.noalias() += KT(t).transpose() * xv;
       } else {
         v.setZero();
@@ -616,7 +553,13 @@ class LqRiccati {
  private:
   const NormOptimalProblem* pr_ = nullptr;
   const LiftedSystem* sys_ = nullptr;
-  std::vector<double> F_, CD_, Qy_, SR_, R_, K_, L_, kff_;
+  std::vector<double> F_, CD_, Qy_, SR_, R_;
+  // Per stage (one slot when packed): K_t^T (nx x m), L_t (m x m) and,
+  // unpacked, the trial's feed-forward input kff_t (m), so that a sweep
+  // reads them as one stream.
+  std::vector<double> gains_;
+  Eigen::Index gain_stride = 0;
+  std::vector<double> kff_;  // packed: kff_t of the trial, T m
   StageBuffer M_;  // packed: T stages of M_t and L_t
   MatXX P_;
   MatKK G_;

@@ -34,13 +34,11 @@ class VaryingLawOf final : public VaryingLaw {
   /// pack_min_bytes: NormOptimalOptions::riccati_pack_min_bytes.
   VaryingLawOf(const NormOptimalProblem& pr, Eigen::Index pack_min_bytes) : pr_(pr) {
     const Eigen::Index k = pr.n + pr.m;
-    const Eigen::Index bytes =
-        (pr.N - pr.d) * ((pr.n + pr.p + pr.m) * k + pr.m * pr.m) *
-        static_cast<Eigen::Index>(sizeof(double));
+    const Eigen::Index bytes = (pr.N - pr.d) * ((pr.n + pr.p + pr.m) * k + pr.m * pr.m) *
+                               static_cast<Eigen::Index>(sizeof(double));
     lq_.Build(pr, /*augment=*/false, /*pack=*/pack_min_bytes >= 0 && bytes >= pack_min_bytes);
-    const Eigen::Index bad = lq_.Factor(
-        [](Eigen::Index, typename Lq::VecY&, typename Lq::VecX&, typename Lq::MatUX&,
-           typename Lq::MatUU&) {});
+    const Eigen::Index bad = lq_.Factor([](Eigen::Index, typename Lq::VecY&, typename Lq::VecX&,
+                                           typename Lq::MatUX&, typename Lq::MatUU&) {});
     ILC_CHECK_ARGUMENT(bad < 0, "NormOptimalIlc: the problem is singular at input sample ", bad,
                        ": some input combination changes no weighted error (check Q and the "
                        "model's Markov parameters, e.g. unequal relative degrees per channel) "
@@ -150,10 +148,10 @@ void RiccatiBackend::Setup(const NormOptimalProblem& pr, NormOptimalSetupSummary
   int stationary_slot = -1;
   Eigen::Index computed = 0;
   for (Eigen::Index k = N - 1; k >= pr.d; --k) {
-    const Eigen::MatrixXd& A = sys.A(k);
-    const Eigen::MatrixXd& B = sys.B(k);
-    const Eigen::MatrixXd& C = sys.C(k);
-    const Eigen::MatrixXd& D = sys.D(k);
+    const LiftedSystem::MatrixMap A = sys.A(k);
+    const LiftedSystem::MatrixMap B = sys.B(k);
+    const LiftedSystem::MatrixMap C = sys.C(k);
+    const LiftedSystem::MatrixMap D = sys.D(k);
     const bool input = pr.HasInput(k), output = pr.HasOutput(k);
     const auto ks = static_cast<std::size_t>(k);
     if (input && output && stationary_slot >= 0) {

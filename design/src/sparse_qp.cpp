@@ -39,8 +39,8 @@ SparseQpLayout MakeSparseQpLayout(const NormOptimalProblem& pr) {
 }
 
 namespace {
-void AddBlock(const Eigen::MatrixXd& M, Eigen::Index row, Eigen::Index col, double sign,
-              std::vector<Eigen::Triplet<double>>* t) {
+void AddBlock(const Eigen::Ref<const Eigen::MatrixXd>& M, Eigen::Index row, Eigen::Index col,
+              double sign, std::vector<Eigen::Triplet<double>>* t) {
   for (Eigen::Index j = 0; j < M.cols(); ++j) {
     for (Eigen::Index i = 0; i < M.rows(); ++i) {
       if (M(i, j) != 0.0)

@@ -69,8 +69,16 @@ struct LiftedSystemOptions {
 /// The supervector form of a discrete LTI or LTV model over N samples.
 /// Immutable after construction; copies share the model matrices (one set
 /// for LTI models, N for LTV ones), so copying is O(1).
+///
+/// Storage: the model at sample k lies in two contiguous column-major
+/// blocks, [A_k B_k] (n x (n + m)) and [C_k D_k] (p x (n + m)), and the
+/// blocks of consecutive samples follow each other in one array each, so
+/// that a sweep along the trial reads two streams (what the Riccati and
+/// interior-point backends do per stage).
 class LiftedSystem {
  public:
+  using MatrixMap = Eigen::Map<const Eigen::MatrixXd>;
+
   /// LTI model (must be discrete) over `samples` samples.
   /// @throws std::invalid_argument if the model is continuous, sizes do not
   ///         match, samples < 1, the options are invalid, or the output does
@@ -82,22 +90,24 @@ class LiftedSystem {
   /// @throws std::invalid_argument as above, or if the N models differ in size.
   explicit LiftedSystem(LtvSystem model, const LiftedSystemOptions& options = {});
 
-  Eigen::Index samples() const { return samples_; }   ///< N
-  Eigen::Index states() const { return model_->A.front().rows(); }   ///< n
-  Eigen::Index inputs() const { return model_->B.front().cols(); }   ///< m
-  Eigen::Index outputs() const { return model_->C.front().rows(); }  ///< p
-  Eigen::Index input_delay() const { return input_delay_; }   ///< d
-  int relative_degree() const { return relative_degree_; }    ///< r
+  Eigen::Index samples() const { return samples_; }          ///< N
+  Eigen::Index states() const { return n_; }                 ///< n
+  Eigen::Index inputs() const { return m_; }                 ///< m
+  Eigen::Index outputs() const { return p_; }                ///< p
+  Eigen::Index input_delay() const { return input_delay_; }  ///< d
+  int relative_degree() const { return relative_degree_; }   ///< r
   /// s = r + d: outputs y[0..s-1] and inputs u[N-s..N-1] are decoupled.
   Eigen::Index shift() const { return input_delay_ + relative_degree_; }
-  bool IsTimeInvariant() const { return model_->A.size() == 1; }
+  bool IsTimeInvariant() const { return slots_ == 1; }
   double sample_time() const { return sample_time_; }
 
-  /// The model at sample k (0 <= k < N; the same matrices for an LTI model).
-  const Eigen::MatrixXd& A(Eigen::Index k) const { return model_->A[Slot(k)]; }
-  const Eigen::MatrixXd& B(Eigen::Index k) const { return model_->B[Slot(k)]; }
-  const Eigen::MatrixXd& C(Eigen::Index k) const { return model_->C[Slot(k)]; }
-  const Eigen::MatrixXd& D(Eigen::Index k) const { return model_->D[Slot(k)]; }
+  /// The model at sample k (0 <= k < N; the same matrices for an LTI
+  /// model), as views of the shared storage (valid while a copy of this
+  /// system lives). A(k) n x n, B(k) n x m, C(k) p x n, D(k) p x m.
+  MatrixMap A(Eigen::Index k) const { return MatrixMap(AB(k), n_, n_); }
+  MatrixMap B(Eigen::Index k) const { return MatrixMap(AB(k) + n_ * n_, n_, m_); }
+  MatrixMap C(Eigen::Index k) const { return MatrixMap(CD(k), p_, n_); }
+  MatrixMap D(Eigen::Index k) const { return MatrixMap(CD(k) + p_ * n_, p_, m_); }
 
   /// y = G u by simulation, O(N n^2). u: N m, y: resized to N p.
   /// @throws std::invalid_argument on a wrong size of u.
@@ -117,15 +127,20 @@ class LiftedSystem {
   Eigen::MatrixXd Dense(Eigen::Index max_entries = 25'000'000) const;
 
  private:
-  std::size_t Slot(Eigen::Index k) const {
-    return model_->A.size() == 1 ? 0 : static_cast<std::size_t>(k);
-  }
+  Eigen::Index Slot(Eigen::Index k) const { return slots_ == 1 ? 0 : k; }
+  const double* AB(Eigen::Index k) const { return ab_ + Slot(k) * n_ * (n_ + m_); }
+  const double* CD(Eigen::Index k) const { return cd_ + Slot(k) * p_ * (n_ + m_); }
+  struct Storage;  // the arrays behind ab_ and cd_ (lifted.cpp)
+  /// Allocates the storage of `slots` models (n states, m inputs, p
+  /// outputs) for the constructor to fill.
+  Storage& Store(Eigen::Index slots, Eigen::Index n, Eigen::Index m, Eigen::Index p);
   void Initialise(const LiftedSystemOptions& options);
 
-  struct Matrices {
-    std::vector<Eigen::MatrixXd> A, B, C, D;  // 1 (LTI) or N elements
-  };
-  std::shared_ptr<const Matrices> model_;  // shared by copies (immutable)
+  std::shared_ptr<const Storage> model_;  // shared by copies (immutable)
+  const double* ab_ = nullptr;  // n x slots (n + m): [A_k B_k] of slot k at columns k (n + m)
+  const double* cd_ = nullptr;  // p x slots (n + m): [C_k D_k]
+  Eigen::Index slots_ = 0;      // 1 (LTI) or N
+  Eigen::Index n_ = 0, m_ = 0, p_ = 0;
   Eigen::Index samples_ = 0;
   Eigen::Index input_delay_ = 0;
   int relative_degree_ = 0;
