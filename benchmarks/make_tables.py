@@ -151,7 +151,7 @@ def verdict(value, limit):
         return "not measured"
     if value <= limit:
         return "met"
-    return f"missed by {value / limit:.2g}x"
+    return f"missed by {value / limit:.3g}x"
 
 
 def target_rows(runs):
@@ -291,7 +291,7 @@ def targets_table(runs_list, paths):
         lines += [
             "",
             f"Dense lifted solve ({os.path.basename(path)}, wall time): measured up to N = {d['N']} "
-            f"(N m = {d['N'] * m}, the largest the issue allows): setup {ms(d['setup'])} ms, trial "
+            f"(N m = {d['N'] * m}, the largest the benchmark builds): setup {ms(d['setup'])} ms, trial "
             f"{ms(d['trial'])} ms; its setup grows as N^{exponent} between the two largest N. "
             f"Extrapolated to N = {N} with N^3 (setup: G^T Q G and its Cholesky factor) and N^2 "
             f"(trial: a product and two triangular solves): setup {d['setup_extrapolated']:.3g} s, "
