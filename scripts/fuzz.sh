@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer harnesses (fuzz/) with clang++ under ASan/UBSan in
 # their own build folder and runs each for a short time on a copy of its
-# committed seed corpus (fuzz/corpus/<harness>/).
+# committed seed corpus (fuzz/corpus/<harness>/), as many at a time as the
+# machine has cores (6 x 20 s on 2 cores: about 60 s).
 #   scripts/fuzz.sh [SECONDS_PER_HARNESS]   (default 20; 6 harnesses)
 #   ILC_FUZZ_HARNESSES="config log_csv" scripts/fuzz.sh 60   (some of them)
 # The harnesses: the CSV and .mat log readers, the YAML/JSON configuration
@@ -49,25 +50,23 @@ summary=$build_dir/fuzz-summary.txt
   printf '%-16s %7s %11s %8s %7s %7s %5s %7s %5s  %s\n' harness seconds executions "exec/s" \
     corpus crashes hangs leaks oom result
 } > "$summary"
-fuzz_start=$SECONDS
-for h in "${harnesses[@]}"; do
-  corpus=$build_dir/corpus/$h
-  log=$build_dir/$h.log
-  rm -rf "$corpus"
+# One harness: its summary row to $build_dir/$h.row, and on a finding the
+# report lines to $build_dir/$h.report.
+fuzz_one() {
+  local h=$1
+  local corpus=$build_dir/corpus/$h log=$build_dir/$h.log
+  rm -rf "$corpus" "$build_dir/$h.row" "$build_dir/$h.report"
   mkdir -p "$corpus"
   cp "$root/fuzz/corpus/$h"/* "$corpus"/
-  echo "fuzz: $h for $seconds s"
-  start=$SECONDS
-  result=ok
+  local start=$SECONDS result=ok
   if ! "$build_dir/fuzz/fuzz_$h" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
       -max_len=65536 -print_final_stats=1 -artifact_prefix="$build_dir/artifacts/${h}_" \
       "$corpus" > "$log" 2>&1; then
     result=FAILED
-    status=1
   fi
-  elapsed=$((SECONDS - start))
+  local elapsed=$((SECONDS - start))
   # libFuzzer stops at its first finding: at most one of these is 1.
-  crashes=0 hangs=0 leaks=0 oom=0
+  local crashes=0 hangs=0 leaks=0 oom=0
   if grep -q "ERROR: libFuzzer: timeout" "$log"; then
     hangs=1
   elif grep -q "ERROR: LeakSanitizer" "$log"; then
@@ -77,19 +76,47 @@ for h in "${harnesses[@]}"; do
   elif [ "$result" = FAILED ]; then
     crashes=1  # a sanitizer report (memory error, undefined behaviour) or a signal
   fi
+  local executions rate size
   executions=$(grep -oE "stat::number_of_executed_units: *[0-9]+" "$log" | grep -oE "[0-9]+$" || true)
   rate=$(grep -oE "stat::average_exec_per_sec: *[0-9]+" "$log" | grep -oE "[0-9]+$" || true)
   size=$(find "$corpus" -type f | wc -l)
-  printf '%-16s %7s %11s %8s %7s %7s %5s %7s %5s  %s\n' "$h" "$elapsed" "${executions:-?}" \
-    "${rate:-?}" "$size" "$crashes" "$hangs" "$leaks" "$oom" "$result" >> "$summary"
   if [ "$result" = FAILED ]; then
-    echo "fuzz: $h FAILED; see $log and $build_dir/artifacts/"
-    grep -E "ERROR:|SUMMARY:|runtime error:|Test unit written|Base64" "$log" | head -20 |
-      sed "s/^/fuzz: $h /"
-    tail -40 "$log"
+    {
+      echo "fuzz: $h FAILED; see $log and $build_dir/artifacts/"
+      grep -E "ERROR:|SUMMARY:|runtime error:|Test unit written|Base64" "$log" | head -20 |
+        sed "s/^/fuzz: $h /"
+      tail -40 "$log"
+    } > "$build_dir/$h.report"
   fi
+  printf '%-16s %7s %11s %8s %7s %7s %5s %7s %5s  %s\n' "$h" "$elapsed" "${executions:-?}" \
+    "${rate:-?}" "$size" "$crashes" "$hangs" "$leaks" "$oom" "$result" > "$build_dir/$h.row"
+}
+
+# As many harnesses at a time as there are cores (each is one process on
+# one core), in the order given.
+jobs=$(nproc)
+fuzz_start=$SECONDS
+running=0
+for h in "${harnesses[@]}"; do
+  if [ "$running" -ge "$jobs" ]; then
+    wait -n || true
+    running=$((running - 1))
+  fi
+  echo "fuzz: $h for $seconds s"
+  fuzz_one "$h" &
+  running=$((running + 1))
 done
-echo "built in $build_seconds s; fuzzed ${#harnesses[@]} harnesses in $((SECONDS - fuzz_start)) s" \
+wait
+for h in "${harnesses[@]}"; do
+  if [ -f "$build_dir/$h.row" ]; then
+    cat "$build_dir/$h.row" >> "$summary"
+  else
+    printf '%-16s %7s %11s %8s %7s %7s %5s %7s %5s  %s\n' "$h" ? ? ? ? ? ? ? ? FAILED >> "$summary"
+  fi
+  if [ -f "$build_dir/$h.report" ]; then cat "$build_dir/$h.report"; fi
+done
+if grep -q "FAILED$" "$summary"; then status=1; fi
+echo "built in $build_seconds s; fuzzed ${#harnesses[@]} harnesses in $((SECONDS - fuzz_start)) s ($jobs at a time)" \
   >> "$summary"
 sed 's/^/fuzz: /' "$summary"
 exit $status

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs what is missing, builds, runs the six fuzzers for 20 s each
-# under ASan/UBSan (scripts/fuzz.sh: 120 s of fuzzing, its table of
-# executions and findings per harness), then the whole test suite (CTest),
+# under ASan/UBSan (scripts/fuzz.sh: 120 s of fuzzing, one harness per
+# core at a time, and its table of executions and findings per harness),
+# then the whole test suite (CTest),
 # whose summary line closes the output.
 #   scripts/test.sh [--sanitize]
 set -euo pipefail
