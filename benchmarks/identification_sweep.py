@@ -122,7 +122,7 @@ def main():
                 "standard deviation (seg: spread over 4 segments of the log) at shooting interval "
                 "K (samples) and continuity weight w; the last columns give the largest shift "
                 "of a free parameter from the K 100, w 1e2 run in units of that run's standard "
-                "deviation (the issue's bound is 0.5) and the run's wall time.", ""]
+                "deviation (the required bound is 0.5) and the run's wall time.", ""]
     # With --only, the other example's rows are kept from the last run.
     previous = pathlib.Path(a.table).with_suffix(".json")
     results = json.loads(previous.read_text()) if a.only and previous.exists() else {}

@@ -886,7 +886,7 @@ nlohmann::json ComparisonSummaryJson(const ComparisonResult& result,
     hj["methods"] = methods;
     heights.push_back(hj);
 
-    // Issue 6's targets at this height.
+    // The comparison's targets at this height.
     // Largest rise of a trial's number over the previous trial's, %.
     auto max_rise = [](const ComparisonRun& r, double ComparisonIteration::*value) {
       double worst = 0.0;

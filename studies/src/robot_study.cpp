@@ -390,7 +390,7 @@ RobotStudyResult RunRobotStudy(const robot::RobotParameters& plant,
 
 namespace {
 
-// Issue 4's targets against the study.
+// The study's targets against its results.
 struct Target {
   std::string name;
   double value;

@@ -102,7 +102,7 @@ OutputErrorOptions Options(int K, double w) {
 // examples/identify/kuka_axis1.yaml; the first 4 s of log A, 1000 samples,
 // to stay quick). The estimate is the simulation error's minimiser: K = 250
 // gives the same estimate as K = 100 within half a covariance standard
-// deviation (the bound; k_r within 5 %) and the same cost (so does
+// deviation (the required bound; k_r within 5 %) and the same cost (so does
 // K = 10, about twice as slow; the 3 x 3 sweep of the whole log is
 // benchmarks/results/identification_sweep.md's)
 // (on the first 3 s K = 100 ends in another local minimum, 32 % above in

@@ -74,7 +74,7 @@ double MaxShiftInStd(const EstimatedParameters& a, const EstimatedParameters& b)
 // An integrating plant (a rigid drive driven by its measured closed-loop
 // torque), 4000 samples: K = 10 and 500 at w = 1e2, w = 1e4 and 1e6 at
 // K = 100 move no estimate by more than 0.01 of its standard deviation
-// from K = 100, w = 1e2 (the bound is 0.5), and the standard
+// from K = 100, w = 1e2 (the required bound is 0.5), and the standard
 // deviations agree within 1 % (the whole 3 x 3 sweep is
 // benchmarks/identification_sweep.py's, on the simulated robot).
 TEST(EnforcedContinuity, RigidDriveEstimateIndependentOfIntervalAndWeight) {
@@ -279,7 +279,7 @@ ParameterSet TwoMassMotorStart() {
 // the scipy two-mass drive, noisy encoders. The multiple-shooting estimate
 // with the continuity enforced is the single-shooting optimum: Gauss-Newton
 // on the single-shooting residuals moves it by less than 0.01 standard
-// deviations (the bound is 0.5).
+// deviations (the required bound is 0.5).
 TEST(EnforcedContinuity, StableModelEqualsSingleShooting) {
   const DriveData d = NoisyTwoMassLog(3u);
   const DriveModelOptions m = TwoMassModel();

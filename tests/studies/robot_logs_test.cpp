@@ -658,7 +658,7 @@ TEST(RobotLogs, TorsionalStiffnessAndDampingNoiseFree) {
   EXPECT_NEAR(k[0], plant.torsion.k3, 0.003 * plant.torsion.k3);
   EXPECT_NEAR(k[1], plant.torsion.k4, 0.003 * plant.torsion.k4);
 
-  // Joint 2 alone: within the 3 % still, with its bias.
+  // Joint 2 alone: within the required 3 % still, with its bias.
   const OutputErrorSummary b = EstimateTorsion(run.base_only, run.truth, 1e-6);
   ASSERT_EQ(b.termination, Termination::kConverged) << b.FullReport();
   Report("k_t (joint 2 alone)", b.result.estimates[T::kKt], b.result.std[T::kKt],

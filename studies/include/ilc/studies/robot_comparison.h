@@ -348,7 +348,7 @@ ComparisonResult RunComparison(const robot::RobotParameters& plant,
 /// per method the iterations (tip_x_rms_mm, tip_x_min_mm, tip_x_max_mm,
 /// tip_x_peak_to_peak_mm, error_norm_mm, predicted_error_norm_mm,
 /// constraint_violation, active_bounds, solve_time_s, solver_status), and
-/// the targets with measured values and met flags.
+/// the comparison's targets with measured values and met flags.
 nlohmann::json ComparisonSummaryJson(const ComparisonResult& result,
                                      const ComparisonOptions& options);
 
