@@ -50,7 +50,8 @@
 // one with M_t forward, both sweeps on the same bytes, and the end of one
 // sweep is the start of the next (what the caches still hold). At
 // N = 1e4, n = 20, m = p = 2: 4256 bytes per stage, 85 MB per trial for
-// the two sweeps, about the 81 MB that the unpacked sweeps read (A, B, K
+// the two sweeps (4288 with the columns padded to 24 rows and the stage to
+// whole lines, see Pack), about the 81 MB that the unpacked sweeps read (A, B, K
 // twice, C, D and L once: 8064 bytes per stage, from separate
 // allocations), but as one stream per sweep and with one kernel call per
 // stage on the sweep's critical path; the bound is the machine's read
@@ -161,7 +162,8 @@ class LqRiccati {
     gain_stride = m * nx + m * m + m;
     gains_.resize(static_cast<std::size_t>(gain_slots * gain_stride));
     nr = nx + p + m;
-    stride = nr * nk + m * m;
+    ldm = (nr + 7) / 8 * 8;
+    stride = (ldm * nk + m * m + 7) / 8 * 8;
     if (packed) {
       M_.Allocate(static_cast<std::size_t>(T * stride));
       pack_.setZero(stride);
@@ -187,8 +189,8 @@ class LqRiccati {
     y_.setZero(nk);
     z_.setZero(nk);
     xn_.setZero(nx);
-    xb_.setZero(nr);
-    yb_.setZero(nr);
+    xb_.setZero(ldm);
+    yb_.setZero(ldm);
   }
 
   bool HasInput(Eigen::Index t) const { return pr_->HasInput(pr_->d + t); }
@@ -253,7 +255,8 @@ class LqRiccati {
   }
   /// Unpacked: the feed-forward input kff_t (m) of the current trial.
   double* Kff(Eigen::Index t) { return gains_.data() + t * gain_stride + m * nx + m * m; }
-  /// Packed: stage t's closed-loop matrix M_t (nr x nk) followed by L_t.
+  /// Packed: stage t's closed-loop matrix M_t (nr x nk, leading dimension
+  /// ldm) followed by L_t.
   const double* Stage(Eigen::Index t) const { return M_.data() + t * stride; }
 
   /// Backward Riccati sweep. `extra(t, wy, qd, S, Ruu)` may add barrier
@@ -431,16 +434,27 @@ class LqRiccati {
   /// and after it L_t (identity without an input). A trial then costs one
   /// product with M_t^T per stage backward and one with M_t forward, on
   /// one contiguous block per stage that both sweeps read (see
-  /// SolvePacked); the model and the gains are not read.
+  /// SolvePacked); the model and the gains are not read. The columns have
+  /// ldm rows (nr rounded up to whole 64-byte lines, zeros below nr) and a
+  /// stage is a whole number of lines, so that the AVX-512 kernel
+  /// (kernels::PackStage) writes every line once with one non-temporal
+  /// store, straight into the block; elsewhere the block is formed here
+  /// and streamed.
   void Pack(Eigen::Index t, bool input) {
-    double* M = pack_.data();
     const double* A = F1(t);
     const double* B = F2(t);
     const double* Cm = CD1(t);
     const double* Dm = CD2(t);
     const auto KTt = KT(t);
+    if (kernels::PackStage(static_cast<int>(nx), static_cast<int>(nx), static_cast<int>(m),
+                           static_cast<int>(p), A, B, Cm, Dm, input ? KTt.data() : nullptr,
+                           input ? L(t).data() : nullptr, static_cast<int>(ldm),
+                           static_cast<int>(stride), M_.data() + t * stride)) {
+      return;
+    }
+    double* M = pack_.data();  // its padding rows and tail stay zero
     for (Eigen::Index j = 0; j < nx; ++j) {
-      double* col = M + j * nr;
+      double* col = M + j * ldm;
       Eigen::Map<VecX> x(col, nx);
       Eigen::Map<VecY> y(col + nx, p);
       x = Eigen::Map<const VecX>(A + j * nx, nx);
@@ -453,12 +467,12 @@ class LqRiccati {
       }
     }
     for (Eigen::Index r = 0; r < m; ++r) {
-      double* col = M + (nx + r) * nr;
+      double* col = M + (nx + r) * ldm;
       Eigen::Map<VecX>(col, nx) = Eigen::Map<const VecX>(B + r * nx, nx);
       Eigen::Map<VecY>(col + nx, p) = Eigen::Map<const VecY>(Dm + r * p, p);
       for (Eigen::Index i = 0; i < m; ++i) col[nx + p + i] = i == r ? 1.0 : 0.0;
     }
-    Eigen::Map<MatUU> Lt(M + nr * nk, m, m);
+    Eigen::Map<MatUU> Lt(M + ldm * nk, m, m);
     if (input) {
       Lt = L(t);
     } else {
@@ -478,7 +492,7 @@ class LqRiccati {
   /// Solve, up to rounding.
   template <class Weights, class Out>
   void SolvePacked(Weights&& weights, Out&& out) {
-    const int inr = static_cast<int>(nr), ink = static_cast<int>(nk);
+    const int inr = static_cast<int>(ldm), ink = static_cast<int>(nk);
     double* b = xb_.data();
     double* y = yb_.data();
     Eigen::Map<VecX> pv(b, nx);
@@ -498,7 +512,7 @@ class LqRiccati {
       pv = Eigen::Map<const VecX>(y, nx);
       double* kff = kff_.data() + t * m;
       if (input) {
-        FeedForward(M + nr * nk, y + nx, m, kff);
+        FeedForward(M + ldm * nk, y + nx, m, kff);
       } else {
         for (Eigen::Index i = 0; i < m; ++i) kff[i] = 0.0;
       }
@@ -545,7 +559,9 @@ class LqRiccati {
   }
 
   Eigen::Index n = 0, m = 0, p = 0, nw = 0, nx = 0, nk = 0, T = 0;
-  Eigen::Index nr = 0, stride = 0;  // packed: M_t's rows, doubles per stage
+  // Packed: M_t's rows, their leading dimension (nr rounded up to whole
+  // 64-byte lines) and the doubles per stage (a whole number of lines).
+  Eigen::Index nr = 0, ldm = 0, stride = 0;
   bool packed = false;
   bool lti = true, q_const = true, sr_const = true, r_const = true, sr_zero = true,
        r_zero = true;
@@ -573,7 +589,7 @@ class LqRiccati {
   Eigen::LLT<MatUU> llt_;
   VecX pv_, pn_, xn_;
   VecK y_, z_;
-  Eigen::VectorXd xb_, yb_;  // packed sweeps (nr)
+  Eigen::VectorXd xb_, yb_;  // packed sweeps (ldm; the padding stays zero)
   Eigen::VectorXd pack_;     // one stage of M_ (stride)
   VecU rb_, r_, v_;
 };

@@ -101,6 +101,12 @@ void MulF(int r, int c1, int c2, const double* F1, const double* F2, const doubl
   generic::MulF(r, c1, c2, F1, F2, z, y);
 }
 
+bool PackStage(int r, int c, int m, int p, const double* A, const double* B, const double* C,
+               const double* D, const double* KT, const double* L, int ldm, int count,
+               double* out) {
+  return kAvx512 && avx512::PackStage(r, c, m, p, A, B, C, D, KT, L, ldm, count, out);
+}
+
 bool Accelerated(int r) { return kAvx2 && avx2::Supports(r); }
 
 bool Avx2Available() { return kAvx2; }

@@ -45,6 +45,24 @@ void MulFt(int r, int c1, int c2, const double* F1, const double* F2, const doub
 /// y (r) = F1 z[0, c1) + F2 z[c1, c1 + c2).
 void MulF(int r, int c1, int c2, const double* F1, const double* F2, const double* z, double* y);
 
+/// Writes a packed closed-loop stage block (LqRiccati::Pack) to `out`:
+///   M = [A + B K   B]   rows [0, r)
+///       [C + D K   D]   rows [r, r + p)
+///       [K         I]   rows [r + p, r + p + m)
+///       [0         0]   up to ldm rows,
+/// (ldm x (c + m), column-major, leading dimension ldm), K = KT^T (m x c),
+/// or K = 0 if KT is null; then the m x m matrix L (identity if null) and
+/// zeros up to `count` doubles in all. A: r x c, B: r x m, C: p x c,
+/// D: p x m, KT: c x m, L: m x m, all column-major and contiguous.
+/// Non-temporal stores (the block is read by the next trial, not now).
+/// Returns false, and writes nothing, unless the CPU has AVX-512F, ldm is
+/// a multiple of 8 of at most 32 with r + p + m <= ldm, m <= 8,
+/// ldm (c + m) + m m <= count and out is 64-byte aligned with count a
+/// multiple of 8; the caller then writes the block itself.
+bool PackStage(int r, int c, int m, int p, const double* A, const double* B, const double* C,
+               const double* D, const double* KT, const double* L, int ldm, int count,
+               double* out);
+
 /// True if the AVX2/FMA kernels run on this CPU for r rows.
 bool Accelerated(int r);
 
@@ -64,6 +82,9 @@ bool Gram(int r, int c1, int c2, const double* P, const double* F1, const double
 namespace avx512 {
 bool Gram(int r, int c1, int c2, const double* P, const double* F1, const double* F2, int rt,
           const double* Pt, const double* T1, const double* T2, double* work, double* G);
+bool PackStage(int r, int c, int m, int p, const double* A, const double* B, const double* C,
+               const double* D, const double* KT, const double* L, int ldm, int count,
+               double* out);
 }  // namespace avx512
 
 /// The same products on Eigen's baseline kernels alone, whatever the CPU

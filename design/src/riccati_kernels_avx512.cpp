@@ -20,6 +20,8 @@
 // dot products' horizontal sums.
 #if defined(__AVX512F__) && defined(__FMA__)
 #include <immintrin.h>
+
+#include <cstdint>
 #define ILC_HAVE_AVX512_KERNELS 1
 #endif
 
@@ -95,7 +97,84 @@ inline void Mul(int nv, int J, const double* X, int ldx, int L, const double* co
   }
 }
 
+// Lanes [lo, hi) of a register (0 <= lo <= hi <= 8).
+inline __mmask8 Lanes(int lo, int hi) {
+  return static_cast<__mmask8>(((1u << hi) - 1u) & ~((1u << lo) - 1u));
+}
+
+// The column [x; y; 0] (x: r entries, y: p entries, zeros up to 8 nv rows)
+// in nv registers, read with masked and expanding loads (nothing read
+// past either array).
+inline void StackColumn(int nv, int r, int p, const double* x, const double* y, __m512d* column) {
+  for (int v = 0; v < nv; ++v) {
+    const int lo = 8 * v;
+    __m512d reg = _mm512_setzero_pd();
+    if (lo < r) reg = _mm512_maskz_loadu_pd(Lanes(0, r - lo < 8 ? r - lo : 8), x + lo);
+    const int first = r > lo ? r : lo, last = r + p < lo + 8 ? r + p : lo + 8;
+    if (first < last) {
+      reg = _mm512_mask_expandloadu_pd(reg, Lanes(first - lo, last - lo), y + (first - r));
+    }
+    column[v] = reg;
+  }
+}
+
 }  // namespace
+
+bool PackStage(int r, int c, int m, int p, const double* A, const double* B, const double* C,
+               const double* D, const double* KT, const double* L, int ldm, int count,
+               double* out) {
+  constexpr int kMaxInputs = 8;
+  if (ldm % 8 != 0 || ldm > kMaxRows || r < 1 || c < 1 || m < 1 || m > kMaxInputs || p < 0 ||
+      r + p + m > ldm || count % 8 != 0 || ldm * (c + m) + m * m > count ||
+      (reinterpret_cast<std::uintptr_t>(out) & 63u) != 0) {
+    return false;
+  }
+  const int nv = ldm / 8;
+  // The input columns [B; D; I] (the block's last m columns).
+  __m512d bdi[kMaxInputs][kMaxRows / 8];
+  const __m512d one = _mm512_set1_pd(1.0);
+  for (int i = 0; i < m; ++i) {
+    StackColumn(nv, r, p, B + i * r, D + i * p, bdi[i]);
+    const int row = r + p + i;
+    bdi[i][row / 8] = _mm512_mask_mov_pd(bdi[i][row / 8], Lanes(row % 8, row % 8 + 1), one);
+  }
+  // Column j of the state columns: [A; C; 0](:, j) + sum_i K(i, j) [B; D; I](:, i).
+  for (int j = 0; j < c; ++j) {
+    __m512d column[kMaxRows / 8];
+    StackColumn(nv, r, p, A + j * r, C + j * p, column);
+    if (KT != nullptr) {
+      for (int i = 0; i < m; ++i) {
+        const __m512d k = _mm512_set1_pd(KT[j + i * c]);
+        for (int v = 0; v < nv; ++v) column[v] = _mm512_fmadd_pd(bdi[i][v], k, column[v]);
+      }
+    }
+    for (int v = 0; v < nv; ++v) _mm512_stream_pd(out + j * ldm + 8 * v, column[v]);
+  }
+  for (int i = 0; i < m; ++i) {
+    for (int v = 0; v < nv; ++v) _mm512_stream_pd(out + (c + i) * ldm + 8 * v, bdi[i][v]);
+  }
+  // L (or the identity) and the zeros after it.
+  const int tail = ldm * (c + m), mm = m * m;
+  for (int q = 0; 8 * q < count - tail; ++q) {
+    const int lo = 8 * q;
+    __m512d reg = _mm512_setzero_pd();
+    if (lo < mm) {
+      const __mmask8 lanes = Lanes(0, mm - lo < 8 ? mm - lo : 8);
+      if (L != nullptr) {
+        reg = _mm512_maskz_loadu_pd(lanes, L + lo);
+      } else {
+        // The identity's ones at the entries i (m + 1) of lanes lo .. lo + 7.
+        __mmask8 diagonal = 0;
+        for (int l = 0; l < 8 && lo + l < mm; ++l) {
+          if ((lo + l) % (m + 1) == 0) diagonal = static_cast<__mmask8>(diagonal | (1u << l));
+        }
+        reg = _mm512_maskz_mov_pd(diagonal, one);
+      }
+    }
+    _mm512_stream_pd(out + tail + lo, reg);
+  }
+  return true;
+}
 
 bool Gram(int r, int c1, int c2, const double* P, const double* F1, const double* F2, int rt,
           const double* Pt, const double* T1, const double* T2, double* work, double* G) {
@@ -161,6 +240,10 @@ bool Gram(int r, int c1, int c2, const double* P, const double* F1, const double
 #else  // built without the flags (another compiler or CPU family): none
 bool Gram(int, int, int, const double*, const double*, const double*, int, const double*,
           const double*, const double*, double*, double*) {
+  return false;
+}
+bool PackStage(int, int, int, int, const double*, const double*, const double*, const double*,
+               const double*, const double*, int, int, double*) {
   return false;
 }
 #endif

@@ -3,7 +3,8 @@
 // the same seeded random data: G = F^T P F + T^T Pt T, F^T x and F z agree
 // to 1e-12 of their scale. Includes the robot's constrained model (24
 // states, 26 with the rate bounds' augmented state) and the packed
-// closed-loop stage matrices of n + p + m rows (24, 28 for n = 20, 24).
+// closed-loop stage matrices of n + p + m rows (24, 28 for n = 20, 24),
+// and the AVX-512 kernel that writes those matrices.
 #include <gtest/gtest.h>
 
 #include <Eigen/Core>
@@ -143,6 +144,67 @@ TEST(StageKernels, Avx2AndAvx512GramAgree) {
                              T1.data(), T2.data(), work.data(), G5.data()));
     EXPECT_LE((G2 - G5).cwiseAbs().maxCoeff(), 1e-12 * G5.cwiseAbs().maxCoeff()) << "r = " << r;
   }
+}
+
+// The AVX-512 packed stage block against the block written out with
+// Eigen: [A + B K, B; C + D K, D; K, I; 0] with ldm rows, then L (or the
+// identity) and zeros, at every state count up to the kernel's 32 rows,
+// with and without a feed-through row block and an input (K = 0); every
+// double of the stage is written (the buffer starts as NaN).
+TEST(StageKernels, Avx512PackedStageEqualsTheBlockWrittenOut) {
+  if (!Avx512Available()) GTEST_SKIP() << "this CPU has no AVX-512F";
+  std::mt19937 rng(314u);
+  int cases = 0;
+  for (int r = 1; r <= 30; ++r) {
+    for (const int m : {1, 2, 3}) {
+      for (const int p : {0, 1, 2}) {
+        for (const bool input : {true, false}) {
+          const int ldm = (r + p + m + 7) / 8 * 8;
+          if (ldm > 32) continue;
+          const int k = r + m, count = (ldm * k + m * m + 7) / 8 * 8;
+          const Eigen::MatrixXd A = Random(r, r, &rng), B = Random(r, m, &rng);
+          const Eigen::MatrixXd C = Random(p, r, &rng), D = Random(p, m, &rng);
+          const Eigen::MatrixXd KT = Random(r, m, &rng), L = Random(m, m, &rng);
+          Eigen::MatrixXd expected = Eigen::MatrixXd::Zero(ldm, k);
+          const Eigen::MatrixXd K = input ? Eigen::MatrixXd(KT.transpose())
+                                          : Eigen::MatrixXd::Zero(m, r);
+          expected.block(0, 0, r, r) = A + B * K;
+          expected.block(0, r, r, m) = B;
+          expected.block(r, 0, p, r) = C + D * K;
+          expected.block(r, r, p, m) = D;
+          expected.block(r + p, 0, m, r) = K;
+          expected.block(r + p, r, m, m).setIdentity();
+          const Eigen::MatrixXd Lexpected = input ? L : Eigen::MatrixXd::Identity(m, m);
+          alignas(64) double out[32 * 40];
+          std::fill(out, out + 32 * 40, std::nan(""));
+          ASSERT_TRUE(PackStage(r, r, m, p, A.data(), B.data(), p > 0 ? C.data() : nullptr,
+                                p > 0 ? D.data() : nullptr, input ? KT.data() : nullptr,
+                                input ? L.data() : nullptr, ldm, count, out));
+          const Eigen::Map<const Eigen::MatrixXd> M(out, ldm, k), Lout(out + ldm * k, m, m);
+          const double scale = expected.cwiseAbs().maxCoeff();
+          EXPECT_LE((M - expected).cwiseAbs().maxCoeff(), 1e-14 * scale)
+              << "r = " << r << ", m = " << m << ", p = " << p << ", input = " << input;
+          EXPECT_EQ((Lout - Lexpected).cwiseAbs().maxCoeff(), 0.0) << "r = " << r;
+          for (int i = ldm * k + m * m; i < count; ++i) ASSERT_EQ(out[i], 0.0) << "tail " << i;
+          EXPECT_TRUE(std::isnan(out[count])) << "written past the stage";
+          ++cases;
+        }
+      }
+    }
+  }
+  EXPECT_GT(cases, 400);
+  // Declined: a leading dimension that is not whole registers, too short a
+  // stage, an unaligned block.
+  alignas(64) double out[64 * 8];
+  const std::vector<double> a(64, 1.0);
+  EXPECT_FALSE(PackStage(4, 4, 2, 2, a.data(), a.data(), a.data(), a.data(), nullptr, nullptr,
+                         12, 96, out));
+  EXPECT_FALSE(PackStage(4, 4, 2, 2, a.data(), a.data(), a.data(), a.data(), nullptr, nullptr,
+                         8, 48, out));
+  EXPECT_FALSE(PackStage(4, 4, 2, 2, a.data(), a.data(), a.data(), a.data(), nullptr, nullptr,
+                         8, 56, out + 1));
+  EXPECT_TRUE(PackStage(4, 4, 2, 2, a.data(), a.data(), a.data(), a.data(), nullptr, nullptr, 8,
+                        56, out));
 }
 
 // A size outside the table runs Eigen's path (and says so).
