@@ -232,8 +232,19 @@ class LqRiccati {
   }
   static void Touch(const double* x, Eigen::Index count) {
     const char* a = reinterpret_cast<const char*>(x);
-    for (Eigen::Index i = 0; i < count * 8; i += 64) __builtin_prefetch(a + i);
-    __builtin_prefetch(a + count * 8 - 1);
+    for (Eigen::Index i = 0; i < count * 8; i += 64) PrefetchLine(a + i);
+    PrefetchLine(a + count * 8 - 1);
+  }
+  /// One software prefetch of the line holding `a` into all cache levels.
+  /// On x86-64 as an instruction the compiler must keep: GCC 12 drops a
+  /// loop of __builtin_prefetch calls inlined here (it counts them as
+  /// without effect), which left the sweeps without any prefetch.
+  static void PrefetchLine(const char* a) {
+#if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__)
+    asm volatile("prefetcht0 %0" : : "m"(*a));
+#else
+    __builtin_prefetch(a);
+#endif
   }
   /// Qy at stage t (zero where the output is not weighted).
   Eigen::Map<const MatYY> Qy(Eigen::Index t) const {

@@ -97,6 +97,31 @@ inline void Mul(int nv, int J, const double* X, int ldx, int L, const double* co
   }
 }
 
+// Transposes the 8 x 8 block held as eight registers (one column each):
+// on return register l holds row l. Three rounds of two-way interleaves
+// (within 128-bit lanes, then 256- and 512-bit halves), 24 shuffles.
+inline void Transpose8x8(__m512d* v) {
+  // The masked forms with all lanes set: the unmasked intrinsics pass
+  // _mm512_undefined_pd(), which GCC 12 reports as maybe uninitialized.
+  constexpr __mmask8 kAll = 0xFF;
+  const auto lo = [](__m512d a, __m512d b) { return _mm512_mask_unpacklo_pd(a, kAll, a, b); };
+  const auto hi = [](__m512d a, __m512d b) { return _mm512_mask_unpackhi_pd(a, kAll, a, b); };
+  const auto even = [](__m512d a, __m512d b) { return _mm512_mask_shuffle_f64x2(a, kAll, a, b, 0x88); };
+  const auto odd = [](__m512d a, __m512d b) { return _mm512_mask_shuffle_f64x2(a, kAll, a, b, 0xDD); };
+  const __m512d t0 = lo(v[0], v[1]), t1 = hi(v[0], v[1]), t2 = lo(v[2], v[3]), t3 = hi(v[2], v[3]);
+  const __m512d t4 = lo(v[4], v[5]), t5 = hi(v[4], v[5]), t6 = lo(v[6], v[7]), t7 = hi(v[6], v[7]);
+  const __m512d u0 = even(t0, t2), u1 = even(t1, t3), u2 = odd(t0, t2), u3 = odd(t1, t3);
+  const __m512d u4 = even(t4, t6), u5 = even(t5, t7), u6 = odd(t4, t6), u7 = odd(t5, t7);
+  v[0] = even(u0, u4);
+  v[4] = odd(u0, u4);
+  v[1] = even(u1, u5);
+  v[5] = odd(u1, u5);
+  v[2] = even(u2, u6);
+  v[6] = odd(u2, u6);
+  v[3] = even(u3, u7);
+  v[7] = odd(u3, u7);
+}
+
 // Lanes [lo, hi) of a register (0 <= lo <= hi <= 8).
 inline __mmask8 Lanes(int lo, int hi) {
   return static_cast<__mmask8>(((1u << hi) - 1u) & ~((1u << lo) - 1u));
@@ -192,16 +217,28 @@ bool Gram(int r, int c1, int c2, const double* P, const double* F1, const double
     _mm512_store_pd(pp + l * ldp + 8 * (nv - 1), _mm512_maskz_loadu_pd(tail, P + l * r + 8 * (nv - 1)));
   }
   // [F; T]^T (k x rr), its columns padded to whole registers: the one pass
-  // over the model's memory (an LTV model streams from memory), in a loop
-  // of independent loads.
+  // over the model's memory (an LTV model streams from memory).
   const int nvk = (k + 7) / 8, ldt = 8 * nvk;
   alignas(64) double ft[kMaxRows * (kMaxRows + kMaxTail)];
-  for (int l = 0; l < rr; ++l) {
-    _mm512_store_pd(ft + l * ldt + 8 * (nvk - 1), _mm512_setzero_pd());
+  // F^T by 8 x 8 blocks transposed in registers (masked loads of up to
+  // eight columns' rows l0 .. l0 + 7, zeros past k), T^T entry by entry.
+  for (int j0 = 0; j0 < k; j0 += 8) {
+    const int cols = k - j0 < 8 ? k - j0 : 8;
+    for (int l0 = 0; l0 < r; l0 += 8) {
+      const int rows = r - l0 < 8 ? r - l0 : 8;
+      const __mmask8 lanes = Lanes(0, rows);
+      __m512d block[8];
+      for (int c = 0; c < 8; ++c) {
+        block[c] = c < cols ? _mm512_maskz_loadu_pd(lanes, columns[j0 + c] + l0) : _mm512_setzero_pd();
+      }
+      Transpose8x8(block);
+      for (int l = 0; l < rows; ++l) _mm512_store_pd(ft + (l0 + l) * ldt + j0, block[l]);
+    }
+  }
+  for (int a = 0; a < rt; ++a) {
+    _mm512_store_pd(ft + (r + a) * ldt + 8 * (nvk - 1), _mm512_setzero_pd());
   }
   for (int j = 0; j < k; ++j) {
-    const double* f = columns[j];
-    for (int l = 0; l < r; ++l) ft[j + l * ldt] = f[l];
     const double* t = j < c1 ? T1 + j * rt : T2 + (j - c1) * rt;
     for (int a = 0; a < rt; ++a) ft[j + (r + a) * ldt] = t[a];
   }
