@@ -20,6 +20,7 @@
 
 #include <benchmark/benchmark.h>
 #include <dlfcn.h>
+#include <sched.h>
 
 #include <nlohmann/json.hpp>
 
@@ -928,6 +929,25 @@ int PlotResults(const std::string& from, const std::string& to) {
   return summary.ok() ? 0 : 1;
 }
 
+// The CPUs this process may run on ("0-1", "1"), e.g. when pinned with
+// taskset: on the test machine one of the two virtual CPUs runs the same
+// code about 1.4 times slower than the other.
+std::string CpuAffinity() {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  if (sched_getaffinity(0, sizeof(set), &set) != 0) return "unknown";
+  std::string cpus;
+  for (int cpu = 0; cpu < CPU_SETSIZE; ++cpu) {
+    if (!CPU_ISSET(cpu, &set)) continue;
+    int last = cpu;
+    while (last + 1 < CPU_SETSIZE && CPU_ISSET(last + 1, &set)) ++last;
+    if (!cpus.empty()) cpus += ",";
+    cpus += last > cpu ? std::to_string(cpu) + "-" + std::to_string(last) : std::to_string(cpu);
+    cpu = last;
+  }
+  return cpus;
+}
+
 }  // namespace
 
 // lifted_benchmark [Google Benchmark flags]
@@ -938,6 +958,7 @@ int main(int argc, char** argv) {
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   AddBlasContext();
   benchmark::AddCustomContext("cpu_model", CpuModel());
+  benchmark::AddCustomContext("cpu_affinity", CpuAffinity());
 #if defined(__GNUC__) && defined(__x86_64__)
   benchmark::AddCustomContext(
       "cpu_avx2_fma",

@@ -88,6 +88,7 @@ def context_table(context, path):
         ("date", "date"),
         ("cpu_model", "CPU"),
         ("num_cpus", "logical CPUs"),
+        ("cpu_affinity", "CPUs the run was allowed (taskset)"),
         ("mhz_per_cpu", "MHz"),
         ("load_avg", "load average at start (1, 5, 15 min)"),
         ("uptime_before", "uptime before the run"),
@@ -222,8 +223,10 @@ def bandwidth_lines(runs_list, paths):
     N, n, m, _ = TARGET
     p = m
     # Bytes the two sweeps read: one closed-loop block per stage,
-    # (n + p + m) x (n + m) and L (m x m), doubles, read backward and forward.
-    packed = 2 * N * ((n + p + m) * (n + m) + m * m) * 8
+    # (n + p + m) x (n + m), its columns padded to whole 64-byte lines, and
+    # L (m x m), the stage padded to whole lines; read backward and forward.
+    ldm = (n + p + m + 7) // 8 * 8
+    packed = 2 * N * ((ldm * (n + m) + m * m + 7) // 8 * 8) * 8
     floor = 2 * N * n * n * 8  # any two-sweep layout reads an n x n block per stage twice
     lines = []
     for runs, path in zip(runs_list, paths):
@@ -236,7 +239,7 @@ def bandwidth_lines(runs_list, paths):
         lines.append(
             f"- {os.path.basename(path)}, LTV trial against the read bandwidth: a 64 MiB sum "
             f"(Reference/StreamRead) reads {bw / 1e9:.3g} GB/s; the trial's two sweeps read "
-            f"{packed / 1e6:.3g} MB of closed-loop stage blocks (2 N ((n + p + m)(n + m) + m^2) x 8 B), "
+            f"{packed / 1e6:.3g} MB of closed-loop stage blocks (2 N (ldm (n + m) + m^2) x 8 B, ldm = n + p + m in whole lines), "
             f"so at least {ms(bound)} ms at that bandwidth; measured {ms(trial['cpu'])} ms of CPU "
             f"({bound / trial['cpu'] * 100:.0f} % of the bandwidth's speed; above 100 % where "
             f"the caches still hold the end of one sweep when the next begins). The 2 ms target needs "
