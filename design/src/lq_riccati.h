@@ -49,14 +49,14 @@
 // nothing but these blocks: one product with M_t^T per stage backward and
 // one with M_t forward, both sweeps on the same bytes, and the end of one
 // sweep is the start of the next (what the caches still hold). At
-// N = 1e4, n = 20, m = p = 2: 4256 bytes per stage, 85 MB per trial for
-// the two sweeps (4288 with the columns padded to 24 rows and the stage to
-// whole lines, see Pack), about the 81 MB that the unpacked sweeps read (A, B, K
-// twice, C, D and L once: 8064 bytes per stage, from separate
-// allocations), but as one stream per sweep and with one kernel call per
-// stage on the sweep's critical path; the bound is the machine's read
-// bandwidth (benchmarks/README.md). The blocks cost the setup their first
-// write (42 MB at N = 1e4, see StageBuffer).
+// N = 1e4, n = 20, m = p = 2: 4288 bytes per stage (the columns padded to
+// whole 64-byte lines, see Pack), 86 MB per trial for the two sweeps,
+// about the 81 MB that the unpacked sweeps read (A, B, K twice, C, D and
+// L once: 8064 bytes per stage, from three arrays), but as one stream per
+// sweep and with one kernel call per stage on the sweep's critical path;
+// the bound is the machine's read bandwidth (benchmarks/README.md). The
+// blocks cost the setup their first write (43 MB at N = 1e4, see
+// StageBuffer).
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
@@ -374,7 +374,6 @@ class LqRiccati {
       L(t) = Lf;
       if (packed) Pack(t, true);
     }
-    if (packed) StageBuffer::Fence();
     return -1;
   }
 
@@ -448,9 +447,9 @@ class LqRiccati {
   /// SolvePacked); the model and the gains are not read. The columns have
   /// ldm rows (nr rounded up to whole 64-byte lines, zeros below nr) and a
   /// stage is a whole number of lines, so that the AVX-512 kernel
-  /// (kernels::PackStage) writes every line once with one non-temporal
-  /// store, straight into the block; elsewhere the block is formed here
-  /// and streamed.
+  /// (kernels::PackStage) writes every line once with one aligned store,
+  /// straight into the block; elsewhere the block is formed here and
+  /// copied.
   void Pack(Eigen::Index t, bool input) {
     const double* A = F1(t);
     const double* B = F2(t);
@@ -489,7 +488,7 @@ class LqRiccati {
     } else {
       Lt.setIdentity();
     }
-    M_.Stream(static_cast<std::size_t>(t * stride), M, static_cast<std::size_t>(stride));
+    std::copy_n(M, stride, M_.data() + t * stride);
   }
 
   /// Solve on the packed stage matrices (Build with pack, then Factor), for

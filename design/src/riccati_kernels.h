@@ -54,8 +54,9 @@ void MulF(int r, int c1, int c2, const double* F1, const double* F2, const doubl
 /// or K = 0 if KT is null; then the m x m matrix L (identity if null) and
 /// zeros up to `count` doubles in all. A: r x c, B: r x m, C: p x c,
 /// D: p x m, KT: c x m, L: m x m, all column-major and contiguous.
-/// Non-temporal stores (the block is read by the next trial, not now).
-/// Returns false, and writes nothing, unless the CPU has AVX-512F, ldm is
+/// Whole aligned 64-byte stores, one per line (plain stores: non-temporal
+/// ones made the LTV setup at N = 1e4, n = 20 slower, 16.2 against
+/// 15.4 ms, on the test machine). Returns false, and writes nothing, unless the CPU has AVX-512F, ldm is
 /// a multiple of 8 of at most 32 with r + p + m <= ldm, m <= 8,
 /// ldm (c + m) + m m <= count and out is 64-byte aligned with count a
 /// multiple of 8; the caller then writes the block itself.

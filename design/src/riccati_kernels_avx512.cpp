@@ -173,10 +173,10 @@ bool PackStage(int r, int c, int m, int p, const double* A, const double* B, con
         for (int v = 0; v < nv; ++v) column[v] = _mm512_fmadd_pd(bdi[i][v], k, column[v]);
       }
     }
-    for (int v = 0; v < nv; ++v) _mm512_stream_pd(out + j * ldm + 8 * v, column[v]);
+    for (int v = 0; v < nv; ++v) _mm512_store_pd(out + j * ldm + 8 * v, column[v]);
   }
   for (int i = 0; i < m; ++i) {
-    for (int v = 0; v < nv; ++v) _mm512_stream_pd(out + (c + i) * ldm + 8 * v, bdi[i][v]);
+    for (int v = 0; v < nv; ++v) _mm512_store_pd(out + (c + i) * ldm + 8 * v, bdi[i][v]);
   }
   // L (or the identity) and the zeros after it.
   const int tail = ldm * (c + m), mm = m * m;
@@ -196,7 +196,7 @@ bool PackStage(int r, int c, int m, int p, const double* A, const double* B, con
         reg = _mm512_maskz_mov_pd(diagonal, one);
       }
     }
-    _mm512_stream_pd(out + tail + lo, reg);
+    _mm512_store_pd(out + tail + lo, reg);
   }
   return true;
 }

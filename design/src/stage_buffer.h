@@ -4,15 +4,11 @@
 
 #include <algorithm>
 #include <cstddef>
-#include <cstdint>
 #include <cstdlib>
 #include <memory>
 #include <new>
 #if defined(__linux__)
 #include <sys/mman.h>
-#endif
-#if defined(__SSE2__)
-#include <emmintrin.h>
 #endif
 
 namespace ilc::design::internal {
@@ -40,26 +36,6 @@ class StageBuffer {
 #endif
   }
   void Release() { data_.reset(); }
-  /// Copies `count` doubles from `from` to data() + offset with
-  /// non-temporal stores where the ISA has them (SSE2, 16-byte aligned
-  /// destination): the block is written once and read by the next trial,
-  /// so loading its lines into the cache before writing them (a read of
-  /// as many bytes as are written) is wasted. Fence() before the data is
-  /// read.
-  void Stream(std::size_t offset, const double* from, std::size_t count) {
-    double* to = data_.get() + offset;
-    std::size_t i = 0;
-#if defined(__SSE2__)
-    for (; i < count && (reinterpret_cast<std::uintptr_t>(to + i) & 15) != 0; ++i) to[i] = from[i];
-    for (; i + 2 <= count; i += 2) _mm_stream_pd(to + i, _mm_loadu_pd(from + i));
-#endif
-    for (; i < count; ++i) to[i] = from[i];
-  }
-  static void Fence() {
-#if defined(__SSE2__)
-    _mm_sfence();
-#endif
-  }
   double* data() { return data_.get(); }
   const double* data() const { return data_.get(); }
 
