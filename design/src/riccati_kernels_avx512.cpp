@@ -145,40 +145,57 @@ inline void StackColumn(int nv, int r, int p, const double* x, const double* y, 
 
 }  // namespace
 
+constexpr int kMaxInputs = 8;  // m of PackStage
+
+// PackStage's columns for NV registers per column (ldm = 8 NV), so that a
+// column stays in registers (with a run-time count the compiler keeps it
+// on the stack and copies it out with memcpy).
+template <int NV>
+void PackColumns(int r, int c, int m, int p, const double* A, const double* B, const double* C,
+                 const double* D, const double* KT, double* out) {
+  constexpr int ldm = 8 * NV;
+  // The input columns [B; D; I] (the block's last m columns).
+  __m512d bdi[kMaxInputs][NV];
+  const __m512d one = _mm512_set1_pd(1.0);
+  for (int i = 0; i < m; ++i) {
+    StackColumn(NV, r, p, B + i * r, D + i * p, bdi[i]);
+    const int row = r + p + i;
+    bdi[i][row / 8] = _mm512_mask_mov_pd(bdi[i][row / 8], Lanes(row % 8, row % 8 + 1), one);
+#pragma GCC unroll 4
+    for (int v = 0; v < NV; ++v) _mm512_store_pd(out + (c + i) * ldm + 8 * v, bdi[i][v]);
+  }
+  // Column j of the state columns: [A; C; 0](:, j) + sum_i K(i, j) [B; D; I](:, i).
+  for (int j = 0; j < c; ++j) {
+    __m512d column[NV];
+    StackColumn(NV, r, p, A + j * r, C + j * p, column);
+    if (KT != nullptr) {
+      for (int i = 0; i < m; ++i) {
+        const __m512d k = _mm512_set1_pd(KT[j + i * c]);
+#pragma GCC unroll 4
+        for (int v = 0; v < NV; ++v) column[v] = _mm512_fmadd_pd(bdi[i][v], k, column[v]);
+      }
+    }
+#pragma GCC unroll 4
+    for (int v = 0; v < NV; ++v) _mm512_store_pd(out + j * ldm + 8 * v, column[v]);
+  }
+}
+
 bool PackStage(int r, int c, int m, int p, const double* A, const double* B, const double* C,
                const double* D, const double* KT, const double* L, int ldm, int count,
                double* out) {
-  constexpr int kMaxInputs = 8;
   if (ldm % 8 != 0 || ldm > kMaxRows || r < 1 || c < 1 || m < 1 || m > kMaxInputs || p < 0 ||
       r + p + m > ldm || count % 8 != 0 || ldm * (c + m) + m * m > count ||
       (reinterpret_cast<std::uintptr_t>(out) & 63u) != 0) {
     return false;
   }
-  const int nv = ldm / 8;
-  // The input columns [B; D; I] (the block's last m columns).
-  __m512d bdi[kMaxInputs][kMaxRows / 8];
-  const __m512d one = _mm512_set1_pd(1.0);
-  for (int i = 0; i < m; ++i) {
-    StackColumn(nv, r, p, B + i * r, D + i * p, bdi[i]);
-    const int row = r + p + i;
-    bdi[i][row / 8] = _mm512_mask_mov_pd(bdi[i][row / 8], Lanes(row % 8, row % 8 + 1), one);
-  }
-  // Column j of the state columns: [A; C; 0](:, j) + sum_i K(i, j) [B; D; I](:, i).
-  for (int j = 0; j < c; ++j) {
-    __m512d column[kMaxRows / 8];
-    StackColumn(nv, r, p, A + j * r, C + j * p, column);
-    if (KT != nullptr) {
-      for (int i = 0; i < m; ++i) {
-        const __m512d k = _mm512_set1_pd(KT[j + i * c]);
-        for (int v = 0; v < nv; ++v) column[v] = _mm512_fmadd_pd(bdi[i][v], k, column[v]);
-      }
-    }
-    for (int v = 0; v < nv; ++v) _mm512_store_pd(out + j * ldm + 8 * v, column[v]);
-  }
-  for (int i = 0; i < m; ++i) {
-    for (int v = 0; v < nv; ++v) _mm512_store_pd(out + (c + i) * ldm + 8 * v, bdi[i][v]);
+  switch (ldm / 8) {
+    case 1: PackColumns<1>(r, c, m, p, A, B, C, D, KT, out); break;
+    case 2: PackColumns<2>(r, c, m, p, A, B, C, D, KT, out); break;
+    case 3: PackColumns<3>(r, c, m, p, A, B, C, D, KT, out); break;
+    default: PackColumns<4>(r, c, m, p, A, B, C, D, KT, out); break;
   }
   // L (or the identity) and the zeros after it.
+  const __m512d one = _mm512_set1_pd(1.0);
   const int tail = ldm * (c + m), mm = m * m;
   for (int q = 0; 8 * q < count - tail; ++q) {
     const int lo = 8 * q;
