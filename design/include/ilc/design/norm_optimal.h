@@ -166,11 +166,12 @@ struct NormOptimalOptions {
   double riccati_stationary_tolerance = 1e-12;
   /// kRiccati with an LTV model or time-varying weights: Setup stores per
   /// sample one closed-loop block [A + B K, B; C + D K, D; K, I] and the
-  /// factor L of the input block ((n + p + m)(n + m) + m^2 doubles, 4256
-  /// bytes at n = 20, m = p = 2) if these take at least
-  /// riccati_pack_min_bytes in all; a trial then reads only them, one
-  /// stream per sweep (at N = 1e4, n = 20: about 2.5 against 5 ms per trial
-  /// on the test machine, for about 6 ms more Setup; benchmarks/README.md).
+  /// factor L of the input block (about (n + p + m)(n + m) + m^2 doubles,
+  /// padded to whole 64-byte lines: 4288 bytes at n = 20, m = p = 2) if
+  /// these take at least riccati_pack_min_bytes in all; a trial then reads
+  /// only them, one stream per sweep (at N = 1e4, n = 20 on the test
+  /// machine: 1.8 against 2.1 ms per trial, for a Setup of 14 against
+  /// 9.6 ms; benchmarks/README.md).
   /// Below, the trials sweep over the model and the gains, which then stay
   /// in the caches (the default, 16 MiB, is about where the test machine's
   /// read bandwidth drops to memory's). The same du up to rounding. 0: always;
