@@ -18,10 +18,7 @@ double Now() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
-bool Fail(std::string* why, const std::string& message) {
-  if (why != nullptr) *why = message;
-  return false;
-}
+using ::ilc::internal::Fail;
 
 void CheckOperator(const LinearOperator& t, const char* where) {
   ILC_CHECK_ARGUMENT(t.rows > 0 && t.cols > 0, where, ": the operator is ", t.rows, "x", t.cols,

@@ -8,10 +8,7 @@
 namespace ilc::design {
 namespace {
 
-bool Fail(std::string* why, const std::string& message) {
-  if (why != nullptr) *why = message;
-  return false;
-}
+using ::ilc::internal::Fail;
 
 }  // namespace
 

@@ -11,10 +11,7 @@
 namespace ilc::design {
 namespace {
 
-bool Fail(std::string* why, const std::string& message) {
-  if (why != nullptr) *why = message;
-  return false;
-}
+using ::ilc::internal::Fail;
 
 std::string Size(const Eigen::Ref<const Eigen::MatrixXd>& m) {
   return internal::Concat(m.rows(), "x", m.cols());

@@ -14,10 +14,7 @@
 namespace ilc::design {
 namespace {
 
-bool Fail(std::string* why, const std::string& message) {
-  if (why != nullptr) *why = message;
-  return false;
-}
+using ::ilc::internal::Fail;
 
 double SlowestPoleRadius(const SosFilter& filter) {
   double rho = 0.0;

@@ -11,10 +11,7 @@
 namespace ilc::identification {
 namespace {
 
-bool Fail(std::string* why, const std::string& message) {
-  if (why) *why = message;
-  return false;
-}
+using ::ilc::internal::Fail;
 
 // The regressors of the file comment at (f, zeta).
 void Regressors(const Eigen::Ref<const Eigen::VectorXd>& t, double f, double z,

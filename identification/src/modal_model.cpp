@@ -13,10 +13,7 @@
 namespace ilc::identification {
 namespace {
 
-bool Fail(std::string* why, const std::string& message) {
-  if (why) *why = message;
-  return false;
-}
+using ::ilc::internal::Fail;
 
 bool AllFinite(const Eigen::Ref<const Eigen::MatrixXd>& m) { return m.allFinite(); }
 

@@ -17,10 +17,7 @@
 namespace ilc::robot {
 namespace {
 
-bool Fail(std::string* why, const std::string& message) {
-  if (why) *why = message;
-  return false;
-}
+using ::ilc::internal::Fail;
 
 bool PositiveFinite(double v) { return std::isfinite(v) && v > 0.0; }
 

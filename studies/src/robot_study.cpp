@@ -24,10 +24,7 @@ using robot::kB6;
 using robot::kTh2;
 using robot::kX1;
 
-bool Fail(std::string* why, const std::string& message) {
-  if (why) *why = message;
-  return false;
-}
+using ::ilc::internal::Fail;
 
 double Rms(const Eigen::Ref<const Eigen::VectorXd>& x) {
   return std::sqrt(x.squaredNorm() / static_cast<double>(x.size()));

@@ -15,10 +15,7 @@ double Seconds(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
-bool Fail(std::string* why, const std::string& message) {
-  if (why != nullptr) *why = message;
-  return false;
-}
+using ::ilc::internal::Fail;
 
 const StateSpace& DiscretePlant(const StateSpace& plant) {
   ILC_CHECK_ARGUMENT(plant.sample_time > 0.0, "LtiTrialPlant: the plant must be discrete");

@@ -14,10 +14,7 @@ namespace {
 constexpr const char* kFormat = "ilc-learning-state";
 constexpr int kVersion = 1;
 
-bool Fail(std::string* why, const std::string& message) {
-  if (why != nullptr) *why = message;
-  return false;
-}
+using ::ilc::internal::Fail;
 
 std::string JoinNames(const std::vector<std::string>& names) {
   std::string out = "[";

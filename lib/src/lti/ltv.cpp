@@ -8,10 +8,7 @@
 namespace ilc {
 namespace {
 
-bool Fail(std::string* why, const std::string& message) {
-  if (why != nullptr) *why = message;
-  return false;
-}
+using ::ilc::internal::Fail;
 
 // Checks that every matrix of seq is rows x cols and finite.
 bool CheckSequence(const std::vector<Eigen::MatrixXd>& seq, const char* name, Eigen::Index rows,

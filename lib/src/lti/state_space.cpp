@@ -15,10 +15,7 @@ std::string SizeOf(const Eigen::MatrixXd& M) {
   return std::to_string(M.rows()) + "x" + std::to_string(M.cols());
 }
 
-bool Fail(std::string* why, const std::string& message) {
-  if (why != nullptr) *why = message;
-  return false;
-}
+using ::ilc::internal::Fail;
 
 // Finds a non-finite entry of M; returns false and names it in *why.
 bool CheckFinite(const Eigen::MatrixXd& M, const char* name, std::string* why) {

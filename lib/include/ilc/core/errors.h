@@ -47,6 +47,14 @@ std::string Concat(const Args&... args) {
   (os << ... << args);
   return os.str();
 }
+
+/// The failing branch of a Validate(std::string* why) check: stores the
+/// message in *why (unless why is null) and returns false, so that a check
+/// reads `if (!ok) return Fail(why, "...");`.
+inline bool Fail(std::string* why, const std::string& message) {
+  if (why != nullptr) *why = message;
+  return false;
+}
 }  // namespace internal
 
 }  // namespace ilc
