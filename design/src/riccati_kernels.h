@@ -21,7 +21,7 @@
 // function with external linkage that another translation unit could
 // share), takes and returns only pointers and sizes, and implements the
 // products with AVX2/FMA intrinsics for fixed row counts r (its table:
-// 1, 2, 4, 6, 16, 18, 20, 22, 24, 26, 28). They run only if the CPU reports AVX2 and FMA
+// 1, 2, 4, 6, 8, 16, 18, 20, 22, 24, 26, 28, 32). They run only if the CPU reports AVX2 and FMA
 // (checked once at start-up with __builtin_cpu_supports); otherwise, and
 // for every other r, Eigen's baseline kernels run. The Gram product, which
 // dominates the factorisation, has an AVX-512 kernel too

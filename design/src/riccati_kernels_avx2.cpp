@@ -284,8 +284,9 @@ struct Rows {
 // augmented states of two-channel problems (4, 6 of the tests' plant;
 // 16, 18 of the robot comparison's model, 20 with its low-pass bank; 24, 26
 // of the robot's constrained model; 20, 22 of the benchmark's), p = 1, 2
-// output rows, and the packed closed-loop stage matrices of n + 4 rows
-// (20, 24 and 28 for n = 16, 20, 24 at m = p = 2); false for others.
+// output rows, and the packed closed-loop stage matrices, whose n + p + m
+// rows are padded to whole 64-byte lines (8, 24, 32 for n = 4, 20, 24 at
+// m = p = 2); false for others.
 template <class F>
 bool WithRows(int r, F&& f) {
   switch (r) {
@@ -293,6 +294,7 @@ bool WithRows(int r, F&& f) {
     case 2: f(Rows<2>{}); return true;
     case 4: f(Rows<4>{}); return true;
     case 6: f(Rows<6>{}); return true;
+    case 8: f(Rows<8>{}); return true;
     case 16: f(Rows<16>{}); return true;
     case 18: f(Rows<18>{}); return true;
     case 20: f(Rows<20>{}); return true;
@@ -300,6 +302,7 @@ bool WithRows(int r, F&& f) {
     case 24: f(Rows<24>{}); return true;
     case 26: f(Rows<26>{}); return true;
     case 28: f(Rows<28>{}); return true;
+    case 32: f(Rows<32>{}); return true;
     default: return false;
   }
 }

@@ -3,7 +3,8 @@
 // the same seeded random data: G = F^T P F + T^T Pt T, F^T x and F z agree
 // to 1e-12 of their scale. Includes the robot's constrained model (24
 // states, 26 with the rate bounds' augmented state) and the packed
-// closed-loop stage matrices of n + p + m rows (24, 28 for n = 20, 24),
+// closed-loop stage matrices of n + p + m rows padded to whole lines (8,
+// 24, 32 for n = 4, 20, 24),
 // and the AVX-512 kernel that writes those matrices.
 #include <gtest/gtest.h>
 
@@ -71,7 +72,7 @@ TEST_P(StageKernels, EqualEigensPath) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Rows, StageKernels,
-                         ::testing::Values(1, 2, 4, 6, 16, 18, 20, 22, 24, 26, 28));
+                         ::testing::Values(1, 2, 4, 6, 8, 16, 18, 20, 22, 24, 26, 28, 32));
 
 // The AVX-512 Gram kernel (one kernel for every size, masked registers)
 // at every r and k = r + c2 up to 32 and every tail of 0 .. 4 rows,
