@@ -26,10 +26,11 @@
 //   Ruu = D^T Qy~ D + SR + Rextra,
 // where the extras are the barrier terms the caller adds through a
 // callback. Storage per stage, in one array: K_t^T (nx x m), the Cholesky
-// factor of Ruu + B^T P B (m x m) and a trial's feed-forward input (m). The model is read where the LiftedSystem keeps it
-// ([A B] and [C D] per sample, one array each, nothing copied); only the augmented
-// model is stored, as [A_t B_t] (nx x k, k = nx + m) and [C_t D_t] (p x k)
-// per stage (per slot if LTI). Nothing is allocated in Factor or Solve.
+// factor of Ruu + B^T P B (m x m) and a trial's feed-forward input (m).
+// The model is read where the LiftedSystem keeps it ([A B] and [C D] per
+// sample, one array each, nothing copied); only the augmented model is
+// stored, as [A_t B_t] (nx x k, k = nx + m) and [C_t D_t] (p x k) per
+// stage (per slot if LTI). Nothing is allocated in Factor or Solve.
 // Each stage of Factor forms the Gram matrix
 //   G = [A B]^T P [A B] + [C D]^T Qy~ [C D]   (k x k)
 // with the dense kernels of riccati_kernels.h (AVX2/FMA where the CPU has
@@ -283,7 +284,7 @@ class LqRiccati {
     VecY& wy = wy_;
     const int inx = static_cast<int>(nx), im = static_cast<int>(m), ip = static_cast<int>(p);
     for (Eigen::Index t = T - 1; t >= 0; --t) {
-      Prefetch(t - 3, /*output=*/true);  // three stages (about 7 us) ahead
+      Prefetch(t - 3, /*output=*/true);  // three stages (about 4 us) ahead
       const bool input = HasInput(t);
       const bool output = HasOutput(t);
       // The extras first (they add to Qy~), then

@@ -21,13 +21,15 @@
 // function with external linkage that another translation unit could
 // share), takes and returns only pointers and sizes, and implements the
 // products with AVX2/FMA intrinsics for fixed row counts r (its table:
-// 1, 2, 4, 6, 8, 16, 18, 20, 22, 24, 26, 28, 32). They run only if the CPU reports AVX2 and FMA
-// (checked once at start-up with __builtin_cpu_supports); otherwise, and
-// for every other r, Eigen's baseline kernels run. The Gram product, which
-// dominates the factorisation, has an AVX-512 kernel too
-// (riccati_kernels_avx512.cpp, -mavx512f -mfma, the same rules) for every
-// r and k up to 32, preferred where the CPU has AVX-512F. The two paths agree to
-// rounding (FMA contracts the products; the sums run in another order).
+// 1, 2, 4, 6, 8, 16, 18, 20, 22, 24, 26, 28, 32). They run only if the CPU
+// reports AVX2 and FMA (checked once at start-up with
+// __builtin_cpu_supports); otherwise, and for every other r, Eigen's
+// baseline kernels run. The Gram product, which dominates the
+// factorisation, has an AVX-512 kernel too (riccati_kernels_avx512.cpp,
+// -mavx512f -mfma, the same rules) for every r and k up to 32, preferred
+// where the CPU has AVX-512F, and so has the writing of the packed stage
+// blocks (PackStage). The paths agree to rounding (FMA contracts the
+// products; the sums run in another order).
 
 namespace ilc::design::internal::kernels {
 
@@ -56,10 +58,11 @@ void MulF(int r, int c1, int c2, const double* F1, const double* F2, const doubl
 /// D: p x m, KT: c x m, L: m x m, all column-major and contiguous.
 /// Whole aligned 64-byte stores, one per line (plain stores: non-temporal
 /// ones made the LTV setup at N = 1e4, n = 20 slower, 16.2 against
-/// 15.4 ms, on the test machine). Returns false, and writes nothing, unless the CPU has AVX-512F, ldm is
-/// a multiple of 8 of at most 32 with r + p + m <= ldm, m <= 8,
-/// ldm (c + m) + m m <= count and out is 64-byte aligned with count a
-/// multiple of 8; the caller then writes the block itself.
+/// 15.4 ms, on the test machine). Returns false, and writes nothing,
+/// unless the CPU has AVX-512F, ldm is a multiple of 8 of at most 32 with
+/// r + p + m <= ldm, m <= 8, ldm (c + m) + m m <= count and out is 64-byte
+/// aligned with count a multiple of 8; the caller then writes the block
+/// itself.
 bool PackStage(int r, int c, int m, int p, const double* A, const double* B, const double* C,
                const double* D, const double* KT, const double* L, int ldm, int count,
                double* out);

@@ -1,8 +1,9 @@
-// AVX-512 Gram product of the Riccati recursion (riccati_kernels.h);
-// compiled with -mavx512f -mfma (see design/CMakeLists.txt). Like
+// AVX-512 kernels of the Riccati recursion (riccati_kernels.h): the Gram
+// product and the packed stage blocks (PackStage); compiled with
+// -mavx512f -mfma (see design/CMakeLists.txt). Like
 // riccati_kernels_avx2.cpp: no Eigen, nothing with external linkage besides
-// the entry point of namespace avx512, which riccati_kernels.cpp calls only
-// after checking the CPU.
+// the entry points of namespace avx512, which riccati_kernels.cpp calls
+// only after checking the CPU.
 //
 // Unlike the AVX2 file's fixed row counts, one kernel serves every size up
 // to 32 rows and 32 columns: each column is ceil(rows / 8) registers of 8
@@ -32,11 +33,13 @@ namespace {
 constexpr int kMaxRows = 32;  // r and k
 constexpr int kMaxTail = 4;   // rt
 
-// Lanes of the last of the registers that hold `rows` entries.
-inline __mmask8 TailMask(int rows) {
-  const int last = rows - 8 * ((rows - 1) / 8);
-  return static_cast<__mmask8>((1u << last) - 1u);
+// Lanes [lo, hi) of a register (0 <= lo <= hi <= 8).
+inline __mmask8 Lanes(int lo, int hi) {
+  return static_cast<__mmask8>(((1u << hi) - 1u) & ~((1u << lo) - 1u));
 }
+
+// Lanes of the last of the registers that hold `rows` entries.
+inline __mmask8 TailMask(int rows) { return Lanes(0, rows - 8 * ((rows - 1) / 8)); }
 
 // Y(NV registers of rows, columns 0 .. J) = X(same rows, 0 .. L) * B,
 // with column c of B at b[c] (entry l at b[c][l * bs]); X column-major with a
@@ -122,11 +125,6 @@ inline void Transpose8x8(__m512d* v) {
   v[7] = odd(u3, u7);
 }
 
-// Lanes [lo, hi) of a register (0 <= lo <= hi <= 8).
-inline __mmask8 Lanes(int lo, int hi) {
-  return static_cast<__mmask8>(((1u << hi) - 1u) & ~((1u << lo) - 1u));
-}
-
 // The column [x; y; 0] (x: r entries, y: p entries, zeros up to 8 nv rows)
 // in nv registers, read with masked and expanding loads (nothing read
 // past either array).
@@ -142,8 +140,6 @@ inline void StackColumn(int nv, int r, int p, const double* x, const double* y, 
     column[v] = reg;
   }
 }
-
-}  // namespace
 
 constexpr int kMaxInputs = 8;  // m of PackStage
 
@@ -179,6 +175,8 @@ void PackColumns(int r, int c, int m, int p, const double* A, const double* B, c
     for (int v = 0; v < NV; ++v) _mm512_store_pd(out + j * ldm + 8 * v, column[v]);
   }
 }
+
+}  // namespace
 
 bool PackStage(int r, int c, int m, int p, const double* A, const double* B, const double* C,
                const double* D, const double* KT, const double* L, int ldm, int count,
